@@ -1,0 +1,47 @@
+//! The fixed memory map every program is linked and loaded against, and the ELF constants of
+//! machrt executables. Kernels find the scene through the launch block; nothing else in the
+//! map is implied twice.
+//!
+//! | region | start | end (exclusive) | contents |
+//! |---|---|---|---|
+//! | unmapped | `0x0000_0000` | `0x8000_0000` | faults on access |
+//! | program | `0x8000_0000` | `0x9000_0000` | `.text`, then `.rodata`, `.data`, `.bss`, each 4 KiB aligned |
+//! | launch block | `0x9000_0000` | `0x9000_1000` | image size, samples, depth, camera, scene pointers |
+//! | scene | `0x9000_1000` | `0xC000_0000` | host-placed data: BVH, treelets, triangles, materials, lights, frame buffer |
+//! | stacks | `0xC000_0000` | `0xE000_0000` | one stack per thread, growing down from the top of its slot |
+//! | stream hardware | `0xE000_0000` | `0xF000_0000` | ray storage, queues and hit records owned by the stream units |
+//!
+//! The program region starts where QEMU's `virt` machine and the riscv-tests put RAM, so the
+//! same executables run there for differential testing.
+
+/// First address of the program region; `.text` starts here.
+pub const PROGRAM_BASE: u32 = 0x8000_0000;
+/// End (exclusive) of the program region.
+pub const PROGRAM_END: u32 = 0x9000_0000;
+/// The launch block.
+pub const LAUNCH_BLOCK: u32 = 0x9000_0000;
+/// Size of the launch block in bytes.
+pub const LAUNCH_BLOCK_SIZE: u32 = 0x1000;
+/// Host-placed scene data.
+pub const SCENE_BASE: u32 = 0x9000_1000;
+pub const SCENE_END: u32 = 0xC000_0000;
+/// Per-thread stacks.
+pub const STACK_BASE: u32 = 0xC000_0000;
+pub const STACK_END: u32 = 0xE000_0000;
+/// Regions the stream hardware owns.
+pub const STREAM_BASE: u32 = 0xE000_0000;
+pub const STREAM_END: u32 = 0xF000_0000;
+/// Page size: section alignment in executables, and the granule of sparse memory.
+pub const PAGE_SIZE: u32 = 0x1000;
+
+/// ELF machine number for RISC-V.
+pub const EM_RISCV: u16 = 243;
+/// e_flags: the single-precision hard-float ABI (ilp32f), as clang sets it.
+pub const EF_RISCV_FLOAT_ABI_SINGLE: u32 = 0x0002;
+/// e_flags mask of the float ABI bits.
+pub const EF_RISCV_FLOAT_ABI_MASK: u32 = 0x0006;
+/// e_flags: the compressed extension (not supported by machrt; rejected by the linker).
+pub const EF_RISCV_RVC: u32 = 0x0001;
+/// e_flags, machrt's own bit (outside the bits the RISC-V psABI assigns): the file uses Xrt
+/// instructions. Informative: the linker ORs it over its inputs.
+pub const EF_MACHRT_XRT: u32 = 0x0100_0000;
