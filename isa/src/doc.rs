@@ -59,7 +59,8 @@ pub fn isa_markdown() -> String {
          `target` operands are written as a symbol expression (an address) or as a plain number (a byte \
          offset from the instruction, as llvm-mc reads it). Immediates print in hex.\n\n",
     );
-    let _ = writeln!(out, "{} instructions, {} aliases, {} named CSRs.\n", INSTRUCTIONS.len(), ALIASES.len(), CSRS.len());
+    let _ =
+        writeln!(out, "{} instructions, {} aliases, {} named CSRs.\n", INSTRUCTIONS.len(), ALIASES.len(), CSRS.len());
     out.push_str("## Timing classes\n\n| class | instructions |\n|---|---|\n");
     for c in TimingClass::ALL {
         let names: Vec<&str> = INSTRUCTIONS.iter().filter(|r| r.class == c).map(|r| r.mnemonic).collect();
@@ -92,7 +93,13 @@ pub fn isa_markdown() -> String {
         if let Some((x, y)) = a.tie {
             means.push_str(&format!(" with {x:?}={y:?}").to_lowercase());
         }
-        let _ = writeln!(out, "| `{}` | {} | {} |", syntax(a.mnemonic, a.operands, false), means, if a.print { "yes" } else { "no" });
+        let _ = writeln!(
+            out,
+            "| `{}` | {} | {} |",
+            syntax(a.mnemonic, a.operands, false),
+            means,
+            if a.print { "yes" } else { "no" }
+        );
     }
     out.push_str("\n## CSRs\n\n| name | number | meaning |\n|---|---|---|\n");
     for c in CSRS {

@@ -85,8 +85,8 @@ pub fn parse_pattern(pattern: &str) -> Result<Encoding, PatternError> {
                 }
             }
         } else {
-            let f = Field::from_name(tok)
-                .ok_or_else(|| PatternError(format!("unknown field `{tok}` in `{pattern}`")))?;
+            let f =
+                Field::from_name(tok).ok_or_else(|| PatternError(format!("unknown field `{tok}` in `{pattern}`")))?;
             let (lo, width) = f.position();
             hi -= i64::from(width);
             if hi != i64::from(lo) {
@@ -137,10 +137,7 @@ struct Tables {
 static TABLES: LazyLock<Tables> = LazyLock::new(|| {
     let encodings: Vec<Encoding> = INSTRUCTIONS
         .iter()
-        .map(|row| {
-            parse_pattern(row.pattern)
-                .unwrap_or_else(|e| panic!("bad pattern for {}: {}", row.mnemonic, e.0))
-        })
+        .map(|row| parse_pattern(row.pattern).unwrap_or_else(|e| panic!("bad pattern for {}: {}", row.mnemonic, e.0)))
         .collect();
     let mut by_major = vec![Vec::new(); 128];
     for (row, enc) in INSTRUCTIONS.iter().zip(&encodings) {
@@ -313,8 +310,30 @@ pub fn encode(inst: &Inst) -> Result<u32, EncodeError> {
     if v < min || v > max || v % align != 0 {
         return Err(EncodeError::Immediate { value: v, min, max, align });
     }
-    let u = inst.imm as u32;
-    match e.imm {
+    Ok(place_imm(e.imm, word, inst.imm))
+}
+
+/// Replaces the immediate fields of kind `kind` in `word` by `imm` (no range check), as the
+/// linker patches relocated instructions.
+pub fn place_imm(kind: ImmKind, mut word: u32, imm: i32) -> u32 {
+    let u = imm as u32;
+    let clear = |word: &mut u32, fields: &[Field]| {
+        for f in fields {
+            let (lo, w) = f.position();
+            *word &= !((((1u64 << w) - 1) as u32) << lo);
+        }
+    };
+    match kind {
+        ImmKind::I => clear(&mut word, &[Field::Imm12]),
+        ImmKind::S => clear(&mut word, &[Field::Imm12Hi, Field::Imm12Lo]),
+        ImmKind::B => clear(&mut word, &[Field::BImm12Hi, Field::BImm12Lo]),
+        ImmKind::U | ImmKind::J => clear(&mut word, &[Field::Imm20]),
+        ImmKind::Shamt => clear(&mut word, &[Field::Shamt]),
+        ImmKind::Csr => clear(&mut word, &[Field::Csr]),
+        ImmKind::Fence => clear(&mut word, &[Field::Pred, Field::Succ]),
+        ImmKind::None => {}
+    }
+    match kind {
         ImmKind::None => {}
         ImmKind::I => put(&mut word, Field::Imm12, u),
         ImmKind::S => {
@@ -337,5 +356,5 @@ pub fn encode(inst: &Inst) -> Result<u32, EncodeError> {
             put(&mut word, Field::Succ, u);
         }
     }
-    Ok(word)
+    word
 }

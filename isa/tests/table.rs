@@ -143,8 +143,20 @@ fn known_encodings() {
         f(&mut i);
         encode(&i).unwrap()
     };
-    assert_eq!(w(Opcode::Addi, &|i| { i.rd = 10; i.imm = 5 }), 0x0050_0513);
-    assert_eq!(w(Opcode::Lui, &|i| { i.rd = 10; i.imm = 0x12345 << 12 }), 0x1234_5537);
+    assert_eq!(
+        w(Opcode::Addi, &|i| {
+            i.rd = 10;
+            i.imm = 5
+        }),
+        0x0050_0513
+    );
+    assert_eq!(
+        w(Opcode::Lui, &|i| {
+            i.rd = 10;
+            i.imm = 0x12345 << 12
+        }),
+        0x1234_5537
+    );
     assert_eq!(w(Opcode::FenceTso, &|_| {}), 0x8330_000f);
     assert_eq!(w(Opcode::Fence, &|i| i.imm = 0xff), 0x0ff0_000f);
     assert_eq!(decode(0x0000_0000), None);

@@ -1,0 +1,146 @@
+//! Diagnostics: source lines, spans, and errors rendered with file:line:col, the offending line
+//! and a caret, as rustc does.
+
+use std::fmt::Write;
+use std::rc::Rc;
+
+/// One logical source line, as the assembler saw it (after macro substitution).
+#[derive(Debug)]
+pub struct LineInfo {
+    pub file: Rc<str>,
+    pub line: u32,
+    pub text: String,
+    /// Where this line came from when it is not plain file text, e.g. a macro expansion.
+    pub context: Option<String>,
+}
+
+/// A byte range within one line.
+#[derive(Clone, Debug)]
+pub struct Span {
+    pub line: Rc<LineInfo>,
+    pub start: usize,
+    pub end: usize,
+}
+
+impl Span {
+    pub fn new(line: &Rc<LineInfo>, start: usize, end: usize) -> Span {
+        Span { line: line.clone(), start, end }
+    }
+    /// Both spans must be on the same line; takes the hull.
+    pub fn to(&self, other: &Span) -> Span {
+        Span { line: self.line.clone(), start: self.start.min(other.start), end: self.end.max(other.end) }
+    }
+    pub fn text(&self) -> &str {
+        &self.line.text[self.start..self.end]
+    }
+    /// 1-based column in characters.
+    pub fn col(&self) -> usize {
+        self.line.text[..self.start].chars().count() + 1
+    }
+}
+
+/// One error (or warning) with where it happened.
+#[derive(Clone, Debug)]
+pub struct Diagnostic {
+    pub message: String,
+    pub span: Option<Span>,
+    pub help: Option<String>,
+    /// A location-less context, e.g. the object a linker error is about.
+    pub file: Option<String>,
+}
+
+impl Diagnostic {
+    pub fn error(span: &Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic { message: message.into(), span: Some(span.clone()), help: None, file: None }
+    }
+    pub fn bare(message: impl Into<String>) -> Diagnostic {
+        Diagnostic { message: message.into(), span: None, help: None, file: None }
+    }
+    pub fn with_help(mut self, help: impl Into<String>) -> Diagnostic {
+        self.help = Some(help.into());
+        self
+    }
+
+    /// Renders the diagnostic as text (no trailing newline).
+    pub fn render(&self) -> String {
+        let mut out = format!("error: {}", self.message);
+        if let Some(span) = &self.span {
+            let l = &span.line;
+            let num = l.line.to_string();
+            let pad = " ".repeat(num.len());
+            let _ = write!(out, "\n{pad}--> {}:{}:{}", l.file, l.line, span.col());
+            let _ = write!(out, "\n{pad} |\n{num} | {}", l.text.trim_end());
+            // Keep tabs under tabs so the caret lines up in any terminal.
+            let lead: String = l.text[..span.start].chars().map(|c| if c == '\t' { '\t' } else { ' ' }).collect();
+            let width = l.text[span.start..span.end.max(span.start)].chars().count().max(1);
+            let _ = write!(out, "\n{pad} | {lead}{}", "^".repeat(width));
+            if let Some(ctx) = &l.context {
+                let _ = write!(out, "\n{pad} = note: {ctx}");
+            }
+            if let Some(h) = &self.help {
+                let _ = write!(out, "\n{pad} = help: {h}");
+            }
+        } else {
+            if let Some(f) = &self.file {
+                let _ = write!(out, "\n  --> {f}");
+            }
+            if let Some(h) = &self.help {
+                let _ = write!(out, "\n  = help: {h}");
+            }
+        }
+        out
+    }
+}
+
+/// A failed run: every diagnostic it produced, in source order.
+#[derive(Clone, Debug, Default)]
+pub struct Diagnostics(pub Vec<Diagnostic>);
+
+impl Diagnostics {
+    pub fn render(&self) -> String {
+        let mut s: String = self.0.iter().map(|d| d.render() + "\n\n").collect();
+        let n = self.0.len();
+        let _ = writeln!(s, "error: {n} error{} found", if n == 1 { "" } else { "s" });
+        s
+    }
+}
+
+impl std::fmt::Display for Diagnostics {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.render())
+    }
+}
+
+impl std::error::Error for Diagnostics {}
+
+impl From<Diagnostic> for Diagnostics {
+    fn from(d: Diagnostic) -> Self {
+        Diagnostics(vec![d])
+    }
+}
+
+/// Levenshtein distance, for "did you mean" suggestions.
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != *cb);
+            cur.push(sub.min(prev[j + 1] + 1).min(cur[j] + 1));
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// The closest candidate within a small distance.
+pub fn suggest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let limit = (word.len() / 3).clamp(1, 3);
+    candidates
+        .into_iter()
+        .map(|c| (edit_distance(word, c), c))
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, c)| (*d, c.len()))
+        .map(|(_, c)| c)
+}

@@ -1,0 +1,596 @@
+//! The linker: places the allocated sections of several relocatable objects (ours or
+//! clang's) in the fixed memory map, resolves symbols across them, applies the standard RISC-V
+//! relocations and writes an ELF32 executable.
+
+use crate::diag::{Diagnostic, Diagnostics};
+use crate::object_file::{Bind, Kind, ObjectFile, SymSection};
+use crate::reloc::*;
+use machrt_isa::encoding::{ImmKind, place_imm};
+use machrt_isa::memmap::*;
+use object::elf;
+use object::write::elf::{FileHeader, ProgramHeader, SectionHeader, Sym, Writer};
+use std::collections::HashMap;
+
+/// One input object and the name it is reported by.
+pub struct LinkInput {
+    pub name: String,
+    pub object: ObjectFile,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct LinkOptions {
+    /// Entry symbol; `_start` when not given.
+    pub entry: Option<String>,
+}
+
+/// One output section of the executable.
+#[derive(Clone, Debug)]
+pub struct OutSection {
+    pub name: &'static str,
+    pub addr: u32,
+    pub data: Vec<u8>,
+    pub size: u32,
+    pub align: u32,
+    pub write: bool,
+    pub exec: bool,
+    pub nobits: bool,
+}
+
+/// A linked executable.
+#[derive(Clone, Debug)]
+pub struct Linked {
+    pub elf: Vec<u8>,
+    pub entry: u32,
+    pub sections: Vec<OutSection>,
+    pub symbols: Vec<(String, u32, bool)>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Out {
+    Text,
+    Rodata,
+    Data,
+    Bss,
+}
+
+const OUT_NAMES: [&str; 4] = [".text", ".rodata", ".data", ".bss"];
+
+fn classify(exec: bool, write: bool, nobits: bool) -> Out {
+    if exec {
+        Out::Text
+    } else if nobits {
+        Out::Bss
+    } else if write {
+        Out::Data
+    } else {
+        Out::Rodata
+    }
+}
+
+#[derive(Clone, Copy)]
+struct GlobalDef {
+    input: usize,
+    sym: usize,
+    strength: u8, // 3 strong, 2 weak, 1 common
+}
+
+/// Symbols the linker defines when a program refers to them and does not define them.
+const LINKER_SYMBOLS: &[&str] = &[
+    "__global_pointer$",
+    "_etext",
+    "etext",
+    "__data_start",
+    "_edata",
+    "edata",
+    "__bss_start",
+    "_end",
+    "end",
+    "__launch_block",
+];
+
+pub fn is_linker_symbol(name: &str) -> bool {
+    LINKER_SYMBOLS.contains(&name)
+}
+
+fn rd32(d: &[u8], o: usize) -> u32 {
+    u32::from_le_bytes([d[o], d[o + 1], d[o + 2], d[o + 3]])
+}
+
+fn wr32(d: &mut [u8], o: usize, v: u32) {
+    d[o..o + 4].copy_from_slice(&v.to_le_bytes());
+}
+
+fn upd(d: &mut [u8], o: usize, f: impl FnOnce(u32) -> u32) {
+    let w = rd32(d, o);
+    wr32(d, o, f(w));
+}
+
+/// `(v + 0x800) >> 12`: the upper part that, with the sign-extended low 12 bits, rebuilds v.
+fn hi20(v: u32) -> i32 {
+    (v.wrapping_add(0x800) & 0xffff_f000) as i32
+}
+
+fn lo12(v: u32) -> i32 {
+    ((v as i32) << 20) >> 20
+}
+
+pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnostics> {
+    let mut errors: Vec<Diagnostic> = Vec::new();
+    let err = |msg: String, file: Option<&str>| Diagnostic {
+        message: msg,
+        span: None,
+        help: None,
+        file: file.map(str::to_string),
+    };
+    if inputs.is_empty() {
+        return Err(Diagnostic::bare("nothing to link: no input objects").into());
+    }
+    // ---- flags ----
+    let abi = inputs[0].object.flags & EF_RISCV_FLOAT_ABI_MASK;
+    let mut flags = 0;
+    for i in inputs {
+        let f = i.object.flags;
+        if f & EF_RISCV_RVC != 0 {
+            errors.push(
+                err("object uses compressed instructions, which machrt does not support".into(), Some(&i.name))
+                    .with_help("compile with -march=rv32imaf (without c)"),
+            );
+        }
+        if f & EF_RISCV_FLOAT_ABI_MASK != abi {
+            errors.push(
+                err(format!("float ABI differs from {}'s", inputs[0].name), Some(&i.name))
+                    .with_help("compile every object with -mabi=ilp32f"),
+            );
+        }
+        flags |= f;
+    }
+
+    // ---- layout ----
+    // (input, section) -> address; sections in input order within each output section.
+    let mut addr: Vec<Vec<Option<u32>>> = inputs.iter().map(|i| vec![None; i.object.sections.len()]).collect();
+    let mut outs: Vec<OutSection> = OUT_NAMES
+        .iter()
+        .enumerate()
+        .map(|(k, n)| OutSection {
+            name: n,
+            addr: 0,
+            data: Vec::new(),
+            size: 0,
+            align: 4,
+            write: k >= 2,
+            exec: k == 0,
+            nobits: k == 3,
+        })
+        .collect();
+    let mut cursor: u64 = u64::from(PROGRAM_BASE);
+    let mut common_addr: HashMap<String, u32> = HashMap::new();
+    // Commons: the largest size and alignment any input gives each name.
+    let mut commons: Vec<(String, u64, u64)> = Vec::new();
+    for i in inputs {
+        for s in &i.object.symbols {
+            if let SymSection::Common { align } = s.section {
+                match commons.iter_mut().find(|c| c.0 == s.name) {
+                    Some(c) => {
+                        c.1 = c.1.max(s.size);
+                        c.2 = c.2.max(align);
+                    }
+                    None => commons.push((s.name.clone(), s.size, align.max(1))),
+                }
+            }
+        }
+    }
+    for (k, kind) in [Out::Text, Out::Rodata, Out::Data, Out::Bss].into_iter().enumerate() {
+        if kind != Out::Bss {
+            cursor = cursor.next_multiple_of(u64::from(PAGE_SIZE));
+        }
+        let start = cursor;
+        outs[k].addr = start as u32;
+        for (ii, inp) in inputs.iter().enumerate() {
+            for (si, s) in inp.object.sections.iter().enumerate() {
+                if classify(s.exec, s.write, s.nobits) != kind {
+                    continue;
+                }
+                let al = s.align.max(1);
+                if al > u64::from(PAGE_SIZE) || !al.is_power_of_two() {
+                    errors.push(err(
+                        format!(
+                            "section {} asks for alignment {al}; at most {PAGE_SIZE} (a power of two) is supported",
+                            s.name
+                        ),
+                        Some(&inp.name),
+                    ));
+                    continue;
+                }
+                outs[k].align = outs[k].align.max(al as u32);
+                cursor = cursor.next_multiple_of(al);
+                addr[ii][si] = Some(cursor as u32);
+                if kind != Out::Bss {
+                    let off = (cursor - start) as usize;
+                    outs[k].data.resize(off, 0);
+                    outs[k].data.extend_from_slice(&s.data);
+                }
+                cursor += s.size;
+            }
+        }
+        if kind == Out::Bss {
+            for (name, size, al) in &commons {
+                cursor = cursor.next_multiple_of(*al);
+                outs[k].align = outs[k].align.max(*al as u32);
+                common_addr.insert(name.clone(), cursor as u32);
+                cursor += size;
+            }
+        }
+        outs[k].size = (cursor - start) as u32;
+        if kind != Out::Bss {
+            let n = outs[k].size as usize;
+            outs[k].data.resize(n, 0);
+        }
+    }
+    if cursor > u64::from(PROGRAM_END) {
+        errors.push(Diagnostic::bare(format!(
+            "the program needs {} bytes, more than the {} bytes of the program region (0x{PROGRAM_BASE:08x}..0x{PROGRAM_END:08x})",
+            cursor - u64::from(PROGRAM_BASE),
+            PROGRAM_END - PROGRAM_BASE
+        )));
+        return Err(Diagnostics(errors));
+    }
+    // Drop empty output sections from the file, but keep their addresses for symbols.
+    let text_end = outs[0].addr + outs[0].size;
+    let data_start = outs[2].addr;
+    let data_end = outs[2].addr + outs[2].size;
+    let bss_start = outs[3].addr;
+    let bss_end = outs[3].addr + outs[3].size;
+
+    // ---- symbols ----
+    let mut globals: HashMap<String, GlobalDef> = HashMap::new();
+    let mut refs: HashMap<String, (Vec<String>, bool)> = HashMap::new(); // referencing inputs, all weak
+    let mut dup_reported: HashMap<String, bool> = HashMap::new();
+    for (ii, inp) in inputs.iter().enumerate() {
+        for (si, s) in inp.object.symbols.iter().enumerate() {
+            if s.bind == Bind::Local {
+                continue;
+            }
+            let strength = match s.section {
+                SymSection::Undefined => {
+                    let e = refs.entry(s.name.clone()).or_insert((Vec::new(), true));
+                    if !e.0.contains(&inp.name) {
+                        e.0.push(inp.name.clone());
+                    }
+                    e.1 &= s.bind == Bind::Weak;
+                    continue;
+                }
+                SymSection::Discarded => continue,
+                SymSection::Common { .. } => 1,
+                _ if s.bind == Bind::Weak => 2,
+                _ => 3,
+            };
+            match globals.get(&s.name) {
+                Some(prev) if prev.strength == 3 && strength == 3 => {
+                    if !dup_reported.contains_key(&s.name) {
+                        dup_reported.insert(s.name.clone(), true);
+                        errors.push(err(
+                            format!(
+                                "duplicate symbol `{}`: defined in {} and in {}",
+                                s.name, inputs[prev.input].name, inp.name
+                            ),
+                            None,
+                        ));
+                    }
+                }
+                Some(prev) if prev.strength >= strength => {}
+                _ => {
+                    globals.insert(s.name.clone(), GlobalDef { input: ii, sym: si, strength });
+                }
+            }
+        }
+    }
+    let sym_addr = |ii: usize, si: usize| -> Option<u32> {
+        let s = &inputs[ii].object.symbols[si];
+        match s.section {
+            SymSection::Section(x) => addr[ii][x].map(|a| a.wrapping_add(s.value as u32)),
+            SymSection::Absolute => Some(s.value as u32),
+            SymSection::Common { .. } => common_addr.get(&s.name).copied(),
+            SymSection::Undefined | SymSection::Discarded => None,
+        }
+    };
+    let linker_value = |name: &str| -> Option<u32> {
+        Some(match name {
+            "__global_pointer$" => data_start.wrapping_add(0x800),
+            "_etext" | "etext" => text_end,
+            "__data_start" => data_start,
+            "_edata" | "edata" => data_end,
+            "__bss_start" => bss_start,
+            "_end" | "end" => bss_end,
+            "__launch_block" => LAUNCH_BLOCK,
+            _ => return None,
+        })
+    };
+    let mut resolved: HashMap<String, u32> = HashMap::new();
+    for (name, g) in &globals {
+        if let Some(a) = sym_addr(g.input, g.sym) {
+            resolved.insert(name.clone(), a);
+        }
+    }
+    let mut undefined: Vec<(String, Vec<String>)> = Vec::new();
+    for (name, (who, all_weak)) in &refs {
+        if resolved.contains_key(name) {
+            continue;
+        }
+        if let Some(v) = linker_value(name) {
+            resolved.insert(name.clone(), v);
+        } else if *all_weak {
+            resolved.insert(name.clone(), 0);
+        } else {
+            undefined.push((name.clone(), who.clone()));
+        }
+    }
+    undefined.sort();
+    for (name, who) in undefined {
+        errors.push(err(format!("undefined symbol `{name}`, referenced by {}", who.join(", ")), None));
+    }
+    let entry_name = opts.entry.clone().unwrap_or_else(|| "_start".into());
+    let entry = match resolved.get(&entry_name) {
+        Some(a) => *a,
+        None => {
+            errors.push(
+                err(format!("no entry point: `{entry_name}` is not defined by any object"), None)
+                    .with_help("define a global `_start` label or pass --entry SYMBOL"),
+            );
+            0
+        }
+    };
+    if !errors.is_empty() {
+        return Err(Diagnostics(errors));
+    }
+
+    // ---- relocations ----
+    for (ii, inp) in inputs.iter().enumerate() {
+        for (si, s) in inp.object.sections.iter().enumerate() {
+            let Some(base) = addr[ii][si] else { continue };
+            if s.relocs.is_empty() {
+                continue;
+            }
+            let k = classify(s.exec, s.write, s.nobits) as usize;
+            let out_off = (base - outs[k].addr) as usize;
+            // PCREL_HI20 sites of this section, by address, for the PCREL_LO12 that follow them.
+            let mut hi_sites: HashMap<u32, u32> = HashMap::new();
+            let value = |r: &crate::object_file::ObjReloc| -> Result<u32, String> {
+                let Some(sym) = r.symbol else { return Ok(r.addend as u32) };
+                let so = &inp.object.symbols[sym];
+                let a = if so.bind == Bind::Local { sym_addr(ii, sym) } else { resolved.get(&so.name).copied() };
+                let a = match (a, so.kind) {
+                    (Some(a), _) => a,
+                    (None, Kind::Section) => {
+                        return Err(format!("relocation against a discarded section symbol `{}`", so.name));
+                    }
+                    (None, _) => return Err(format!("relocation against `{}`, which is not defined", so.name)),
+                };
+                Ok(a.wrapping_add(r.addend as u32))
+            };
+            let mut order: Vec<usize> = (0..s.relocs.len()).collect();
+            // HI20 before LO12 even when an object lists them out of order.
+            order.sort_by_key(|&i| (s.relocs[i].rtype != R_RISCV_PCREL_HI20, s.relocs[i].offset));
+            for i in order {
+                let r = &s.relocs[i];
+                let p = base.wrapping_add(r.offset as u32);
+                let here = format!("{}:{}+0x{:x}", inp.name, s.name, r.offset);
+                if s.nobits {
+                    errors.push(err(format!("relocation in a section without contents at {here}"), None));
+                    continue;
+                }
+                if r.offset as usize + 4 > s.data.len()
+                    && !matches!(r.rtype, R_RISCV_RELAX | R_RISCV_ALIGN | R_RISCV_NONE)
+                {
+                    errors.push(err(format!("relocation at {here} runs past the end of the section"), None));
+                    continue;
+                }
+                let o = out_off + r.offset as usize;
+                let d = &mut outs[k].data;
+                let result: Result<(), String> = (|| {
+                    match r.rtype {
+                        R_RISCV_NONE | R_RISCV_RELAX | R_RISCV_ALIGN => {}
+                        R_RISCV_32 => wr32(d, o, value(r)?),
+                        R_RISCV_ADD32 => {
+                            let v = value(r)?;
+                            upd(d, o, |w| w.wrapping_add(v));
+                        }
+                        R_RISCV_SUB32 => {
+                            let v = value(r)?;
+                            upd(d, o, |w| w.wrapping_sub(v));
+                        }
+                        R_RISCV_BRANCH | R_RISCV_JAL => {
+                            let off = value(r)?.wrapping_sub(p) as i32;
+                            let (lim, kind) =
+                                if r.rtype == R_RISCV_BRANCH { (4096, ImmKind::B) } else { (1 << 20, ImmKind::J) };
+                            if off < -lim || off >= lim || off % 2 != 0 {
+                                return Err(format!(
+                                    "{} at {here}: target is {off} bytes away, beyond the +-{lim} bytes this instruction reaches",
+                                    reloc_name(r.rtype)
+                                ));
+                            }
+                            upd(d, o, |w| place_imm(kind, w, off));
+                        }
+                        R_RISCV_CALL | R_RISCV_CALL_PLT => {
+                            let off = value(r)?.wrapping_sub(p);
+                            upd(d, o, |w| place_imm(ImmKind::U, w, hi20(off)));
+                            upd(d, o + 4, |w| place_imm(ImmKind::I, w, lo12(off)));
+                        }
+                        R_RISCV_PCREL_HI20 => {
+                            let off = value(r)?.wrapping_sub(p);
+                            hi_sites.insert(p, off);
+                            upd(d, o, |w| place_imm(ImmKind::U, w, hi20(off)));
+                        }
+                        R_RISCV_PCREL_LO12_I | R_RISCV_PCREL_LO12_S => {
+                            let label = value(r)?;
+                            let off = *hi_sites.get(&label).ok_or_else(|| {
+                                format!("{} at {here} names an address with no R_RISCV_PCREL_HI20", reloc_name(r.rtype))
+                            })?;
+                            let kind = if r.rtype == R_RISCV_PCREL_LO12_I { ImmKind::I } else { ImmKind::S };
+                            upd(d, o, |w| place_imm(kind, w, lo12(off)));
+                        }
+                        R_RISCV_HI20 => {
+                            let v = value(r)?;
+                            upd(d, o, |w| place_imm(ImmKind::U, w, hi20(v)));
+                        }
+                        R_RISCV_LO12_I | R_RISCV_LO12_S => {
+                            let v = value(r)?;
+                            let kind = if r.rtype == R_RISCV_LO12_I { ImmKind::I } else { ImmKind::S };
+                            upd(d, o, |w| place_imm(kind, w, lo12(v)));
+                        }
+                        t => return Err(format!("unsupported relocation {} at {here}", reloc_name(t))),
+                    }
+                    Ok(())
+                })();
+                if let Err(m) = result {
+                    errors.push(err(m, None));
+                }
+            }
+        }
+    }
+    if !errors.is_empty() {
+        return Err(Diagnostics(errors));
+    }
+
+    // ---- symbol table of the executable ----
+    let mut symbols: Vec<(String, u32, bool)> = Vec::new();
+    for (ii, inp) in inputs.iter().enumerate() {
+        for (si, s) in inp.object.symbols.iter().enumerate() {
+            if s.bind != Bind::Local || s.name.is_empty() || s.name.starts_with(".L") || s.kind == Kind::Section {
+                continue;
+            }
+            if !matches!(s.section, SymSection::Section(_)) {
+                continue;
+            }
+            if let Some(a) = sym_addr(ii, si) {
+                symbols.push((s.name.clone(), a, false));
+            }
+        }
+    }
+    let mut gl: Vec<(&String, &u32)> = resolved.iter().collect();
+    gl.sort();
+    for (n, a) in gl {
+        symbols.push((n.clone(), *a, true));
+    }
+    let elf = write_executable(&outs, &symbols, entry, flags);
+    Ok(Linked { elf, entry, sections: outs, symbols })
+}
+
+fn section_index_for(outs: &[OutSection], present: &[usize], a: u32) -> Option<usize> {
+    present.iter().position(|&k| {
+        let s = &outs[k];
+        a >= s.addr && (a < s.addr + s.size || (a == s.addr + s.size))
+    })
+}
+
+/// Writes the executable: one PT_LOAD per non-empty output section.
+fn write_executable(outs: &[OutSection], symbols: &[(String, u32, bool)], entry: u32, flags: u32) -> Vec<u8> {
+    let present: Vec<usize> = (0..outs.len()).filter(|&k| outs[k].size > 0).collect();
+    let mut buf = Vec::new();
+    let mut w = Writer::new(object::Endianness::Little, false, &mut buf);
+    w.reserve_file_header();
+    w.reserve_program_headers(present.len() as u32);
+    let names: Vec<_> = present.iter().map(|&k| w.add_section_name(outs[k].name.as_bytes())).collect();
+    let sym_names: Vec<_> = symbols.iter().map(|(n, _, _)| w.add_string(n.as_bytes())).collect();
+    w.reserve_null_section_index();
+    let indices: Vec<_> = present.iter().map(|_| w.reserve_section_index()).collect();
+    w.reserve_symtab_section_index();
+    w.reserve_strtab_section_index();
+    w.reserve_shstrtab_section_index();
+    w.reserve_null_symbol_index();
+    let sym_sections: Vec<Option<usize>> =
+        symbols.iter().map(|(_, a, _)| section_index_for(outs, &present, *a)).collect();
+    for s in &sym_sections {
+        w.reserve_symbol_index(s.map(|i| indices[i]));
+    }
+    let num_local = 1 + symbols.iter().filter(|s| !s.2).count() as u32;
+    let offsets: Vec<u64> = present
+        .iter()
+        .map(|&k| if outs[k].nobits { 0 } else { w.reserve(outs[k].data.len() as u64, u64::from(PAGE_SIZE)) })
+        .collect();
+    w.reserve_symtab();
+    w.reserve_strtab().expect("string table fits");
+    w.reserve_shstrtab().expect("section names fit");
+    w.reserve_section_headers();
+    w.write_file_header(&FileHeader {
+        os_abi: elf::ELFOSABI_SYSV,
+        abi_version: 0,
+        e_type: elf::ET_EXEC,
+        e_machine: elf::Machine(EM_RISCV),
+        e_entry: u64::from(entry),
+        e_flags: elf::FileFlags(flags),
+    })
+    .expect("header fits");
+    w.write_align_program_headers();
+    for (j, &k) in present.iter().enumerate() {
+        let s = &outs[k];
+        let mut pf = elf::PF_R.0;
+        if s.write {
+            pf |= elf::PF_W.0;
+        }
+        if s.exec {
+            pf |= elf::PF_X.0;
+        }
+        w.write_program_header(&ProgramHeader {
+            p_type: elf::PT_LOAD,
+            p_flags: elf::ProgramFlags(pf),
+            p_offset: offsets[j],
+            p_vaddr: u64::from(s.addr),
+            p_paddr: u64::from(s.addr),
+            p_filesz: if s.nobits { 0 } else { u64::from(s.size) },
+            p_memsz: u64::from(s.size),
+            p_align: u64::from(PAGE_SIZE),
+        });
+    }
+    for (j, &k) in present.iter().enumerate() {
+        if !outs[k].nobits {
+            w.write_align(u64::from(PAGE_SIZE));
+            debug_assert_eq!(w.len(), offsets[j]);
+            w.write(&outs[k].data);
+        }
+    }
+    w.write_null_symbol();
+    for (i, (_, a, global)) in symbols.iter().enumerate() {
+        let exec = sym_sections[i].is_some_and(|j| outs[present[j]].exec);
+        w.write_symbol(&Sym {
+            section: sym_sections[i].map(|j| indices[j].0),
+            st_name: w.string_offset(Some(sym_names[i])),
+            st_info: elf::SymbolInfo::new(
+                if *global { elf::STB_GLOBAL } else { elf::STB_LOCAL },
+                if exec { elf::STT_FUNC } else { elf::STT_NOTYPE },
+            ),
+            st_other: elf::SymbolOther(0),
+            st_shndx: if sym_sections[i].is_some() { elf::SHN_UNDEF } else { elf::SHN_ABS },
+            st_value: u64::from(*a),
+            st_size: 0,
+        });
+    }
+    w.write_strtab();
+    w.write_shstrtab();
+    w.write_null_section_header();
+    for (j, &k) in present.iter().enumerate() {
+        let s = &outs[k];
+        let mut f = elf::SHF_ALLOC.0;
+        if s.write {
+            f |= elf::SHF_WRITE.0;
+        }
+        if s.exec {
+            f |= elf::SHF_EXECINSTR.0;
+        }
+        w.write_section_header(&SectionHeader {
+            sh_name: w.section_name_offset(Some(names[j])),
+            sh_type: if s.nobits { elf::SHT_NOBITS } else { elf::SHT_PROGBITS },
+            sh_flags: elf::SectionFlags(u64::from(f)),
+            sh_addr: u64::from(s.addr),
+            sh_offset: if s.nobits { offsets.iter().copied().max().unwrap_or(0) } else { offsets[j] },
+            sh_size: u64::from(s.size),
+            sh_link: 0,
+            sh_info: 0,
+            sh_addralign: u64::from(s.align),
+            sh_entsize: 0,
+        });
+    }
+    w.write_symtab_section_header(num_local);
+    w.write_strtab_section_header();
+    w.write_shstrtab_section_header();
+    buf
+}

@@ -1,0 +1,168 @@
+//! The `machrt` command line: the toolchain today (asm, link, objdump, isa); the emulator
+//! subcommands join it as they land.
+
+use clap::{Parser, Subcommand};
+use machrt_asm::link::LinkInput;
+use machrt_asm::objdump::{DumpOptions, disassemble, reassemble};
+use machrt_asm::{AsmOptions, LinkOptions, ObjectFile, assemble_file, link};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "machrt", version, about = "Toolchain and emulator for Mach-RT-style ray-tracing thread processors", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Assemble .s files and link them into an executable (or stop at an object with -c).
+    #[command(long_about = "Assemble RISC-V (RV32IMAF + Zicsr + Xrt) assembly in GNU syntax.\n\n\
+        Without -c, every FILE is assembled and the objects are linked into one executable in the \
+        fixed machrt memory map (code at 0x80000000, entry `_start`). With -c, one FILE becomes one \
+        ELF32 relocatable object.\n\nExamples:\n  machrt asm kernels/asm/gradient.s -o gradient\n  \
+        machrt asm -c lib.s -o lib.o")]
+    Asm {
+        /// Assembly source files.
+        #[arg(required = true, value_name = "FILE.s")]
+        files: Vec<PathBuf>,
+        /// Output file.
+        #[arg(short, value_name = "OUT")]
+        o: PathBuf,
+        /// Stop after assembling: write a relocatable object.
+        #[arg(short)]
+        c: bool,
+        /// Folder searched by `.include` after the including file's own folder (repeatable).
+        #[arg(short = 'I', value_name = "DIR")]
+        include: Vec<PathBuf>,
+        /// Entry symbol of the executable.
+        #[arg(long, value_name = "SYMBOL", default_value = "_start")]
+        entry: String,
+    },
+    /// Link relocatable objects (from `machrt asm -c` or clang) into an executable.
+    #[command(long_about = "Link ELF32 RISC-V relocatable objects into an executable in the fixed \
+        machrt memory map: .text at 0x80000000, then .rodata, .data and .bss, each page aligned. \
+        Accepts objects from `machrt asm -c` and from clang-19 \
+        (--target=riscv32-unknown-elf -march=rv32imaf -mabi=ilp32f).\n\nExample:\n  \
+        machrt link main.o lib.o -o prog")]
+    Link {
+        /// Object files.
+        #[arg(required = true, value_name = "OBJ")]
+        objects: Vec<PathBuf>,
+        /// Output executable.
+        #[arg(short, value_name = "OUT")]
+        o: PathBuf,
+        /// Entry symbol.
+        #[arg(long, value_name = "SYMBOL", default_value = "_start")]
+        entry: String,
+    },
+    /// Disassemble an ELF file (listing like llvm-objdump -d, or re-assemblable source).
+    #[command(long_about = "Disassemble the code sections of an ELF32 RISC-V file (executable or \
+        object) from the machrt instruction table.\n\n-d prints addresses, raw words, symbols and \
+        instructions as llvm-objdump -d does. --reassemble prints assembly source instead, which \
+        `machrt asm` turns back into an executable with identical bytes.\n\nExamples:\n  \
+        machrt objdump -d prog\n  machrt objdump -d -r lib.o\n  machrt objdump --reassemble prog > prog.s")]
+    Objdump {
+        /// The ELF file.
+        file: PathBuf,
+        /// Disassemble code sections (the default listing).
+        #[arg(short = 'd')]
+        disassemble: bool,
+        /// Show relocations under the instructions they patch.
+        #[arg(short = 'r')]
+        relocs: bool,
+        /// `-M no-aliases`: print base instructions only (addi, not li/mv/nop).
+        #[arg(short = 'M', value_name = "OPTION")]
+        option: Vec<String>,
+        /// Print re-assemblable source of a linked executable instead of a listing.
+        #[arg(long, conflicts_with_all = ["disassemble", "relocs"])]
+        reassemble: bool,
+    },
+    /// Print the ISA reference (the same text as isa/ISA.md), generated from the instruction table.
+    Isa,
+}
+
+fn fail(msg: impl std::fmt::Display) -> ExitCode {
+    eprintln!("{msg}");
+    ExitCode::from(1)
+}
+
+fn read(path: &Path) -> Result<Vec<u8>, String> {
+    std::fs::read(path).map_err(|e| format!("error: cannot read `{}`: {e}", path.display()))
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    std::fs::write(path, bytes).map_err(|e| format!("error: cannot write `{}`: {e}", path.display()))
+}
+
+fn link_to(inputs: Vec<LinkInput>, out: &Path, entry: String) -> Result<(), String> {
+    let linked = link(&inputs, &LinkOptions { entry: Some(entry) }).map_err(|d| d.render())?;
+    write(out, &linked.elf)
+}
+
+fn run(cli: Cli) -> Result<(), String> {
+    match cli.command {
+        Command::Asm { files, o, c, include, entry } => {
+            if c && files.len() != 1 {
+                return Err("error: with -c, give exactly one source file per output object".into());
+            }
+            let opts = AsmOptions { include_dirs: include };
+            let mut inputs = Vec::new();
+            let mut all = String::new();
+            for f in &files {
+                match assemble_file(f, &opts) {
+                    Ok(a) => inputs.push(LinkInput { name: f.display().to_string(), object: a.object }),
+                    Err(d) => all.push_str(&d.render()),
+                }
+            }
+            if !all.is_empty() {
+                return Err(all.trim_end().to_string());
+            }
+            if c {
+                return write(&o, &inputs[0].object.to_elf());
+            }
+            link_to(inputs, &o, entry)
+        }
+        Command::Link { objects, o, entry } => {
+            let mut inputs = Vec::new();
+            for p in &objects {
+                let bytes = read(p)?;
+                let object = ObjectFile::from_elf(&bytes).map_err(|e| format!("error: {}: {e}", p.display()))?;
+                inputs.push(LinkInput { name: p.display().to_string(), object });
+            }
+            link_to(inputs, &o, entry)
+        }
+        Command::Objdump { file, disassemble: _, relocs, option, reassemble: re } => {
+            let mut aliases = true;
+            for m in &option {
+                match m.as_str() {
+                    "no-aliases" => aliases = false,
+                    other => {
+                        return Err(format!("error: unknown disassembler option `-M {other}` (known: no-aliases)"));
+                    }
+                }
+            }
+            let bytes = read(&file)?;
+            let name = file.display().to_string();
+            let text = if re {
+                reassemble(&bytes, &name)
+            } else {
+                disassemble(&bytes, &name, DumpOptions { aliases, relocs })
+            };
+            print!("{}", text.map_err(|e| format!("error: {name}: {e}"))?);
+            Ok(())
+        }
+        Command::Isa => {
+            print!("{}", machrt_isa::doc::isa_markdown());
+            Ok(())
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => fail(e),
+    }
+}
