@@ -252,7 +252,10 @@ impl Asm {
                             Some((sym, add)),
                         ),
                         (RelocOp::PcrelLo, Val::Abs(_)) => {
-                            return Err(Diagnostic::error(&span, "`%pcrel_lo` takes the label of the matching `auipc`"));
+                            return Err(Diagnostic::error(
+                                &span,
+                                "`%pcrel_lo` takes the label of the matching `auipc`",
+                            ));
                         }
                         (RelocOp::Hi | RelocOp::PcrelHi, _) => {
                             return Err(Diagnostic::error(

@@ -3,7 +3,7 @@
 
 use crate::link::is_linker_symbol;
 use crate::reloc::reloc_name;
-use machrt_isa::{FormatOptions, decode, format};
+use machrt_isa::{FormatOptions, Opcode, decode, format};
 use object::elf;
 use object::read::elf::{ElfFile32, FileHeader, SectionHeader};
 use object::{Endianness, Object, ObjectSection, ObjectSymbol, RelocationFlags, RelocationTarget, SymbolKind};
@@ -125,6 +125,9 @@ pub fn disassemble(bytes: &[u8], file_name: &str, opts: DumpOptions) -> Result<S
             m.entry(*o).or_default().push(t);
             m
         });
+        // The value an `auipc` just left in a register, so `jalr` after it can name its target
+        // as llvm-objdump does.
+        let mut auipc: Option<(u8, u32)> = None;
         let mut off = 0u64;
         while off < s.data.len() as u64 {
             let addr = s.addr + off;
@@ -140,7 +143,16 @@ pub fn disassemble(bytes: &[u8], file_name: &str, opts: DumpOptions) -> Result<S
             let word = u32::from_le_bytes([s.data[o], s.data[o + 1], s.data[o + 2], s.data[o + 3]]);
             match decode(word) {
                 Some(inst) => {
-                    let t = format(&inst, FormatOptions { aliases: opts.aliases, pc: Some(addr as u32) });
+                    let mut t = format(&inst, FormatOptions { aliases: opts.aliases, pc: Some(addr as u32) });
+                    if inst.op == Opcode::Jalr
+                        && let Some((reg, value)) = auipc
+                        && reg == inst.rs1
+                        && !l.relocatable
+                    {
+                        t.target = Some(value.wrapping_add(inst.imm as u32));
+                    }
+                    auipc = (inst.op == Opcode::Auipc && inst.rd != 0)
+                        .then(|| (inst.rd, (addr as u32).wrapping_add(inst.imm as u32)));
                     let mut line = format!("{addr:>8x}: {word:08x}     \t{}", t.mnemonic);
                     if !t.operands.is_empty() {
                         let _ = write!(line, "\t{}", t.operands);
@@ -154,6 +166,7 @@ pub fn disassemble(bytes: &[u8], file_name: &str, opts: DumpOptions) -> Result<S
                     out.push('\n');
                 }
                 None => {
+                    auipc = None;
                     let _ = writeln!(out, "{addr:>8x}: {word:08x}     \t<unknown>");
                 }
             }

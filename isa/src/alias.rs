@@ -123,6 +123,8 @@ aliases! {
     show "ret" => Jalr [] {Rd = 0, Rs1 = 1, Imm = 0};
     show "jr" => Jalr [Xs1] {Rd = 0, Imm = 0};
     show "jalr" => Jalr [Xs1] {Rd = 1, Imm = 0};
+    show "jr" => Jalr [MemI] {Rd = 0};
+    show "jalr" => Jalr [MemI] {Rd = 1};
     input "jalr" => Jalr [Xd, Xs1] {Imm = 0};
     show "fence" => Fence [] {Imm = 0xff};
     show "unimp" => Csrrw [] {Rd = 0, Imm = CYC, Rs1 = 0};

@@ -41,3 +41,33 @@ pub fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).expect("scratch folder");
     d
 }
+
+/// Whether tests must fail rather than skip when an external tool is missing (set by .ci/run).
+pub fn tools_required() -> bool {
+    std::env::var_os("MACHRT_REQUIRE_TOOLS").is_some()
+}
+
+/// Checks for tools; `false` means the caller should skip (after a message), and a missing
+/// tool under `MACHRT_REQUIRE_TOOLS` is a failure.
+pub fn need_tools(test: &str, tools: &[&str]) -> bool {
+    let missing: Vec<&str> = tools.iter().copied().filter(|t| !have_tool(t)).collect();
+    if missing.is_empty() {
+        return true;
+    }
+    let msg = format!("{test}: skipped, missing {} (apt-get install -y clang-19 lld-19 llvm-19)", missing.join(", "));
+    assert!(!tools_required(), "{msg}; MACHRT_REQUIRE_TOOLS is set");
+    eprintln!("{msg}");
+    false
+}
+
+/// Runs a command, panicking with its output when it fails.
+pub fn run_ok(cmd: &mut Command) -> std::process::Output {
+    let out = cmd.output().unwrap_or_else(|e| panic!("cannot run {cmd:?}: {e}"));
+    assert!(
+        out.status.success(),
+        "{cmd:?} failed:\n{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}

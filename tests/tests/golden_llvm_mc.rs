@@ -22,9 +22,16 @@ fn base_instructions_match_llvm_mc_byte_for_byte() {
         let want_reloc = parts.next();
         let have = text.data.get(off..off + 4).unwrap_or(&[]);
         let have_reloc = text.relocs.iter().find(|r| r.offset as usize == off).map(|r| reloc_name(r.rtype));
-        let src = asm.lines.iter().find(|l| l.offset as usize == off).map(|l| format!("{}:{}", l.file, l.line)).unwrap_or_default();
+        let src = asm
+            .lines
+            .iter()
+            .find(|l| l.offset as usize == off)
+            .map(|l| format!("{}:{}", l.file, l.line))
+            .unwrap_or_default();
         if have != want.as_slice() || have_reloc.as_deref() != want_reloc {
-            failures.push(format!("{src} (offset 0x{off:x}): llvm-mc {want:02x?} {want_reloc:?}, machrt {have:02x?} {have_reloc:?}"));
+            failures.push(format!(
+                "{src} (offset 0x{off:x}): llvm-mc {want:02x?} {want_reloc:?}, machrt {have:02x?} {have_reloc:?}"
+            ));
         }
         checked += 1;
     }

@@ -1,0 +1,96 @@
+//! clang-19 objects through our linker: the executable must disassemble, in our objdump,
+//! exactly as llvm-objdump disassembles it, and its sections must equal, byte for byte, what
+//! ld.lld --no-relax makes of the same objects with the same memory map.
+
+use machrt_asm::link::LinkInput;
+use machrt_asm::objdump::{DumpOptions, disassemble};
+use machrt_asm::{LinkOptions, ObjectFile, assemble_file, link};
+use machrt_tests::{need_tools, repo_root, run_ok, scratch};
+use object::{Object, ObjectSection};
+use std::process::Command;
+
+fn sections(bytes: &[u8]) -> Vec<(String, u64, Vec<u8>)> {
+    let f = object::File::parse(bytes).expect("ELF");
+    f.sections()
+        .filter(|s| matches!(s.name(), Ok(".text" | ".rodata" | ".data" | ".bss")))
+        .map(|s| (s.name().unwrap().to_string(), s.address(), s.data().unwrap_or(&[]).to_vec()))
+        .collect()
+}
+
+#[test]
+fn clang_objects_link_and_disassemble_like_llvm() {
+    if !need_tools("clang_interop", &["clang-19", "llvm-objdump-19", "ld.lld-19"]) {
+        return;
+    }
+    let dir = repo_root().join("tests/clang");
+    for model in ["medlow", "medany"] {
+        let work = scratch(&format!("clang-{model}"));
+        let obj = work.join("kernel.o");
+        run_ok(
+            Command::new("clang-19")
+                .args([
+                    "--target=riscv32-unknown-elf",
+                    "-march=rv32imaf",
+                    "-mabi=ilp32f",
+                    &format!("-mcmodel={model}"),
+                    "-ffp-contract=off",
+                    "-fno-math-errno",
+                    "-ffreestanding",
+                    "-O2",
+                    "-c",
+                ])
+                .arg(dir.join("kernel.c"))
+                .arg("-o")
+                .arg(&obj),
+        );
+        let start =
+            assemble_file(&dir.join("start.s"), &Default::default()).unwrap_or_else(|d| panic!("{}", d.render()));
+        let start_o = work.join("start.o");
+        std::fs::write(&start_o, start.object.to_elf()).unwrap();
+        let clang_obj = ObjectFile::from_elf(&std::fs::read(&obj).unwrap()).expect("read clang object");
+        let inputs = vec![
+            LinkInput { name: "start.o".into(), object: start.object },
+            LinkInput { name: "kernel.o".into(), object: clang_obj },
+        ];
+        let linked = link(&inputs, &LinkOptions::default()).unwrap_or_else(|d| panic!("{}", d.render()));
+        let exe = work.join("prog");
+        std::fs::write(&exe, &linked.elf).unwrap();
+
+        // Disassembly: ours against llvm-objdump's, line for line.
+        let theirs = run_ok(Command::new("llvm-objdump-19").args(["-d", "--mattr=+m,+a,+f"]).arg(&exe));
+        let theirs = String::from_utf8(theirs.stdout).unwrap();
+        let ours = disassemble(&linked.elf, &exe.display().to_string(), DumpOptions::default()).unwrap();
+        let (t, o): (Vec<&str>, Vec<&str>) = (theirs.lines().collect(), ours.lines().collect());
+        let diffs: Vec<String> =
+            t.iter().zip(&o).filter(|(a, b)| a != b).map(|(a, b)| format!("llvm:   {a}\nmachrt: {b}")).collect();
+        assert!(
+            diffs.is_empty() && t.len() == o.len(),
+            "{model}: disassembly differs ({} vs {} lines):\n{}",
+            t.len(),
+            o.len(),
+            diffs.join("\n")
+        );
+        assert!(o.len() > 100, "the kernel should disassemble to a real listing");
+
+        // Linking: ours against ld.lld with the equivalent script.
+        let lld_exe = work.join("prog.lld");
+        run_ok(
+            Command::new("ld.lld-19")
+                .arg("--no-relax")
+                .arg("-T")
+                .arg(dir.join("lld-equivalent.ld"))
+                .arg(&start_o)
+                .arg(&obj)
+                .arg("-o")
+                .arg(&lld_exe),
+        );
+        let a = sections(&linked.elf);
+        let b = sections(&std::fs::read(&lld_exe).unwrap());
+        assert_eq!(a.len(), 4, "text, rodata, data and bss");
+        for ((na, aa, da), (nb, ab, db)) in a.iter().zip(&b) {
+            assert_eq!((na, aa), (nb, ab), "{model}: section placement differs from ld.lld");
+            assert!(da == db, "{model}: {na} contents differ from ld.lld's");
+        }
+        println!("{model}: {} instructions disassemble as llvm-objdump's; sections equal ld.lld's", o.len());
+    }
+}
