@@ -180,8 +180,21 @@ pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnost
         }
     }
     for (k, kind) in [Out::Text, Out::Rodata, Out::Data, Out::Bss].into_iter().enumerate() {
-        if kind != Out::Bss {
-            cursor = cursor.next_multiple_of(u64::from(PAGE_SIZE));
+        // An output section starts aligned to its most aligned input, as ld.lld places it.
+        let mut max_align = inputs
+            .iter()
+            .flat_map(|i| &i.object.sections)
+            .filter(|s| classify(s.exec, s.write, s.nobits) == kind)
+            .map(|s| s.align.max(1))
+            .max()
+            .unwrap_or(1);
+        if kind == Out::Bss {
+            max_align = commons.iter().map(|c| c.2).fold(max_align, u64::max);
+        } else {
+            max_align = max_align.max(u64::from(PAGE_SIZE));
+        }
+        if max_align.is_power_of_two() && max_align <= u64::from(PAGE_SIZE) {
+            cursor = cursor.next_multiple_of(max_align);
         }
         let start = cursor;
         outs[k].addr = start as u32;

@@ -324,7 +324,7 @@ impl Parser {
     pub fn new() -> Parser {
         Parser {
             locals: LocalLabels::default(),
-            consts: HashMap::new(),
+            consts: machrt_isa::xrt::predefined_constants().map(|(n, v)| (n.to_string(), i64::from(v))).collect(),
             pcrel_labels: 0,
             out: Vec::new(),
             errors: Vec::new(),

@@ -4,7 +4,7 @@
 use crate::alias::ALIASES;
 use crate::csr::CSRS;
 use crate::table::{Extension, Field, INSTRUCTIONS, InstrSpec, Operand, TimingClass};
-use crate::xrt::{GETF_SELECTORS, GETI_SELECTORS};
+use crate::xrt::{GETF_SELECTORS, GETI_SELECTORS, HOST_SERVICES};
 use std::fmt::Write;
 
 /// The syntax line of a row, e.g. `add rd, rs1, rs2`.
@@ -81,6 +81,16 @@ pub fn isa_markdown() -> String {
     for (n, v, d) in GETI_SELECTORS {
         let _ = writeln!(out, "| `{n}` | {v} | {d} |");
     }
+    out.push_str("\n## Host services\n\n`ecall` with the service in a7:\n\n| name | a7 | service |\n|---|---|---|\n");
+    for (n, v, d) in HOST_SERVICES {
+        let _ = writeln!(out, "| `{n}` | {v} | {d} |");
+    }
+    out.push_str("\nThe assembler predefines every selector and service name above as a constant.\n");
+    out.push_str("\n## Host services\n\n`ecall` with the service in a7:\n\n| name | a7 | service |\n|---|---|---|\n");
+    for (n, v, d) in HOST_SERVICES {
+        let _ = writeln!(out, "| `{n}` | {v} | {d} |");
+    }
+    out.push_str("\nThe assembler predefines every selector and service name above as a constant.\n");
     out.push_str("\n## Aliases (single-instruction pseudo-instructions)\n\n");
     out.push_str("`printed`: the disassembler prints the alias (first match in this order).\n\n");
     out.push_str("| alias | means | printed |\n|---|---|---|\n");

@@ -1,4 +1,5 @@
-//! Xrt ray-state selectors: the immediates `rt.getf` and `rt.geti` accept.
+//! Xrt constants the assembler predefines: the ray-state selectors `rt.getf` and `rt.geti`
+//! accept, and the host-service numbers `ecall` takes in a7.
 
 /// Float fields readable with `rt.getf fd, SEL`.
 pub const GETF_SELECTORS: &[(&str, i32, &str)] = &[
@@ -25,3 +26,19 @@ pub const GETI_SELECTORS: &[(&str, i32, &str)] = &[
     ("RT_TAG", 3, "tag the ray was emitted with"),
     ("RT_KIND", 4, "kind the ray was emitted with"),
 ];
+
+/// Host services: `ecall` with the service number in a7 and arguments in a0..a2.
+pub const HOST_SERVICES: &[(&str, i32, &str)] = &[
+    ("SYS_PRINT_INT", 1, "print a0 as a signed decimal integer"),
+    ("SYS_PRINT_FLOAT", 2, "print fa0 as a float"),
+    ("SYS_PRINT_STRING", 4, "print the NUL-terminated string at a0"),
+    ("SYS_PRINT_CHAR", 11, "print the character in a0"),
+    ("SYS_EXIT", 93, "end this thread with exit status a0 (the run's status is the first non-zero one)"),
+    ("SYS_STATS_BEGIN", 1000, "start counting statistics region a0"),
+    ("SYS_STATS_END", 1001, "stop counting statistics region a0"),
+];
+
+/// Every predefined constant: selectors and host services.
+pub fn predefined_constants() -> impl Iterator<Item = (&'static str, i32)> {
+    GETF_SELECTORS.iter().chain(GETI_SELECTORS).chain(HOST_SERVICES).map(|(n, v, _)| (*n, *v))
+}
