@@ -428,10 +428,10 @@ pub fn assemble_stmts(stmts: &[Stmt]) -> Result<Assembled, Vec<Diagnostic>> {
                 StmtKind::Bytes(b) => a.sections[cur].size += b.len() as u64,
                 StmtKind::Zero { size, .. } => {
                     let n = a.eval_const(size, sect_dot(cur, &a.sections), "a `.zero`/`.space` size")?;
-                    if !(0..=1 << 28).contains(&n) {
+                    if !(0..=1 << 26).contains(&n) {
                         return Err(Diagnostic::error(
                             size.span(),
-                            format!("size {n} is out of range: allowed 0..=268435456"),
+                            format!("size {n} is out of range: allowed 0..=67108864"),
                         ));
                     }
                     a.sections[cur].size += n as u64;
@@ -681,7 +681,12 @@ fn finish(mut a: Asm, lines: Vec<LineEntry>) -> Result<Assembled, Vec<Diagnostic
     for s in &a.symbols {
         if matches!(s.def, Def::Undefined) && s.name.starts_with(".L") && (s.in_reloc || s.first_use.is_some()) {
             let span = s.first_use.clone();
-            let msg = format!("undefined local label `{}`", LocalLabels::display(&s.name));
+            let msg = match (&span, s.name.strip_prefix(".L").and_then(|r| r.split_once('\u{2}'))) {
+                (Some(sp), Some((n, _))) => {
+                    format!("`{}` refers forward to local label {n}, but none is defined after it", sp.text())
+                }
+                _ => format!("undefined local label `{}`", s.name),
+            };
             a.errors.push(match span {
                 Some(sp) => Diagnostic::error(&sp, msg),
                 None => Diagnostic::bare(msg),

@@ -43,11 +43,16 @@ pub fn assemble_with(
     }
     let mut errors = pp.errors;
     errors.extend(parser.errors);
+    // Lay out and encode what parsed, even after errors, so one run reports them all.
+    let result = asm::assemble_stmts(&parser.out);
+    if let Err(more) = &result {
+        errors.extend(more.iter().cloned());
+    }
     if !errors.is_empty() {
         errors.sort_by_key(|d| d.span.as_ref().map(|s| (s.line.file.to_string(), s.line.line, s.start)));
         return Err(Diagnostics(errors));
     }
-    asm::assemble_stmts(&parser.out).map_err(Diagnostics)
+    result.map_err(Diagnostics)
 }
 
 /// Assembles source text, reading `.include`d files from disk.

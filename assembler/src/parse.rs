@@ -934,7 +934,25 @@ impl Parser {
     /// The multi-instruction pseudo-instructions. Returns false when `mnemonic` with these
     /// operands is not one of them (then the table and aliases are tried).
     fn pseudo(&mut self, s: &RawStmt, mnemonic: &str, g: &[(usize, usize)], span: &Span) -> R<bool> {
-        let is_mem = |this: &Self, grp: (usize, usize)| this.mem(s, grp).is_ok();
+        // The shape `expr(name)`, whether or not `name` is a register (mem() says which).
+        let is_mem = |_: &Self, (a, b): (usize, usize)| {
+            b >= a + 3
+                && s.toks[b - 1].kind == Tok::RParen
+                && s.toks[b - 3].kind == Tok::LParen
+                && s.toks[b - 2].kind == Tok::Ident
+        };
+        let no_register = |grp: (usize, usize)| -> R<()> {
+            if grp.1 == grp.0 + 1 && s.toks[grp.0].kind == Tok::Ident {
+                let n = s.text(grp.0);
+                if parse_x(n).is_some() || parse_f(n).is_some() {
+                    return Err(Diagnostic::error(
+                        &s.span(grp.0),
+                        format!("expected a memory operand such as `0({n})`, found the register `{n}`"),
+                    ));
+                }
+            }
+            Ok(())
+        };
         let arity = |n: usize, syntax: &str| -> R<()> {
             if g.len() == n {
                 Ok(())
@@ -1040,6 +1058,7 @@ impl Parser {
                     let r = self.reg(s, g[0], false)?;
                     (r, r)
                 };
+                no_register(g[1])?;
                 let target = self.expr(s, g[1])?;
                 let sp = target.span().clone();
                 let label = self.pcrel_label(span);
@@ -1053,6 +1072,7 @@ impl Parser {
             }
             "sb" | "sh" | "sw" | "fsw" if g.len() == 3 => {
                 let src = self.reg(s, g[0], mnemonic == "fsw")?;
+                no_register(g[1])?;
                 let target = self.expr(s, g[1])?;
                 let tmp = self.reg(s, g[2], false)?;
                 let sp = target.span().clone();

@@ -59,9 +59,12 @@ pub struct Preprocessor<'l> {
     depth: u32,
     pub stmts: Vec<RawStmt>,
     pub errors: Vec<Diagnostic>,
+    overflowed: bool,
 }
 
 const MAX_DEPTH: u32 = 64;
+/// A bound on expanded statements, so a runaway `.rept` is an error rather than a hang.
+const MAX_STATEMENTS: usize = 4_000_000;
 
 impl<'l> Preprocessor<'l> {
     pub fn new(loader: &'l dyn SourceLoader, include_dirs: Vec<PathBuf>) -> Self {
@@ -73,6 +76,7 @@ impl<'l> Preprocessor<'l> {
             depth: 0,
             stmts: Vec::new(),
             errors: Vec::new(),
+            overflowed: false,
         }
     }
 
@@ -163,6 +167,19 @@ impl<'l> Preprocessor<'l> {
     }
 
     fn nested(&mut self, lines: &[(Rc<LineInfo>, String)]) {
+        if self.stmts.len() > MAX_STATEMENTS {
+            if !self.overflowed {
+                self.overflowed = true;
+                if let Some((info, _)) = lines.first() {
+                    let span = Span::new(info, 0, info.text.len());
+                    self.errors.push(Diagnostic::error(
+                        &span,
+                        format!("macro and .rept expansion produce more than {MAX_STATEMENTS} statements"),
+                    ));
+                }
+            }
+            return;
+        }
         if self.depth >= MAX_DEPTH {
             if let Some((info, _)) = lines.first() {
                 let span = Span::new(info, 0, info.text.len());

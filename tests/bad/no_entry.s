@@ -1,0 +1,3 @@
+# A program without `_start`: the linker cannot choose an entry point.
+main:
+	ret
