@@ -491,7 +491,7 @@ pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnost
 fn section_index_for(outs: &[OutSection], present: &[usize], a: u32) -> Option<usize> {
     present.iter().position(|&k| {
         let s = &outs[k];
-        a >= s.addr && (a < s.addr + s.size || (a == s.addr + s.size))
+        a >= s.addr && a <= s.addr + s.size
     })
 }
 
@@ -592,7 +592,7 @@ fn write_executable(outs: &[OutSection], symbols: &[(String, u32, bool)], entry:
         w.write_section_header(&SectionHeader {
             sh_name: w.section_name_offset(Some(names[j])),
             sh_type: if s.nobits { elf::SHT_NOBITS } else { elf::SHT_PROGBITS },
-            sh_flags: elf::SectionFlags(u64::from(f)),
+            sh_flags: elf::SectionFlags(f),
             sh_addr: u64::from(s.addr),
             sh_offset: if s.nobits { offsets.iter().copied().max().unwrap_or(0) } else { offsets[j] },
             sh_size: u64::from(s.size),

@@ -235,7 +235,7 @@ pub fn reassemble(bytes: &[u8], file_name: &str) -> Result<String, String> {
             let o = off as usize;
             // Words only at word-aligned offsets with no label inside them.
             let label_inside = (1..4).any(|k| l.symbols.contains_key(&(*si, s.addr + off + k)));
-            if off % 4 == 0 && o + 4 <= s.data.len() && !label_inside {
+            if off.is_multiple_of(4) && o + 4 <= s.data.len() && !label_inside {
                 let word = u32::from_le_bytes([s.data[o], s.data[o + 1], s.data[o + 2], s.data[o + 3]]);
                 match decode(word).filter(|_| s.exec) {
                     Some(inst) => {

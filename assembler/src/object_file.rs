@@ -98,13 +98,13 @@ fn kind_of(k: Kind) -> elf::SymbolType {
 pub fn section_flags(s: &ObjSection) -> u64 {
     let mut f = 0;
     if s.alloc {
-        f |= u64::from(elf::SHF_ALLOC.0);
+        f |= elf::SHF_ALLOC.0;
     }
     if s.write {
-        f |= u64::from(elf::SHF_WRITE.0);
+        f |= elf::SHF_WRITE.0;
     }
     if s.exec {
-        f |= u64::from(elf::SHF_EXECINSTR.0);
+        f |= elf::SHF_EXECINSTR.0;
     }
     f
 }

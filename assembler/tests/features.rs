@@ -124,12 +124,8 @@ fn macros_with_defaults_counter_and_includes() {
     let t = &a.object.sections[0].data;
     let w: Vec<u32> = t.chunks(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect();
     assert_eq!(w, vec![0x00150513, 0x00758593, 0x13, 0x13, 0x00260613, 0x00260613]);
-    let e = match assemble_with(
-        "t.s",
-        &format!("\t.include \"m.s\"\n\taddk a0, 1, 2\n\taddk\n"),
-        &files,
-        &AsmOptions::default(),
-    ) {
+    let e = match assemble_with("t.s", "\t.include \"m.s\"\n\taddk a0, 1, 2\n\taddk\n", &files, &AsmOptions::default())
+    {
         Err(d) => d.render(),
         Ok(_) => panic!("arity errors expected"),
     };

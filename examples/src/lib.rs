@@ -1,0 +1,1 @@
+//! Runnable examples of the machrt libraries; see `src/bin/`.
