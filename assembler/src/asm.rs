@@ -6,9 +6,9 @@ use crate::expr::{BinOp, Expr, LocalLabels, RelocOp, UnOp, binop_value, unop};
 use crate::object_file::{Bind, Kind, ObjReloc, ObjSection, ObjSymbol, ObjectFile, SymSection};
 use crate::parse::{Binding, ImmUse, MachInst, SectionSpec, Stmt, StmtKind, SymType};
 use crate::reloc::*;
+use machrt_isa::fxhash::FxHashMap as HashMap;
 use machrt_isa::memmap::{EF_MACHRT_XRT, EF_RISCV_FLOAT_ABI_SINGLE};
 use machrt_isa::{Extension, encode};
-use std::collections::HashMap;
 
 #[derive(Clone, Debug)]
 enum Def {
@@ -48,9 +48,10 @@ struct Sect {
 /// One source line per instruction address, for profiles and error messages.
 #[derive(Clone, Debug)]
 pub struct LineEntry {
-    pub section: String,
+    /// Index into the object's sections.
+    pub section: usize,
     pub offset: u64,
-    pub file: String,
+    pub file: std::rc::Rc<str>,
     pub line: u32,
 }
 
@@ -64,7 +65,6 @@ struct Asm {
     sections: Vec<Sect>,
     by_name: HashMap<String, usize>,
     symbols: Vec<Symbol>,
-    sym_index: HashMap<String, usize>,
     errors: Vec<Diagnostic>,
     uses_xrt: bool,
     dot_labels: u32,
@@ -82,11 +82,8 @@ impl Asm {
         self.sections.len() - 1
     }
 
-    fn sym(&mut self, name: &str) -> usize {
-        if let Some(&i) = self.sym_index.get(name) {
-            return i;
-        }
-        self.sym_index.insert(name.to_string(), self.symbols.len());
+    /// A new symbol of this run (the parser's symbols come first, by their ids).
+    fn new_symbol(&mut self, name: &str) -> usize {
         self.symbols.push(Symbol {
             name: name.to_string(),
             def: Def::Undefined,
@@ -100,8 +97,10 @@ impl Asm {
         self.symbols.len() - 1
     }
 
-    fn define(&mut self, name: &str, def: Def, span: &Span) {
-        let i = self.sym(name);
+    fn define(&mut self, id: u32, def: Def, span: &Span) {
+        let i = id as usize;
+        let name = self.symbols[i].name.clone();
+        let name = name.as_str();
         let s = &mut self.symbols[i];
         let redefinable =
             matches!(s.def, Def::Abs(_) | Def::Deferred(_)) && matches!(def, Def::Abs(_) | Def::Deferred(_));
@@ -129,12 +128,12 @@ impl Asm {
             Expr::Dot(_) => {
                 let name = format!(".Ldot{}", self.dot_labels);
                 self.dot_labels += 1;
-                let i = self.sym(&name);
+                let i = self.new_symbol(&name);
                 self.symbols[i].def = Def::Label { section: dot.0, offset: dot.1 };
                 Val::Rel { sym: i, add: 0 }
             }
             Expr::Sym(name, span) => {
-                let i = self.sym(name);
+                let i = *name as usize;
                 if self.symbols[i].first_use.is_none() {
                     self.symbols[i].first_use = Some(span.clone());
                 }
@@ -376,16 +375,18 @@ fn sect_dot(cur: usize, sects: &[Sect]) -> (usize, u64) {
 }
 
 /// Assembles parsed statements into an object.
-pub fn assemble_stmts(stmts: &[Stmt]) -> Result<Assembled, Vec<Diagnostic>> {
+pub fn assemble_stmts(stmts: &[Stmt], names: &[String]) -> Result<Assembled, Vec<Diagnostic>> {
     let mut a = Asm {
         sections: Vec::new(),
-        by_name: HashMap::new(),
+        by_name: HashMap::default(),
         symbols: Vec::new(),
-        sym_index: HashMap::new(),
         errors: Vec::new(),
         uses_xrt: false,
         dot_labels: 0,
     };
+    for n in names {
+        a.new_symbol(n);
+    }
     let text = a.section(&SectionSpec::named(".text"));
 
     // ---- pass 1: layout ----
@@ -399,7 +400,7 @@ pub fn assemble_stmts(stmts: &[Stmt]) -> Result<Assembled, Vec<Diagnostic>> {
             match &st.kind {
                 StmtKind::Label(n) => {
                     let off = a.sections[cur].size;
-                    a.define(n, Def::Label { section: cur, offset: off }, &st.span);
+                    a.define(*n, Def::Label { section: cur, offset: off }, &st.span);
                 }
                 StmtKind::Section(spec) => {
                     let i = a.section(spec);
@@ -465,18 +466,18 @@ pub fn assemble_stmts(stmts: &[Stmt]) -> Result<Assembled, Vec<Diagnostic>> {
                         Expr::Num(v, _) => Def::Abs(*v),
                         _ => Def::Deferred(e.clone()),
                     };
-                    a.define(n, def, &st.span);
+                    a.define(*n, def, &st.span);
                 }
                 StmtKind::Bind(n, b) => {
-                    let i = a.sym(n);
+                    let i = *n as usize;
                     a.symbols[i].bind = Some(*b);
                 }
                 StmtKind::Type(n, t) => {
-                    let i = a.sym(n);
+                    let i = *n as usize;
                     a.symbols[i].ty = *t;
                 }
                 StmtKind::Size(n, e) => {
-                    let i = a.sym(n);
+                    let i = *n as usize;
                     a.symbols[i].size = Some(e.clone());
                 }
                 StmtKind::Comm { name, size, align, local } => {
@@ -497,10 +498,10 @@ pub fn assemble_stmts(stmts: &[Stmt]) -> Result<Assembled, Vec<Diagnostic>> {
                         s.align = s.align.max(al as u64);
                         let off = s.size.next_multiple_of(al as u64);
                         s.size = off + n as u64;
-                        a.define(name, Def::Label { section: bss, offset: off }, &st.span);
+                        a.define(*name, Def::Label { section: bss, offset: off }, &st.span);
                     } else {
-                        a.define(name, Def::Common { size: n as u64, align: al as u64 }, &st.span);
-                        let i = a.sym(name);
+                        a.define(*name, Def::Common { size: n as u64, align: al as u64 }, &st.span);
+                        let i = *name as usize;
                         a.symbols[i].bind.get_or_insert(Binding::Global);
                     }
                 }
@@ -645,9 +646,9 @@ pub fn assemble_stmts(stmts: &[Stmt]) -> Result<Assembled, Vec<Diagnostic>> {
                     let off = a.sections[cur].size;
                     a.sections[cur].size += 4;
                     lines.push(LineEntry {
-                        section: a.sections[cur].spec.name.clone(),
+                        section: cur,
                         offset: off,
-                        file: mi.span.line.file.to_string(),
+                        file: mi.span.line.file.clone(),
                         line: mi.span.line.line,
                     });
                     let w = a.encode_inst(mi, cur, off);

@@ -4,6 +4,8 @@
 use crate::diag::{Diagnostic, Span};
 use crate::lexer::Tok;
 use crate::preprocess::RawStmt;
+use machrt_isa::fxhash::FxHashMap;
+use std::cell::RefCell;
 use std::collections::HashMap;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -57,7 +59,8 @@ pub enum UnOp {
 #[derive(Clone, Debug)]
 pub enum Expr {
     Num(i64, Span),
-    Sym(String, Span),
+    /// A symbol, by its index in the run's [`Interner`].
+    Sym(u32, Span),
     Dot(Span),
     Unary(UnOp, Box<Expr>, Span),
     Binary(BinOp, Box<Expr>, Box<Expr>, Span),
@@ -81,6 +84,28 @@ impl Expr {
             Expr::Reloc(op, _, _) => Some(*op),
             _ => None,
         }
+    }
+}
+
+/// Symbol names of one assembly run, each stored once and referred to by index.
+#[derive(Default, Debug)]
+pub struct Interner {
+    map: FxHashMap<String, u32>,
+    pub names: Vec<String>,
+}
+
+impl Interner {
+    pub fn intern(&mut self, name: &str) -> u32 {
+        if let Some(&i) = self.map.get(name) {
+            return i;
+        }
+        let i = self.names.len() as u32;
+        self.map.insert(name.to_string(), i);
+        self.names.push(name.to_string());
+        i
+    }
+    pub fn get(&self, name: &str) -> Option<u32> {
+        self.map.get(name).copied()
     }
 }
 
@@ -140,6 +165,8 @@ pub struct ExprParser<'a> {
     pub pos: usize,
     pub end: usize,
     pub locals: Option<&'a LocalLabels>,
+    /// Where symbol names go; `None` where only numbers are allowed.
+    pub names: Option<&'a RefCell<Interner>>,
 }
 
 fn binop(t: Tok) -> Option<(BinOp, u8)> {
@@ -234,7 +261,10 @@ impl<'a> ExprParser<'a> {
                 None => Err(Diagnostic::error(&span, format!("bad number `{text}`"))),
             },
             Tok::Ident if text == "." => Ok(Expr::Dot(span)),
-            Tok::Ident => Ok(Expr::Sym(text.to_string(), span)),
+            Tok::Ident => match self.names {
+                Some(n) => Ok(Expr::Sym(n.borrow_mut().intern(text), span)),
+                None => Err(Diagnostic::error(&span, "expected a constant made of numbers")),
+            },
             Tok::LocalRef => {
                 let (digits, dir) = text.split_at(text.len() - 1);
                 let n: u64 =
@@ -242,7 +272,10 @@ impl<'a> ExprParser<'a> {
                 let locals =
                     self.locals.ok_or_else(|| Diagnostic::error(&span, "local labels are not allowed here"))?;
                 match locals.reference(n, dir == "f") {
-                    Some(name) => Ok(Expr::Sym(name, span)),
+                    Some(name) => match self.names {
+                        Some(n) => Ok(Expr::Sym(n.borrow_mut().intern(&name), span)),
+                        None => Err(Diagnostic::error(&span, "local labels are not allowed here")),
+                    },
                     None => Err(Diagnostic::error(
                         &span,
                         format!("`{text}` refers back to local label {n}, but none is defined before it"),
@@ -290,7 +323,7 @@ impl<'a> ExprParser<'a> {
 
 /// Parses `stmt.toks[start..]` as one expression over numbers only (for `.rept`).
 pub fn parse_const(stmt: &RawStmt, start: usize) -> Result<i64, Diagnostic> {
-    let mut p = ExprParser { stmt, pos: start, end: stmt.toks.len(), locals: None };
+    let mut p = ExprParser { stmt, pos: start, end: stmt.toks.len(), locals: None, names: None };
     let e = p.expr()?;
     if p.pos != p.end {
         return Err(Diagnostic::error(&stmt.span(p.pos), "unexpected text after the expression"));

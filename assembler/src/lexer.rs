@@ -93,7 +93,7 @@ pub struct Token {
 
 /// Lexes one line; `Err(byte range)` at the first character that starts no token.
 pub fn lex_line(text: &str) -> Result<Vec<Token>, (usize, usize)> {
-    let mut out = Vec::new();
+    let mut out = Vec::with_capacity(12);
     let mut lex = Tok::lexer(text);
     while let Some(t) = lex.next() {
         let r = lex.span();
@@ -107,7 +107,10 @@ pub fn lex_line(text: &str) -> Result<Vec<Token>, (usize, usize)> {
 
 /// Replaces `/* ... */` comments (which may span lines) by spaces, keeping line and column
 /// numbers of everything else; string literals are left alone.
-pub fn strip_block_comments(src: &str) -> String {
+pub fn strip_block_comments(src: &str) -> std::borrow::Cow<'_, str> {
+    if !src.contains("/*") {
+        return std::borrow::Cow::Borrowed(src);
+    }
     let b = src.as_bytes();
     let mut out = Vec::with_capacity(b.len());
     let (mut i, mut in_str, mut in_comment) = (0, false, false);
@@ -156,5 +159,7 @@ pub fn strip_block_comments(src: &str) -> String {
         i += 1;
     }
     // Only ASCII bytes were replaced, by ASCII, so the result is still UTF-8.
-    String::from_utf8(out).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
+    std::borrow::Cow::Owned(
+        String::from_utf8(out).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned()),
+    )
 }

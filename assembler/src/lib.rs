@@ -12,6 +12,7 @@ pub mod object_file;
 pub mod parse;
 pub mod preprocess;
 pub mod reloc;
+pub mod workload;
 
 pub use asm::{Assembled, LineEntry};
 pub use diag::{Diagnostic, Diagnostics};
@@ -35,16 +36,14 @@ pub fn assemble_with(
     loader: &dyn SourceLoader,
     opts: &AsmOptions,
 ) -> Result<Assembled, Diagnostics> {
-    let mut pp = preprocess::Preprocessor::new(loader, opts.include_dirs.clone());
-    pp.file(name, text);
     let mut parser = parse::Parser::new();
-    for s in &pp.stmts {
-        parser.statement(s);
-    }
+    let mut sink = |s: &preprocess::RawStmt| parser.statement(s);
+    let mut pp = preprocess::Preprocessor::new(loader, opts.include_dirs.clone(), &mut sink);
+    pp.file(name, text);
     let mut errors = pp.errors;
     errors.extend(parser.errors);
     // Lay out and encode what parsed, even after errors, so one run reports them all.
-    let result = asm::assemble_stmts(&parser.out);
+    let result = asm::assemble_stmts(&parser.out, &parser.names.borrow().names);
     if let Err(more) = &result {
         errors.extend(more.iter().cloned());
     }

@@ -3,16 +3,18 @@
 //! multi-instruction pseudo-instructions (`li`, `la`, `call`, ...).
 
 use crate::diag::{Diagnostic, Span, suggest};
-use crate::expr::{Expr, ExprParser, LocalLabels, RelocOp};
+use crate::expr::{Expr, ExprParser, Interner, LocalLabels, RelocOp};
 use crate::lexer::Tok;
 use crate::preprocess::RawStmt;
 use machrt_isa::alias::{ALIASES, Alias};
 use machrt_isa::encoding::ROUND_DYN;
+use machrt_isa::fxhash::FxHashMap as HashMap;
 use machrt_isa::reg::{parse_f, parse_rm, parse_x};
 use machrt_isa::table::Field;
 use machrt_isa::{INSTRUCTIONS, Inst, Opcode, Operand};
-use std::collections::HashMap;
+use std::cell::RefCell;
 use std::rc::Rc;
+use std::sync::LazyLock;
 
 /// How an instruction's immediate expression is to be used once its value is known.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -81,7 +83,7 @@ pub enum SymType {
 
 #[derive(Clone, Debug)]
 pub enum StmtKind {
-    Label(String),
+    Label(u32),
     Section(SectionSpec),
     PushSection(SectionSpec),
     PopSection,
@@ -101,12 +103,12 @@ pub enum StmtKind {
         fill: Option<Expr>,
         bytes: bool,
     },
-    Equ(String, Expr),
-    Bind(String, Binding),
-    Type(String, SymType),
-    Size(String, Expr),
+    Equ(u32, Expr),
+    Bind(u32, Binding),
+    Type(u32, SymType),
+    Size(u32, Expr),
     Comm {
-        name: String,
+        name: u32,
         size: Expr,
         align: Option<Expr>,
         local: bool,
@@ -124,7 +126,9 @@ pub struct Stmt {
 pub struct Parser {
     pub locals: LocalLabels,
     /// Constants defined by `.equ`/`.set` so far (for `li` and other size-determining uses).
-    pub consts: HashMap<String, i64>,
+    pub consts: HashMap<u32, i64>,
+    /// Every symbol name of the run.
+    pub names: RefCell<Interner>,
     pcrel_labels: u32,
     pub out: Vec<Stmt>,
     pub errors: Vec<Diagnostic>,
@@ -284,27 +288,34 @@ impl Form {
     }
 }
 
-fn forms(mnemonic: &str) -> Vec<Form> {
-    let mut out = Vec::new();
+/// Every way to write each mnemonic, built once from the table and the aliases.
+static FORMS: LazyLock<HashMap<String, Vec<Form>>> = LazyLock::new(|| {
+    let mut m: HashMap<String, Vec<Form>> = HashMap::default();
     for r in INSTRUCTIONS {
-        if r.mnemonic == mnemonic {
-            out.push(Form { op: r.opcode, operands: r.operands, alias: None, aq: false, rl: false });
-        } else if r.opcode.encoding().has(Field::Aq)
-            && let Some(suffix) = mnemonic.strip_prefix(r.mnemonic)
-        {
-            let (aq, rl) = match suffix {
-                ".aq" => (true, false),
-                ".rl" => (false, true),
-                ".aqrl" => (true, true),
-                _ => continue,
-            };
-            out.push(Form { op: r.opcode, operands: r.operands, alias: None, aq, rl });
+        let mut add = |name: String, aq, rl| {
+            m.entry(name).or_default().push(Form { op: r.opcode, operands: r.operands, alias: None, aq, rl });
+        };
+        add(r.mnemonic.to_string(), false, false);
+        if r.opcode.encoding().has(Field::Aq) {
+            add(format!("{}.aq", r.mnemonic), true, false);
+            add(format!("{}.rl", r.mnemonic), false, true);
+            add(format!("{}.aqrl", r.mnemonic), true, true);
         }
     }
-    for a in ALIASES.iter().filter(|a| a.mnemonic == mnemonic) {
-        out.push(Form { op: a.base, operands: a.operands, alias: Some(a), aq: false, rl: false });
+    for a in ALIASES {
+        m.entry(a.mnemonic.to_string()).or_default().push(Form {
+            op: a.base,
+            operands: a.operands,
+            alias: Some(a),
+            aq: false,
+            rl: false,
+        });
     }
-    out
+    m
+});
+
+fn forms(mnemonic: &str) -> &'static [Form] {
+    FORMS.get(mnemonic).map_or(&[], Vec::as_slice)
 }
 
 const PSEUDOS: &[&str] =
@@ -322,9 +333,11 @@ fn all_mnemonics() -> Vec<String> {
 
 impl Parser {
     pub fn new() -> Parser {
+        let mut names = Interner::default();
         Parser {
             locals: LocalLabels::default(),
-            consts: machrt_isa::xrt::predefined_constants().map(|(n, v)| (n.to_string(), i64::from(v))).collect(),
+            consts: machrt_isa::xrt::predefined_constants().map(|(n, v)| (names.intern(n), i64::from(v))).collect(),
+            names: RefCell::new(names),
             pcrel_labels: 0,
             out: Vec::new(),
             errors: Vec::new(),
@@ -345,7 +358,7 @@ impl Parser {
         if a >= b {
             return Err(Diagnostic::error(&group_span(s, (a, b)), "expected an expression"));
         }
-        let mut p = ExprParser { stmt: s, pos: a, end: b, locals: Some(&self.locals) };
+        let mut p = ExprParser { stmt: s, pos: a, end: b, locals: Some(&self.locals), names: Some(&self.names) };
         let mut e = p.expr()?;
         if p.pos != b {
             return Err(Diagnostic::error(&s.span(p.pos).to(&s.span(b - 1)), "unexpected text after the expression"));
@@ -366,7 +379,8 @@ impl Parser {
                 }
                 _ => head,
             };
-            self.push(StmtKind::Label(name), &span0);
+            let id = self.id(&name);
+            self.push(StmtKind::Label(id), &span0);
             return Ok(());
         }
         if s.toks[0].kind != Tok::Ident {
@@ -378,8 +392,9 @@ impl Parser {
         // `name = expr`
         if s.toks.len() >= 2 && s.toks[1].kind == Tok::Assign {
             let e = self.expr(s, (2, s.toks.len()))?;
-            self.define_const(&head, &e);
-            self.push(StmtKind::Equ(head, e), &span0);
+            let id = self.id(&head);
+            self.define_const(id, &e);
+            self.push(StmtKind::Equ(id, e), &span0);
             return Ok(());
         }
         if head.starts_with('.') && !head.starts_with(".L") {
@@ -388,13 +403,17 @@ impl Parser {
         self.instruction(s, &head)
     }
 
-    fn define_const(&mut self, name: &str, e: &Expr) {
+    fn id(&self, name: &str) -> u32 {
+        self.names.borrow_mut().intern(name)
+    }
+
+    fn define_const(&mut self, id: u32, e: &Expr) {
         match self.fold(e) {
             Some(v) => {
-                self.consts.insert(name.to_string(), v);
+                self.consts.insert(id, v);
             }
             None => {
-                self.consts.remove(name);
+                self.consts.remove(&id);
             }
         }
     }
@@ -404,7 +423,7 @@ impl Parser {
     fn substitute_consts(&self, e: &mut Expr) {
         match e {
             Expr::Sym(n, span) => {
-                if let Some(v) = self.consts.get(n.as_str()) {
+                if let Some(v) = self.consts.get(n) {
                     *e = Expr::Num(*v, span.clone());
                 }
             }
@@ -531,7 +550,8 @@ impl Parser {
                     _ => Binding::Global,
                 };
                 for (n, sp) in self.names(s)? {
-                    self.out.push(Stmt { kind: StmtKind::Bind(n, b), span: sp });
+                    let id = self.id(&n);
+                    self.out.push(Stmt { kind: StmtKind::Bind(id, b), span: sp });
                 }
             }
             ".hidden" | ".protected" | ".internal" => {
@@ -552,7 +572,8 @@ impl Parser {
                             .with_help("use @function, @object or @notype"));
                     }
                 };
-                self.push(StmtKind::Type(n, t), &span);
+                let id = self.id(&n);
+                self.push(StmtKind::Type(id, t), &span);
             }
             ".size" => {
                 want(2, 2, "a symbol and a size expression")?;
@@ -560,7 +581,8 @@ impl Parser {
                     return Err(Diagnostic::error(&group_span(s, groups[0]), "expected a symbol name"));
                 }
                 let e = self.expr(s, groups[1])?;
-                self.push(StmtKind::Size(s.text(groups[0].0).to_string(), e), &span);
+                let id = self.id(s.text(groups[0].0));
+                self.push(StmtKind::Size(id, e), &span);
             }
             ".align" | ".p2align" | ".balign" => {
                 want(1, 3, "an alignment, an optional fill value and an optional maximum")?;
@@ -647,9 +669,9 @@ impl Parser {
                 if groups[0].1 != groups[0].0 + 1 || s.toks[groups[0].0].kind != Tok::Ident {
                     return Err(Diagnostic::error(&group_span(s, groups[0]), "expected a symbol name"));
                 }
-                let name = s.text(groups[0].0).to_string();
+                let name = self.id(s.text(groups[0].0));
                 let e = self.expr(s, groups[1])?;
-                self.define_const(&name, &e);
+                self.define_const(name, &e);
                 self.push(StmtKind::Equ(name, e), &span);
             }
             ".option" => {
@@ -680,7 +702,7 @@ impl Parser {
                 let size = self.expr(s, groups[1])?;
                 let align = groups.get(2).map(|g| self.expr(s, *g)).transpose()?;
                 self.push(
-                    StmtKind::Comm { name: s.text(groups[0].0).to_string(), size, align, local: d == ".lcomm" },
+                    StmtKind::Comm { name: self.id(s.text(groups[0].0)), size, align, local: d == ".lcomm" },
                     &span,
                 );
             }
@@ -805,7 +827,8 @@ impl Parser {
                             inst.imm = i32::from(n);
                             continue;
                         }
-                        if !self.consts.contains_key(name) {
+                        let known = self.names.borrow().get(name).is_some_and(|id| self.consts.contains_key(&id));
+                        if !known {
                             let mut e = Diagnostic::error(&s.span(g.0), format!("unknown CSR `{name}`"));
                             if let Some(sug) = suggest(name, machrt_isa::csr::CSRS.iter().map(|c| c.name)) {
                                 e = e.with_help(format!("did you mean `{sug}`?"));
@@ -877,7 +900,7 @@ impl Parser {
             return Err(e);
         }
         let mut first_err = None;
-        for f in &forms {
+        for f in forms {
             let n = f.operands.len();
             let optional_rm = f.operands.last() == Some(&Operand::Rm);
             let fits = groups.len() == n || (optional_rm && groups.len() + 1 == n);
@@ -927,8 +950,9 @@ impl Parser {
     fn pcrel_label(&mut self, span: &Span) -> Expr {
         let name = format!(".Lpcrel_hi{}", self.pcrel_labels);
         self.pcrel_labels += 1;
-        self.push(StmtKind::Label(name.clone()), span);
-        Expr::Sym(name, span.clone())
+        let id = self.id(&name);
+        self.push(StmtKind::Label(id), span);
+        Expr::Sym(id, span.clone())
     }
 
     /// The multi-instruction pseudo-instructions. Returns false when `mnemonic` with these

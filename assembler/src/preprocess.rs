@@ -3,7 +3,7 @@
 
 use crate::diag::{Diagnostic, LineInfo, Span};
 use crate::lexer::{Tok, Token, lex_line, strip_block_comments};
-use std::collections::HashMap;
+use machrt_isa::fxhash::FxHashMap as HashMap;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
@@ -41,13 +41,13 @@ impl SourceLoader for FsLoader {
 
 struct Macro {
     params: Vec<(String, Option<String>)>,
-    body: Vec<(Rc<LineInfo>, String)>,
+    body: Vec<Rc<LineInfo>>,
 }
 
 enum Collect {
     None,
     Macro { name: String, span: Span, m: Macro, depth: u32 },
-    Rept { count: i64, span: Span, body: Vec<(Rc<LineInfo>, String)>, depth: u32 },
+    Rept { count: i64, span: Span, body: Vec<Rc<LineInfo>>, depth: u32 },
 }
 
 /// Preprocessor state for one assembly run.
@@ -57,7 +57,9 @@ pub struct Preprocessor<'l> {
     macros: HashMap<String, Macro>,
     expansions: u64,
     depth: u32,
-    pub stmts: Vec<RawStmt>,
+    /// Receives each statement as soon as it is complete, so no list of them is kept.
+    sink: &'l mut dyn FnMut(&RawStmt),
+    statements: usize,
     pub errors: Vec<Diagnostic>,
     overflowed: bool,
 }
@@ -67,14 +69,15 @@ const MAX_DEPTH: u32 = 64;
 const MAX_STATEMENTS: usize = 4_000_000;
 
 impl<'l> Preprocessor<'l> {
-    pub fn new(loader: &'l dyn SourceLoader, include_dirs: Vec<PathBuf>) -> Self {
+    pub fn new(loader: &'l dyn SourceLoader, include_dirs: Vec<PathBuf>, sink: &'l mut dyn FnMut(&RawStmt)) -> Self {
         Preprocessor {
             loader,
             include_dirs,
-            macros: HashMap::new(),
+            macros: HashMap::default(),
             expansions: 0,
             depth: 0,
-            stmts: Vec::new(),
+            sink,
+            statements: 0,
             errors: Vec::new(),
             overflowed: false,
         }
@@ -84,21 +87,20 @@ impl<'l> Preprocessor<'l> {
     pub fn file(&mut self, name: &str, text: &str) {
         let text = strip_block_comments(text);
         let file: Rc<str> = Rc::from(name);
-        let lines: Vec<(Rc<LineInfo>, String)> = text
+        let lines: Vec<Rc<LineInfo>> = text
             .lines()
             .enumerate()
             .map(|(i, l)| {
-                let info =
-                    Rc::new(LineInfo { file: file.clone(), line: i as u32 + 1, text: l.to_string(), context: None });
-                (info, l.to_string())
+                Rc::new(LineInfo { file: file.clone(), line: i as u32 + 1, text: l.to_string(), context: None })
             })
             .collect();
         self.lines(&lines);
     }
 
-    fn lines(&mut self, lines: &[(Rc<LineInfo>, String)]) {
+    fn lines(&mut self, lines: &[Rc<LineInfo>]) {
         let mut collect = Collect::None;
-        for (info, raw) in lines {
+        for info in lines {
+            let raw = &info.text;
             let toks = match lex_line(raw) {
                 Ok(t) => t,
                 Err((s, e)) => {
@@ -129,7 +131,7 @@ impl<'l> Preprocessor<'l> {
                         Some(".endm") => *depth -= 1,
                         _ => {}
                     }
-                    m.body.push((info.clone(), raw.clone()));
+                    m.body.push(info.clone());
                     continue;
                 }
                 Collect::Rept { depth, body, .. } => {
@@ -146,7 +148,7 @@ impl<'l> Preprocessor<'l> {
                         Some(".endr") => *depth -= 1,
                         _ => {}
                     }
-                    body.push((info.clone(), raw.clone()));
+                    body.push(info.clone());
                     continue;
                 }
                 Collect::None => {}
@@ -166,11 +168,11 @@ impl<'l> Preprocessor<'l> {
         }
     }
 
-    fn nested(&mut self, lines: &[(Rc<LineInfo>, String)]) {
-        if self.stmts.len() > MAX_STATEMENTS {
+    fn nested(&mut self, lines: &[Rc<LineInfo>]) {
+        if self.statements > MAX_STATEMENTS {
             if !self.overflowed {
                 self.overflowed = true;
-                if let Some((info, _)) = lines.first() {
+                if let Some(info) = lines.first() {
                     let span = Span::new(info, 0, info.text.len());
                     self.errors.push(Diagnostic::error(
                         &span,
@@ -181,7 +183,7 @@ impl<'l> Preprocessor<'l> {
             return;
         }
         if self.depth >= MAX_DEPTH {
-            if let Some((info, _)) = lines.first() {
+            if let Some(info) = lines.first() {
                 let span = Span::new(info, 0, info.text.len());
                 self.errors
                     .push(Diagnostic::error(&span, format!("macro or .rept expansion nested deeper than {MAX_DEPTH}")));
@@ -243,7 +245,8 @@ impl<'l> Preprocessor<'l> {
             self.expand(&s);
             return None;
         }
-        self.stmts.push(s);
+        self.statements += 1;
+        (self.sink)(&s);
         None
     }
 
@@ -380,16 +383,16 @@ impl<'l> Preprocessor<'l> {
             format!("in expansion of macro `{name}` invoked at {}:{}:{}", s.line.file, s.line.line, s.span(0).col());
         // Longest parameter names first, so `\ab` is not read as `\a` followed by `b`.
         values.sort_by_key(|(p, _)| std::cmp::Reverse(p.len()));
-        let body: Vec<(Rc<LineInfo>, String)> = m
+        let body: Vec<Rc<LineInfo>> = m
             .body
             .iter()
-            .map(|(info, raw)| {
-                let text = substitute(raw, &values, &counter);
+            .map(|info| {
+                let text = substitute(&info.text, &values, &counter);
                 let context = Some(match &info.context {
                     Some(c) => format!("{ctx}; {c}"),
                     None => ctx.clone(),
                 });
-                (Rc::new(LineInfo { file: info.file.clone(), line: info.line, text: text.clone(), context }), text)
+                Rc::new(LineInfo { file: info.file.clone(), line: info.line, text, context })
             })
             .collect();
         self.nested(&body);
@@ -483,6 +486,11 @@ fn substitute(raw: &str, values: &[(String, String)], counter: &str) -> String {
 
 /// Splits a lexed line into statements at `;`, with each leading label as its own statement.
 fn split_statements(info: &Rc<LineInfo>, toks: Vec<Token>) -> Vec<RawStmt> {
+    let simple = !toks.iter().any(|t| matches!(t.kind, Tok::Semi | Tok::Colon));
+    if simple {
+        // The common case: one statement, no label; hand the tokens over without copying.
+        return if toks.is_empty() { Vec::new() } else { vec![RawStmt { line: info.clone(), toks }] };
+    }
     let mut out = Vec::new();
     for part in toks.split(|t| t.kind == Tok::Semi) {
         let mut part = part;

@@ -55,11 +55,13 @@ pub struct Encoding {
     /// The named fields, most significant first.
     pub fields: Vec<Field>,
     pub imm: ImmKind,
+    /// `fields` as a bit set indexed by `Field as u32`, for fast membership tests.
+    pub field_set: u32,
 }
 
 impl Encoding {
     pub fn has(&self, f: Field) -> bool {
-        self.fields.contains(&f)
+        self.field_set & (1 << f as u32) != 0
     }
 }
 
@@ -125,7 +127,8 @@ pub fn parse_pattern(pattern: &str) -> Result<Encoding, PatternError> {
     } else {
         ImmKind::None
     };
-    Ok(Encoding { mask, bits, fields, imm })
+    let field_set = fields.iter().fold(0, |acc, f| acc | (1u32 << *f as u32));
+    Ok(Encoding { mask, bits, fields, imm, field_set })
 }
 
 struct Tables {

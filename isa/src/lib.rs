@@ -6,6 +6,7 @@ pub mod csr;
 pub mod doc;
 pub mod encoding;
 pub mod format;
+pub mod fxhash;
 pub mod memmap;
 pub mod reg;
 pub mod table;

@@ -1,5 +1,7 @@
 //! Register names: the integer and FP register files, with their ABI names.
 
+use crate::fxhash::FxHashMap;
+
 /// ABI names of the integer registers, by number (what the disassembler prints).
 pub const X_ABI: [&str; 32] = [
     "zero", "ra", "sp", "gp", "tp", "t0", "t1", "t2", "s0", "s1", "a0", "a1", "a2", "a3", "a4", "a5", "a6", "a7", "s2",
@@ -12,26 +14,27 @@ pub const F_ABI: [&str; 32] = [
     "fa6", "fa7", "fs2", "fs3", "fs4", "fs5", "fs6", "fs7", "fs8", "fs9", "fs10", "fs11", "ft8", "ft9", "ft10", "ft11",
 ];
 
-fn numbered(name: &str, prefix: char) -> Option<u8> {
-    let digits = name.strip_prefix(prefix)?;
-    if digits.is_empty() || (digits.len() > 1 && digits.starts_with('0')) {
-        return None;
+static NAMES: std::sync::LazyLock<(FxHashMap<String, u8>, FxHashMap<String, u8>)> = std::sync::LazyLock::new(|| {
+    let mut x: FxHashMap<String, u8> = FxHashMap::default();
+    let mut f: FxHashMap<String, u8> = FxHashMap::default();
+    for i in 0..32u8 {
+        x.insert(X_ABI[i as usize].to_string(), i);
+        x.insert(format!("x{i}"), i);
+        f.insert(F_ABI[i as usize].to_string(), i);
+        f.insert(format!("f{i}"), i);
     }
-    let n: u8 = digits.parse().ok()?;
-    (n < 32).then_some(n)
-}
+    x.insert("fp".into(), 8);
+    (x, f)
+});
 
 /// Parses an integer register: `x0`..`x31`, an ABI name, or `fp` (= `s0`).
 pub fn parse_x(name: &str) -> Option<u8> {
-    if name == "fp" {
-        return Some(8);
-    }
-    numbered(name, 'x').or_else(|| X_ABI.iter().position(|n| *n == name).map(|i| i as u8))
+    NAMES.0.get(name).copied()
 }
 
 /// Parses an FP register: `f0`..`f31` or an ABI name.
 pub fn parse_f(name: &str) -> Option<u8> {
-    numbered(name, 'f').or_else(|| F_ABI.iter().position(|n| *n == name).map(|i| i as u8))
+    NAMES.1.get(name).copied()
 }
 
 /// Names of the rounding modes by `rm` value (5 and 6 are reserved).
