@@ -99,8 +99,6 @@ impl Asm {
 
     fn define(&mut self, id: u32, def: Def, span: &Span) {
         let i = id as usize;
-        let name = self.symbols[i].name.clone();
-        let name = name.as_str();
         let s = &mut self.symbols[i];
         let redefinable =
             matches!(s.def, Def::Abs(_) | Def::Deferred(_)) && matches!(def, Def::Abs(_) | Def::Deferred(_));
@@ -110,7 +108,7 @@ impl Asm {
                 .as_ref()
                 .map(|p| format!(" (first defined at {}:{}:{})", p.line.file, p.line.line, p.col()))
                 .unwrap_or_default();
-            let shown = LocalLabels::display(name);
+            let shown = LocalLabels::display(&s.name);
             self.errors.push(Diagnostic::error(span, format!("symbol `{shown}` is already defined{prev}")));
             return;
         }

@@ -88,10 +88,18 @@ impl Expr {
 }
 
 /// Symbol names of one assembly run, each stored once and referred to by index.
-#[derive(Default, Debug)]
+#[derive(Debug)]
 pub struct Interner {
     map: FxHashMap<String, u32>,
     pub names: Vec<String>,
+}
+
+impl Default for Interner {
+    fn default() -> Self {
+        let mut map = FxHashMap::default();
+        map.reserve(4096);
+        Interner { map, names: Vec::with_capacity(4096) }
+    }
 }
 
 impl Interner {

@@ -112,6 +112,8 @@ pub fn section_flags(s: &ObjSection) -> u64 {
 impl ObjectFile {
     /// Writes the object as an ELF32 relocatable file.
     pub fn to_elf(&self) -> Vec<u8> {
+        let rela_strings: Vec<Vec<u8>> =
+            self.sections.iter().map(|s| format!(".rela{}", s.name).into_bytes()).collect();
         let mut buf = Vec::new();
         let mut w = Writer::new(Endianness::Little, false, &mut buf);
         w.reserve_file_header();
@@ -124,7 +126,8 @@ impl ObjectFile {
         let rela_names: Vec<_> = self
             .sections
             .iter()
-            .map(|s| (!s.relocs.is_empty()).then(|| w.add_section_name(format!(".rela{}", s.name).into_bytes().leak())))
+            .zip(&rela_strings)
+            .map(|(s, name)| (!s.relocs.is_empty()).then(|| w.add_section_name(name)))
             .collect();
         w.reserve_null_section_index();
         let indices: Vec<_> = self.sections.iter().map(|_| w.reserve_section_index()).collect();
