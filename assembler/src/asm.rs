@@ -549,14 +549,21 @@ pub fn assemble_stmts(stmts: &[Stmt], names: &[String]) -> Result<Assembled, Vec
                 StmtKind::Previous => std::mem::swap(&mut cur, &mut prev),
                 StmtKind::Data { width, values } => {
                     if a.sections[cur].spec.nobits {
+                        // Zeros are fine in a section without contents (compilers emit `.word 0`
+                        // in .sbss); anything else has nowhere to go.
                         a.sections[cur].size += u64::from(*width) * values.len() as u64;
-                        return Err(Diagnostic::error(
-                            &st.span,
-                            format!(
-                                "data cannot go into `{}`, a section without contents; use .zero",
-                                a.sections[cur].spec.name
-                            ),
-                        ));
+                        for v in values {
+                            if !matches!(a.eval(v, (cur, 0), 0)?, Val::Abs(0)) {
+                                return Err(Diagnostic::error(
+                                    v.span(),
+                                    format!(
+                                        "only zeros can go into `{}`, a section without contents",
+                                        a.sections[cur].spec.name
+                                    ),
+                                ));
+                            }
+                        }
+                        return Ok(());
                     }
                     for v in values {
                         let off = a.sections[cur].size;

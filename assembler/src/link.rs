@@ -391,9 +391,12 @@ pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnost
                     errors.push(err(format!("relocation in a section without contents at {here}"), None));
                     continue;
                 }
-                if r.offset as usize + 4 > s.data.len()
-                    && !matches!(r.rtype, R_RISCV_RELAX | R_RISCV_ALIGN | R_RISCV_NONE)
-                {
+                let width = match r.rtype {
+                    R_RISCV_RELAX | R_RISCV_ALIGN | R_RISCV_NONE => 0,
+                    R_RISCV_CALL | R_RISCV_CALL_PLT => 8,
+                    _ => 4,
+                };
+                if r.offset as usize + width > s.data.len() {
                     errors.push(err(format!("relocation at {here} runs past the end of the section"), None));
                     continue;
                 }

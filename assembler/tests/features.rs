@@ -165,7 +165,8 @@ fn sections_push_pop_previous_and_bss() {
     let bss = l.sections.iter().find(|s| s.name == ".bss").unwrap();
     assert_eq!(bss.size, 8 + 16);
     assert_eq!(sym(&l, "c") % 8, 0);
-    assert!(err("\t.bss\n\t.word 1\n").contains("section without contents"));
+    assert!(err("\t.bss\n\t.word 1\n").contains("only zeros can go into `.bss`"));
+    assert!(assemble_source("t.s", "\t.bss\n\t.word 0\n").is_ok(), "zeros are allowed, as compilers emit them");
 }
 
 #[test]

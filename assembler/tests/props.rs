@@ -150,7 +150,9 @@ proptest! {
         }
         let keep = cut.index(bytes.len() + 1);
         for b in [&bytes[..], &bytes[..keep]] {
-            let _ = ObjectFile::from_elf(b);
+            if let Ok(o) = ObjectFile::from_elf(b) {
+                let _ = machrt_asm::link(&[machrt_asm::link::LinkInput { name: "x.o".into(), object: o }], &Default::default());
+            }
             let _ = disassemble(b, "x", DumpOptions { aliases: true, relocs: true });
             let _ = reassemble(b, "x");
         }

@@ -94,3 +94,46 @@ fn clang_objects_link_and_disassemble_like_llvm() {
         println!("{model}: {} instructions disassemble as llvm-objdump's; sections equal ld.lld's", o.len());
     }
 }
+
+/// clang's own assembly output (`-S`) through our assembler gives the program clang's
+/// integrated assembler gives: both linked by our linker, the sections are identical.
+#[test]
+fn clang_assembly_output_assembles_like_clang() {
+    if !need_tools("clang_interop", &["clang-19"]) {
+        return;
+    }
+    let dir = repo_root().join("tests/clang");
+    let start = assemble_file(&dir.join("start.s"), &Default::default()).unwrap_or_else(|d| panic!("{}", d.render()));
+    for model in ["medlow", "medany"] {
+        let work = scratch(&format!("clang-s-{model}"));
+        let flags = [
+            "--target=riscv32-unknown-elf",
+            "-march=rv32imaf",
+            "-mabi=ilp32f",
+            &format!("-mcmodel={model}"),
+            "-ffp-contract=off",
+            "-fno-math-errno",
+            "-ffreestanding",
+            "-O2",
+            "-mno-relax",
+        ];
+        let (s, o) = (work.join("kernel.s"), work.join("kernel.o"));
+        run_ok(Command::new("clang-19").args(flags).arg("-S").arg(dir.join("kernel.c")).arg("-o").arg(&s));
+        run_ok(Command::new("clang-19").args(flags).arg("-c").arg(dir.join("kernel.c")).arg("-o").arg(&o));
+        let ours =
+            assemble_file(&s, &Default::default()).unwrap_or_else(|d| panic!("clang's -S output:\n{}", d.render()));
+        let theirs = ObjectFile::from_elf(&std::fs::read(&o).unwrap()).unwrap();
+        let exe = |obj: ObjectFile| {
+            let inputs = vec![
+                LinkInput { name: "start.o".into(), object: start.object.clone() },
+                LinkInput { name: "kernel".into(), object: obj },
+            ];
+            link(&inputs, &LinkOptions::default()).unwrap_or_else(|d| panic!("{}", d.render()))
+        };
+        let (a, b) = (exe(ours.object), exe(theirs));
+        for (x, y) in a.sections.iter().zip(&b.sections) {
+            assert_eq!((x.name, x.addr, x.size), (y.name, y.addr, y.size), "{model}: layout");
+            assert!(x.data == y.data, "{model}: {} differs between our assembly of clang -S and clang -c", x.name);
+        }
+    }
+}
