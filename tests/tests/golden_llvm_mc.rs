@@ -39,3 +39,20 @@ fn base_instructions_match_llvm_mc_byte_for_byte() {
     assert!(failures.is_empty(), "{} of {checked} words differ:\n{}", failures.len(), failures.join("\n"));
     println!("{checked} words identical to llvm-mc");
 }
+
+/// The golden file keeps up with the table: every base row and every alias is in it.
+#[test]
+fn golden_source_covers_every_base_instruction_and_alias() {
+    let src = std::fs::read_to_string(repo_root().join("tests/golden/base.s")).unwrap();
+    let used: std::collections::HashSet<&str> =
+        src.lines().filter_map(|l| l.split('#').next()).filter_map(|l| l.split_whitespace().next()).collect();
+    let mut missing: Vec<&str> = machrt_isa::INSTRUCTIONS
+        .iter()
+        .filter(|r| r.ext != machrt_isa::Extension::Xrt)
+        .map(|r| r.mnemonic)
+        .chain(machrt_isa::alias::ALIASES.iter().map(|a| a.mnemonic))
+        .filter(|m| !used.contains(m))
+        .collect();
+    missing.dedup();
+    assert!(missing.is_empty(), "tests/golden/base.s lacks {missing:?}; add them and run regen-llvm-mc.sh");
+}
