@@ -7,6 +7,7 @@ pub mod doc;
 pub mod encoding;
 pub mod format;
 pub mod fxhash;
+pub mod intersect;
 pub mod memmap;
 pub mod reg;
 pub mod table;

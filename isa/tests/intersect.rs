@@ -1,0 +1,385 @@
+//! The Xrt intersection numerics: analytic answers, agreement with an f64 reference,
+//! conservativeness of the slab test, watertightness on closed meshes, and the extremes of
+//! DESIGN.md 4.3 (axis-parallel rays, origins on slab planes, ±0, denormals, 1e-30..1e30,
+//! degenerate and needle triangles, grazing rays, NaN and infinities).
+
+use machrt_isa::intersect::*;
+use proptest::prelude::*;
+
+fn ray(o: [f32; 3], d: [f32; 3]) -> Ray {
+    Ray::new(o, d, 0.0, f32::INFINITY)
+}
+
+const UNIT: Aabb = Aabb { min: [-1.0; 3], max: [1.0; 3] };
+
+#[test]
+fn box_analytic_answers() {
+    assert_eq!(ray_box(&ray([0.0, 0.0, -5.0], [0.0, 0.0, 1.0]), &UNIT), Some(4.0));
+    assert_eq!(ray_box(&ray([0.0, 0.0, -5.0], [0.0, 0.0, -1.0]), &UNIT), None, "box behind");
+    assert_eq!(ray_box(&ray([0.0, 0.0, 0.0], [0.3, -0.2, 0.9]), &UNIT), Some(0.0), "inside: entry at tmin");
+    assert_eq!(ray_box(&ray([2.0, 0.0, -5.0], [0.0, 0.0, 1.0]), &UNIT), None, "parallel outside the x slab");
+    // Origin on a slab plane of a parallel ray: 0 * inf = NaN is ignored, so it is inside.
+    assert_eq!(ray_box(&ray([1.0, 0.0, -5.0], [0.0, 0.0, 1.0]), &UNIT), Some(4.0));
+    assert_eq!(ray_box(&ray([-1.0, -1.0, -5.0], [0.0, 0.0, 1.0]), &UNIT), Some(4.0), "on an edge of the box");
+    // Signed zeros in the direction: 1/-0 = -inf picks the right slab order.
+    assert_eq!(ray_box(&ray([0.0, 0.0, -5.0], [-0.0, 0.0, 1.0]), &UNIT), Some(4.0));
+    assert_eq!(ray_box(&ray([0.5, 0.5, -5.0], [-0.0, -0.0, 1.0]), &UNIT), Some(4.0));
+    // tmax before the box.
+    assert_eq!(ray_box(&Ray::new([0.0, 0.0, -5.0], [0.0, 0.0, 1.0], 0.0, 3.9), &UNIT), None);
+    // A node: child 1 nearer sets bit 2; ties keep child 0 first.
+    let near = Aabb { min: [-1.0, -1.0, -3.0], max: [1.0, 1.0, -2.0] };
+    let node = ray_node(&ray([0.0, 0.0, -5.0], [0.0, 0.0, 1.0]), &[UNIT, near]);
+    assert_eq!(node.mask(), 0b111);
+    assert_eq!(node.t, [Some(4.0), Some(2.0)]);
+    assert_eq!(ray_node(&ray([0.0, 0.0, -5.0], [0.0, 0.0, 1.0]), &[UNIT, UNIT]).mask(), 0b011);
+    assert_eq!(ray_node(&ray([0.0, 0.0, -5.0], [0.0, 1.0, 0.0]), &[UNIT, near]).mask(), 0);
+}
+
+#[test]
+fn riscv_min_max_rules() {
+    let nan = f32::NAN;
+    assert_eq!(fmin(nan, 1.0), 1.0);
+    assert_eq!(fmax(2.0, nan), 2.0);
+    assert_eq!(fmin(nan, nan).to_bits(), 0x7fc0_0000, "canonical NaN");
+    assert!(fmin(-0.0, 0.0).is_sign_negative() && fmin(0.0, -0.0).is_sign_negative());
+    assert!(fmax(-0.0, 0.0).is_sign_positive() && fmax(0.0, -0.0).is_sign_positive());
+}
+
+#[test]
+fn box_extremes_are_defined() {
+    for scale in [1e-30f32, 1e-20, 1e-10, 1.0, 1e10, 1e20, 1e30] {
+        let b = Aabb { min: [-scale; 3], max: [scale; 3] };
+        let r = ray([0.0, 0.0, -5.0 * scale], [0.0, 0.0, 1.0]);
+        let t = ray_box(&r, &b).unwrap_or_else(|| panic!("scale {scale}"));
+        assert!((t / (4.0 * scale) - 1.0).abs() < 1e-6, "scale {scale}: t {t}");
+    }
+    // Denormal direction components and boxes.
+    let tiny = f32::from_bits(1);
+    assert!(ray_box(&ray([0.0, 0.0, -1.0], [tiny, 0.0, 1.0]), &UNIT).is_some());
+    let thin = Aabb { min: [0.0, 0.0, 0.0], max: [tiny, tiny, tiny] };
+    assert!(ray_box(&ray([tiny / 2.0 * 0.0, 0.0, -1.0], [0.0, 0.0, 1.0]), &thin).is_some());
+    // NaN and infinities: no panic, and rays that are not rays hit nothing.
+    let nan = f32::NAN;
+    for r in [
+        ray([nan, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        ray([0.0, 0.0, 0.0], [nan, 0.0, 1.0]),
+        ray([f32::INFINITY, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        ray([0.0, 0.0, -5.0], [0.0, 0.0, 0.0]),
+        Ray::new([0.0, 0.0, -5.0], [0.0, 0.0, 1.0], nan, 1.0),
+        Ray::new([0.0, 0.0, -5.0], [0.0, 0.0, 1.0], 2.0, 1.0),
+    ] {
+        assert!(!r.valid);
+        assert_eq!(ray_box(&r, &UNIT), None);
+        assert_eq!(ray_triangle(&r, &[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]), None);
+    }
+    let nan_box = Aabb { min: [nan, -1.0, -1.0], max: [1.0, 1.0, 1.0] };
+    let _ = ray_box(&ray([0.0, 0.0, -5.0], [0.0, 0.0, 1.0]), &nan_box);
+}
+
+/// The exact slab test in f64 (binary32 inputs make each difference and product nearly exact).
+fn box_f64(o: [f32; 3], d: [f32; 3], b: &Aabb) -> Option<(f64, f64)> {
+    let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+    for a in 0..3 {
+        let (o, d, lo, hi) = (f64::from(o[a]), f64::from(d[a]), f64::from(b.min[a]), f64::from(b.max[a]));
+        if d == 0.0 {
+            if o < lo || o > hi {
+                return None;
+            }
+            continue;
+        }
+        let (mut n, mut f) = ((lo - o) / d, (hi - o) / d);
+        if n > f {
+            std::mem::swap(&mut n, &mut f);
+        }
+        t0 = t0.max(n);
+        t1 = t1.min(f);
+    }
+    (t0 <= t1).then_some((t0, t1))
+}
+
+fn coord() -> impl Strategy<Value = f32> {
+    prop_oneof![-10.0f32..10.0, (-3i32..4).prop_map(|v| v as f32 * 0.5)]
+}
+
+fn v3() -> impl Strategy<Value = [f32; 3]> {
+    [coord(), coord(), coord()]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(20_000))]
+
+    /// Never a false miss: whenever the exact ray crosses the box (with some overlap), the
+    /// binary32 test reports a hit, with an entry distance no later than the exact one allows.
+    #[test]
+    fn slab_test_is_conservative(o in v3(), d in v3(), lo in v3(), ext in [0.0f32..5.0, 0.0f32..5.0, 0.0f32..5.0]) {
+        let b = Aabb { min: lo, max: [lo[0] + ext[0], lo[1] + ext[1], lo[2] + ext[2]] };
+        let r = ray(o, d);
+        prop_assume!(r.valid);
+        if let Some((t0, t1)) = box_f64(o, d, &b) {
+            let got = ray_box(&r, &b);
+            prop_assert!(got.is_some(), "missed: exact [{t0}, {t1}]");
+            let t = f64::from(got.unwrap());
+            prop_assert!(t <= t0 * (1.0 + 1e-6) + 1e-30, "entry {t} after the exact {t0}");
+        }
+    }
+
+    /// Against an f64 reference: hits away from edges agree, with t, u, v to f32 precision.
+    #[test]
+    fn triangle_agrees_with_f64(o in v3(), d in v3(), v0 in v3(), v1 in v3(), v2 in v3()) {
+        let r = ray(o, d);
+        prop_assume!(r.valid);
+        let tri = [v0, v1, v2];
+        let exact = tri_f64(o, d, &tri);
+        let got = ray_triangle(&r, &tri);
+        match (exact, got) {
+            (Some((t, u, v, margin)), g) if margin > 1e-4 && t > 1e-3 => {
+                let g = g.expect("a clear hit was missed");
+                prop_assert!((f64::from(g.t) - t).abs() <= 1e-4 * t.max(1.0), "t {} vs {t}", g.t);
+                prop_assert!((f64::from(g.u) - u).abs() < 1e-3 && (f64::from(g.v) - v).abs() < 1e-3);
+            }
+            (None, Some(g)) => {
+                // Only near an edge (or t near 0) may binary32 hit where f64 missed.
+                let near = tri_f64_margin(o, d, &tri);
+                prop_assert!(near < 1e-3 || g.t < 1e-3, "spurious hit, margin {near}");
+            }
+            _ => {}
+        }
+    }
+}
+
+/// f64 Möller-Trumbore; `margin` is the smallest barycentric (distance from an edge).
+fn tri_f64(o: [f32; 3], d: [f32; 3], t: &[[f32; 3]; 3]) -> Option<(f64, f64, f64, f64)> {
+    let f = |v: [f32; 3]| [f64::from(v[0]), f64::from(v[1]), f64::from(v[2])];
+    let (o, d, a, b, c) = (f(o), f(d), f(t[0]), f(t[1]), f(t[2]));
+    let sub = |p: [f64; 3], q: [f64; 3]| [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+    let cross =
+        |p: [f64; 3], q: [f64; 3]| [p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]];
+    let dot = |p: [f64; 3], q: [f64; 3]| p[0] * q[0] + p[1] * q[1] + p[2] * q[2];
+    let (e1, e2) = (sub(b, a), sub(c, a));
+    let p = cross(d, e2);
+    let det = dot(e1, p);
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    let s = sub(o, a);
+    let bu = dot(s, p) / det;
+    let q = cross(s, e1);
+    let bv = dot(d, q) / det;
+    let t = dot(e2, q) / det;
+    let w0 = 1.0 - bu - bv;
+    let margin = w0.min(bu).min(bv);
+    // Our convention: u weights v0, v weights v1.
+    (margin >= 0.0 && t > 0.0).then_some((t, w0, bu, margin))
+}
+
+fn tri_f64_margin(o: [f32; 3], d: [f32; 3], t: &[[f32; 3]; 3]) -> f64 {
+    tri_f64(o, d, t).map(|x| x.3).unwrap_or(0.0)
+}
+
+#[test]
+fn triangle_analytic_answers() {
+    let tri = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let h = ray_triangle(&ray([0.25, 0.25, -1.0], [0.0, 0.0, 1.0]), &tri).unwrap();
+    assert_eq!((h.t, h.u, h.v), (1.0, 0.5, 0.25));
+    // Two-sided: from behind as well.
+    let h = ray_triangle(&ray([0.25, 0.25, 2.0], [0.0, 0.0, -1.0]), &tri).unwrap();
+    assert_eq!((h.t, h.u, h.v), (2.0, 0.5, 0.25));
+    assert_eq!(ray_triangle(&ray([0.75, 0.75, -1.0], [0.0, 0.0, 1.0]), &tri), None, "outside the hypotenuse");
+    assert_eq!(ray_triangle(&ray([0.25, 0.25, 1.0], [0.0, 0.0, 1.0]), &tri), None, "behind the origin");
+    assert_eq!(
+        ray_triangle(&Ray::new([0.25, 0.25, -1.0], [0.0, 0.0, 1.0], 0.0, 1.0), &tri),
+        None,
+        "t == tmax is not closer"
+    );
+    assert_eq!(
+        ray_triangle(&Ray::new([0.25, 0.25, -1.0], [0.0, 0.0, 1.0], 1.0, 9.0), &tri),
+        None,
+        "t == tmin is excluded"
+    );
+    // Grazing: a ray in the triangle's plane hits nothing.
+    assert_eq!(ray_triangle(&ray([-1.0, 0.25, 0.0], [1.0, 0.0, 0.0]), &tri), None);
+    // Degenerate (collinear) and needle triangles.
+    assert_eq!(
+        ray_triangle(&ray([0.5, 0.0, -1.0], [0.0, 0.0, 1.0]), &[[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]]),
+        None
+    );
+    let needle = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1e-6, 0.0]];
+    assert!(ray_triangle(&ray([0.25, 1e-7, -1.0], [0.0, 0.0, 1.0]), &needle).is_some());
+    assert!(ray_triangle(&ray([0.25, 1e-6, -1.0], [0.0, 0.0, 1.0]), &needle).is_none());
+    // Any-hit agrees.
+    assert!(ray_triangle_any(&ray([0.25, 0.25, -1.0], [0.0, 0.0, 1.0]), &tri));
+    // Scales from 1e-30 to 1e30.
+    for s in [1e-30f32, 1e-15, 1e15, 1e30] {
+        let t = [[0.0, 0.0, 0.0], [s, 0.0, 0.0], [0.0, s, 0.0]];
+        let h =
+            ray_triangle(&ray([0.25 * s, 0.25 * s, -s], [0.0, 0.0, 1.0]), &t).unwrap_or_else(|| panic!("scale {s}"));
+        assert!((h.t / s - 1.0).abs() < 1e-6 && (h.u - 0.5).abs() < 1e-6, "scale {s}: {h:?}");
+    }
+}
+
+#[test]
+fn shared_edges_belong_to_exactly_one_triangle() {
+    // Two triangles sharing the edge (0,0,0)-(1,1,0), wound consistently and inconsistently.
+    let a = [0.0, 0.0, 0.0];
+    let b = [1.0, 1.0, 0.0];
+    let (c, d) = ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+    for (t1, t2) in [([a, c, b], [a, b, d]), ([a, c, b], [b, a, d])] {
+        for k in 0..=16 {
+            let p = k as f32 / 16.0;
+            for dir in [[0.0, 0.0, 1.0], [0.1, -0.2, 1.0], [-0.3, 0.3, -1.0]] {
+                let o = [p - dir[0] * 2.0, p - dir[1] * 2.0, -dir[2] * 2.0];
+                let r = ray(o, dir);
+                let hits = ray_triangle(&r, &t1).is_some() as u32 + ray_triangle(&r, &t2).is_some() as u32;
+                let on_ends = k == 0 || k == 16;
+                if !on_ends {
+                    assert_eq!(hits, 1, "point {p} of the shared edge, dir {dir:?}");
+                }
+            }
+        }
+    }
+}
+
+/// A subdivided icosahedron, optionally with radially jittered vertices (still closed).
+fn icosphere(levels: u32, jitter: u32) -> (Vec<[f32; 3]>, Vec<[usize; 3]>) {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let mut v: Vec<[f32; 3]> = vec![
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ];
+    let mut f: Vec<[usize; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..levels {
+        let mut mid = std::collections::HashMap::new();
+        let mut nf = Vec::new();
+        for tri in &f {
+            let mut m = [0usize; 3];
+            for k in 0..3 {
+                let (a, b) = (tri[k].min(tri[(k + 1) % 3]), tri[k].max(tri[(k + 1) % 3]));
+                m[k] = *mid.entry((a, b)).or_insert_with(|| {
+                    let (p, q) = (v[a], v[b]);
+                    v.push([(p[0] + q[0]) * 0.5, (p[1] + q[1]) * 0.5, (p[2] + q[2]) * 0.5]);
+                    v.len() - 1
+                });
+            }
+            nf.extend([[tri[0], m[0], m[2]], [tri[1], m[1], m[0]], [tri[2], m[2], m[1]], [m[0], m[1], m[2]]]);
+        }
+        f = nf;
+    }
+    let mut seed = 0x9e37_79b9u32;
+    for p in &mut v {
+        let len = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+        let r = 1.0 + jitter as f32 * 0.02 * ((seed >> 8) as f32 / 16_777_216.0 - 0.5);
+        *p = [p[0] / len * r, p[1] / len * r, p[2] / len * r];
+    }
+    (v, f)
+}
+
+/// Crossings of a ray from inside with every triangle; a closed mesh gives an odd count.
+fn crossings(r: &Ray, v: &[[f32; 3]], f: &[[usize; 3]]) -> u32 {
+    f.iter().filter(|t| ray_triangle(r, &[v[t[0]], v[t[1]], v[t[2]]]).is_some()).count() as u32
+}
+
+fn watertight_check(rays_per_mesh: usize) {
+    let mut rng = 0x1234_5678u64;
+    let mut next = move || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 40) as f32 / 16_777_216.0 * 2.0 - 1.0
+    };
+    let (mut leaks, mut doubles, mut total) = (0u64, 0u64, 0u64);
+    for (levels, jitter) in [(2, 0), (2, 1)] {
+        let (v, f) = icosphere(levels, jitter);
+        let mut origins: Vec<[f32; 3]> = vec![[0.0; 3]];
+        for _ in 0..8 {
+            origins.push([next() * 0.3, next() * 0.3, next() * 0.3]);
+        }
+        for o in &origins {
+            let mut dirs: Vec<[f32; 3]> = Vec::new();
+            // Aimed exactly at every vertex and at edge midpoints: the hard cases.
+            for p in &v {
+                dirs.push([p[0] - o[0], p[1] - o[1], p[2] - o[2]]);
+            }
+            for t in f.iter().take(200) {
+                let (a, b) = (v[t[0]], v[t[1]]);
+                dirs.push([(a[0] + b[0]) * 0.5 - o[0], (a[1] + b[1]) * 0.5 - o[1], (a[2] + b[2]) * 0.5 - o[2]]);
+            }
+            for _ in 0..rays_per_mesh / origins.len() {
+                dirs.push([next(), next(), next()]);
+            }
+            for d in dirs {
+                let r = ray(*o, d);
+                if !r.valid {
+                    continue;
+                }
+                let n = crossings(&r, &v, &f);
+                total += 1;
+                if n == 0 {
+                    leaks += 1;
+                } else if n.is_multiple_of(2) || (jitter == 0 && n != 1) {
+                    doubles += 1;
+                }
+            }
+        }
+    }
+    println!("watertightness: {total} rays, {leaks} leaks, {doubles} double hits");
+    assert_eq!((leaks, doubles), (0, 0), "{total} rays");
+}
+
+#[test]
+fn closed_meshes_have_no_leaks_and_no_double_hits() {
+    watertight_check(20_000);
+}
+
+/// Millions of rays: `cargo test --release -p machrt-isa --test intersect -- --ignored`.
+#[test]
+#[ignore]
+fn closed_meshes_millions_of_rays() {
+    watertight_check(2_000_000);
+}
+
+#[test]
+fn origin_offset_moves_off_the_surface() {
+    let n = [0.0, 0.0, 1.0];
+    for z in [0.0f32, 1e-3, -1e-3, 1.0, -1.0, 1e6, -1e6] {
+        let p = [0.5, -0.5, z];
+        let q = offset_origin(p, n);
+        assert!(q[2] > z, "z {z}: {}", q[2]);
+        assert_eq!((q[0], q[1]), (0.5, -0.5), "no move across a zero normal component");
+        // The new origin no longer hits the plane it sits on when leaving along n.
+        let plane = [[-10.0, -10.0, z], [10.0, -10.0, z], [0.0, 10.0, z]];
+        assert!(ray_triangle(&ray(q, [0.3, 0.2, 1.0]), &plane).is_none());
+    }
+    let _ = offset_origin([f32::NAN, f32::INFINITY, 0.0], [f32::INFINITY, f32::NAN, -1.0]);
+}
