@@ -79,6 +79,16 @@ enum Command {
         #[arg(long, conflicts_with_all = ["disassemble", "relocs"])]
         reassemble: bool,
     },
+    /// Load a scene and print its statistics: mesh, BVH, treelets and memory image.
+    #[command(long_about = "Load a scene file (or the embedded Cornell box when none is given), \
+        build its binned-SAH BVH and treelets and lay out the memory image the kernels read, and \
+        print the statistics: triangles, lights, BVH nodes, leaves, depth, SAH cost and build \
+        time, treelet count and fill, and the memory map.\n\nExamples:\n  machrt scene\n  \
+        machrt scene kernels/scenes/bunny.toml")]
+    Scene {
+        /// Scene file (TOML); the embedded Cornell box when omitted.
+        scene: Option<PathBuf>,
+    },
     /// Print the ISA reference (the same text as isa/ISA.md), generated from the instruction table.
     Isa,
 }
@@ -151,6 +161,15 @@ fn run(cli: Cli) -> Result<(), String> {
                 disassemble(&bytes, &name, DumpOptions { aliases, relocs })
             };
             print!("{}", text.map_err(|e| format!("error: {name}: {e}"))?);
+            Ok(())
+        }
+        Command::Scene { scene } => {
+            let scene = match scene {
+                Some(p) => machrt_kernels::scene::Scene::load(&p).map_err(|e| e.to_string())?,
+                None => machrt_kernels::scene::Scene::default_scene(),
+            };
+            let prepared = machrt_kernels::prepare(scene).map_err(|e| format!("error: {e}"))?;
+            print!("{}", prepared.report());
             Ok(())
         }
         Command::Isa => {

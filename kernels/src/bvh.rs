@@ -1,0 +1,257 @@
+//! The binned-SAH binary BVH. Each node holds the boxes of both its children, so one `rt.box`
+//! tests both; a child is another node or a leaf of at most `leaf_size` triangles.
+//!
+//! Costs: traversal step 1, triangle test 1. The build is deterministic: bins, axes and
+//! splits tie toward the lower index, and partitions are stable.
+
+use machrt_isa::intersect::Aabb;
+use std::time::Instant;
+
+/// An empty box that no ray hits (a point at +infinity), for the missing second child of a
+/// root whose scene fits one leaf.
+pub const EMPTY_BOX: Aabb = Aabb { min: [f32::INFINITY; 3], max: [f32::INFINITY; 3] };
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Child {
+    Node(u32),
+    /// `first..first + count` in [`Bvh::order`]; `count == 0` is an empty child.
+    Leaf {
+        first: u32,
+        count: u32,
+    },
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Node {
+    pub bounds: [Aabb; 2],
+    pub child: [Child; 2],
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct BvhStats {
+    pub nodes: usize,
+    pub leaves: usize,
+    pub depth: usize,
+    /// SAH cost relative to the root box area (traversal 1, intersection 1).
+    pub sah_cost: f64,
+    pub build_seconds: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct Bvh {
+    /// Nodes in depth-first order; node 0 is the root.
+    pub nodes: Vec<Node>,
+    /// Triangle indices in leaf order.
+    pub order: Vec<u32>,
+    pub bounds: Aabb,
+    pub stats: BvhStats,
+}
+
+fn grow(b: &mut Aabb, p: [f32; 3]) {
+    for (i, v) in p.into_iter().enumerate() {
+        b.min[i] = b.min[i].min(v);
+        b.max[i] = b.max[i].max(v);
+    }
+}
+
+fn union(a: &Aabb, b: &Aabb) -> Aabb {
+    let mut r = *a;
+    grow(&mut r, b.min);
+    grow(&mut r, b.max);
+    r
+}
+
+const INVALID: Aabb = Aabb { min: [f32::INFINITY; 3], max: [f32::NEG_INFINITY; 3] };
+
+fn area(b: &Aabb) -> f64 {
+    let d = [0, 1, 2].map(|i| f64::from(b.max[i] - b.min[i]).max(0.0));
+    2.0 * (d[0] * d[1] + d[1] * d[2] + d[2] * d[0])
+}
+
+struct Prim {
+    bounds: Aabb,
+    centroid: [f32; 3],
+}
+
+/// Builds the BVH over triangles.
+pub fn build(triangles: &[[[f32; 3]; 3]], leaf_size: u32, bins: u32) -> Bvh {
+    let t0 = Instant::now();
+    let prims: Vec<Prim> = triangles
+        .iter()
+        .map(|t| {
+            let mut b = INVALID;
+            for p in t {
+                grow(&mut b, *p);
+            }
+            let c = [(b.min[0] + b.max[0]) * 0.5, (b.min[1] + b.max[1]) * 0.5, (b.min[2] + b.max[2]) * 0.5];
+            Prim { bounds: b, centroid: c }
+        })
+        .collect();
+    let mut order: Vec<u32> = (0..triangles.len() as u32).collect();
+    let bounds = prims.iter().fold(INVALID, |a, p| union(&a, &p.bounds));
+    let mut b = Builder {
+        prims: &prims,
+        order: &mut order,
+        leaf_size: leaf_size as usize,
+        bins: bins as usize,
+        nodes: Vec::new(),
+        scratch: Vec::new(),
+    };
+    let n = b.order.len();
+    let root_child = b.subtree(0, n);
+    let mut nodes = b.nodes;
+    // The root must be a node: a scene that fits one leaf gets an empty second child.
+    if let Child::Leaf { .. } = root_child {
+        nodes
+            .push(Node { bounds: [bounds, EMPTY_BOX], child: [root_child, Child::Leaf { first: n as u32, count: 0 }] });
+    }
+    let mut bvh = Bvh { nodes, order, bounds, stats: BvhStats::default() };
+    bvh.stats = stats(&bvh);
+    bvh.stats.build_seconds = t0.elapsed().as_secs_f64();
+    bvh
+}
+
+struct Builder<'a> {
+    prims: &'a [Prim],
+    order: &'a mut Vec<u32>,
+    leaf_size: usize,
+    bins: usize,
+    nodes: Vec<Node>,
+    scratch: Vec<u32>,
+}
+
+impl Builder<'_> {
+    /// Builds `order[start..end]` (with bounds `b`) into a child: a leaf or a new node.
+    fn subtree(&mut self, start: usize, end: usize) -> Child {
+        let n = end - start;
+        if n <= self.leaf_size && (n <= 1 || self.leaf_is_cheaper(start, end)) {
+            return Child::Leaf { first: start as u32, count: n as u32 };
+        }
+        let mid = self.split(start, end);
+        let (lb, rb) = (self.bounds(start, mid), self.bounds(mid, end));
+        // Reserve this node's slot first so nodes come out in depth-first pre-order.
+        let me = self.nodes.len();
+        self.nodes.push(Node { bounds: [lb, rb], child: [Child::Node(0); 2] });
+        let l = self.subtree(start, mid);
+        let r = self.subtree(mid, end);
+        self.nodes[me].child = [l, r];
+        Child::Node(me as u32)
+    }
+
+    fn bounds(&self, start: usize, end: usize) -> Aabb {
+        self.order[start..end].iter().fold(INVALID, |a, &i| union(&a, &self.prims[i as usize].bounds))
+    }
+
+    fn leaf_is_cheaper(&self, start: usize, end: usize) -> bool {
+        let n = (end - start) as f64;
+        match self.best_split(start, end) {
+            Some((_, _, cost)) => n <= cost,
+            None => true,
+        }
+    }
+
+    /// The cheapest binned split: (axis, bin boundary, SAH cost relative to this node).
+    fn best_split(&self, start: usize, end: usize) -> Option<(usize, usize, f64)> {
+        let mut cb = INVALID;
+        for &i in &self.order[start..end] {
+            grow(&mut cb, self.prims[i as usize].centroid);
+        }
+        let parent_area = area(&self.bounds(start, end));
+        let nb = self.bins;
+        let mut best: Option<(usize, usize, f64)> = None;
+        for axis in 0..3 {
+            let (lo, hi) = (cb.min[axis], cb.max[axis]);
+            if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
+                continue;
+            }
+            let scale = nb as f32 / (hi - lo);
+            let mut counts = vec![0usize; nb];
+            let mut boxes = vec![INVALID; nb];
+            for &i in &self.order[start..end] {
+                let p = &self.prims[i as usize];
+                let k = (((p.centroid[axis] - lo) * scale) as usize).min(nb - 1);
+                counts[k] += 1;
+                boxes[k] = union(&boxes[k], &p.bounds);
+            }
+            let mut right_area = vec![0.0f64; nb];
+            let mut right_count = vec![0usize; nb];
+            let (mut acc, mut cnt) = (INVALID, 0);
+            for k in (1..nb).rev() {
+                acc = union(&acc, &boxes[k]);
+                cnt += counts[k];
+                right_area[k] = area(&acc);
+                right_count[k] = cnt;
+            }
+            let (mut lacc, mut lcnt) = (INVALID, 0);
+            for k in 1..nb {
+                lacc = union(&lacc, &boxes[k - 1]);
+                lcnt += counts[k - 1];
+                if lcnt == 0 || right_count[k] == 0 {
+                    continue;
+                }
+                let cost = 1.0
+                    + (area(&lacc) * lcnt as f64 + right_area[k] * right_count[k] as f64)
+                        / parent_area.max(f64::MIN_POSITIVE);
+                if best.is_none_or(|(_, _, c)| cost < c) {
+                    best = Some((axis, k, cost));
+                }
+            }
+        }
+        best
+    }
+
+    /// Partitions `order[start..end]` and returns the split point (never empty sides).
+    fn split(&mut self, start: usize, end: usize) -> usize {
+        let Some((axis, k, _)) = self.best_split(start, end) else {
+            return start + (end - start) / 2; // all centroids coincide: split the list
+        };
+        let mut cb = INVALID;
+        for &i in &self.order[start..end] {
+            grow(&mut cb, self.prims[i as usize].centroid);
+        }
+        let (lo, hi) = (cb.min[axis], cb.max[axis]);
+        let scale = self.bins as f32 / (hi - lo);
+        let nb = self.bins;
+        let left = |p: &Prim| (((p.centroid[axis] - lo) * scale) as usize).min(nb - 1) < k;
+        // Stable partition through the scratch buffer.
+        self.scratch.clear();
+        let mut w = start;
+        for r in start..end {
+            let i = self.order[r];
+            if left(&self.prims[i as usize]) {
+                self.order[w] = i;
+                w += 1;
+            } else {
+                self.scratch.push(i);
+            }
+        }
+        self.order[w..end].copy_from_slice(&self.scratch);
+        if w == start || w == end { start + (end - start) / 2 } else { w }
+    }
+}
+
+fn stats(bvh: &Bvh) -> BvhStats {
+    let root_area = area(&bvh.bounds).max(f64::MIN_POSITIVE);
+    let mut s = BvhStats { nodes: bvh.nodes.len(), ..Default::default() };
+    let mut stack = vec![(0u32, 1usize)];
+    s.sah_cost = area(&bvh.bounds) / root_area; // the root's own traversal step
+    while let Some((n, d)) = stack.pop() {
+        s.depth = s.depth.max(d);
+        let node = &bvh.nodes[n as usize];
+        for (c, b) in node.child.iter().zip(&node.bounds) {
+            match *c {
+                Child::Node(i) => {
+                    s.sah_cost += area(b) / root_area;
+                    stack.push((i, d + 1));
+                }
+                Child::Leaf { count, .. } => {
+                    if count > 0 {
+                        s.leaves += 1;
+                        s.sah_cost += area(b) / root_area * f64::from(count);
+                    }
+                }
+            }
+        }
+    }
+    s
+}

@@ -1,0 +1,310 @@
+//! The memory image the kernels read, byte by byte: the one place this layout is defined.
+//! All values are little-endian; addresses are absolute (the image is loaded at `SCENE_BASE`).
+//!
+//! **Launch block** (at `LAUNCH_BLOCK`, 4096 bytes; offsets in bytes):
+//!
+//! | offset | type | field |
+//! |---|---|---|
+//! | 0x00 | u32 | magic `0x4c54524d` ("MRTL") |
+//! | 0x04 | u32 | layout version (1) |
+//! | 0x08 | u32 | image width in pixels |
+//! | 0x0c | u32 | image height in pixels |
+//! | 0x10 | u32 | samples per pixel (frames to accumulate) |
+//! | 0x14 | u32 | max depth (path segments, Mitsuba's meaning) |
+//! | 0x18 | u32 | first frame index (seeds the per-pixel random streams) |
+//! | 0x1c | u32 | reserved (0) |
+//! | 0x20 | f32[3] | camera position |
+//! | 0x2c | f32 | reserved |
+//! | 0x30 | f32[3] | direction through the top-left corner of pixel (0,0), unnormalised |
+//! | 0x3c | f32 | reserved |
+//! | 0x40 | f32[3] | `du`: step of the direction per pixel to the right |
+//! | 0x4c | f32 | reserved |
+//! | 0x50 | f32[3] | `dv`: step of the direction per pixel down |
+//! | 0x5c | f32 | reserved |
+//! | 0x60 | u32 | address of the BVH root node (the first node of treelet 0) |
+//! | 0x64 | u32 | number of BVH nodes |
+//! | 0x68 | u32 | number of triangles |
+//! | 0x6c | u32 | address of the treelet table |
+//! | 0x70 | u32 | number of treelets |
+//! | 0x74 | u32 | address of the treelet child lists |
+//! | 0x78 | u32 | address of the material table |
+//! | 0x7c | u32 | number of materials |
+//! | 0x80 | u32 | address of the light table |
+//! | 0x84 | u32 | number of light triangles |
+//! | 0x88 | f32 | total emitting area (the light table's CDF is over area) |
+//! | 0x8c | u32 | address of the frame buffer |
+//! | 0x90 | u32 | treelet capacity in bytes |
+//!
+//! **Node** (64 bytes, 64-aligned): f32[6] box of child 0 (min x y z, max x y z), f32[6] box
+//! of child 1, then per child a `ref` u32 at 48 (child 0) and 52 (child 1) and a `meta` u32 at
+//! 56 and 60. A leaf child: `ref` = address of its first triangle record, `meta` = triangle
+//! count (1..=16). An inner child in the same treelet: `ref` = its node's address, `meta` = 0.
+//! An inner child in another treelet: `ref` = its node's address (that treelet's root),
+//! `meta` = `0x8000_0000 | treelet id`. An empty child: `ref` = 0, `meta` = `0x4000_0000`,
+//! with a box no ray hits. `rt.box` reads the first 48 bytes.
+//!
+//! **Triangle** (48 bytes): f32[3] v0, f32[3] v1, f32[3] v2 (what `rt.tri` reads), u32
+//! primitive id (the triangle's index in the scene), u32 material id, u32 reserved.
+//!
+//! **Treelet** (a contiguous block, 64-aligned): its nodes, root first, then the triangle
+//! records of their leaves. **Treelet table entry** (32 bytes): u32 address, u32 size in
+//! bytes, u32 parent treelet id (`0xffff_ffff` for treelet 0), u32 root node address, u32
+//! number of child treelets, u32 index of the first child in the child lists (u32 ids), u32[2]
+//! reserved.
+//!
+//! **Material** (32 bytes): f32[3] diffuse albedo Kd, f32[3] emitted radiance Ke, u32 flags
+//! (bit 0: emitter), u32 reserved.
+//!
+//! **Light triangle** (64 bytes): f32[3] v0, f32[3] v1, f32[3] v2, f32 area, f32 cumulative
+//! area up to and including this triangle, u32 primitive id, u32 material id, u32[3] reserved.
+//!
+//! **Frame buffer**: width x height pixels, row 0 at the top, f32[3] linear RGB each.
+
+use crate::bvh::{Bvh, Child};
+use crate::scene::Scene;
+use crate::treelet::{NODE_BYTES, TRIANGLE_BYTES, Treelets};
+use machrt_isa::memmap::{LAUNCH_BLOCK, LAUNCH_BLOCK_SIZE, SCENE_BASE, SCENE_END};
+
+pub const MAGIC: u32 = 0x4c54_524d;
+pub const VERSION: u32 = 1;
+pub const TREELET_ENTRY_BYTES: u32 = 32;
+pub const MATERIAL_BYTES: u32 = 32;
+pub const LIGHT_BYTES: u32 = 64;
+pub const META_CROSS: u32 = 0x8000_0000;
+pub const META_EMPTY: u32 = 0x4000_0000;
+
+/// The camera as kernels use it: the ray through pixel (x, y) at jitter (jx, jy) has direction
+/// `corner + du * (x + jx) + dv * (y + jy)` (each a binary32 operation, in that order).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraRays {
+    pub position: [f32; 3],
+    pub corner: [f32; 3],
+    pub du: [f32; 3],
+    pub dv: [f32; 3],
+}
+
+impl CameraRays {
+    pub fn new(scene: &Scene) -> CameraRays {
+        let c = &scene.camera;
+        let f64v = |v: [f32; 3]| [f64::from(v[0]), f64::from(v[1]), f64::from(v[2])];
+        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let cross = |a: [f64; 3], b: [f64; 3]| {
+            [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+        };
+        let norm = |a: [f64; 3]| {
+            let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            [a[0] / l, a[1] / l, a[2] / l]
+        };
+        let fwd = norm(sub(f64v(c.look_at), f64v(c.position)));
+        let right = norm(cross(fwd, f64v(c.up)));
+        let up = cross(right, fwd);
+        let (w, h) = (f64::from(scene.image.width), f64::from(scene.image.height));
+        let half_w = (f64::from(c.fov).to_radians() * 0.5).tan();
+        let half_h = half_w * h / w;
+        let f = |v: [f64; 3]| [v[0] as f32, v[1] as f32, v[2] as f32];
+        let corner = [0, 1, 2].map(|i| fwd[i] - right[i] * half_w + up[i] * half_h);
+        let du = [0, 1, 2].map(|i| right[i] * 2.0 * half_w / w);
+        let dv = [0, 1, 2].map(|i| -up[i] * 2.0 * half_h / h);
+        CameraRays { position: c.position, corner: f(corner), du: f(du), dv: f(dv) }
+    }
+}
+
+/// The scene in memory, as the kernels and the reference renderer read it.
+#[derive(Clone, Debug)]
+pub struct Image {
+    /// Bytes from `SCENE_BASE` up to the frame buffer (which is all zero and not stored).
+    pub scene: Vec<u8>,
+    pub launch: Vec<u8>,
+    pub framebuffer: u32,
+    pub framebuffer_bytes: u32,
+    /// Address of each treelet.
+    pub treelet_addr: Vec<u32>,
+    /// Address of each BVH node.
+    pub node_addr: Vec<u32>,
+}
+
+fn put(buf: &mut Vec<u8>, at: usize, bytes: &[u8]) {
+    if buf.len() < at + bytes.len() {
+        buf.resize(at + bytes.len(), 0);
+    }
+    buf[at..at + bytes.len()].copy_from_slice(bytes);
+}
+
+fn f32s(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+fn u32s(v: &[u32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct LayoutError(pub String);
+
+/// Lays the scene out. The frame buffer follows the scene data.
+pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, LayoutError> {
+    let mesh = &scene.mesh;
+    let mut img: Vec<u8> = Vec::new();
+    let base = SCENE_BASE;
+    // Place treelets: nodes then triangles, and remember every node's and leaf's address.
+    let mut node_addr = vec![0u32; bvh.nodes.len()];
+    let mut leaf_addr: Vec<[u32; 2]> = vec![[0; 2]; bvh.nodes.len()];
+    let mut treelet_addr = Vec::with_capacity(treelets.treelets.len());
+    let mut off = 0u32;
+    for t in &treelets.treelets {
+        off = off.next_multiple_of(64);
+        treelet_addr.push(base + off);
+        for &n in &t.nodes {
+            node_addr[n as usize] = base + off;
+            off += NODE_BYTES;
+        }
+        for &n in &t.nodes {
+            for (k, c) in bvh.nodes[n as usize].child.iter().enumerate() {
+                if let Child::Leaf { count, .. } = *c
+                    && count > 0
+                {
+                    leaf_addr[n as usize][k] = base + off;
+                    off += count * TRIANGLE_BYTES;
+                }
+            }
+        }
+    }
+    for (ti, t) in treelets.treelets.iter().enumerate() {
+        for &n in &t.nodes {
+            let node = &bvh.nodes[n as usize];
+            let at = (node_addr[n as usize] - base) as usize;
+            let mut rec = Vec::with_capacity(64);
+            for b in &node.bounds {
+                rec.extend(f32s(&b.min));
+                rec.extend(f32s(&b.max));
+            }
+            let mut refs = [0u32; 2];
+            let mut metas = [0u32; 2];
+            for (k, c) in node.child.iter().enumerate() {
+                match *c {
+                    Child::Node(m) => {
+                        refs[k] = node_addr[m as usize];
+                        let tm = treelets.of_node[m as usize];
+                        metas[k] = if tm as usize == ti { 0 } else { META_CROSS | tm };
+                    }
+                    Child::Leaf { first, count } => {
+                        if count == 0 {
+                            metas[k] = META_EMPTY;
+                            continue;
+                        }
+                        refs[k] = leaf_addr[n as usize][k];
+                        metas[k] = count;
+                        for j in 0..count {
+                            let prim = bvh.order[(first + j) as usize];
+                            let tri = &mesh.triangles[prim as usize];
+                            let mut r = f32s(&[tri[0], tri[1], tri[2]].concat());
+                            r.extend(u32s(&[prim, mesh.material[prim as usize], 0]));
+                            put(&mut img, (refs[k] - base + j * TRIANGLE_BYTES) as usize, &r);
+                        }
+                    }
+                }
+            }
+            rec.extend(u32s(&refs));
+            rec.extend(u32s(&metas));
+            put(&mut img, at, &rec);
+        }
+    }
+    // Treelet table and child lists.
+    off = off.next_multiple_of(64);
+    let table = base + off;
+    let mut children: Vec<u32> = Vec::new();
+    for (i, t) in treelets.treelets.iter().enumerate() {
+        let e = [
+            treelet_addr[i],
+            t.bytes,
+            t.parent.unwrap_or(u32::MAX),
+            node_addr[t.nodes[0] as usize],
+            t.children.len() as u32,
+            children.len() as u32,
+            0,
+            0,
+        ];
+        children.extend(&t.children);
+        put(&mut img, (off + i as u32 * TREELET_ENTRY_BYTES) as usize, &u32s(&e));
+    }
+    off += treelets.treelets.len() as u32 * TREELET_ENTRY_BYTES;
+    let child_lists = base + off;
+    put(&mut img, off as usize, &u32s(&children));
+    off += children.len() as u32 * 4;
+    // Materials.
+    off = off.next_multiple_of(32);
+    let materials = base + off;
+    for (i, m) in mesh.materials.iter().enumerate() {
+        let mut r = f32s(&[m.kd, m.ke].concat());
+        r.extend(u32s(&[u32::from(m.is_emitter()), 0]));
+        put(&mut img, (off + i as u32 * MATERIAL_BYTES) as usize, &r);
+    }
+    off += mesh.materials.len() as u32 * MATERIAL_BYTES;
+    // Lights: every triangle of an emitting material, with the area CDF.
+    off = off.next_multiple_of(64);
+    let lights = base + off;
+    let mut total = 0.0f32;
+    let mut nlights = 0u32;
+    for (prim, tri) in mesh.triangles.iter().enumerate() {
+        let mat = mesh.material[prim];
+        if !mesh.materials[mat as usize].is_emitter() {
+            continue;
+        }
+        let a = triangle_area(tri);
+        total += a;
+        let mut r = f32s(&[tri[0], tri[1], tri[2]].concat());
+        r.extend(f32s(&[a, total]));
+        r.extend(u32s(&[prim as u32, mat, 0, 0, 0]));
+        put(&mut img, (off + nlights * LIGHT_BYTES) as usize, &r);
+        nlights += 1;
+    }
+    off += nlights * LIGHT_BYTES;
+    off = off.next_multiple_of(64);
+    let framebuffer = base + off;
+    let fb_bytes = u64::from(scene.image.width) * u64::from(scene.image.height) * 12;
+    if u64::from(framebuffer) + fb_bytes > u64::from(SCENE_END) {
+        return Err(LayoutError(format!(
+            "the scene ({off} bytes) and its frame buffer ({fb_bytes} bytes) do not fit the scene region (0x{SCENE_BASE:08x}..0x{SCENE_END:08x})"
+        )));
+    }
+    img.resize(off as usize, 0);
+    // Launch block.
+    let cam = CameraRays::new(scene);
+    let mut lb = vec![0u8; LAUNCH_BLOCK_SIZE as usize];
+    let im = &scene.image;
+    put(&mut lb, 0x00, &u32s(&[MAGIC, VERSION, im.width, im.height, im.spp, im.max_depth, 0, 0]));
+    put(&mut lb, 0x20, &f32s(&cam.position));
+    put(&mut lb, 0x30, &f32s(&cam.corner));
+    put(&mut lb, 0x40, &f32s(&cam.du));
+    put(&mut lb, 0x50, &f32s(&cam.dv));
+    put(
+        &mut lb,
+        0x60,
+        &u32s(&[
+            node_addr[0],
+            bvh.nodes.len() as u32,
+            mesh.triangles.len() as u32,
+            table,
+            treelets.treelets.len() as u32,
+            child_lists,
+            materials,
+            mesh.materials.len() as u32,
+            lights,
+            nlights,
+        ]),
+    );
+    put(&mut lb, 0x88, &f32s(&[total]));
+    put(&mut lb, 0x8c, &u32s(&[framebuffer, treelets.capacity]));
+    lb.truncate(LAUNCH_BLOCK_SIZE as usize);
+    let _ = LAUNCH_BLOCK;
+    Ok(Image { scene: img, launch: lb, framebuffer, framebuffer_bytes: fb_bytes as u32, treelet_addr, node_addr })
+}
+
+/// Triangle area in binary32, in a fixed order (kernels that sample lights use the table).
+pub fn triangle_area(t: &[[f32; 3]; 3]) -> f32 {
+    let e1 = [t[1][0] - t[0][0], t[1][1] - t[0][1], t[1][2] - t[0][2]];
+    let e2 = [t[2][0] - t[0][0], t[2][1] - t[0][1], t[2][2] - t[0][2]];
+    let c = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+    0.5 * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt()
+}

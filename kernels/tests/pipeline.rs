@@ -1,0 +1,177 @@
+//! The scene pipeline: strict scene files, OBJ checks, BVH and treelet invariants, and the
+//! memory image read back byte by byte.
+
+use machrt_kernels::bvh::{Child, build};
+use machrt_kernels::layout::{META_CROSS, META_EMPTY};
+use machrt_kernels::scene::Scene;
+use machrt_kernels::treelet::form;
+use std::path::{Path, PathBuf};
+
+fn dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap().join("target/test-scratch/pipeline").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const CUBE_OBJ: &str = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nusemtl lamp\nf 1 2 3\nf 1 3 4\n";
+const MTL: &str = "newmtl lamp\nKd 0.5 0.5 0.5\nKe 1 1 1\n";
+const TOML: &str = "obj = \"m.obj\"\n[camera]\nposition = [0.5, 0.5, 3.0]\nlook_at = [0.5, 0.5, 0.0]\nup = [0.0, 1.0, 0.0]\nfov = 40.0\n[image]\nwidth = 8\nheight = 8\nspp = 1\nmax_depth = 5\n";
+
+fn scene_with(name: &str, toml: &str, obj: &str, mtl: &str) -> Result<Scene, String> {
+    let d = dir(name);
+    std::fs::write(d.join("s.toml"), toml).unwrap();
+    std::fs::write(d.join("m.obj"), obj).unwrap();
+    std::fs::write(d.join("m.mtl"), mtl).unwrap();
+    Scene::load(&d.join("s.toml")).map_err(|e| e.to_string())
+}
+
+#[test]
+fn scene_files_are_strict() {
+    assert!(scene_with("ok", TOML, CUBE_OBJ, MTL).is_ok());
+    let e = scene_with("unknown", &TOML.replace("fov = 40.0", "fov = 40.0\nfocus = 2.0"), CUBE_OBJ, MTL).unwrap_err();
+    assert!(e.contains("s.toml:7:1") && e.contains("unknown field `focus`"), "{e}");
+    let e = scene_with("fov", &TOML.replace("fov = 40.0", "fov = 190.0"), CUBE_OBJ, MTL).unwrap_err();
+    assert!(e.contains("s.toml:6:7") && e.contains("(0, 180)"), "{e}");
+    let e = scene_with("missing", &TOML.replace("m.obj", "nope.obj"), CUBE_OBJ, MTL).unwrap_err();
+    assert!(e.contains("s.toml:1:7") && e.contains("nope.obj: cannot read"), "{e}");
+    let e = scene_with("type", &TOML.replace("width = 8", "width = \"8\""), CUBE_OBJ, MTL).unwrap_err();
+    assert!(e.contains("s.toml:8:9"), "{e}");
+    let e =
+        scene_with("override", &format!("{TOML}[materials.floor]\nkd = [1.0, 0.0, 0.0]\n"), CUBE_OBJ, MTL).unwrap_err();
+    assert!(e.contains("material override `floor` names no material") && e.contains("lamp"), "{e}");
+    let e = scene_with("treelet", &format!("{TOML}[treelets]\nsize = 100\n"), CUBE_OBJ, MTL).unwrap_err();
+    assert!(e.contains("4096..=1048576"), "{e}");
+    let e = scene_with("dark", TOML, CUBE_OBJ, "newmtl lamp\nKd 0.5 0.5 0.5\n").unwrap_err();
+    assert!(e.contains("no light"), "{e}");
+}
+
+#[test]
+fn bad_meshes_are_errors() {
+    let e = scene_with("index", TOML, &CUBE_OBJ.replace("f 1 3 4", "f 1 3 9"), MTL).unwrap_err();
+    assert!(e.contains("m.obj") && (e.contains("not a valid OBJ") || e.contains("does not exist")), "{e}");
+    let e = scene_with("nan", TOML, &CUBE_OBJ.replace("v 1 1 0", "v 1 nan 0"), MTL).unwrap_err();
+    assert!(e.contains("m.obj") && e.contains("line 4") && e.contains("non-finite"), "{e}");
+    let e = scene_with("empty", TOML, "v 0 0 0\n", MTL).unwrap_err();
+    assert!(e.contains("has no triangles"), "{e}");
+    let e = scene_with("mtl", TOML, &CUBE_OBJ.replace("m.mtl", "gone.mtl"), MTL).unwrap_err();
+    assert!(e.contains("gone.mtl"), "{e}");
+}
+
+fn check_bvh(tris: &[[[f32; 3]; 3]], leaf: u32) {
+    let bvh = build(tris, leaf, 16);
+    let mut seen = vec![0u32; tris.len()];
+    let mut stack = vec![0u32];
+    while let Some(n) = stack.pop() {
+        let node = &bvh.nodes[n as usize];
+        for (c, b) in node.child.iter().zip(&node.bounds) {
+            match *c {
+                Child::Node(k) => {
+                    let kb = bvh.nodes[k as usize].bounds;
+                    for child_box in kb {
+                        if child_box.min[0].is_finite() {
+                            for a in 0..3 {
+                                assert!(b.min[a] <= child_box.min[a] && child_box.max[a] <= b.max[a]);
+                            }
+                        }
+                    }
+                    stack.push(k);
+                }
+                Child::Leaf { first, count } => {
+                    assert!(count <= leaf);
+                    for j in first..first + count {
+                        let t = bvh.order[j as usize] as usize;
+                        seen[t] += 1;
+                        for p in &tris[t] {
+                            for a in 0..3 {
+                                assert!(b.min[a] <= p[a] && p[a] <= b.max[a], "a leaf box holds its triangles");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert!(seen.iter().all(|&s| s == 1), "every triangle in exactly one leaf");
+    // Treelets partition the nodes and respect the capacity.
+    for cap in [4096u32, 65536] {
+        let tl = form(&bvh, cap);
+        let mut owner = vec![u32::MAX; bvh.nodes.len()];
+        for (i, t) in tl.treelets.iter().enumerate() {
+            assert!(t.bytes <= cap || t.nodes.len() == 1);
+            for &n in &t.nodes {
+                assert_eq!(owner[n as usize], u32::MAX, "a node in two treelets");
+                owner[n as usize] = i as u32;
+            }
+            for &c in &t.children {
+                assert_eq!(tl.treelets[c as usize].parent, Some(i as u32));
+            }
+        }
+        assert!(owner.iter().all(|&o| o != u32::MAX));
+        assert_eq!(owner, tl.of_node);
+        assert_eq!(tl.of_node[0], 0);
+    }
+}
+
+#[test]
+fn bvh_and_treelet_invariants() {
+    let mut tris = Vec::new();
+    let mut s = 1u32;
+    let mut r = || {
+        s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+        (s >> 8) as f32 / 16_777_216.0
+    };
+    for _ in 0..3000 {
+        let (x, y, z) = (r() * 10.0, r() * 10.0, r() * 10.0);
+        tris.push([[x, y, z], [x + r() * 0.3, y, z], [x, y + r() * 0.3, z + r() * 0.1]]);
+    }
+    check_bvh(&tris, 4);
+    check_bvh(&tris, 1);
+    check_bvh(&tris[..1], 4);
+    check_bvh(&tris[..3], 4);
+    // Coincident triangles: the builder splits the list, never loops.
+    check_bvh(&vec![tris[0]; 100], 4);
+}
+
+#[test]
+fn the_memory_image_reads_back() {
+    let p = machrt_kernels::prepare(Scene::default_scene()).unwrap();
+    let lb = &p.image.launch;
+    let u = |b: &[u8], o: usize| u32::from_le_bytes(b[o..o + 4].try_into().unwrap());
+    let f = |b: &[u8], o: usize| f32::from_le_bytes(b[o..o + 4].try_into().unwrap());
+    assert_eq!(u(lb, 0), 0x4c54_524d);
+    assert_eq!((u(lb, 8), u(lb, 12), u(lb, 0x10), u(lb, 0x14)), (256, 256, 1, 5));
+    assert_eq!(u(lb, 0x68) as usize, p.scene.mesh.triangles.len());
+    let base = machrt_isa::memmap::SCENE_BASE;
+    let img = &p.image.scene;
+    // Walk the BVH from the root through the image alone and collect every primitive.
+    let mut prims = Vec::new();
+    let mut stack = vec![u(lb, 0x60)];
+    while let Some(addr) = stack.pop() {
+        let o = (addr - base) as usize;
+        for k in 0..2 {
+            let (r, meta) = (u(img, o + 48 + 4 * k), u(img, o + 56 + 4 * k));
+            if meta == META_EMPTY {
+                continue;
+            }
+            if meta == 0 || meta & META_CROSS != 0 {
+                stack.push(r);
+            } else {
+                for j in 0..meta {
+                    let t = (r - base + j * 48) as usize;
+                    let prim = u(img, t + 36);
+                    let tri = p.scene.mesh.triangles[prim as usize];
+                    assert_eq!(f(img, t), tri[0][0]);
+                    assert_eq!(f(img, t + 32), tri[2][2]);
+                    prims.push(prim);
+                }
+            }
+        }
+    }
+    prims.sort();
+    assert_eq!(prims, (0..p.scene.mesh.triangles.len() as u32).collect::<Vec<_>>());
+    // The light table: the Cornell box has one quad light of two triangles.
+    assert_eq!(u(lb, 0x84), 2);
+    let area = f(lb, 0x88);
+    assert!((area - 0.47 * 0.38).abs() < 0.01, "light area {area}");
+}
