@@ -83,8 +83,8 @@ fn check_bvh(tris: &[[[f32; 3]; 3]], leaf: u32) {
                         let t = bvh.order[j as usize] as usize;
                         seen[t] += 1;
                         for p in &tris[t] {
-                            for a in 0..3 {
-                                assert!(b.min[a] <= p[a] && p[a] <= b.max[a], "a leaf box holds its triangles");
+                            for (a, v) in p.iter().enumerate() {
+                                assert!(b.min[a] <= *v && *v <= b.max[a], "a leaf box holds its triangles");
                             }
                         }
                     }
