@@ -89,6 +89,30 @@ enum Command {
         /// Scene file (TOML); the embedded Cornell box when omitted.
         scene: Option<PathBuf>,
     },
+    /// Render a scene with the host reference renderer (the kernels' executable specification).
+    #[command(long_about = "Render a scene on the host with the reference path tracer, the \
+        executable specification the assembly kernels follow operation by operation (DESIGN.md \
+        section 8): box-filtered pixels, two-sided Lambertian materials, area lights, next-event \
+        estimation combined with BSDF sampling by MIS, max depth in Mitsuba's meaning, per-pixel \
+        PCG32 streams. The image is identical for any thread count.\n\nThe output format follows \
+        the extension: .png (sRGB, 8 bits) or .exr (linear, 32-bit float).\n\nExamples:\n  \
+        machrt reference -o cornell.png\n  machrt reference kernels/scenes/bunny.toml --res 512x512 --spp 16 -o bunny.exr")]
+    Reference {
+        /// Scene file (TOML); the embedded Cornell box when omitted.
+        scene: Option<PathBuf>,
+        /// Image size, overriding the scene file's, e.g. 512x512.
+        #[arg(long, value_name = "WxH")]
+        res: Option<String>,
+        /// Samples per pixel (frames accumulated in order), overriding the scene file's.
+        #[arg(long, value_name = "N")]
+        spp: Option<u32>,
+        /// Host threads (default: all cores).
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// Output image: .png or .exr.
+        #[arg(short, value_name = "OUT")]
+        o: PathBuf,
+    },
     /// Print the ISA reference (the same text as isa/ISA.md), generated from the instruction table.
     Isa,
 }
@@ -164,19 +188,96 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Command::Scene { scene } => {
-            let scene = match scene {
-                Some(p) => machrt_kernels::scene::Scene::load(&p).map_err(|e| e.to_string())?,
-                None => machrt_kernels::scene::Scene::default_scene(),
-            };
+            let scene = load_scene(scene, None, None)?;
             let prepared = machrt_kernels::prepare(scene).map_err(|e| format!("error: {e}"))?;
             print!("{}", prepared.report());
             Ok(())
         }
+        Command::Reference { scene, res, spp, threads, o } => reference(scene, res, spp, threads, o),
         Command::Isa => {
             print!("{}", machrt_isa::doc::isa_markdown());
             Ok(())
         }
     }
+}
+
+fn load_scene(
+    scene: Option<PathBuf>,
+    res: Option<String>,
+    spp: Option<u32>,
+) -> Result<machrt_kernels::scene::Scene, String> {
+    let mut scene = match scene {
+        Some(p) => machrt_kernels::scene::Scene::load(&p).map_err(|e| e.to_string())?,
+        None => machrt_kernels::scene::Scene::default_scene(),
+    };
+    if let Some(r) = res {
+        let parsed = r.split_once('x').and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)));
+        match parsed {
+            Some((w, h)) if (1..=16384).contains(&w) && (1..=16384).contains(&h) => {
+                scene.image.width = w;
+                scene.image.height = h;
+            }
+            _ => return Err(format!("error: --res `{r}`: expected WIDTHxHEIGHT, each 1..=16384, e.g. 512x512")),
+        }
+    }
+    if let Some(n) = spp {
+        if n == 0 {
+            return Err("error: --spp must be at least 1".into());
+        }
+        scene.image.spp = n;
+    }
+    Ok(scene)
+}
+
+fn reference(
+    scene: Option<PathBuf>,
+    res: Option<String>,
+    spp: Option<u32>,
+    threads: Option<usize>,
+    o: PathBuf,
+) -> Result<(), String> {
+    let ext = o.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if ext != "png" && ext != "exr" {
+        return Err(format!("error: `{}`: the output must end in .png or .exr", o.display()));
+    }
+    let scene = load_scene(scene, res, spp)?;
+    let spp = scene.image.spp;
+    let prepared = machrt_kernels::prepare(scene).map_err(|e| format!("error: {e}"))?;
+    let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())).max(1);
+    let counts = machrt_kernels::render::RayCounts::default();
+    let bar = indicatif::ProgressBar::new(u64::from(prepared.scene.image.height));
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} rows ({eta})")
+            .expect("template"),
+    );
+    let t = std::time::Instant::now();
+    let frame = machrt_kernels::render::render(&prepared.image, spp, threads, &counts, Some(&bar));
+    let secs = t.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    frame.save(&o).map_err(|e| format!("error: {e}"))?;
+    use std::sync::atomic::Ordering::Relaxed;
+    let (c, b, s) = (counts.camera.load(Relaxed), counts.bounce.load(Relaxed), counts.shadow.load(Relaxed));
+    let total = c + b + s;
+    println!(
+        "wrote {} ({}x{}, {} spp) in {secs:.2} s on {threads} threads",
+        o.display(),
+        frame.width,
+        frame.height,
+        spp
+    );
+    println!(
+        "rays: {total} ({:.2} M/s): camera {c} ({:.2} M/s), bounce {b} ({:.2} M/s), shadow {s} ({:.2} M/s)",
+        total as f64 / secs / 1e6,
+        c as f64 / secs / 1e6,
+        b as f64 / secs / 1e6,
+        s as f64 / secs / 1e6
+    );
+    println!(
+        "per ray: {:.1} node tests (rt.box), {:.1} triangle tests",
+        counts.box_tests.load(Relaxed) as f64 / total.max(1) as f64,
+        counts.tri_tests.load(Relaxed) as f64 / total.max(1) as f64
+    );
+    Ok(())
 }
 
 fn main() -> ExitCode {

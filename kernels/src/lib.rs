@@ -5,6 +5,8 @@
 pub mod bvh;
 pub mod layout;
 pub mod mesh;
+pub mod pcg;
+pub mod render;
 pub mod scene;
 pub mod treelet;
 

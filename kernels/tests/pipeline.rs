@@ -175,3 +175,53 @@ fn the_memory_image_reads_back() {
     let area = f(lb, 0x88);
     assert!((area - 0.47 * 0.38).abs() < 0.01, "light area {area}");
 }
+
+#[test]
+fn sincos_polynomial_is_accurate() {
+    let mut worst = 0.0f64;
+    for i in 0..100_000 {
+        let u = i as f32 / 100_000.0;
+        let (s, c) = machrt_kernels::render::sincos_2pi(u);
+        let a = 2.0 * std::f64::consts::PI * f64::from(u);
+        worst = worst.max((f64::from(s) - a.sin()).abs()).max((f64::from(c) - a.cos()).abs());
+    }
+    assert!(worst < 3e-7, "max error {worst}");
+}
+
+fn small_scene(width: u32, height: u32, spp: u32) -> machrt_kernels::Prepared {
+    let mut s = Scene::default_scene();
+    s.image.width = width;
+    s.image.height = height;
+    s.image.spp = spp;
+    machrt_kernels::prepare(s).unwrap()
+}
+
+#[test]
+fn reference_images_do_not_depend_on_the_thread_count() {
+    use machrt_kernels::render::{RayCounts, render};
+    let p = small_scene(24, 16, 2);
+    let one = render(&p.image, 2, 1, &RayCounts::default(), None);
+    let three = render(&p.image, 2, 3, &RayCounts::default(), None);
+    assert_eq!(
+        one.rgb.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        three.rgb.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    );
+    assert!(one.rgb.iter().all(|v| v.is_finite() && *v >= 0.0));
+    assert!(one.rgb.iter().any(|v| *v > 0.0));
+}
+
+/// A camera inside a closed box whose every face emits exactly 1 and reflects nothing: every
+/// pixel must be exactly 1 (camera rays see emission with weight 1; nothing else adds).
+#[test]
+fn an_emitting_box_seen_from_inside_is_exactly_one() {
+    let obj = "mtllib m.mtl\nusemtl glow\n\
+        v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n\
+        f 1 2 3 4\nf 8 7 6 5\nf 1 5 6 2\nf 2 6 7 3\nf 3 7 8 4\nf 4 8 5 1\n";
+    let toml = TOML
+        .replace("position = [0.5, 0.5, 3.0]", "position = [0.1, 0.2, 0.3]")
+        .replace("look_at = [0.5, 0.5, 0.0]", "look_at = [0.0, 0.0, -1.0]");
+    let s = scene_with("glowbox", &toml, obj, "newmtl glow\nKd 0 0 0\nKe 1 1 1\n").unwrap();
+    let p = machrt_kernels::prepare(s).unwrap();
+    let f = machrt_kernels::render::render(&p.image, 3, 2, &Default::default(), None);
+    assert!(f.rgb.iter().all(|v| *v == 1.0), "{:?}", &f.rgb[..12]);
+}

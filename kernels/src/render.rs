@@ -1,0 +1,411 @@
+//! The host reference renderer: the executable specification of the path-tracing kernels
+//! (DESIGN.md section 8). It reads the same memory image the kernels read and does the same
+//! binary32 operations in the same order, so an emulated frame equals it bit for bit.
+//!
+//! Per pixel and frame: a PCG32 stream (`Pcg32::for_pixel`); the camera ray through a point
+//! jittered uniformly in the pixel (box filter). At each hit: emission if the ray is a camera
+//! ray or a BSDF-sampled ray (weighted by multiple importance sampling against light
+//! sampling), then, while the path may grow, next-event estimation (a light point chosen by
+//! area, one shadow ray, MIS-weighted against BSDF sampling) and a cosine-weighted bounce.
+//! Materials are two-sided Lambertian; emitters emit on the side of their counter-clockwise
+//! normal and also reflect. `max_depth` counts path segments as Mitsuba does. Random numbers
+//! per vertex, always five in this order: light choice, light point (2), bounce (2).
+
+use crate::layout::{Image, LIGHT_BYTES, MATERIAL_BYTES, META_CROSS, META_EMPTY};
+use crate::pcg::Pcg32;
+use machrt_isa::intersect::{Aabb, Ray, offset_origin, ray_node, ray_triangle};
+use machrt_isa::memmap::SCENE_BASE;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+type V3 = [f32; 3];
+
+fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+fn sub(a: V3, b: V3) -> V3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn mul(a: V3, s: f32) -> V3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+fn hadamard(a: V3, b: V3) -> V3 {
+    [a[0] * b[0], a[1] * b[1], a[2] * b[2]]
+}
+fn dot(a: V3, b: V3) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: V3, b: V3) -> V3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn normalize(a: V3) -> V3 {
+    let inv = 1.0 / dot(a, a).sqrt();
+    mul(a, inv)
+}
+
+/// sin and cos of 2 pi u for u in [0, 1), by a fixed polynomial a kernel can follow: the
+/// quadrant q = floor(4u), theta = (4u - q - 1/2) pi/2 in [-pi/4, pi/4), Taylor terms to
+/// theta^9, a rotation by pi/4, then by q quarter turns.
+pub fn sincos_2pi(u: f32) -> (f32, f32) {
+    const HALF_PI: f32 = std::f32::consts::FRAC_PI_2;
+    const INV_SQRT2: f32 = std::f32::consts::FRAC_1_SQRT_2;
+    let t = u * 4.0;
+    let q = (t as i32).clamp(0, 3);
+    let theta = (t - q as f32 - 0.5) * HALF_PI;
+    let x2 = theta * theta;
+    // Horner forms of the Taylor series.
+    let s = theta * (1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362_880.0)))));
+    let c = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0))));
+    let (sa, ca) = ((s + c) * INV_SQRT2, (c - s) * INV_SQRT2);
+    match q {
+        0 => (sa, ca),
+        1 => (ca, -sa),
+        2 => (-sa, -ca),
+        _ => (-ca, sa),
+    }
+}
+
+/// An orthonormal basis around unit `n` (Duff et al., JCGT 2017).
+fn basis(n: V3) -> (V3, V3) {
+    let sign = 1.0f32.copysign(n[2]);
+    let a = -1.0 / (sign + n[2]);
+    let b = n[0] * n[1] * a;
+    ([1.0 + sign * n[0] * n[0] * a, sign * b, -sign * n[0]], [b, sign + n[1] * n[1] * a, -n[1]])
+}
+
+/// Counts of rays traced, by kind.
+#[derive(Debug, Default)]
+pub struct RayCounts {
+    pub camera: AtomicU64,
+    pub bounce: AtomicU64,
+    pub shadow: AtomicU64,
+    /// `rt.box` executions (each tests a node's two children) and triangle tests.
+    pub box_tests: AtomicU64,
+    pub tri_tests: AtomicU64,
+}
+
+/// The scene as the renderer reads it: the memory image as words.
+pub struct View<'a> {
+    words: Vec<u32>,
+    launch: &'a [u8],
+}
+
+fn rd(b: &[u8], o: usize) -> u32 {
+    u32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]])
+}
+
+impl<'a> View<'a> {
+    pub fn new(image: &'a Image) -> View<'a> {
+        let words = image.scene.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+        View { words, launch: &image.launch }
+    }
+    fn w(&self, addr: u32) -> u32 {
+        self.words[((addr - SCENE_BASE) / 4) as usize]
+    }
+    fn f(&self, addr: u32) -> f32 {
+        f32::from_bits(self.w(addr))
+    }
+    fn v3(&self, addr: u32) -> V3 {
+        [self.f(addr), self.f(addr + 4), self.f(addr + 8)]
+    }
+    fn lb_u(&self, o: usize) -> u32 {
+        rd(self.launch, o)
+    }
+    fn lb_f(&self, o: usize) -> f32 {
+        f32::from_bits(rd(self.launch, o))
+    }
+    fn lb_v3(&self, o: usize) -> V3 {
+        [self.lb_f(o), self.lb_f(o + 4), self.lb_f(o + 8)]
+    }
+
+    /// Closest hit: (t, primitive id, triangle record address); ties in t go to the lower id.
+    pub fn closest(&self, ray: &Ray, counts: &RayCounts) -> Option<(f32, u32, u32)> {
+        let mut best: Option<(f32, u32, u32)> = None;
+        let mut r = *ray;
+        let mut stack: Vec<u32> = vec![self.lb_u(0x60)];
+        let (mut nbox, mut ntri) = (0u64, 0u64);
+        while let Some(node) = stack.pop() {
+            let boxes = [
+                Aabb { min: self.v3(node), max: self.v3(node + 12) },
+                Aabb { min: self.v3(node + 24), max: self.v3(node + 36) },
+            ];
+            nbox += 1;
+            let mask = ray_node(&r, &boxes).mask();
+            let order = if mask & 4 != 0 { [1usize, 0] } else { [0, 1] };
+            let mut inner = [0u32; 2];
+            let mut ninner = 0;
+            for k in order {
+                if mask & (1 << k) == 0 {
+                    continue;
+                }
+                let (cref, meta) = (self.w(node + 48 + 4 * k as u32), self.w(node + 56 + 4 * k as u32));
+                if meta == META_EMPTY {
+                    continue;
+                }
+                if meta == 0 || meta & META_CROSS != 0 {
+                    inner[ninner] = cref;
+                    ninner += 1;
+                    continue;
+                }
+                for j in 0..meta {
+                    let t = cref + j * 48;
+                    let tri = [self.v3(t), self.v3(t + 12), self.v3(t + 24)];
+                    let prim = self.w(t + 36);
+                    ntri += 1;
+                    // Up to and including the current best, so equal distances can tie-break.
+                    let limit = match best {
+                        Some((bt, _, _)) => f32::from_bits(bt.to_bits() + 1),
+                        None => ray.tmax,
+                    };
+                    r.tmax = limit;
+                    if let Some(h) = ray_triangle(&r, &tri)
+                        && best.is_none_or(|(bt, bp, _)| h.t < bt || (h.t == bt && prim < bp))
+                    {
+                        best = Some((h.t, prim, t));
+                    }
+                    r.tmax = best.map_or(ray.tmax, |b| b.0);
+                }
+            }
+            // Push the far child first so the near one is visited next.
+            for i in (0..ninner).rev() {
+                stack.push(inner[i]);
+            }
+        }
+        counts.box_tests.fetch_add(nbox, Ordering::Relaxed);
+        counts.tri_tests.fetch_add(ntri, Ordering::Relaxed);
+        best
+    }
+
+    /// Any hit in (tmin, tmax): the shadow-ray query.
+    pub fn occluded(&self, ray: &Ray, counts: &RayCounts) -> bool {
+        let mut stack: Vec<u32> = vec![self.lb_u(0x60)];
+        let (mut nbox, mut ntri) = (0u64, 0u64);
+        let mut hit = false;
+        'outer: while let Some(node) = stack.pop() {
+            let boxes = [
+                Aabb { min: self.v3(node), max: self.v3(node + 12) },
+                Aabb { min: self.v3(node + 24), max: self.v3(node + 36) },
+            ];
+            nbox += 1;
+            let mask = ray_node(ray, &boxes).mask();
+            let order = if mask & 4 != 0 { [1usize, 0] } else { [0, 1] };
+            let mut inner = [0u32; 2];
+            let mut ninner = 0;
+            for k in order {
+                if mask & (1 << k) == 0 {
+                    continue;
+                }
+                let (cref, meta) = (self.w(node + 48 + 4 * k as u32), self.w(node + 56 + 4 * k as u32));
+                if meta == META_EMPTY {
+                    continue;
+                }
+                if meta == 0 || meta & META_CROSS != 0 {
+                    inner[ninner] = cref;
+                    ninner += 1;
+                    continue;
+                }
+                for j in 0..meta {
+                    let t = cref + j * 48;
+                    ntri += 1;
+                    if ray_triangle(ray, &[self.v3(t), self.v3(t + 12), self.v3(t + 24)]).is_some() {
+                        hit = true;
+                        break 'outer;
+                    }
+                }
+            }
+            for i in (0..ninner).rev() {
+                stack.push(inner[i]);
+            }
+        }
+        counts.box_tests.fetch_add(nbox, Ordering::Relaxed);
+        counts.tri_tests.fetch_add(ntri, Ordering::Relaxed);
+        hit
+    }
+
+    fn material(&self, id: u32) -> (V3, V3) {
+        let a = self.lb_u(0x78) + id * MATERIAL_BYTES;
+        (self.v3(a), self.v3(a + 12))
+    }
+
+    /// Radiance arriving through one sample of pixel (x, y) in frame `frame`.
+    pub fn sample(&self, x: u32, y: u32, frame: u32, counts: &RayCounts) -> V3 {
+        let width = self.lb_u(0x08);
+        let max_depth = self.lb_u(0x14);
+        let mut rng = Pcg32::for_pixel(y * width + x, frame);
+        let jx = rng.next_f32();
+        let jy = rng.next_f32();
+        let (pos, corner, du, dv) = (self.lb_v3(0x20), self.lb_v3(0x30), self.lb_v3(0x40), self.lb_v3(0x50));
+        let fx = x as f32 + jx;
+        let fy = y as f32 + jy;
+        let dir = normalize(add(add(corner, mul(du, fx)), mul(dv, fy)));
+        let mut ray = Ray::new(pos, dir, 0.0, f32::INFINITY);
+        counts.camera.fetch_add(1, Ordering::Relaxed);
+        let (lights, nlights, total_area) = (self.lb_u(0x80), self.lb_u(0x84), self.lb_f(0x88));
+        let mut radiance = [0.0f32; 3];
+        let mut throughput = [1.0f32; 3];
+        // The BSDF pdf (solid angle) of the ray being traced, for MIS at an emitter it hits;
+        // zero for the camera ray (its emission counts fully).
+        let mut bsdf_pdf = 0.0f32;
+        let mut prev = pos;
+        for segment in 1..=max_depth {
+            let Some((t, _prim, tri)) = self.closest(&ray, counts) else { break };
+            let (v0, v1, v2) = (self.v3(tri), self.v3(tri + 12), self.v3(tri + 24));
+            let (kd, ke) = self.material(self.w(tri + 40));
+            let p = add(ray.origin, mul(ray.dir, t));
+            let ng = normalize(cross(sub(v1, v0), sub(v2, v0)));
+            let cos_out = -dot(ng, ray.dir);
+            // Emission, on the front side only.
+            if cos_out > 0.0 && (ke[0] > 0.0 || ke[1] > 0.0 || ke[2] > 0.0) {
+                let weight = if bsdf_pdf == 0.0 {
+                    1.0
+                } else {
+                    let d = sub(p, prev);
+                    let light_pdf = dot(d, d) / (cos_out * total_area);
+                    let (a2, b2) = (bsdf_pdf * bsdf_pdf, light_pdf * light_pdf);
+                    a2 / (a2 + b2)
+                };
+                radiance = add(radiance, mul(hadamard(throughput, ke), weight));
+            }
+            // Shade with the normal facing the incoming ray (two-sided surfaces).
+            let n = if cos_out < 0.0 { mul(ng, -1.0) } else { ng };
+            let (u_light, u_p1, u_p2, u_b1, u_b2) =
+                (rng.next_f32(), rng.next_f32(), rng.next_f32(), rng.next_f32(), rng.next_f32());
+            if segment == max_depth {
+                break;
+            }
+            let origin = offset_origin(p, n);
+            let albedo = mul(kd, std::f32::consts::FRAC_1_PI);
+            // Next-event estimation: a light triangle by area, a uniform point on it.
+            if nlights > 0 {
+                let target = u_light * total_area;
+                let mut k = 0;
+                while k + 1 < nlights && self.f(lights + k * LIGHT_BYTES + 40) <= target {
+                    k += 1;
+                }
+                let l = lights + k * LIGHT_BYTES;
+                let (l0, l1, l2) = (self.v3(l), self.v3(l + 12), self.v3(l + 24));
+                let su = u_p1.sqrt();
+                let b0 = 1.0 - su;
+                let b1 = u_p2 * su;
+                let b2 = 1.0 - b0 - b1;
+                let q = add(add(mul(l0, b0), mul(l1, b1)), mul(l2, b2));
+                let d = sub(q, origin);
+                let dist2 = dot(d, d);
+                let dist = dist2.sqrt();
+                let wi = mul(d, 1.0 / dist);
+                let cos_surf = dot(n, wi);
+                let nl = normalize(cross(sub(l1, l0), sub(l2, l0)));
+                let cos_light = -dot(nl, wi);
+                if cos_surf > 0.0 && cos_light > 0.0 {
+                    let shadow = Ray::new(origin, wi, 0.0, dist * (1.0 - 1.0 / 4096.0));
+                    counts.shadow.fetch_add(1, Ordering::Relaxed);
+                    if !self.occluded(&shadow, counts) {
+                        let (_, le) = self.material(self.w(l + 48));
+                        let light_pdf = dist2 / (cos_light * total_area);
+                        let bp = cos_surf * std::f32::consts::FRAC_1_PI;
+                        let (a2, b2) = (light_pdf * light_pdf, bp * bp);
+                        let weight = a2 / (a2 + b2);
+                        let f = mul(albedo, cos_surf * weight / light_pdf);
+                        radiance = add(radiance, hadamard(hadamard(throughput, f), le));
+                    }
+                }
+            }
+            // Cosine-weighted bounce: f cos / pdf = kd.
+            let r = u_b1.sqrt();
+            let (s, c) = sincos_2pi(u_b2);
+            let (b1v, b2v) = basis(n);
+            let local = [r * c, r * s, (1.0 - u_b1).max(0.0).sqrt()];
+            let wo = normalize(add(add(mul(b1v, local[0]), mul(b2v, local[1])), mul(n, local[2])));
+            throughput = hadamard(throughput, kd);
+            bsdf_pdf = dot(n, wo) * std::f32::consts::FRAC_1_PI;
+            if throughput.iter().all(|v| *v == 0.0) || bsdf_pdf <= 0.0 {
+                break;
+            }
+            prev = origin;
+            ray = Ray::new(origin, wo, 0.0, f32::INFINITY);
+            counts.bounce.fetch_add(1, Ordering::Relaxed);
+        }
+        radiance
+    }
+}
+
+/// A rendered frame: linear RGB, row 0 at the top.
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    pub rgb: Vec<f32>,
+}
+
+/// Renders `spp` frames (samples per pixel) in fixed order and averages them, on `threads`
+/// host threads (the result does not depend on the thread count).
+pub fn render(
+    image: &Image,
+    spp: u32,
+    threads: usize,
+    counts: &RayCounts,
+    progress: Option<&indicatif::ProgressBar>,
+) -> Frame {
+    let view = View::new(image);
+    let (w, h) = (view.lb_u(0x08), view.lb_u(0x0c));
+    let first = view.lb_u(0x18);
+    let mut rgb = vec![0.0f32; (w * h * 3) as usize];
+    let next_row = std::sync::atomic::AtomicU32::new(0);
+    let rows: Vec<std::sync::Mutex<Vec<f32>>> = (0..h).map(|_| std::sync::Mutex::new(Vec::new())).collect();
+    std::thread::scope(|s| {
+        for _ in 0..threads.max(1) {
+            s.spawn(|| {
+                loop {
+                    let y = next_row.fetch_add(1, Ordering::Relaxed);
+                    if y >= h {
+                        break;
+                    }
+                    let mut row = vec![0.0f32; (w * 3) as usize];
+                    for x in 0..w {
+                        let mut sum = [0.0f32; 3];
+                        for f in 0..spp {
+                            sum = add(sum, view.sample(x, y, first + f, counts));
+                        }
+                        let inv = 1.0 / spp as f32;
+                        row[(x * 3) as usize..(x * 3 + 3) as usize].copy_from_slice(&mul(sum, inv));
+                    }
+                    *rows[y as usize].lock().expect("row lock") = row;
+                    if let Some(p) = progress {
+                        p.inc(1);
+                    }
+                }
+            });
+        }
+    });
+    for (y, r) in rows.into_iter().enumerate() {
+        let r = r.into_inner().expect("row lock");
+        rgb[y * (w * 3) as usize..(y + 1) * (w * 3) as usize].copy_from_slice(&r);
+    }
+    Frame { width: w, height: h, rgb }
+}
+
+/// sRGB transfer of a linear value, clamped to [0, 1], as an 8-bit code.
+pub fn srgb8(v: f32) -> u8 {
+    let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+    let s = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+    (s * 255.0 + 0.5) as u8
+}
+
+impl Frame {
+    /// Writes PNG (sRGB, 8 bits) or EXR (linear, f32) by the file's extension.
+    pub fn save(&self, path: &std::path::Path) -> Result<(), String> {
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        match ext.as_str() {
+            "png" => {
+                let bytes: Vec<u8> = self.rgb.iter().map(|&v| srgb8(v)).collect();
+                image::RgbImage::from_raw(self.width, self.height, bytes)
+                    .ok_or("frame size mismatch")?
+                    .save(path)
+                    .map_err(|e| format!("cannot write {}: {e}", path.display()))
+            }
+            "exr" => image::Rgb32FImage::from_raw(self.width, self.height, self.rgb.clone())
+                .ok_or("frame size mismatch")?
+                .save(path)
+                .map_err(|e| format!("cannot write {}: {e}", path.display())),
+            _ => Err(format!("`{}`: the output must end in .png or .exr", path.display())),
+        }
+    }
+}
