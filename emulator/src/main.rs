@@ -277,6 +277,13 @@ fn reference(
         counts.box_tests.load(Relaxed) as f64 / total.max(1) as f64,
         counts.tri_tests.load(Relaxed) as f64 / total.max(1) as f64
     );
+    println!(
+        "treelets: {:.2} visited per ray, {:.0} bytes of treelets per ray ({} treelets of at most {} bytes)",
+        counts.treelet_visits.load(Relaxed) as f64 / total.max(1) as f64,
+        counts.treelet_bytes.load(Relaxed) as f64 / total.max(1) as f64,
+        prepared.treelets.treelets.len(),
+        prepared.treelets.capacity
+    );
     Ok(())
 }
 

@@ -22,7 +22,15 @@ pub const FAR_WIDEN: f32 = 1.0 + 2.0 * gamma(3);
 
 /// RISC-V `fmin.s`: the non-NaN operand when one is NaN, the canonical NaN when both are,
 /// and -0 below +0.
+#[inline]
 pub fn fmin(a: f32, b: f32) -> f32 {
+    // Ordered and unequal: the common case, decided by one comparison.
+    if a < b {
+        return a;
+    }
+    if b < a {
+        return b;
+    }
     match (a.is_nan(), b.is_nan()) {
         (true, true) => f32::from_bits(0x7fc0_0000),
         (true, false) => b,
@@ -45,7 +53,14 @@ pub fn fmin(a: f32, b: f32) -> f32 {
 }
 
 /// RISC-V `fmax.s`: as [`fmin`], with +0 above -0.
+#[inline]
 pub fn fmax(a: f32, b: f32) -> f32 {
+    if a > b {
+        return a;
+    }
+    if b > a {
+        return b;
+    }
     match (a.is_nan(), b.is_nan()) {
         (true, true) => f32::from_bits(0x7fc0_0000),
         (true, false) => b,
@@ -125,6 +140,7 @@ pub struct Aabb {
 /// the box. NaN policy: a slab bound that evaluates to NaN (the origin on a slab plane of a
 /// ray parallel to it: 0 * inf) is ignored, as `fmax`/`fmin` ignore NaN, so such a ray counts
 /// as inside that slab.
+#[inline]
 pub fn ray_box(ray: &Ray, b: &Aabb) -> Option<f32> {
     if !ray.valid {
         return None;
@@ -171,6 +187,7 @@ impl NodeHit {
 }
 
 /// Tests both children of a node.
+#[inline]
 pub fn ray_node(ray: &Ray, children: &[Aabb; 2]) -> NodeHit {
     NodeHit { t: [ray_box(ray, &children[0]), ray_box(ray, &children[1])] }
 }
@@ -203,6 +220,7 @@ fn owns_edge(from: (f32, f32), to: (f32, f32), det_negative: bool) -> bool {
 /// recomputes zero edges in double; here the rest follows, so coordinates from 1e-30 to 1e30
 /// neither underflow nor overflow), and a point exactly on an edge or vertex belongs to exactly
 /// one of the triangles that share it.
+#[inline]
 pub fn ray_triangle(ray: &Ray, v: &[[f32; 3]; 3]) -> Option<TriHit> {
     if !ray.valid {
         return None;

@@ -98,7 +98,11 @@ pub fn build(triangles: &[[[f32; 3]; 3]], leaf_size: u32, bins: u32) -> Bvh {
         scratch: Vec::new(),
     };
     let n = b.order.len();
-    let root_child = b.subtree(0, n);
+    let mut cb = INVALID;
+    for p in &prims {
+        grow(&mut cb, p.centroid);
+    }
+    let root_child = b.subtree(0, n, bounds, cb);
     let mut nodes = b.nodes;
     // The root must be a node: a scene that fits one leaf gets an empty second child.
     if let Child::Leaf { .. } = root_child {
@@ -121,77 +125,70 @@ struct Builder<'a> {
 }
 
 impl Builder<'_> {
-    /// Builds `order[start..end]` (with bounds `b`) into a child: a leaf or a new node.
-    fn subtree(&mut self, start: usize, end: usize) -> Child {
+    /// Builds `order[start..end]`, with bounds `b` and centroid bounds `cb`, into a child.
+    fn subtree(&mut self, start: usize, end: usize, b: Aabb, cb: Aabb) -> Child {
         let n = end - start;
-        if n <= self.leaf_size && (n <= 1 || self.leaf_is_cheaper(start, end)) {
+        let best = if n > 1 { self.best_split(start, end, &b, &cb) } else { None };
+        if n <= self.leaf_size && best.is_none_or(|(_, _, cost)| n as f64 <= cost) {
             return Child::Leaf { first: start as u32, count: n as u32 };
         }
-        let mid = self.split(start, end);
-        let (lb, rb) = (self.bounds(start, mid), self.bounds(mid, end));
+        let (mid, lb, lcb, rb, rcb) = self.split(start, end, &cb, best);
         // Reserve this node's slot first so nodes come out in depth-first pre-order.
         let me = self.nodes.len();
         self.nodes.push(Node { bounds: [lb, rb], child: [Child::Node(0); 2] });
-        let l = self.subtree(start, mid);
-        let r = self.subtree(mid, end);
+        let l = self.subtree(start, mid, lb, lcb);
+        let r = self.subtree(mid, end, rb, rcb);
         self.nodes[me].child = [l, r];
         Child::Node(me as u32)
     }
 
-    fn bounds(&self, start: usize, end: usize) -> Aabb {
-        self.order[start..end].iter().fold(INVALID, |a, &i| union(&a, &self.prims[i as usize].bounds))
-    }
-
-    fn leaf_is_cheaper(&self, start: usize, end: usize) -> bool {
-        let n = (end - start) as f64;
-        match self.best_split(start, end) {
-            Some((_, _, cost)) => n <= cost,
-            None => true,
-        }
-    }
-
-    /// The cheapest binned split: (axis, bin boundary, SAH cost relative to this node).
-    fn best_split(&self, start: usize, end: usize) -> Option<(usize, usize, f64)> {
-        let mut cb = INVALID;
-        for &i in &self.order[start..end] {
-            grow(&mut cb, self.prims[i as usize].centroid);
-        }
-        let parent_area = area(&self.bounds(start, end));
+    /// The cheapest binned split over all three axes, binned in one pass: (axis, bin
+    /// boundary, SAH cost relative to this node).
+    fn best_split(&self, start: usize, end: usize, b: &Aabb, cb: &Aabb) -> Option<(usize, usize, f64)> {
+        let parent_area = area(b).max(f64::MIN_POSITIVE);
         let nb = self.bins;
-        let mut best: Option<(usize, usize, f64)> = None;
+        let mut counts = [[0u32; 64]; 3];
+        let mut boxes = [[INVALID; 64]; 3];
+        let mut scale = [0.0f32; 3];
+        let mut usable = [false; 3];
         for axis in 0..3 {
             let (lo, hi) = (cb.min[axis], cb.max[axis]);
-            if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
-                continue;
+            usable[axis] = hi.partial_cmp(&lo) == Some(std::cmp::Ordering::Greater);
+            scale[axis] = if usable[axis] { nb as f32 / (hi - lo) } else { 0.0 };
+        }
+        if !usable.iter().any(|u| *u) {
+            return None;
+        }
+        for &i in &self.order[start..end] {
+            let p = &self.prims[i as usize];
+            for axis in 0..3 {
+                if usable[axis] {
+                    let k = (((p.centroid[axis] - cb.min[axis]) * scale[axis]) as usize).min(nb - 1);
+                    counts[axis][k] += 1;
+                    boxes[axis][k] = union(&boxes[axis][k], &p.bounds);
+                }
             }
-            let scale = nb as f32 / (hi - lo);
-            let mut counts = vec![0usize; nb];
-            let mut boxes = vec![INVALID; nb];
-            for &i in &self.order[start..end] {
-                let p = &self.prims[i as usize];
-                let k = (((p.centroid[axis] - lo) * scale) as usize).min(nb - 1);
-                counts[k] += 1;
-                boxes[k] = union(&boxes[k], &p.bounds);
-            }
-            let mut right_area = vec![0.0f64; nb];
-            let mut right_count = vec![0usize; nb];
+        }
+        let mut best: Option<(usize, usize, f64)> = None;
+        for axis in (0..3).filter(|a| usable[*a]) {
+            let mut right_area = [0.0f64; 64];
+            let mut right_count = [0u32; 64];
             let (mut acc, mut cnt) = (INVALID, 0);
             for k in (1..nb).rev() {
-                acc = union(&acc, &boxes[k]);
-                cnt += counts[k];
+                acc = union(&acc, &boxes[axis][k]);
+                cnt += counts[axis][k];
                 right_area[k] = area(&acc);
                 right_count[k] = cnt;
             }
             let (mut lacc, mut lcnt) = (INVALID, 0);
             for k in 1..nb {
-                lacc = union(&lacc, &boxes[k - 1]);
-                lcnt += counts[k - 1];
+                lacc = union(&lacc, &boxes[axis][k - 1]);
+                lcnt += counts[axis][k - 1];
                 if lcnt == 0 || right_count[k] == 0 {
                     continue;
                 }
-                let cost = 1.0
-                    + (area(&lacc) * lcnt as f64 + right_area[k] * right_count[k] as f64)
-                        / parent_area.max(f64::MIN_POSITIVE);
+                let cost =
+                    1.0 + (area(&lacc) * f64::from(lcnt) + right_area[k] * f64::from(right_count[k])) / parent_area;
                 if best.is_none_or(|(_, _, c)| cost < c) {
                     best = Some((axis, k, cost));
                 }
@@ -200,33 +197,48 @@ impl Builder<'_> {
         best
     }
 
-    /// Partitions `order[start..end]` and returns the split point (never empty sides).
-    fn split(&mut self, start: usize, end: usize) -> usize {
-        let Some((axis, k, _)) = self.best_split(start, end) else {
-            return start + (end - start) / 2; // all centroids coincide: split the list
-        };
-        let mut cb = INVALID;
-        for &i in &self.order[start..end] {
-            grow(&mut cb, self.prims[i as usize].centroid);
-        }
-        let (lo, hi) = (cb.min[axis], cb.max[axis]);
-        let scale = self.bins as f32 / (hi - lo);
-        let nb = self.bins;
-        let left = |p: &Prim| (((p.centroid[axis] - lo) * scale) as usize).min(nb - 1) < k;
-        // Stable partition through the scratch buffer.
-        self.scratch.clear();
+    /// Partitions `order[start..end]` (stably) and returns the split point with both sides'
+    /// bounds and centroid bounds; never an empty side.
+    fn split(
+        &mut self,
+        start: usize,
+        end: usize,
+        cb: &Aabb,
+        best: Option<(usize, usize, f64)>,
+    ) -> (usize, Aabb, Aabb, Aabb, Aabb) {
         let mut w = start;
-        for r in start..end {
-            let i = self.order[r];
-            if left(&self.prims[i as usize]) {
-                self.order[w] = i;
-                w += 1;
-            } else {
-                self.scratch.push(i);
+        if let Some((axis, k, _)) = best {
+            let lo = cb.min[axis];
+            let scale = self.bins as f32 / (cb.max[axis] - lo);
+            let nb = self.bins;
+            self.scratch.clear();
+            for r in start..end {
+                let i = self.order[r];
+                let c = self.prims[i as usize].centroid[axis];
+                if ((((c - lo) * scale) as usize).min(nb - 1)) < k {
+                    self.order[w] = i;
+                    w += 1;
+                } else {
+                    self.scratch.push(i);
+                }
             }
+            self.order[w..end].copy_from_slice(&self.scratch);
         }
-        self.order[w..end].copy_from_slice(&self.scratch);
-        if w == start || w == end { start + (end - start) / 2 } else { w }
+        if w == start || w == end {
+            w = start + (end - start) / 2; // all centroids coincide: split the list
+        }
+        let side = |from: usize, to: usize| {
+            let (mut b, mut c) = (INVALID, INVALID);
+            for &i in &self.order[from..to] {
+                let p = &self.prims[i as usize];
+                b = union(&b, &p.bounds);
+                grow(&mut c, p.centroid);
+            }
+            (b, c)
+        };
+        let (lb, lcb) = side(start, w);
+        let (rb, rcb) = side(w, end);
+        (w, lb, lcb, rb, rcb)
     }
 }
 

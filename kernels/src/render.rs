@@ -72,6 +72,42 @@ fn basis(n: V3) -> (V3, V3) {
     ([1.0 + sign * n[0] * n[0] * a, sign * b, -sign * n[0]], [b, sign + n[1] * n[1] * a, -n[1]])
 }
 
+/// The traversal stack: fixed-size for the usual depths, growing past them (a BVH can be
+/// deeper than any fixed bound on a degenerate scene).
+struct Stack {
+    fixed: [u32; 64],
+    len: usize,
+    spill: Vec<u32>,
+}
+
+impl Stack {
+    fn new(root: u32) -> Stack {
+        let mut s = Stack { fixed: [0; 64], len: 0, spill: Vec::new() };
+        s.push(root);
+        s
+    }
+    #[inline]
+    fn push(&mut self, v: u32) {
+        if self.len < 64 {
+            self.fixed[self.len] = v;
+            self.len += 1;
+        } else {
+            self.spill.push(v);
+        }
+    }
+    #[inline]
+    fn pop(&mut self) -> Option<u32> {
+        if let Some(v) = self.spill.pop() {
+            return Some(v);
+        }
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        Some(self.fixed[self.len])
+    }
+}
+
 /// Counts of rays traced, by kind.
 #[derive(Debug, Default)]
 pub struct RayCounts {
@@ -81,6 +117,10 @@ pub struct RayCounts {
     /// `rt.box` executions (each tests a node's two children) and triangle tests.
     pub box_tests: AtomicU64,
     pub tri_tests: AtomicU64,
+    /// Treelets a ray enters (its root treelet and every treelet boundary it crosses), and
+    /// their bytes: what a treelet-streaming machine would bring in for it alone.
+    pub treelet_visits: AtomicU64,
+    pub treelet_bytes: AtomicU64,
 }
 
 /// The scene as the renderer reads it: the memory image as words.
@@ -121,8 +161,9 @@ impl<'a> View<'a> {
     pub fn closest(&self, ray: &Ray, counts: &RayCounts) -> Option<(f32, u32, u32)> {
         let mut best: Option<(f32, u32, u32)> = None;
         let mut r = *ray;
-        let mut stack: Vec<u32> = vec![self.lb_u(0x60)];
+        let mut stack = Stack::new(self.lb_u(0x60));
         let (mut nbox, mut ntri) = (0u64, 0u64);
+        let (mut visits, mut bytes) = (1u64, u64::from(self.treelet_size(0)));
         while let Some(node) = stack.pop() {
             let boxes = [
                 Aabb { min: self.v3(node), max: self.v3(node + 12) },
@@ -142,6 +183,10 @@ impl<'a> View<'a> {
                     continue;
                 }
                 if meta == 0 || meta & META_CROSS != 0 {
+                    if meta & META_CROSS != 0 {
+                        visits += 1;
+                        bytes += u64::from(self.treelet_size(meta & !META_CROSS));
+                    }
                     inner[ninner] = cref;
                     ninner += 1;
                     continue;
@@ -172,13 +217,16 @@ impl<'a> View<'a> {
         }
         counts.box_tests.fetch_add(nbox, Ordering::Relaxed);
         counts.tri_tests.fetch_add(ntri, Ordering::Relaxed);
+        counts.treelet_visits.fetch_add(visits, Ordering::Relaxed);
+        counts.treelet_bytes.fetch_add(bytes, Ordering::Relaxed);
         best
     }
 
     /// Any hit in (tmin, tmax): the shadow-ray query.
     pub fn occluded(&self, ray: &Ray, counts: &RayCounts) -> bool {
-        let mut stack: Vec<u32> = vec![self.lb_u(0x60)];
+        let mut stack = Stack::new(self.lb_u(0x60));
         let (mut nbox, mut ntri) = (0u64, 0u64);
+        let (mut visits, mut bytes) = (1u64, u64::from(self.treelet_size(0)));
         let mut hit = false;
         'outer: while let Some(node) = stack.pop() {
             let boxes = [
@@ -199,6 +247,10 @@ impl<'a> View<'a> {
                     continue;
                 }
                 if meta == 0 || meta & META_CROSS != 0 {
+                    if meta & META_CROSS != 0 {
+                        visits += 1;
+                        bytes += u64::from(self.treelet_size(meta & !META_CROSS));
+                    }
                     inner[ninner] = cref;
                     ninner += 1;
                     continue;
@@ -218,7 +270,13 @@ impl<'a> View<'a> {
         }
         counts.box_tests.fetch_add(nbox, Ordering::Relaxed);
         counts.tri_tests.fetch_add(ntri, Ordering::Relaxed);
+        counts.treelet_visits.fetch_add(visits, Ordering::Relaxed);
+        counts.treelet_bytes.fetch_add(bytes, Ordering::Relaxed);
         hit
+    }
+
+    fn treelet_size(&self, id: u32) -> u32 {
+        self.w(self.lb_u(0x6c) + id * crate::layout::TREELET_ENTRY_BYTES + 4)
     }
 
     fn material(&self, id: u32) -> (V3, V3) {

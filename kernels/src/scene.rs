@@ -237,6 +237,7 @@ impl Scene {
             return Err(err(at("bvh.leaf_size"), format!("`bvh.leaf_size` is {}; allowed 1..=16", file.bvh.leaf_size)));
         }
         if !(2..=64).contains(&file.bvh.bins) {
+            // the builder's bin arrays hold 64
             return Err(err(at("bvh.bins"), format!("`bvh.bins` is {}; allowed 2..=64", file.bvh.bins)));
         }
         if !(4096..=1 << 20).contains(&file.treelets.size) {
