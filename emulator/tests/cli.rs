@@ -97,3 +97,26 @@ fn every_subcommand_has_help() {
     assert_eq!(String::from_utf8(o.stdout).unwrap(), std::fs::read_to_string(root().join("isa/ISA.md")).unwrap());
     assert_eq!(machrt(&["frobnicate"]).status.code(), Some(2), "clap's usage error status");
 }
+
+#[test]
+fn scene_and_reference_on_the_embedded_scene() {
+    let o = machrt(&["scene"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("triangles  36 (2 emitting), 8 materials") && out.contains("treelets"), "{out}");
+    let d = scratch("reference");
+    let png = d.join("c.png");
+    let o = machrt(&["reference", "--res", "32x24", "--spp", "2", "-o", png.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("rays:"));
+    let img = std::fs::read(&png).unwrap();
+    assert_eq!(&img[1..4], b"PNG");
+    for bad in [
+        vec!["reference", "-o", "x.jpg"],
+        vec!["reference", "--res", "12", "-o", "x.png"],
+        vec!["scene", "no/such.toml"],
+    ] {
+        let o = machrt(&bad);
+        assert_eq!(o.status.code(), Some(1), "{bad:?}: {}", text(&o));
+    }
+}

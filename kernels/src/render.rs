@@ -157,6 +157,27 @@ impl<'a> View<'a> {
         [self.lb_f(o), self.lb_f(o + 4), self.lb_f(o + 8)]
     }
 
+    /// The geometric (counter-clockwise) normal of a triangle record.
+    pub fn normal(&self, tri: u32) -> [f32; 3] {
+        let (v0, v1, v2) = (self.v3(tri), self.v3(tri + 12), self.v3(tri + 24));
+        normalize(cross(sub(v1, v0), sub(v2, v0)))
+    }
+
+    /// The camera ray through the point (fx, fy) of the image plane, in pixels.
+    pub fn camera_ray(&self, fx: f32, fy: f32) -> Ray {
+        let (pos, corner, du, dv) = (self.lb_v3(0x20), self.lb_v3(0x30), self.lb_v3(0x40), self.lb_v3(0x50));
+        Ray::new(pos, normalize(add(add(corner, mul(du, fx)), mul(dv, fy))), 0.0, f32::INFINITY)
+    }
+
+    /// A cosine-distributed direction around unit `n` from two uniform numbers.
+    pub fn cosine_direction(n: [f32; 3], u1: f32, u2: f32) -> [f32; 3] {
+        let r = u1.sqrt();
+        let (s, c) = sincos_2pi(u2);
+        let (b1v, b2v) = basis(n);
+        let local = [r * c, r * s, (1.0 - u1).max(0.0).sqrt()];
+        normalize(add(add(mul(b1v, local[0]), mul(b2v, local[1])), mul(n, local[2])))
+    }
+
     /// Closest hit: (t, primitive id, triangle record address); ties in t go to the lower id.
     pub fn closest(&self, ray: &Ray, counts: &RayCounts) -> Option<(f32, u32, u32)> {
         let mut best: Option<(f32, u32, u32)> = None;
@@ -291,11 +312,8 @@ impl<'a> View<'a> {
         let mut rng = Pcg32::for_pixel(y * width + x, frame);
         let jx = rng.next_f32();
         let jy = rng.next_f32();
-        let (pos, corner, du, dv) = (self.lb_v3(0x20), self.lb_v3(0x30), self.lb_v3(0x40), self.lb_v3(0x50));
-        let fx = x as f32 + jx;
-        let fy = y as f32 + jy;
-        let dir = normalize(add(add(corner, mul(du, fx)), mul(dv, fy)));
-        let mut ray = Ray::new(pos, dir, 0.0, f32::INFINITY);
+        let mut ray = self.camera_ray(x as f32 + jx, y as f32 + jy);
+        let pos = ray.origin;
         counts.camera.fetch_add(1, Ordering::Relaxed);
         let (lights, nlights, total_area) = (self.lb_u(0x80), self.lb_u(0x84), self.lb_f(0x88));
         let mut radiance = [0.0f32; 3];
@@ -306,10 +324,9 @@ impl<'a> View<'a> {
         let mut prev = pos;
         for segment in 1..=max_depth {
             let Some((t, _prim, tri)) = self.closest(&ray, counts) else { break };
-            let (v0, v1, v2) = (self.v3(tri), self.v3(tri + 12), self.v3(tri + 24));
             let (kd, ke) = self.material(self.w(tri + 40));
             let p = add(ray.origin, mul(ray.dir, t));
-            let ng = normalize(cross(sub(v1, v0), sub(v2, v0)));
+            let ng = self.normal(tri);
             let cos_out = -dot(ng, ray.dir);
             // Emission, on the front side only.
             if cos_out > 0.0 && (ke[0] > 0.0 || ke[1] > 0.0 || ke[2] > 0.0) {
@@ -368,11 +385,7 @@ impl<'a> View<'a> {
                 }
             }
             // Cosine-weighted bounce: f cos / pdf = kd.
-            let r = u_b1.sqrt();
-            let (s, c) = sincos_2pi(u_b2);
-            let (b1v, b2v) = basis(n);
-            let local = [r * c, r * s, (1.0 - u_b1).max(0.0).sqrt()];
-            let wo = normalize(add(add(mul(b1v, local[0]), mul(b2v, local[1])), mul(n, local[2])));
+            let wo = View::cosine_direction(n, u_b1, u_b2);
             throughput = hadamard(throughput, kd);
             bsdf_pdf = dot(n, wo) * std::f32::consts::FRAC_1_PI;
             if throughput.iter().all(|v| *v == 0.0) || bsdf_pdf <= 0.0 {
