@@ -178,78 +178,15 @@ impl<'a> View<'a> {
         normalize(add(add(mul(b1v, local[0]), mul(b2v, local[1])), mul(n, local[2])))
     }
 
-    /// Closest hit: (t, primitive id, triangle record address); ties in t go to the lower id.
-    pub fn closest(&self, ray: &Ray, counts: &RayCounts) -> Option<(f32, u32, u32)> {
-        let mut best: Option<(f32, u32, u32)> = None;
-        let mut r = *ray;
+    /// Walks the BVH as the kernels do: pop a node, test both children with `rt.box`, take
+    /// the hit leaves' triangles near child first (calling `leaf(ray, triangle address)`,
+    /// which may shrink `ray.tmax` or return `true` to stop), then push the hit inner
+    /// children far first so the near one is visited next. Counts tests and treelets.
+    fn traverse(&self, ray: &mut Ray, counts: &RayCounts, mut leaf: impl FnMut(&mut Ray, u32) -> bool) {
         let mut stack = Stack::new(self.lb_u(0x60));
         let (mut nbox, mut ntri) = (0u64, 0u64);
         let (mut visits, mut bytes) = (1u64, u64::from(self.treelet_size(0)));
-        while let Some(node) = stack.pop() {
-            let boxes = [
-                Aabb { min: self.v3(node), max: self.v3(node + 12) },
-                Aabb { min: self.v3(node + 24), max: self.v3(node + 36) },
-            ];
-            nbox += 1;
-            let mask = ray_node(&r, &boxes).mask();
-            let order = if mask & 4 != 0 { [1usize, 0] } else { [0, 1] };
-            let mut inner = [0u32; 2];
-            let mut ninner = 0;
-            for k in order {
-                if mask & (1 << k) == 0 {
-                    continue;
-                }
-                let (cref, meta) = (self.w(node + 48 + 4 * k as u32), self.w(node + 56 + 4 * k as u32));
-                if meta == META_EMPTY {
-                    continue;
-                }
-                if meta == 0 || meta & META_CROSS != 0 {
-                    if meta & META_CROSS != 0 {
-                        visits += 1;
-                        bytes += u64::from(self.treelet_size(meta & !META_CROSS));
-                    }
-                    inner[ninner] = cref;
-                    ninner += 1;
-                    continue;
-                }
-                for j in 0..meta {
-                    let t = cref + j * 48;
-                    let tri = [self.v3(t), self.v3(t + 12), self.v3(t + 24)];
-                    let prim = self.w(t + 36);
-                    ntri += 1;
-                    // Up to and including the current best, so equal distances can tie-break.
-                    let limit = match best {
-                        Some((bt, _, _)) => f32::from_bits(bt.to_bits() + 1),
-                        None => ray.tmax,
-                    };
-                    r.tmax = limit;
-                    if let Some(h) = ray_triangle(&r, &tri)
-                        && best.is_none_or(|(bt, bp, _)| h.t < bt || (h.t == bt && prim < bp))
-                    {
-                        best = Some((h.t, prim, t));
-                    }
-                    r.tmax = best.map_or(ray.tmax, |b| b.0);
-                }
-            }
-            // Push the far child first so the near one is visited next.
-            for i in (0..ninner).rev() {
-                stack.push(inner[i]);
-            }
-        }
-        counts.box_tests.fetch_add(nbox, Ordering::Relaxed);
-        counts.tri_tests.fetch_add(ntri, Ordering::Relaxed);
-        counts.treelet_visits.fetch_add(visits, Ordering::Relaxed);
-        counts.treelet_bytes.fetch_add(bytes, Ordering::Relaxed);
-        best
-    }
-
-    /// Any hit in (tmin, tmax): the shadow-ray query.
-    pub fn occluded(&self, ray: &Ray, counts: &RayCounts) -> bool {
-        let mut stack = Stack::new(self.lb_u(0x60));
-        let (mut nbox, mut ntri) = (0u64, 0u64);
-        let (mut visits, mut bytes) = (1u64, u64::from(self.treelet_size(0)));
-        let mut hit = false;
-        'outer: while let Some(node) = stack.pop() {
+        'walk: while let Some(node) = stack.pop() {
             let boxes = [
                 Aabb { min: self.v3(node), max: self.v3(node + 12) },
                 Aabb { min: self.v3(node + 24), max: self.v3(node + 36) },
@@ -277,11 +214,9 @@ impl<'a> View<'a> {
                     continue;
                 }
                 for j in 0..meta {
-                    let t = cref + j * 48;
                     ntri += 1;
-                    if ray_triangle(ray, &[self.v3(t), self.v3(t + 12), self.v3(t + 24)]).is_some() {
-                        hit = true;
-                        break 'outer;
+                    if leaf(ray, cref + j * 48) {
+                        break 'walk;
                     }
                 }
             }
@@ -293,6 +228,42 @@ impl<'a> View<'a> {
         counts.tri_tests.fetch_add(ntri, Ordering::Relaxed);
         counts.treelet_visits.fetch_add(visits, Ordering::Relaxed);
         counts.treelet_bytes.fetch_add(bytes, Ordering::Relaxed);
+    }
+
+    fn triangle(&self, t: u32) -> [V3; 3] {
+        [self.v3(t), self.v3(t + 12), self.v3(t + 24)]
+    }
+
+    /// Closest hit: (t, primitive id, triangle record address); ties in t go to the lower id.
+    pub fn closest(&self, ray: &Ray, counts: &RayCounts) -> Option<(f32, u32, u32)> {
+        let mut best: Option<(f32, u32, u32)> = None;
+        let mut r = *ray;
+        self.traverse(&mut r, counts, |r, t| {
+            let prim = self.w(t + 36);
+            // Up to and including the current best, so equal distances can tie-break.
+            r.tmax = match best {
+                Some((bt, _, _)) => f32::from_bits(bt.to_bits() + 1),
+                None => ray.tmax,
+            };
+            if let Some(h) = ray_triangle(r, &self.triangle(t))
+                && best.is_none_or(|(bt, bp, _)| h.t < bt || (h.t == bt && prim < bp))
+            {
+                best = Some((h.t, prim, t));
+            }
+            r.tmax = best.map_or(ray.tmax, |b| b.0);
+            false
+        });
+        best
+    }
+
+    /// Any hit in (tmin, tmax): the shadow-ray query.
+    pub fn occluded(&self, ray: &Ray, counts: &RayCounts) -> bool {
+        let mut hit = false;
+        let mut r = *ray;
+        self.traverse(&mut r, counts, |r, t| {
+            hit = ray_triangle(r, &self.triangle(t)).is_some();
+            hit
+        });
         hit
     }
 
