@@ -22,28 +22,24 @@ pub const FAR_WIDEN: f32 = 1.0 + 2.0 * gamma(3);
 
 /// RISC-V `fmin.s`: the non-NaN operand when one is NaN, the canonical NaN when both are,
 /// and -0 below +0.
-#[inline]
+#[inline(always)]
 pub fn fmin(a: f32, b: f32) -> f32 {
-    // Ordered and unequal: the common case, decided by one comparison.
-    if a < b {
-        return a;
+    // Ordered and unequal, the common case: a select, no data-dependent branch.
+    let (lt, gt) = (a < b, a > b);
+    if lt | gt {
+        return if lt { a } else { b };
     }
-    if b < a {
-        return b;
-    }
+    fmin_rare(a, b)
+}
+
+#[cold]
+fn fmin_rare(a: f32, b: f32) -> f32 {
     match (a.is_nan(), b.is_nan()) {
         (true, true) => f32::from_bits(0x7fc0_0000),
         (true, false) => b,
         (false, true) => a,
-        _ if a == b => {
-            if a.is_sign_negative() {
-                a
-            } else {
-                b
-            }
-        }
         _ => {
-            if a < b {
+            if a.is_sign_negative() {
                 a
             } else {
                 b
@@ -53,30 +49,26 @@ pub fn fmin(a: f32, b: f32) -> f32 {
 }
 
 /// RISC-V `fmax.s`: as [`fmin`], with +0 above -0.
-#[inline]
+#[inline(always)]
 pub fn fmax(a: f32, b: f32) -> f32 {
-    if a > b {
-        return a;
+    let (lt, gt) = (a < b, a > b);
+    if lt | gt {
+        return if gt { a } else { b };
     }
-    if b > a {
-        return b;
-    }
+    fmax_rare(a, b)
+}
+
+#[cold]
+fn fmax_rare(a: f32, b: f32) -> f32 {
     match (a.is_nan(), b.is_nan()) {
         (true, true) => f32::from_bits(0x7fc0_0000),
         (true, false) => b,
         (false, true) => a,
-        _ if a == b => {
+        _ => {
             if a.is_sign_negative() {
                 b
             } else {
                 a
-            }
-        }
-        _ => {
-            if a > b {
-                a
-            } else {
-                b
             }
         }
     }
@@ -140,19 +132,19 @@ pub struct Aabb {
 /// the box. NaN policy: a slab bound that evaluates to NaN (the origin on a slab plane of a
 /// ray parallel to it: 0 * inf) is ignored, as `fmax`/`fmin` ignore NaN, so such a ray counts
 /// as inside that slab.
-#[inline]
+#[inline(always)]
 pub fn ray_box(ray: &Ray, b: &Aabb) -> Option<f32> {
     if !ray.valid {
         return None;
     }
     let (mut t0, mut t1) = (ray.tmin, ray.tmax);
     for a in 0..3 {
-        let mut near = (b.min[a] - ray.origin[a]) * ray.inv_dir[a];
-        let mut far = (b.max[a] - ray.origin[a]) * ray.inv_dir[a];
-        if near > far {
-            std::mem::swap(&mut near, &mut far);
-        }
-        far *= FAR_WIDEN;
+        let ta = (b.min[a] - ray.origin[a]) * ray.inv_dir[a];
+        let tb = (b.max[a] - ray.origin[a]) * ray.inv_dir[a];
+        // Swap when ta > tb (not when either is NaN), written as selects.
+        let swap = ta > tb;
+        let near = if swap { tb } else { ta };
+        let far = if swap { ta } else { tb } * FAR_WIDEN;
         t0 = fmax(near, t0);
         t1 = fmin(far, t1);
     }

@@ -187,9 +187,13 @@ impl<'a> View<'a> {
         let (mut nbox, mut ntri) = (0u64, 0u64);
         let (mut visits, mut bytes) = (1u64, u64::from(self.treelet_size(0)));
         'walk: while let Some(node) = stack.pop() {
+            // One bounds check for the whole 64-byte node record.
+            let i = ((node - SCENE_BASE) / 4) as usize;
+            let rec: &[u32; 16] = self.words[i..i + 16].try_into().expect("a node record is 16 words");
+            let f = |k: usize| f32::from_bits(rec[k]);
             let boxes = [
-                Aabb { min: self.v3(node), max: self.v3(node + 12) },
-                Aabb { min: self.v3(node + 24), max: self.v3(node + 36) },
+                Aabb { min: [f(0), f(1), f(2)], max: [f(3), f(4), f(5)] },
+                Aabb { min: [f(6), f(7), f(8)], max: [f(9), f(10), f(11)] },
             ];
             nbox += 1;
             let mask = ray_node(ray, &boxes).mask();
@@ -200,7 +204,7 @@ impl<'a> View<'a> {
                 if mask & (1 << k) == 0 {
                     continue;
                 }
-                let (cref, meta) = (self.w(node + 48 + 4 * k as u32), self.w(node + 56 + 4 * k as u32));
+                let (cref, meta) = (rec[12 + k], rec[14 + k]);
                 if meta == META_EMPTY {
                     continue;
                 }
@@ -231,7 +235,10 @@ impl<'a> View<'a> {
     }
 
     fn triangle(&self, t: u32) -> [V3; 3] {
-        [self.v3(t), self.v3(t + 12), self.v3(t + 24)]
+        let i = ((t - SCENE_BASE) / 4) as usize;
+        let w: &[u32; 9] = self.words[i..i + 9].try_into().expect("a triangle record holds 9 coordinates");
+        let f = |k: usize| f32::from_bits(w[k]);
+        [[f(0), f(1), f(2)], [f(3), f(4), f(5)], [f(6), f(7), f(8)]]
     }
 
     /// Closest hit: (t, primitive id, triangle record address); ties in t go to the lower id.
