@@ -253,6 +253,5 @@ pub fn reassemble(bytes: &[u8], file_name: &str) -> Result<String, String> {
         }
         labels(&mut out, &mut seen, n);
     }
-    let _ = l.relocatable;
     Ok(out)
 }

@@ -131,20 +131,24 @@ impl ObjectFile {
             .collect();
         w.reserve_null_section_index();
         let indices: Vec<_> = self.sections.iter().map(|_| w.reserve_section_index()).collect();
-        let rela_indices: Vec<_> = rela_names.iter().map(|n| n.map(|_| w.reserve_section_index())).collect();
+        // The relocation sections' indices follow the sections they apply to.
+        for n in &rela_names {
+            if n.is_some() {
+                w.reserve_section_index();
+            }
+        }
         let symtab_index = w.reserve_symtab_section_index();
         w.reserve_strtab_section_index();
         w.reserve_shstrtab_section_index();
 
         let sym_names: Vec<_> = order.iter().map(|&i| w.add_string(self.symbols[i].name.as_bytes())).collect();
         w.reserve_null_symbol_index();
-        for (k, &i) in order.iter().enumerate() {
+        for &i in &order {
             let sec = match self.symbols[i].section {
                 SymSection::Section(s) => Some(indices[s]),
                 _ => None,
             };
             new_index[i] = w.reserve_symbol_index(sec).0;
-            let _ = k;
         }
         let num_local = 1 + order.iter().filter(|&&i| self.symbols[i].bind == Bind::Local).count() as u32;
 
@@ -241,7 +245,6 @@ impl ObjectFile {
                 w.write_relocation_section_header(n, indices[i], symtab_index, rela_offsets[i], s.relocs.len(), true);
             }
         }
-        let _ = &rela_indices;
         w.write_symtab_section_header(num_local);
         w.write_strtab_section_header();
         w.write_shstrtab_section_header();

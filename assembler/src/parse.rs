@@ -13,7 +13,6 @@ use machrt_isa::reg::{parse_f, parse_rm, parse_x};
 use machrt_isa::table::Field;
 use machrt_isa::{INSTRUCTIONS, Inst, Opcode, Operand};
 use std::cell::RefCell;
-use std::rc::Rc;
 use std::sync::LazyLock;
 
 /// How an instruction's immediate expression is to be used once its value is known.
@@ -1119,9 +1118,4 @@ impl Default for Parser {
     fn default() -> Self {
         Parser::new()
     }
-}
-
-/// Used by diagnostics elsewhere: a span covering a whole line.
-pub fn line_span(line: &Rc<crate::diag::LineInfo>) -> Span {
-    Span::new(line, 0, line.text.len())
 }

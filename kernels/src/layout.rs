@@ -1,7 +1,7 @@
 //! The memory image the kernels read, byte by byte: the one place this layout is defined.
 //! All values are little-endian; addresses are absolute (the image is loaded at `SCENE_BASE`).
 //!
-//! **Launch block** (at `LAUNCH_BLOCK`, 4096 bytes; offsets in bytes):
+//! **Launch block** (at `machrt_isa::memmap::LAUNCH_BLOCK`, 4096 bytes; offsets in bytes):
 //!
 //! | offset | type | field |
 //! |---|---|---|
@@ -63,7 +63,7 @@
 use crate::bvh::{Bvh, Child};
 use crate::scene::Scene;
 use crate::treelet::{NODE_BYTES, TRIANGLE_BYTES, Treelets};
-use machrt_isa::memmap::{LAUNCH_BLOCK, LAUNCH_BLOCK_SIZE, SCENE_BASE, SCENE_END};
+use machrt_isa::memmap::{LAUNCH_BLOCK_SIZE, SCENE_BASE, SCENE_END};
 
 pub const MAGIC: u32 = 0x4c54_524d;
 pub const VERSION: u32 = 1;
@@ -297,7 +297,6 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
     put(&mut lb, 0x88, &f32s(&[total]));
     put(&mut lb, 0x8c, &u32s(&[framebuffer, treelets.capacity]));
     lb.truncate(LAUNCH_BLOCK_SIZE as usize);
-    let _ = LAUNCH_BLOCK;
     Ok(Image { scene: img, launch: lb, framebuffer, framebuffer_bytes: fb_bytes as u32, treelet_addr, node_addr })
 }
 
