@@ -29,23 +29,7 @@ pub fn fmin(a: f32, b: f32) -> f32 {
     if lt | gt {
         return if lt { a } else { b };
     }
-    fmin_rare(a, b)
-}
-
-#[cold]
-fn fmin_rare(a: f32, b: f32) -> f32 {
-    match (a.is_nan(), b.is_nan()) {
-        (true, true) => f32::from_bits(0x7fc0_0000),
-        (true, false) => b,
-        (false, true) => a,
-        _ => {
-            if a.is_sign_negative() {
-                a
-            } else {
-                b
-            }
-        }
-    }
+    min_max_rare(a, b, true)
 }
 
 /// RISC-V `fmax.s`: as [`fmin`], with +0 above -0.
@@ -55,20 +39,22 @@ pub fn fmax(a: f32, b: f32) -> f32 {
     if lt | gt {
         return if gt { a } else { b };
     }
-    fmax_rare(a, b)
+    min_max_rare(a, b, false)
 }
 
+/// `fmin`/`fmax` when the operands are equal (only ±0 differ) or one is NaN.
 #[cold]
-fn fmax_rare(a: f32, b: f32) -> f32 {
+fn min_max_rare(a: f32, b: f32, min: bool) -> f32 {
     match (a.is_nan(), b.is_nan()) {
         (true, true) => f32::from_bits(0x7fc0_0000),
         (true, false) => b,
         (false, true) => a,
+        // Equal: the minimum keeps a negative zero, the maximum a positive one.
         _ => {
-            if a.is_sign_negative() {
-                b
-            } else {
+            if a.is_sign_negative() == min {
                 a
+            } else {
+                b
             }
         }
     }

@@ -9,6 +9,23 @@ use machrt_tests::{need_tools, repo_root, run_ok, scratch};
 use object::{Object, ObjectSection};
 use std::process::Command;
 
+/// The documented way to compile a freestanding kernel for machrt.
+fn clang_flags(model: &str) -> Vec<String> {
+    [
+        "--target=riscv32-unknown-elf",
+        "-march=rv32imaf",
+        "-mabi=ilp32f",
+        "-ffp-contract=off",
+        "-fno-math-errno",
+        "-ffreestanding",
+        "-O2",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .chain([format!("-mcmodel={model}")])
+    .collect()
+}
+
 fn sections(bytes: &[u8]) -> Vec<(String, u64, Vec<u8>)> {
     let f = object::File::parse(bytes).expect("ELF");
     f.sections()
@@ -27,21 +44,7 @@ fn clang_objects_link_and_disassemble_like_llvm() {
         let work = scratch(&format!("clang-{model}"));
         let obj = work.join("kernel.o");
         run_ok(
-            Command::new("clang-19")
-                .args([
-                    "--target=riscv32-unknown-elf",
-                    "-march=rv32imaf",
-                    "-mabi=ilp32f",
-                    &format!("-mcmodel={model}"),
-                    "-ffp-contract=off",
-                    "-fno-math-errno",
-                    "-ffreestanding",
-                    "-O2",
-                    "-c",
-                ])
-                .arg(dir.join("kernel.c"))
-                .arg("-o")
-                .arg(&obj),
+            Command::new("clang-19").args(clang_flags(model)).arg("-c").arg(dir.join("kernel.c")).arg("-o").arg(&obj),
         );
         let start =
             assemble_file(&dir.join("start.s"), &Default::default()).unwrap_or_else(|d| panic!("{}", d.render()));
@@ -106,20 +109,11 @@ fn clang_assembly_output_assembles_like_clang() {
     let start = assemble_file(&dir.join("start.s"), &Default::default()).unwrap_or_else(|d| panic!("{}", d.render()));
     for model in ["medlow", "medany"] {
         let work = scratch(&format!("clang-s-{model}"));
-        let flags = [
-            "--target=riscv32-unknown-elf",
-            "-march=rv32imaf",
-            "-mabi=ilp32f",
-            &format!("-mcmodel={model}"),
-            "-ffp-contract=off",
-            "-fno-math-errno",
-            "-ffreestanding",
-            "-O2",
-            "-mno-relax",
-        ];
+        let mut flags = clang_flags(model);
+        flags.push("-mno-relax".into());
         let (s, o) = (work.join("kernel.s"), work.join("kernel.o"));
-        run_ok(Command::new("clang-19").args(flags).arg("-S").arg(dir.join("kernel.c")).arg("-o").arg(&s));
-        run_ok(Command::new("clang-19").args(flags).arg("-c").arg(dir.join("kernel.c")).arg("-o").arg(&o));
+        run_ok(Command::new("clang-19").args(&flags).arg("-S").arg(dir.join("kernel.c")).arg("-o").arg(&s));
+        run_ok(Command::new("clang-19").args(&flags).arg("-c").arg(dir.join("kernel.c")).arg("-o").arg(&o));
         let ours =
             assemble_file(&s, &Default::default()).unwrap_or_else(|d| panic!("clang's -S output:\n{}", d.render()));
         let theirs = ObjectFile::from_elf(&std::fs::read(&o).unwrap()).unwrap();
