@@ -1,0 +1,44 @@
+//! Scene files and OBJ/MTL text of any content give a result or an error, never a panic.
+
+use machrt_kernels::scene::Scene;
+use proptest::prelude::*;
+
+fn scratch() -> std::path::PathBuf {
+    let d = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/test-scratch/never-panic");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn obj_line() -> impl Strategy<Value = String> {
+    prop_oneof![
+        (any::<f32>(), any::<f32>(), any::<f32>()).prop_map(|(a, b, c)| format!("v {a} {b} {c}")),
+        prop::collection::vec(-12i32..12, 0..6)
+            .prop_map(|v| format!("f {}", v.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" "))),
+        Just("usemtl lamp".to_string()),
+        Just("mtllib m.mtl".to_string()),
+        Just("vt 0 0".to_string()),
+        "[ -~]{0,20}",
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    #[test]
+    fn arbitrary_meshes_and_scene_files(lines in prop::collection::vec(obj_line(), 0..30), toml_junk in "[ -~\n]{0,80}", mtl in "[ -~\n]{0,60}") {
+        let d = scratch();
+        let obj = lines.join("\n");
+        std::fs::write(d.join("m.obj"), &obj).unwrap();
+        std::fs::write(d.join("m.mtl"), format!("newmtl lamp\nKe 1 1 1\n{mtl}")).unwrap();
+        let good = "obj = \"m.obj\"\n[camera]\nposition = [0.0, 0.0, 3.0]\nlook_at = [0.0, 0.0, 0.0]\nup = [0.0, 1.0, 0.0]\nfov = 40.0\n[image]\nwidth = 4\nheight = 4\nspp = 1\nmax_depth = 3\n";
+        for text in [good.to_string(), format!("{good}{toml_junk}"), toml_junk.clone()] {
+            std::fs::write(d.join("s.toml"), &text).unwrap();
+            if let Ok(s) = Scene::load(&d.join("s.toml")) {
+                if let Ok(p) = machrt_kernels::prepare(s) {
+                    let f = machrt_kernels::render::render(&p.image, 1, 1, &Default::default(), None);
+                    prop_assert!(f.rgb.iter().all(|v| !v.is_nan()));
+                }
+            }
+        }
+    }
+}
