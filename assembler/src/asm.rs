@@ -368,6 +368,47 @@ impl Asm {
     }
 }
 
+/// The current section and the ones `.previous` and `.popsection` return to.
+struct Cursor {
+    cur: usize,
+    prev: usize,
+    stack: Vec<usize>,
+}
+
+impl Cursor {
+    /// Applies a section directive; `Ok(false)` when the statement is not one.
+    fn apply(&mut self, a: &mut Asm, kind: &StmtKind, span: &Span) -> Result<bool, Diagnostic> {
+        match kind {
+            StmtKind::Section(spec) => {
+                let i = a.section(spec);
+                if a.sections[i].spec != *spec {
+                    return Err(Diagnostic::error(
+                        span,
+                        format!("section `{}` was declared with other flags before", spec.name),
+                    ));
+                }
+                self.prev = self.cur;
+                self.cur = i;
+            }
+            StmtKind::PushSection(spec) => {
+                self.stack.push(self.cur);
+                self.prev = self.cur;
+                self.cur = a.section(spec);
+            }
+            StmtKind::PopSection => {
+                let Some(top) = self.stack.pop() else {
+                    return Err(Diagnostic::error(span, "`.popsection` without `.pushsection`"));
+                };
+                self.prev = self.cur;
+                self.cur = top;
+            }
+            StmtKind::Previous => std::mem::swap(&mut self.cur, &mut self.prev),
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+}
+
 fn sect_dot(cur: usize, sects: &[Sect]) -> (usize, u64) {
     (cur, sects[cur].size)
 }
@@ -388,41 +429,21 @@ pub fn assemble_stmts(stmts: &[Stmt], names: &[String]) -> Result<Assembled, Vec
     let text = a.section(&SectionSpec::named(".text"));
 
     // ---- pass 1: layout ----
-    let mut cur = text;
-    let mut stack: Vec<usize> = Vec::new();
-    let mut prev = text;
+    let mut cursor = Cursor { cur: text, prev: text, stack: Vec::new() };
     let mut pads: Vec<u64> = Vec::with_capacity(stmts.len());
     for st in stmts {
         let mut pad = 0;
         let r: Result<(), Diagnostic> = (|| {
+            if cursor.apply(&mut a, &st.kind, &st.span)? {
+                return Ok(());
+            }
+            let cur = cursor.cur;
             match &st.kind {
                 StmtKind::Label(n) => {
                     let off = a.sections[cur].size;
                     a.define(*n, Def::Label { section: cur, offset: off }, &st.span);
                 }
-                StmtKind::Section(spec) => {
-                    let i = a.section(spec);
-                    if a.sections[i].spec != *spec {
-                        return Err(Diagnostic::error(
-                            &st.span,
-                            format!("section `{}` was declared with other flags before", spec.name),
-                        ));
-                    }
-                    prev = cur;
-                    cur = i;
-                }
-                StmtKind::PushSection(spec) => {
-                    stack.push(cur);
-                    prev = cur;
-                    cur = a.section(spec);
-                }
-                StmtKind::PopSection => {
-                    prev = cur;
-                    cur = stack
-                        .pop()
-                        .ok_or_else(|| Diagnostic::error(&st.span, "`.popsection` without `.pushsection`"))?;
-                }
-                StmtKind::Previous => std::mem::swap(&mut cur, &mut prev),
+                StmtKind::Section(_) | StmtKind::PushSection(_) | StmtKind::PopSection | StmtKind::Previous => {}
                 StmtKind::Data { width, values } => a.sections[cur].size += u64::from(*width) * values.len() as u64,
                 StmtKind::Bytes(b) => a.sections[cur].size += b.len() as u64,
                 StmtKind::Zero { size, .. } => {
@@ -526,27 +547,17 @@ pub fn assemble_stmts(stmts: &[Stmt], names: &[String]) -> Result<Assembled, Vec
     for s in &mut a.sections {
         s.size = 0;
     }
-    let mut cur = text;
-    let mut stack: Vec<usize> = Vec::new();
-    let mut prev = text;
+    let mut cursor = Cursor { cur: text, prev: text, stack: Vec::new() };
     let mut lines = Vec::new();
     for (st, pad) in stmts.iter().zip(pads) {
         let r: Result<(), Diagnostic> = (|| {
+            // Pass 1 reported any error of a section directive; follow the same path.
+            if cursor.apply(&mut a, &st.kind, &st.span).unwrap_or(true) {
+                return Ok(());
+            }
+            let cur = cursor.cur;
             match &st.kind {
-                StmtKind::Section(spec) => {
-                    prev = cur;
-                    cur = a.section(spec);
-                }
-                StmtKind::PushSection(spec) => {
-                    stack.push(cur);
-                    prev = cur;
-                    cur = a.section(spec);
-                }
-                StmtKind::PopSection => {
-                    prev = cur;
-                    cur = stack.pop().unwrap_or(text);
-                }
-                StmtKind::Previous => std::mem::swap(&mut cur, &mut prev),
+                StmtKind::Section(_) | StmtKind::PushSection(_) | StmtKind::PopSection | StmtKind::Previous => {}
                 StmtKind::Data { width, values } => {
                     if a.sections[cur].spec.nobits {
                         // Zeros are fine in a section without contents (compilers emit `.word 0`

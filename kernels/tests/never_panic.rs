@@ -33,11 +33,11 @@ proptest! {
         let good = "obj = \"m.obj\"\n[camera]\nposition = [0.0, 0.0, 3.0]\nlook_at = [0.0, 0.0, 0.0]\nup = [0.0, 1.0, 0.0]\nfov = 40.0\n[image]\nwidth = 4\nheight = 4\nspp = 1\nmax_depth = 3\n";
         for text in [good.to_string(), format!("{good}{toml_junk}"), toml_junk.clone()] {
             std::fs::write(d.join("s.toml"), &text).unwrap();
-            if let Ok(s) = Scene::load(&d.join("s.toml")) {
-                if let Ok(p) = machrt_kernels::prepare(s) {
-                    let f = machrt_kernels::render::render(&p.image, 1, 1, &Default::default(), None);
-                    prop_assert!(f.rgb.iter().all(|v| !v.is_nan()));
-                }
+            if let Ok(s) = Scene::load(&d.join("s.toml"))
+                && let Ok(p) = machrt_kernels::prepare(s)
+            {
+                let f = machrt_kernels::render::render(&p.image, 1, 1, &Default::default(), None);
+                prop_assert!(f.rgb.iter().all(|v| !v.is_nan()));
             }
         }
     }
