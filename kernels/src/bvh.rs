@@ -1,8 +1,10 @@
 //! The binned-SAH binary BVH. Each node holds the boxes of both its children, so one `rt.box`
 //! tests both; a child is another node or a leaf of at most `leaf_size` triangles.
 //!
-//! Costs: traversal step 1, triangle test 1. The build is deterministic: bins, axes and
-//! splits tie toward the lower index, and partitions are stable.
+//! Costs: traversal step 1, triangle test 1. A node that must split (more triangles than a
+//! leaf holds) but has no split cheaper than a leaf is split at the centroid median of its
+//! widest axis. The build is deterministic: bins, axes and splits tie toward the lower index,
+//! and partitions are stable.
 
 use machrt_isa::intersect::Aabb;
 use std::time::Instant;
@@ -132,6 +134,9 @@ impl Builder<'_> {
         if n <= self.leaf_size && best.is_none_or(|(_, _, cost)| n as f64 <= cost) {
             return Child::Leaf { first: start as u32, count: n as u32 };
         }
+        // A split that beats no leaf (heavily overlapping triangles, such as fans) would only
+        // peel a few triangles off per level; split those at the centroid median instead.
+        let best = best.filter(|(_, _, cost)| *cost < n as f64);
         let (mid, lb, lcb, rb, rcb) = self.split(start, end, &cb, best);
         // Reserve this node's slot first so nodes come out in depth-first pre-order.
         let me = self.nodes.len();
@@ -223,6 +228,15 @@ impl Builder<'_> {
                 }
             }
             self.order[w..end].copy_from_slice(&self.scratch);
+        }
+        if best.is_none() {
+            // The median along the widest centroid extent (ties by triangle number).
+            let axis = (0..3).fold(0, |m, a| if cb.max[a] - cb.min[a] > cb.max[m] - cb.min[m] { a } else { m });
+            let prims = self.prims;
+            self.order[start..end].sort_by(|&x, &y| {
+                prims[x as usize].centroid[axis].total_cmp(&prims[y as usize].centroid[axis]).then(x.cmp(&y))
+            });
+            w = start + (end - start) / 2;
         }
         if w == start || w == end {
             w = start + (end - start) / 2; // all centroids coincide: split the list
