@@ -476,7 +476,7 @@ instruction_table! {
     RtDir => "rt.dir", "rs3 00 rs2 rs1 001 00000 0001011", [Fs1, Fs2, Fs3], RayState, Xrt, "ray.dir = (f[rs1], f[rs2], f[rs3]); precompute 1/dir and the watertight shear";
     RtTlim => "rt.tlim", "00000 00 rs2 rs1 010 00000 0001011", [Fs1, Fs2], RayState, Xrt, "ray.tmin = f[rs1]; ray.tmax = f[rs2]; clear the hit";
     RtBox => "rt.box", "0000000 00000 rs1 011 rd 0001011", [Xd, Xs1], RayBox, Xrt, "test both child boxes of the node at x[rs1]; x[rd] = hit mask (bit0 child 0, bit1 child 1) | near-first order (bit2: child 1 first); entry distances to ray state";
-    RtTri => "rt.tri", "0000000 rs2 rs1 100 rd 0001011", [Xd, Xs1, Xs2], RayTri, Xrt, "watertight test of the triangle at x[rs1]; if hit and t < tmax: hit = (t, u, v, prim x[rs2]), tmax = t, x[rd] = 1; else x[rd] = 0";
+    RtTri => "rt.tri", "0000000 rs2 rs1 100 rd 0001011", [Xd, Xs1, Xs2], RayTri, Xrt, "watertight test of the triangle at x[rs1]; if hit and (t, x[rs2]) < (tmax, hit prim) (equal t: the lower primitive id wins): hit = (t, u, v, prim x[rs2]), tmax = t, x[rd] = 1; else x[rd] = 0";
     RtTria => "rt.tria", "0000000 00000 rs1 101 rd 0001011", [Xd, Xs1], RayTri, Xrt, "any-hit: x[rd] = 1 if the triangle at x[rs1] is hit with tmin < t < tmax, else 0";
     RtGetf => "rt.getf", "imm12 00000 110 rd 0001011", [Fd, ImmI], RayState, Xrt, "f[rd] = ray-state float selected by imm12 (origin, dir, tmin, tmax, hit t/u/v, box entry distances)";
     RtGeti => "rt.geti", "imm12 00000 111 rd 0001011", [Xd, ImmI], RayState, Xrt, "x[rd] = ray-state integer selected by imm12 (hit primitive, ray id, treelet, tag, kind)";
