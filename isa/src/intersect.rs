@@ -216,6 +216,11 @@ pub fn ray_triangle(ray: &Ray, v: &[[f32; 3]; 3]) -> Option<TriHit> {
     let u = cx * by - cy * bx;
     let vv = ax * cy - ay * cx;
     let w = bx * ay - by * ax;
+    // Nonzero binary32 edge values of mixed sign are a miss whichever path follows: a nonzero
+    // rounded difference has the sign of the exact one. Most tests end here.
+    if (u < 0.0 || vv < 0.0 || w < 0.0) && (u > 0.0 || vv > 0.0 || w > 0.0) {
+        return None;
+    }
     let az = ray.sz * a[kz];
     let bz = ray.sz * b[kz];
     let cz = ray.sz * c[kz];
