@@ -291,6 +291,19 @@ impl Parser {
         self.push(StmtKind::Instr(MachInst { inst, imm, span: span.clone() }), span);
     }
 
+    /// `auipc base, %pcrel_hi(target)` under a fresh label, then `second` (whose rs1 is set to
+    /// `base`) with `%pcrel_lo` of that label as its immediate of kind `usage`: the pair behind
+    /// `la`, `lla` and the loads and stores of a symbol.
+    fn pcrel_pair(&mut self, base: u8, target: Expr, mut second: Inst, usage: ImmUse, span: &Span) {
+        let sp = target.span().clone();
+        let label = self.pcrel_label(span);
+        let mut auipc = Inst::new(Opcode::Auipc);
+        auipc.rd = base;
+        self.emit(auipc, Some((ImmUse::U, Expr::Reloc(RelocOp::PcrelHi, Box::new(target), sp.clone()))), span);
+        second.rs1 = base;
+        self.emit(second, Some((usage, Expr::Reloc(RelocOp::PcrelLo, Box::new(label), sp))), span);
+    }
+
     fn pcrel_label(&mut self, span: &Span) -> Expr {
         let name = format!(".Lpcrel_hi{}", self.pcrel_labels);
         self.pcrel_labels += 1;
@@ -378,15 +391,9 @@ impl Parser {
                 arity(2, &format!("{mnemonic} rd, symbol"))?;
                 let rd = self.reg(s, g[0], false)?;
                 let target = self.expr(s, g[1])?;
-                let label = self.pcrel_label(span);
-                let mut auipc = Inst::new(Opcode::Auipc);
-                auipc.rd = rd;
-                let sp = target.span().clone();
-                self.emit(auipc, Some((ImmUse::U, Expr::Reloc(RelocOp::PcrelHi, Box::new(target), sp.clone()))), span);
                 let mut addi = Inst::new(Opcode::Addi);
                 addi.rd = rd;
-                addi.rs1 = rd;
-                self.emit(addi, Some((ImmUse::I, Expr::Reloc(RelocOp::PcrelLo, Box::new(label), sp))), span);
+                self.pcrel_pair(rd, target, addi, ImmUse::I, span);
             }
             "call" | "tail" | "jump" => {
                 let (link, target_g) = match (mnemonic, g.len()) {
@@ -428,30 +435,18 @@ impl Parser {
                 };
                 no_register(g[1])?;
                 let target = self.expr(s, g[1])?;
-                let sp = target.span().clone();
-                let label = self.pcrel_label(span);
-                let mut auipc = Inst::new(Opcode::Auipc);
-                auipc.rd = tmp;
-                self.emit(auipc, Some((ImmUse::U, Expr::Reloc(RelocOp::PcrelHi, Box::new(target), sp.clone()))), span);
                 let mut ld = Inst::new(machrt_isa::opcode_by_mnemonic(mnemonic).expect("load rows exist"));
                 ld.rd = rd;
-                ld.rs1 = tmp;
-                self.emit(ld, Some((ImmUse::I, Expr::Reloc(RelocOp::PcrelLo, Box::new(label), sp))), span);
+                self.pcrel_pair(tmp, target, ld, ImmUse::I, span);
             }
             "sb" | "sh" | "sw" | "fsw" if g.len() == 3 => {
                 let src = self.reg(s, g[0], mnemonic == "fsw")?;
                 no_register(g[1])?;
                 let target = self.expr(s, g[1])?;
                 let tmp = self.reg(s, g[2], false)?;
-                let sp = target.span().clone();
-                let label = self.pcrel_label(span);
-                let mut auipc = Inst::new(Opcode::Auipc);
-                auipc.rd = tmp;
-                self.emit(auipc, Some((ImmUse::U, Expr::Reloc(RelocOp::PcrelHi, Box::new(target), sp.clone()))), span);
                 let mut st = Inst::new(machrt_isa::opcode_by_mnemonic(mnemonic).expect("store rows exist"));
                 st.rs2 = src;
-                st.rs1 = tmp;
-                self.emit(st, Some((ImmUse::S, Expr::Reloc(RelocOp::PcrelLo, Box::new(label), sp))), span);
+                self.pcrel_pair(tmp, target, st, ImmUse::S, span);
             }
             _ => return Ok(false),
         }
