@@ -8,6 +8,8 @@ use machrt_asm::{AsmOptions, LinkOptions, ObjectFile, assemble_file, link};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod run_cmd;
+
 #[derive(Parser)]
 #[command(name = "machrt", version, about = "Toolchain and emulator for Mach-RT-style ray-tracing thread processors", long_about = None)]
 struct Cli {
@@ -115,6 +117,51 @@ enum Command {
     },
     /// Print the ISA reference (the same text as isa/ISA.md), generated from the instruction table.
     Isa,
+    /// Run a program on the simulated board (functional: every thread, no timing).
+    #[command(long_about = "Run one program on every thread processor of the board (SPMD: each \
+        thread has its own registers, stack and id CSRs; memory is shared). PROGRAM is an ELF \
+        executable or one or more .s files, assembled and linked on the fly.\n\n\
+        The run ends when every thread has exited (ecall SYS_EXIT, or a loop to itself), when a \
+        thread stores to `tohost` (riscv-tests: the exit status is the value >> 1, so 0 is a pass), \
+        at the instruction limit, on an unhandled trap, or on a deadlock of the stream hardware; the \
+        last three print the thread id, PC and instruction and exit with status 125.\n\n\
+        Threads take turns of --quantum instructions in a fixed order; chips run on host worker \
+        threads, each chip on one, so the results do not depend on the host.\n\n\
+        Examples:\n  machrt run examples/asm/hello_threads.s --threads 16\n  \
+        machrt run rv32ui-p-add --threads 1\n  machrt run prog.s --config board.toml --trace 0,5-7")]
+    Run {
+        /// An ELF executable, or assembly sources.
+        #[arg(required = true, value_name = "PROGRAM")]
+        program: Vec<PathBuf>,
+        /// Threads on the board (1-16: one TM; multiples of 16: TMs of 16; multiples of 512:
+        /// chips of 32 TMs). Default: the configuration's board (8 x 32 x 16 = 4096).
+        #[arg(long, value_name = "N", conflicts_with = "config")]
+        threads: Option<u32>,
+        /// Board configuration (TOML: [board], [run], [stream]); see `machrt run --print-config`.
+        #[arg(long, value_name = "BOARD.toml")]
+        config: Option<PathBuf>,
+        /// Print a commit-log line for every instruction of these threads, e.g. 0,4-7.
+        #[arg(long, value_name = "THREADS")]
+        trace: Option<String>,
+        /// Stop after this many instructions in all.
+        #[arg(long, value_name = "N")]
+        max_instructions: Option<u64>,
+        /// Instructions per turn of each thread.
+        #[arg(long, value_name = "N")]
+        quantum: Option<u64>,
+        /// Host worker threads (default: all cores).
+        #[arg(long, value_name = "N")]
+        host_threads: Option<u32>,
+        /// Folder searched by `.include` (repeatable), for assembly programs.
+        #[arg(short = 'I', value_name = "DIR")]
+        include: Vec<PathBuf>,
+        /// Print run statistics (instructions, per-class counts, MIPS) to stderr at the end.
+        #[arg(long)]
+        stats: bool,
+        /// Print the effective configuration (with every default) and exit.
+        #[arg(long)]
+        print_config: bool,
+    },
 }
 
 fn fail(msg: impl std::fmt::Display) -> ExitCode {
@@ -198,6 +245,7 @@ fn run(cli: Cli) -> Result<(), String> {
             print!("{}", machrt_isa::doc::isa_markdown());
             Ok(())
         }
+        Command::Run { .. } => unreachable!("handled in main"),
     }
 }
 
@@ -288,7 +336,35 @@ fn reference(
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    if let Command::Run {
+        program,
+        threads,
+        config,
+        trace,
+        max_instructions,
+        quantum,
+        host_threads,
+        include,
+        stats,
+        print_config,
+    } = cli.command
+    {
+        let opts = run_cmd::RunArgs {
+            program,
+            threads,
+            config,
+            trace,
+            max_instructions,
+            quantum,
+            host_threads,
+            include,
+            stats,
+            print_config,
+        };
+        return run_cmd::run(opts);
+    }
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => fail(e),
     }

@@ -45,3 +45,29 @@ pub const EF_RISCV_RVC: u32 = 0x0001;
 /// e_flags, machrt's own bit (outside the bits the RISC-V psABI assigns): the file uses Xrt
 /// instructions. Informative: the linker ORs it over its inputs.
 pub const EF_MACHRT_XRT: u32 = 0x0100_0000;
+
+/// The launch-block fields the hardware itself reads (byte offsets from [`LAUNCH_BLOCK`]); the
+/// kernels' layout writes them at these offsets, and everything else in the block is theirs.
+pub mod launch {
+    /// u32: image width in pixels (bounds `rt.accum`).
+    pub const WIDTH: u32 = 0x08;
+    /// u32: image height in pixels.
+    pub const HEIGHT: u32 = 0x0c;
+    /// u32: address of the treelet table the stream scheduler reads.
+    pub const TREELET_TABLE: u32 = 0x6c;
+    /// u32: number of treelets.
+    pub const TREELET_COUNT: u32 = 0x70;
+    /// u32: address of the frame buffer (f32[3] per pixel) the pixel accumulators add into.
+    pub const FRAMEBUFFER: u32 = 0x8c;
+    /// Bytes per treelet table entry: u32 address, u32 size in bytes, u32 parent id, ...
+    pub const TREELET_ENTRY_BYTES: u32 = 32;
+}
+
+/// Pixels are dealt to chips in blocks of this many consecutive pixels (row-major order).
+pub const PIXEL_BLOCK: u32 = 256;
+
+/// The chip that owns a pixel: blocks of [`PIXEL_BLOCK`] pixels round-robin over the chips, so
+/// each chip's pixel set is disjoint from the others' and spread over the image.
+pub fn pixel_owner(pixel: u32, nchips: u32) -> u32 {
+    (pixel / PIXEL_BLOCK) % nchips.max(1)
+}

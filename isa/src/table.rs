@@ -481,10 +481,11 @@ instruction_table! {
     RtGetf => "rt.getf", "imm12 00000 110 rd 0001011", [Fd, ImmI], RayState, Xrt, "f[rd] = ray-state float selected by imm12 (origin, dir, tmin, tmax, hit t/u/v, box entry distances)";
     RtGeti => "rt.geti", "imm12 00000 111 rd 0001011", [Xd, ImmI], RayState, Xrt, "x[rd] = ray-state integer selected by imm12 (hit primitive, ray id, treelet, tag, kind)";
     // ---- Xrt: streams (custom-1) ----
-    RtFetch => "rt.fetch", "0000000 00000 00000 000 rd 0101011", [Xd], Stream, Xrt, "take the next ray for this TM from the stream scheduler into ray state; x[rd] = its treelet id, or -1 when none is left";
+    RtFetch => "rt.fetch", "0000000 00000 00000 000 rd 0101011", [Xd], Stream, Xrt, "take the next ray from the chip's stream scheduler into ray state; x[rd] = its treelet id; once traversal is over, -2 with each ray and its hit record handed out once for shading; -1 when none is left (waits while rays are still in flight)";
     RtEnq => "rt.enq", "0000000 00000 rs1 001 00000 0101011", [Xs1], Stream, Xrt, "enqueue the current ray (its index, not a copy) into the queue of treelet x[rs1]";
     RtCommit => "rt.commit", "0000000 00000 00000 010 rd 0101011", [Xd], Stream, Xrt, "commit the current hit to the ray's hit record, keeping the closer (ties: lower primitive id); x[rd] = 1 if it was kept";
     RtLdhit => "rt.ldhit", "0000000 00000 00000 011 rd 0101011", [Xd], Stream, Xrt, "load the current ray's hit record into ray state (tmax = its t); x[rd] = its primitive id, or -1 if none";
     RtEmit => "rt.emit", "0000000 rs2 rs1 100 00000 0101011", [Xs1, Xs2], Stream, Xrt, "emit the current ray into the next wavefront with tag x[rs1] and kind x[rs2]";
-    RtSync => "rt.sync", "0000000 00000 00000 101 rd 0101011", [Xd], Stream, Xrt, "end-of-wavefront barrier for the chip; x[rd] = number of rays in the next wavefront (0: done)";
+    RtAccum => "rt.accum", "rs3 00 rs2 rs1 110 00000 0101011", [Fs1, Fs2, Fs3], Stream, Xrt, "add (f[rs1], f[rs2], f[rs3]) to the pixel accumulator of the current ray's tag (a pixel of this chip); applied at the wavefront's end in ray order";
+    RtSync => "rt.sync", "0000000 00000 00000 101 rd 0101011", [Xd], Stream, Xrt, "end-of-wavefront barrier for the chip's live threads; the emitted rays become the new wavefront, queued at treelet 0; x[rd] = its size (0: done)";
 }

@@ -67,7 +67,7 @@ use machrt_isa::memmap::{LAUNCH_BLOCK_SIZE, SCENE_BASE, SCENE_END};
 
 pub const MAGIC: u32 = 0x4c54_524d;
 pub const VERSION: u32 = 1;
-pub const TREELET_ENTRY_BYTES: u32 = 32;
+pub const TREELET_ENTRY_BYTES: u32 = machrt_isa::memmap::launch::TREELET_ENTRY_BYTES;
 pub const MATERIAL_BYTES: u32 = 32;
 pub const LIGHT_BYTES: u32 = 64;
 pub const META_CROSS: u32 = 0x8000_0000;

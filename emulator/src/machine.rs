@@ -1,0 +1,412 @@
+//! The board: every thread processor, the shared memory and each chip's stream unit, and the
+//! deterministic scheduler that runs them. Threads take turns of `quantum` instructions in a
+//! fixed order (chip by chip, thread by thread); chips may run on several host workers at once,
+//! each chip always on one, so results never depend on the host.
+
+use crate::code::Code;
+use crate::config::BoardConfig;
+use crate::elf::Program;
+use crate::exec::{self, Env, Stop};
+use crate::hart::{Hart, HartState, ThreadIds};
+use crate::memory::Memory;
+use crate::stream::{StreamStats, StreamUnit};
+use machrt_isa::INSTRUCTIONS;
+use machrt_isa::format::{FormatOptions, format};
+use machrt_isa::memmap::{STACK_BASE, STACK_END};
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::Write;
+use std::sync::{Arc, Mutex};
+
+/// One chip: its threads and stream unit, and what its threads printed this round.
+pub struct Chip {
+    pub harts: Vec<Hart>,
+    pub stream: StreamUnit,
+    live: usize,
+    out: Vec<u8>,
+    pub op_counts: Vec<u64>,
+    pub regions: BTreeMap<u32, u64>,
+}
+
+/// Why a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// Every thread exited (or parked); the status is the lowest-numbered thread's non-zero
+    /// exit code, else 0.
+    Exited(i32),
+    /// A store to `tohost`: riscv-tests' status is the value shifted right by one.
+    Tohost(u32),
+    /// The instruction limit was reached.
+    InstructionLimit(u64),
+    /// Every remaining thread waits on the stream hardware and none can go on.
+    Deadlock(Vec<ThreadReport>),
+    /// An unhandled trap or a misused stream instruction.
+    Fault(ThreadReport),
+}
+
+/// Where one thread stands, for error reports.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ThreadReport {
+    pub tid: u32,
+    pub pc: u32,
+    pub instruction: String,
+    pub message: String,
+}
+
+impl std::fmt::Display for ThreadReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "thread {} at pc {:#010x} ({}): {}", self.tid, self.pc, self.instruction, self.message)
+    }
+}
+
+impl Outcome {
+    /// The process exit status `machrt run` returns.
+    pub fn exit_status(&self) -> i32 {
+        match self {
+            Outcome::Exited(c) => *c,
+            Outcome::Tohost(v) => (*v >> 1) as i32,
+            Outcome::InstructionLimit(_) | Outcome::Deadlock(_) | Outcome::Fault(_) => 3,
+        }
+    }
+}
+
+/// Totals of a run.
+#[derive(Clone, Debug, Default)]
+pub struct RunStats {
+    pub instructions: u64,
+    pub per_opcode: Vec<u64>,
+    pub per_thread: Vec<u64>,
+    pub regions: BTreeMap<u32, u64>,
+    pub stream: Vec<StreamStats>,
+    pub pages: usize,
+}
+
+/// A loaded board, ready to run.
+pub struct Machine {
+    pub config: BoardConfig,
+    pub mem: Memory,
+    pub chips: Vec<Chip>,
+    tohost: u32,
+    code_range: (u32, u32),
+    latest_code: Mutex<Arc<Code>>,
+    /// Threads whose every instruction is traced.
+    pub trace: BTreeSet<u32>,
+    total: u64,
+}
+
+/// The text of the instruction at `pc`, for reports.
+pub fn instruction_text(mem: &Memory, pc: u32) -> String {
+    let w = mem.peek_word(pc);
+    match machrt_isa::decode(w) {
+        Some(i) => format!("{:#010x}: {}", w, format(&i, FormatOptions { aliases: true, pc: Some(pc) })),
+        None => format!("{w:#010x}: not an instruction"),
+    }
+}
+
+impl Machine {
+    /// Builds the board and loads the program into memory.
+    pub fn new(config: BoardConfig, program: &Program) -> Result<Machine, String> {
+        config.validate()?;
+        let mem = Memory::new();
+        for s in &program.segments {
+            mem.write_bytes(s.vaddr, &s.data);
+        }
+        // The decoded range spans the executable segments.
+        let exec: Vec<_> = program.segments.iter().filter(|s| s.exec).collect();
+        let lo = exec.iter().map(|s| s.vaddr).min().unwrap_or(program.entry);
+        let hi = exec.iter().map(|s| s.vaddr + s.memsz).max().unwrap_or(program.entry + 4);
+        let code = Arc::new(Code::decode_from(&mem, lo, (hi - lo + 3) & !3));
+        let b = &config.board;
+        let per_chip = (b.tms_per_chip * b.tps_per_tm) as usize;
+        let stack = config.run.stack_bytes;
+        let mut chips = Vec::new();
+        for chip in 0..b.chips {
+            let mut harts = Vec::with_capacity(per_chip);
+            for local in 0..per_chip as u32 {
+                let tid = chip * per_chip as u32 + local;
+                let ids = ThreadIds {
+                    tid,
+                    tp: local % b.tps_per_tm,
+                    tm: local / b.tps_per_tm,
+                    chip,
+                    ntp: b.tps_per_tm,
+                    ntm: b.tms_per_chip,
+                    nchips: b.chips,
+                };
+                let sp = STACK_END - tid * stack;
+                debug_assert!(sp - stack >= STACK_BASE);
+                harts.push(Hart::new(ids, program.entry, sp, Arc::clone(&code)));
+            }
+            let s = &config.stream;
+            let stream = StreamUnit::new(chip, b.chips, per_chip, s.working_set as usize, s.order, s.max_rays as usize);
+            chips.push(Chip {
+                harts,
+                stream,
+                live: per_chip,
+                out: Vec::new(),
+                op_counts: vec![0; INSTRUCTIONS.len()],
+                regions: BTreeMap::new(),
+            });
+        }
+        Ok(Machine {
+            config,
+            mem,
+            chips,
+            tohost: program.tohost.unwrap_or(0),
+            code_range: (lo, (hi - lo + 3) & !3),
+            latest_code: Mutex::new(code),
+            trace: BTreeSet::new(),
+            total: 0,
+        })
+    }
+
+    /// Runs until the program ends; host-service output goes to `out`, chip by chip each round.
+    pub fn run(&mut self, out: &mut dyn Write) -> Outcome {
+        let workers = match self.config.run.host_threads {
+            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            n => n as usize,
+        }
+        .min(self.chips.len())
+        .max(1);
+        let quantum = self.config.run.quantum;
+        let limit = self.config.run.max_instructions;
+        loop {
+            let versions: Vec<u64> = self.chips.iter().map(|c| c.stream.version).collect();
+            let results = self.round(workers, quantum);
+            let mut executed = 0;
+            let mut end: Option<Outcome> = None;
+            for (chip, (n, stop)) in self.chips.iter_mut().zip(results) {
+                executed += n;
+                let _ = out.write_all(&chip.out);
+                chip.out.clear();
+                if end.is_none() {
+                    end = stop;
+                }
+            }
+            let _ = out.flush();
+            self.total += executed;
+            if let Some(o) = end {
+                return o;
+            }
+            if limit != 0 && self.total >= limit {
+                return Outcome::InstructionLimit(self.total);
+            }
+            if self.chips.iter().all(|c| c.live == 0) {
+                let code = self
+                    .chips
+                    .iter()
+                    .flat_map(|c| &c.harts)
+                    .find_map(|h| match h.state {
+                        HartState::Exited(c) if c != 0 => Some(c),
+                        _ => None,
+                    })
+                    .unwrap_or(0);
+                return Outcome::Exited(code);
+            }
+            let changed = self.chips.iter().zip(&versions).any(|(c, v)| c.stream.version != *v);
+            if executed == 0 && !changed {
+                return Outcome::Deadlock(self.blocked_threads());
+            }
+        }
+    }
+
+    fn blocked_threads(&self) -> Vec<ThreadReport> {
+        let mut v = Vec::new();
+        for c in &self.chips {
+            for h in &c.harts {
+                if h.state == HartState::Blocked {
+                    let what = if h.sync_gen.is_some() {
+                        "waiting in rt.sync for the chip's other threads".to_string()
+                    } else {
+                        format!(
+                            "waiting in rt.fetch ({} rays queued on chip {})",
+                            c.stream.queued_rays(),
+                            c.stream.chip
+                        )
+                    };
+                    v.push(ThreadReport {
+                        tid: h.ids.tid,
+                        pc: h.pc,
+                        instruction: instruction_text(&self.mem, h.pc),
+                        message: what,
+                    });
+                }
+            }
+        }
+        v
+    }
+
+    /// One round: every runnable thread runs one quantum. Returns per chip the instructions
+    /// executed and the stop that ends the run, if any.
+    fn round(&mut self, workers: usize, quantum: u64) -> Vec<(u64, Option<Outcome>)> {
+        let mem = &self.mem;
+        let ctx = RoundCtx {
+            mem,
+            tohost: self.tohost,
+            code_range: self.code_range,
+            latest_code: &self.latest_code,
+            trace: &self.trace,
+            quantum,
+        };
+        if workers <= 1 {
+            return self.chips.iter_mut().map(|c| ctx.run_chip(c)).collect();
+        }
+        let n = self.chips.len();
+        let mut results: Vec<Option<(u64, Option<Outcome>)>> = (0..n).map(|_| None).collect();
+        std::thread::scope(|s| {
+            let mut handles = Vec::new();
+            let mut chips: Vec<(usize, &mut Chip)> = self.chips.iter_mut().enumerate().collect();
+            let mut groups: Vec<Vec<(usize, &mut Chip)>> = (0..workers).map(|_| Vec::new()).collect();
+            for (i, c) in chips.drain(..) {
+                groups[i % workers].push((i, c));
+            }
+            for group in groups {
+                let ctx = &ctx;
+                handles.push(s.spawn(move || group.into_iter().map(|(i, c)| (i, ctx.run_chip(c))).collect::<Vec<_>>()));
+            }
+            for h in handles {
+                for (i, r) in h.join().unwrap_or_default() {
+                    results[i] = Some(r);
+                }
+            }
+        });
+        results.into_iter().map(|r| r.unwrap_or((0, None))).collect()
+    }
+
+    /// Totals so far.
+    pub fn stats(&self) -> RunStats {
+        let mut per_opcode = vec![0; INSTRUCTIONS.len()];
+        let mut regions = BTreeMap::new();
+        for c in &self.chips {
+            for (a, b) in per_opcode.iter_mut().zip(&c.op_counts) {
+                *a += b;
+            }
+            for (r, n) in &c.regions {
+                *regions.entry(*r).or_insert(0) += n;
+            }
+        }
+        RunStats {
+            instructions: self.total,
+            per_opcode,
+            per_thread: self.chips.iter().flat_map(|c| c.harts.iter().map(|h| h.instret)).collect(),
+            regions,
+            stream: self.chips.iter().map(|c| c.stream.stats.clone()).collect(),
+            pages: self.mem.pages_allocated(),
+        }
+    }
+
+    /// A thread by global id.
+    pub fn hart(&self, tid: u32) -> Option<&Hart> {
+        let per_chip = self.chips.first()?.harts.len() as u32;
+        self.chips.get((tid / per_chip) as usize)?.harts.get((tid % per_chip) as usize)
+    }
+}
+
+struct RoundCtx<'a> {
+    mem: &'a Memory,
+    tohost: u32,
+    code_range: (u32, u32),
+    latest_code: &'a Mutex<Arc<Code>>,
+    trace: &'a BTreeSet<u32>,
+    quantum: u64,
+}
+
+impl RoundCtx<'_> {
+    fn run_chip(&self, chip: &mut Chip) -> (u64, Option<Outcome>) {
+        let mut executed = 0;
+        for local in 0..chip.harts.len() {
+            let h = &mut chip.harts[local];
+            match h.state {
+                HartState::Running => {}
+                HartState::Blocked if h.blocked_at != chip.stream.version => h.state = HartState::Running,
+                _ => continue,
+            }
+            let mut env = Env {
+                mem: self.mem,
+                stream: &mut chip.stream,
+                local,
+                live: chip.live,
+                tohost: self.tohost,
+                out: &mut chip.out,
+                op_counts: &mut chip.op_counts,
+                code_range: self.code_range,
+                latest_code: self.latest_code,
+                regions: &mut chip.regions,
+            };
+            let (n, stop) = if self.trace.contains(&h.ids.tid) {
+                run_traced(h, &mut env, self.quantum)
+            } else {
+                exec::run(h, &mut env, self.quantum)
+            };
+            executed += n;
+            let Some(stop) = stop else { continue };
+            match stop {
+                Stop::Blocked => h.state = HartState::Blocked,
+                Stop::Exit(code) => {
+                    h.state = HartState::Exited(code);
+                    chip.live -= 1;
+                    chip.stream.version += 1;
+                }
+                Stop::Parked => {
+                    h.state = HartState::Parked;
+                    chip.live -= 1;
+                    chip.stream.version += 1;
+                }
+                Stop::Tohost(v) => return (executed, Some(Outcome::Tohost(v))),
+                Stop::Fault(message) => {
+                    let report = ThreadReport {
+                        tid: h.ids.tid,
+                        pc: h.pc,
+                        instruction: instruction_text(self.mem, h.pc),
+                        message,
+                    };
+                    return (executed, Some(Outcome::Fault(report)));
+                }
+            }
+        }
+        (executed, None)
+    }
+}
+
+/// Runs one instruction at a time, writing a commit-log line for each (close to Spike's
+/// `--log-commits`): thread, pc, raw word, instruction text, then the register and memory
+/// writes it made.
+fn run_traced(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
+    let mut n = 0;
+    while n < budget {
+        let pc = h.pc;
+        let (x0, f0, fflags0) = (h.x, h.f, h.fflags);
+        h.last_store = None;
+        let text = instruction_text(env.mem, pc);
+        let (ran, stop) = exec::run(h, env, 1);
+        n += ran;
+        if ran == 0 && stop == Some(Stop::Blocked) {
+            return (n, stop);
+        }
+        let mut line = format!("core {:>4}: 0x{pc:08x} ({text})", h.ids.tid);
+        for (r, (now, was)) in h.x.iter().zip(&x0).enumerate().skip(1) {
+            if now != was {
+                line += &format!(" x{r:<2} 0x{now:08x}");
+            }
+        }
+        for (r, (now, was)) in h.f.iter().zip(&f0).enumerate() {
+            if now != was {
+                line += &format!(" f{r:<2} 0x{now:08x}");
+            }
+        }
+        if h.fflags != fflags0 {
+            line += &format!(" fflags 0x{:02x}", h.fflags);
+        }
+        if let Some((a, size, v)) = h.last_store {
+            let width = 2 * size as usize;
+            line += &format!(" mem 0x{a:08x} 0x{v:0width$x}");
+        }
+        if h.pc != pc.wrapping_add(4) && stop.is_none() && h.csr.mepc == pc && h.pc == h.csr.mtvec & !3 {
+            line += &format!(" trap mcause {}", h.csr.mcause);
+        }
+        let _ = writeln!(env.out, "{line}");
+        if stop.is_some() {
+            return (n, stop);
+        }
+    }
+    (n, None)
+}

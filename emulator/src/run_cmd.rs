@@ -1,0 +1,140 @@
+//! `machrt run`: loads a program, builds the board from flags or a config file, runs it and
+//! reports how it ended.
+
+use machrt::config::BoardConfig;
+use machrt::load::load_program;
+use machrt::machine::{Machine, Outcome};
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+pub struct RunArgs {
+    pub program: Vec<PathBuf>,
+    pub threads: Option<u32>,
+    pub config: Option<PathBuf>,
+    pub trace: Option<String>,
+    pub max_instructions: Option<u64>,
+    pub quantum: Option<u64>,
+    pub host_threads: Option<u32>,
+    pub include: Vec<PathBuf>,
+    pub stats: bool,
+    pub print_config: bool,
+}
+
+/// Exit status when the run itself fails (trap, deadlock, limit, bad input).
+const RUN_FAILED: u8 = 125;
+
+/// Parses a thread list such as `0,4-7`.
+pub fn parse_threads(s: &str, nthreads: u32) -> Result<BTreeSet<u32>, String> {
+    let mut out = BTreeSet::new();
+    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let (a, b) = match part.split_once('-') {
+            Some((a, b)) => (a.trim(), b.trim()),
+            None => (part, part),
+        };
+        let parse =
+            |t: &str| t.parse::<u32>().map_err(|_| format!("error: --trace `{s}`: `{t}` is not a thread number"));
+        let (a, b) = (parse(a)?, parse(b)?);
+        if a > b || b >= nthreads {
+            return Err(format!("error: --trace `{s}`: `{part}` is not a range of threads 0..{}", nthreads - 1));
+        }
+        out.extend(a..=b);
+    }
+    Ok(out)
+}
+
+fn build(args: &RunArgs) -> Result<BoardConfig, String> {
+    let mut config = match &args.config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| format!("error: cannot read `{}`: {e}", p.display()))?;
+            BoardConfig::from_toml(&text).map_err(|e| format!("error: {}: {e}", p.display()))?
+        }
+        None => BoardConfig::default(),
+    };
+    if let Some(n) = args.threads {
+        config = config.with_threads(n).map_err(|e| format!("error: {e}"))?;
+    }
+    if let Some(n) = args.max_instructions {
+        config.run.max_instructions = n;
+    }
+    if let Some(q) = args.quantum {
+        config.run.quantum = q;
+    }
+    if let Some(h) = args.host_threads {
+        config.run.host_threads = h;
+    }
+    config.validate().map_err(|e| format!("error: {e}"))?;
+    Ok(config)
+}
+
+pub fn run(args: RunArgs) -> ExitCode {
+    match run_inner(&args) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("{e}");
+            ExitCode::from(RUN_FAILED)
+        }
+    }
+}
+
+fn run_inner(args: &RunArgs) -> Result<ExitCode, String> {
+    let config = build(args)?;
+    if args.print_config {
+        print!("{}", toml::to_string(&config).map_err(|e| e.to_string())?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let program = load_program(&args.program, &args.include)?;
+    let trace = match &args.trace {
+        Some(t) => parse_threads(t, config.threads())?,
+        None => BTreeSet::new(),
+    };
+    let mut machine = Machine::new(config, &program).map_err(|e| format!("error: {e}"))?;
+    machine.trace = trace;
+    let start = std::time::Instant::now();
+    let mut stdout = std::io::stdout().lock();
+    let outcome = machine.run(&mut stdout);
+    let secs = start.elapsed().as_secs_f64();
+    if args.stats {
+        let s = machine.stats();
+        eprintln!(
+            "machrt: {} instructions on {} threads in {secs:.3} s ({:.1} MIPS), {} pages of memory touched",
+            s.instructions,
+            machine.config.threads(),
+            s.instructions as f64 / secs.max(1e-9) / 1e6,
+            s.pages
+        );
+        let mut by_class = std::collections::BTreeMap::new();
+        for (row, n) in machrt_isa::INSTRUCTIONS.iter().zip(&s.per_opcode) {
+            *by_class.entry(row.class.name()).or_insert(0u64) += n;
+        }
+        let classes: Vec<String> = by_class.iter().filter(|(_, n)| **n > 0).map(|(c, n)| format!("{c} {n}")).collect();
+        eprintln!("machrt: by class: {}", classes.join(", "));
+        for (r, n) in &s.regions {
+            eprintln!("machrt: stats region {r}: {n} instructions");
+        }
+    }
+    let status = outcome.exit_status();
+    match &outcome {
+        Outcome::Exited(_) | Outcome::Tohost(_) => {}
+        Outcome::InstructionLimit(n) => eprintln!("error: instruction limit reached after {n} instructions"),
+        Outcome::Fault(r) => eprintln!("error: {r}"),
+        Outcome::Deadlock(threads) => {
+            eprintln!(
+                "error: deadlock: every remaining thread waits on the stream hardware ({} threads)",
+                threads.len()
+            );
+            for t in threads.iter().take(32) {
+                eprintln!("  {t}");
+            }
+            if threads.len() > 32 {
+                eprintln!("  ... and {} more", threads.len() - 32);
+            }
+        }
+    }
+    Ok(match outcome {
+        Outcome::Exited(_) | Outcome::Tohost(_) => {
+            ExitCode::from(if status != 0 && status & 0xff == 0 { 1 } else { status as u8 })
+        }
+        _ => ExitCode::from(RUN_FAILED),
+    })
+}
