@@ -120,3 +120,96 @@ fn scene_and_reference_on_the_embedded_scene() {
         assert_eq!(o.status.code(), Some(1), "{bad:?}: {}", text(&o));
     }
 }
+
+#[test]
+fn run_assembles_on_the_fly_and_returns_the_exit_status() {
+    let o = machrt(&["run", "examples/asm/hello_threads.s", "--threads", "16"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let lines: Vec<String> = String::from_utf8_lossy(&o.stdout).lines().map(str::to_string).collect();
+    assert_eq!(lines, (0..16).map(|i| i.to_string()).collect::<Vec<_>>(), "threads print in a fixed order");
+    let d = scratch("run-status");
+    let src = d.join("exit5.s");
+    std::fs::write(&src, ".globl _start\n_start:\n li a0, 5\n li a7, SYS_EXIT\n ecall\n").unwrap();
+    let o = machrt(&["run", src.to_str().unwrap(), "--threads", "1", "--stats"]);
+    assert_eq!(o.status.code(), Some(5), "{}", text(&o));
+    assert!(text(&o).contains("MIPS"), "{}", text(&o));
+    // The same program as an ELF, traced.
+    let exe = d.join("exit5");
+    assert!(machrt(&["asm", src.to_str().unwrap(), "-o", exe.to_str().unwrap()]).status.success());
+    let o = machrt(&["run", exe.to_str().unwrap(), "--threads", "1", "--trace", "0"]);
+    assert_eq!(o.status.code(), Some(5));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.starts_with("core    0: 0x80000000 (0x00500513: li a0, 0x5) x10 0x00000005\n"), "{out}");
+}
+
+#[test]
+fn run_reports_bad_programs_configs_and_traps() {
+    let d = scratch("run-bad");
+    let good = d.join("good");
+    let src = d.join("good.s");
+    std::fs::write(&src, ".globl _start\n_start:\n li a7, SYS_EXIT\n ecall\n").unwrap();
+    assert!(machrt(&["asm", src.to_str().unwrap(), "-o", good.to_str().unwrap()]).status.success());
+    let bytes = std::fs::read(&good).unwrap();
+    let mut cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("truncated", bytes[..40].to_vec(), "truncated"),
+        (
+            "elf64",
+            {
+                let mut b = bytes.clone();
+                b[4] = 2;
+                b
+            },
+            "ELF64",
+        ),
+        (
+            "x86",
+            {
+                let mut b = bytes.clone();
+                b[18] = 62;
+                b[19] = 0;
+                b
+            },
+            "wrong machine",
+        ),
+        (
+            "entry",
+            {
+                let mut b = bytes.clone();
+                b[24..28].copy_from_slice(&0x8100_0000u32.to_le_bytes());
+                b
+            },
+            "entry point",
+        ),
+    ];
+    // A segment moved below the program region.
+    let phoff = u32::from_le_bytes(bytes[28..32].try_into().unwrap()) as usize;
+    let mut low = bytes.clone();
+    low[phoff + 8..phoff + 12].copy_from_slice(&0x1000u32.to_le_bytes());
+    cases.push(("low", low, "outside the loadable part"));
+    for (name, b, want) in cases {
+        let p = d.join(name);
+        std::fs::write(&p, b).unwrap();
+        let o = machrt(&["run", p.to_str().unwrap(), "--threads", "1"]);
+        assert_eq!(o.status.code(), Some(125), "{name}: {}", text(&o));
+        assert!(text(&o).contains(want), "{name}: {}", text(&o));
+        assert!(!text(&o).contains("panicked"), "{name}");
+    }
+    let cfg = d.join("board.toml");
+    std::fs::write(&cfg, "[board]\nchips = 2\ncores = 3\n").unwrap();
+    let o = machrt(&["run", good.to_str().unwrap(), "--config", cfg.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(125));
+    assert!(text(&o).contains("cores"), "{}", text(&o));
+    let o = machrt(&["run", good.to_str().unwrap(), "--threads", "4", "--trace", "9"]);
+    assert!(text(&o).contains("--trace"), "{}", text(&o));
+    let trap = d.join("trap.s");
+    std::fs::write(&trap, ".globl _start\n_start:\n nop\n sw zero, 0(zero)\n").unwrap();
+    let o = machrt(&["run", trap.to_str().unwrap(), "--threads", "2"]);
+    assert_eq!(o.status.code(), Some(125));
+    let t = text(&o);
+    assert!(
+        t.contains("thread 0 at pc 0x80000004") && t.contains("store/AMO access fault") && t.contains("sw zero"),
+        "{t}"
+    );
+    let o = machrt(&["run", "--print-config", good.to_str().unwrap()]);
+    assert!(o.status.success() && text(&o).contains("tps_per_tm = 16"), "{}", text(&o));
+}
