@@ -71,3 +71,4 @@ pub fn run_ok(cmd: &mut Command) -> std::process::Output {
     );
     out
 }
+pub mod diffgen;
