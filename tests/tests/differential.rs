@@ -11,7 +11,7 @@ use machrt::machine::{Machine, Outcome};
 use machrt_asm::link::LinkInput;
 use machrt_asm::{AsmOptions, LinkOptions, assemble_file, link};
 use machrt_tests::{diffgen, repo_root, scratch, tools_required};
-use std::path::PathBuf;
+use std::path::Path;
 use std::process::Command;
 
 const QEMU: &str = "qemu-system-riscv32";
@@ -26,9 +26,9 @@ fn have_qemu() -> bool {
     ok
 }
 
-fn build(src: &PathBuf, env: &str, conf: &PathBuf) -> Vec<u8> {
-    let opts = AsmOptions { include_dirs: vec![conf.clone()] };
-    let inputs: Vec<LinkInput> = [src.clone(), conf.join(env)]
+fn build(src: &Path, env: &str, conf: &Path) -> Vec<u8> {
+    let opts = AsmOptions { include_dirs: vec![conf.to_path_buf()] };
+    let inputs: Vec<LinkInput> = [src.to_path_buf(), conf.join(env)]
         .iter()
         .map(|f| LinkInput {
             name: f.display().to_string(),
