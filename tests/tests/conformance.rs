@@ -13,7 +13,7 @@ fn dir() -> PathBuf {
 
 fn run(name: &str) -> String {
     let d = dir();
-    let program = load_program(&[d.join(format!("{name}.s")), d.join("env-machrt.s")], &[d.clone()])
+    let program = load_program(&[d.join(format!("{name}.s")), d.join("env-machrt.s")], std::slice::from_ref(&d))
         .unwrap_or_else(|e| panic!("{name}: {e}"));
     let config = BoardConfig::default().with_threads(1).unwrap();
     let mut m = Machine::new(config, &program).unwrap();
