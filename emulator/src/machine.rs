@@ -17,7 +17,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::sync::{Arc, Mutex};
 
-/// One chip: its threads and stream unit, and what its threads printed this round.
+/// One chip: its threads and stream unit, and what its threads printed this round. Aligned
+/// so that chips run by different host workers never share a cache line.
+#[repr(align(128))]
 pub struct Chip {
     pub harts: Vec<Hart>,
     pub stream: StreamUnit,
@@ -143,7 +145,8 @@ impl Machine {
                 stream,
                 live: per_chip,
                 out: Vec::new(),
-                op_counts: vec![0; INSTRUCTIONS.len()],
+                // Padded past a cache line on both sides of the counts other workers write.
+                op_counts: vec![0; INSTRUCTIONS.len() + 32],
                 regions: BTreeMap::new(),
             });
         }

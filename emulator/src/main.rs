@@ -8,6 +8,7 @@ use machrt_asm::{AsmOptions, LinkOptions, ObjectFile, assemble_file, link};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod bench_cmd;
 mod run_cmd;
 
 #[derive(Parser)]
@@ -117,6 +118,20 @@ enum Command {
     },
     /// Print the ISA reference (the same text as isa/ISA.md), generated from the instruction table.
     Isa,
+    /// Measure functional emulation speed (simulated MIPS) on benchmark kernels.
+    #[command(long_about = "Measure functional emulation speed: an integer/FP loop and a \
+        BVH-traversal microkernel (rt.box, rt.tri, a per-thread stack) on 1 thread and on a full \
+        board, with one host worker and with all cores, checking the results are identical. \
+        Prints simulated instructions per host second (MIPS) and memory per thread.\n\n\
+        Examples:\n  machrt bench\n  machrt bench --scene kernels/scenes/bunny.toml")]
+    Bench {
+        /// Scene for the traversal kernel (TOML); the embedded Cornell box when omitted.
+        #[arg(long, value_name = "SCENE.toml")]
+        scene: Option<PathBuf>,
+        /// Threads of the full-board runs.
+        #[arg(long, value_name = "N", default_value_t = 4096)]
+        threads: u32,
+    },
     /// Run a program on the simulated board (functional: every thread, no timing).
     #[command(long_about = "Run one program on every thread processor of the board (SPMD: each \
         thread has its own registers, stack and id CSRs; memory is shared). PROGRAM is an ELF \
@@ -246,6 +261,7 @@ fn run(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Command::Run { .. } => unreachable!("handled in main"),
+        Command::Bench { scene, threads } => bench_cmd::bench(scene, threads),
     }
 }
 

@@ -130,6 +130,10 @@ fn random_inst(r: &mut Rng, op: Opcode) -> Inst {
     i
 }
 
+/// Signature words each sequence saves: the writable integer registers, 32 FP registers,
+/// fcsr and the 16 scratch words.
+pub const WORDS_PER_SEQUENCE: usize = 27 + 32 + 1 + 16;
+
 /// The assembly text of a program of `sequences` random sequences of `len` instructions
 /// each, to be linked with tests/conformance/common.s's entry and one environment file.
 pub fn program(seed: u64, sequences: usize, len: usize) -> String {
@@ -178,7 +182,8 @@ pub fn program(seed: u64, sequences: usize, len: usize) -> String {
             s += &format!("\tlw t0, {}(x26)\n\tsave t0\n", 4 * k);
         }
     }
-    let words = sequences * (writable().len() + 32 + 1 + 16);
+    debug_assert_eq!(writable().len() + 32 + 1 + 16, WORDS_PER_SEQUENCE);
+    let words = sequences * WORDS_PER_SEQUENCE;
     s += "\tlw ra, saved_ra\n\tret\n\t.data\nsaved_ra: .word 0\n\t.p2align 6\nscratch: .zero 64\n";
     s += &format!("\t.p2align 4\nbegin_signature:\n\t.zero {}\nend_signature:\n", 4 * words);
     s

@@ -56,19 +56,43 @@ fn random_sequences_agree_with_qemu() {
         let elf = build(&src, "env-qemu.s", &conf);
         let exe = dir.join(format!("seq{p}"));
         std::fs::write(&exe, elf).unwrap();
-        let q = Command::new("timeout")
-            .args(["120", QEMU, "-machine", "virt", "-cpu", "rv32,c=false", "-bios", "none", "-nographic", "-kernel"])
-            .arg(&exe)
-            .output()
-            .expect("run qemu");
-        let qemu = String::from_utf8_lossy(&q.stdout).replace('\r', "");
+        // QEMU's console output has been seen cut short on a loaded machine: retry a short one.
+        let mut qemu = String::new();
+        let mut stderr = String::new();
+        for _ in 0..3 {
+            let q = Command::new("timeout")
+                .args([
+                    "120",
+                    QEMU,
+                    "-machine",
+                    "virt",
+                    "-cpu",
+                    "rv32,c=false",
+                    "-bios",
+                    "none",
+                    "-nographic",
+                    "-kernel",
+                ])
+                .arg(&exe)
+                .output()
+                .expect("run qemu");
+            qemu = String::from_utf8_lossy(&q.stdout).replace('\r', "");
+            stderr = String::from_utf8_lossy(&q.stderr).into_owned();
+            if qemu.lines().count() == per_program * diffgen::WORDS_PER_SEQUENCE {
+                break;
+            }
+        }
         let program = load_program(&[src.clone(), conf.join("env-machrt.s")], std::slice::from_ref(&conf)).unwrap();
         let mut m = Machine::new(BoardConfig::default().with_threads(1).unwrap(), &program).unwrap();
         let mut out = Vec::new();
         assert_eq!(m.run(&mut out), Outcome::Exited(0), "seed {seed:#x}");
         let ours = String::from_utf8(out).unwrap();
-        let words_per_seq = qemu.lines().count() / per_program;
-        assert!(words_per_seq > 0, "seed {seed:#x}: QEMU printed nothing: {}", String::from_utf8_lossy(&q.stderr));
+        let words_per_seq = diffgen::WORDS_PER_SEQUENCE;
+        assert_eq!(
+            qemu.lines().count(),
+            per_program * words_per_seq,
+            "seed {seed:#x}: QEMU's output is incomplete: {stderr}"
+        );
         for (i, (a, b)) in ours.lines().zip(qemu.lines()).enumerate() {
             assert_eq!(
                 a,

@@ -1,0 +1,86 @@
+//! `machrt bench`: functional emulation speed in simulated instructions per host second, for
+//! an integer/FP loop and a BVH-traversal microkernel, on 1 and on 4096 threads, with one host
+//! worker and with all of them (whose results must be identical).
+
+use machrt::config::BoardConfig;
+use machrt::elf::Program;
+use machrt::load::program_from_source;
+use machrt::machine::{Machine, Outcome};
+use machrt_isa::memmap::{LAUNCH_BLOCK, SCENE_BASE};
+use std::path::PathBuf;
+
+const LOOP: &str = include_str!("../bench/loop.s");
+const TRAVERSE: &str = include_str!("../bench/traverse.s");
+
+struct Case {
+    name: &'static str,
+    program: Program,
+    scene: bool,
+}
+
+fn symbol(p: &Program, name: &str) -> u32 {
+    p.symbols.iter().find(|(n, _)| n == name).map_or(0, |s| s.1)
+}
+
+pub fn bench(scene: Option<PathBuf>, max_threads: u32) -> Result<(), String> {
+    let scene = match scene {
+        Some(p) => machrt_kernels::scene::Scene::load(&p).map_err(|e| e.to_string())?,
+        None => machrt_kernels::scene::Scene::default_scene(),
+    };
+    let prepared = machrt_kernels::prepare(scene).map_err(|e| format!("error: {e}"))?;
+    let cases = [
+        Case { name: "int/fp loop", program: program_from_source("loop.s", LOOP)?, scene: false },
+        Case { name: "bvh traversal", program: program_from_source("traverse.s", TRAVERSE)?, scene: true },
+    ];
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u32;
+    println!("machrt bench: functional emulation, {cores} host cores available");
+    println!(
+        "{:<14} {:>7} {:>6} {:>14} {:>9} {:>9} {:>12}",
+        "kernel", "threads", "hosts", "instructions", "seconds", "MIPS", "bytes/thread"
+    );
+    for case in &cases {
+        for threads in [1, max_threads] {
+            let mut reference: Option<Vec<u32>> = None;
+            let mut hosts_list = vec![1];
+            if cores > 1 && threads > 512 {
+                hosts_list.push(cores);
+            }
+            for hosts in hosts_list {
+                let mut config = BoardConfig::default().with_threads(threads).map_err(|e| format!("error: {e}"))?;
+                config.run.host_threads = hosts;
+                let mut m = Machine::new(config, &case.program)?;
+                if case.scene {
+                    m.mem.write_bytes(SCENE_BASE, &prepared.image.scene);
+                    m.mem.write_bytes(LAUNCH_BLOCK, &prepared.image.launch);
+                }
+                let t = std::time::Instant::now();
+                let outcome = m.run(&mut std::io::sink());
+                let secs = t.elapsed().as_secs_f64();
+                if outcome != Outcome::Exited(0) {
+                    return Err(format!("error: {} on {threads} threads: {outcome:?}", case.name));
+                }
+                let s = m.stats();
+                let results = symbol(&case.program, "results");
+                let values: Vec<u32> = (0..threads).map(|i| m.mem.peek_word(results + 4 * i)).collect();
+                match &reference {
+                    None => reference = Some(values),
+                    Some(r) if *r != values => {
+                        return Err(format!("error: {}: results differ between 1 and {hosts} host threads", case.name));
+                    }
+                    Some(_) => {}
+                }
+                let per_thread = std::mem::size_of::<machrt::hart::Hart>() + s.pages * 4096 / threads as usize;
+                println!(
+                    "{:<14} {threads:>7} {hosts:>6} {:>14} {secs:>9.3} {:>9.1} {per_thread:>12}",
+                    case.name,
+                    s.instructions,
+                    s.instructions as f64 / secs / 1e6
+                );
+            }
+        }
+    }
+    println!(
+        "(results checked identical across host worker counts; bytes/thread: thread state + touched pages / threads)"
+    );
+    Ok(())
+}
