@@ -227,7 +227,7 @@ mod tests {
     use super::*;
 
     /// A minimal valid executable: one PT_LOAD segment at 0x80000000 holding `code`.
-    pub fn tiny(code: &[u32]) -> Vec<u8> {
+    pub(crate) fn tiny(code: &[u32]) -> Vec<u8> {
         let mut f = vec![0u8; 52 + 32];
         f[..4].copy_from_slice(b"\x7fELF");
         f[4] = 1;
@@ -365,5 +365,28 @@ mod tests {
             f[h + 4..h + 8].copy_from_slice(&116u32.to_le_bytes());
         }
         assert!(parse(&f).unwrap_err().0.contains("overlap"));
+    }
+}
+
+#[cfg(test)]
+mod never_panic {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn arbitrary_bytes_are_an_error_or_a_program(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+            let _ = parse(&bytes);
+        }
+
+        #[test]
+        fn damaged_executables_never_panic(at in 0usize..120, v in any::<u8>(), cut in 0usize..130) {
+            let mut f = super::tests::tiny(&[0x13, 0x13, 0x13]);
+            if at < f.len() {
+                f[at] = v;
+            }
+            f.truncate(cut.max(1));
+            let _ = parse(&f);
+        }
     }
 }

@@ -51,6 +51,9 @@ pub struct RayState {
     /// Index of the ray in the chip's ray storage, -1 when the ray was set by hand.
     pub ray_id: i32,
     pub treelet: i32,
+    /// The wavefront (barrier generation) the ray was fetched in; a ray held across
+    /// `rt.sync` belongs to no wavefront any more.
+    pub wave: u64,
     pub tag: u32,
     pub kind: u32,
 }
@@ -66,6 +69,7 @@ impl Default for RayState {
             box_t: [f32::INFINITY; 2],
             ray_id: -1,
             treelet: -1,
+            wave: u64::MAX,
             tag: 0,
             kind: 0,
         }

@@ -247,7 +247,7 @@ impl StreamUnit {
 
     /// `rt.fetch`.
     pub fn fetch(&mut self, ray: &mut RayState, mem: &Memory) -> Fetch {
-        if !self.shading && ray.ray_id >= 0 && ray.treelet >= 0 {
+        if !self.shading && ray.ray_id >= 0 && ray.treelet >= 0 && ray.wave == self.generation {
             let t = ray.treelet as u32;
             ray.treelet = -1;
             self.release(t, mem);
@@ -288,6 +288,7 @@ impl StreamUnit {
         let h = self.hits[id as usize];
         ray.ray = Ray::new(r.origin, r.dir, r.tmin, r.tmax);
         ray.ray_id = id as i32;
+        ray.wave = self.generation;
         ray.tag = r.tag;
         ray.kind = r.kind;
         ray.treelet = -1;
@@ -304,8 +305,10 @@ impl StreamUnit {
     }
 
     fn current(&self, ray: &RayState, what: &str) -> Result<usize, StreamError> {
-        if ray.ray_id < 0 || ray.ray_id as usize >= self.rays.len() {
-            return Err(StreamError(format!("{what}: the thread holds no ray from the stream (fetch one first)")));
+        if ray.ray_id < 0 || ray.ray_id as usize >= self.rays.len() || ray.wave != self.generation {
+            return Err(StreamError(format!(
+                "{what}: the thread holds no ray of the current wavefront (fetch one first)"
+            )));
         }
         Ok(ray.ray_id as usize)
     }
@@ -313,6 +316,11 @@ impl StreamUnit {
     /// `rt.enq`.
     pub fn enqueue(&mut self, ray: &RayState, treelet: u32, mem: &Memory) -> Result<(), StreamError> {
         let id = self.current(ray, "rt.enq")?;
+        if self.shading {
+            return Err(StreamError(
+                "rt.enq: traversal of this wavefront is over (the ray was handed out for shading)".into(),
+            ));
+        }
         let n = self.treelets(mem).len();
         if treelet as usize >= n {
             return Err(StreamError(format!("rt.enq: treelet {treelet} does not exist (the scene has {n})")));

@@ -447,3 +447,41 @@ fn fence_i_makes_modified_code_visible() {
     let mut m = machine(src, 1);
     assert_eq!(run(&mut m).0, Outcome::Exited(0));
 }
+
+#[test]
+fn misused_stream_instructions_stop_with_a_reason() {
+    // rt.enq before any ray was fetched.
+    let mut m = machine(".globl _start\n_start:\n li t0, 0\n rt.enq t0\n", 1);
+    let Outcome::Fault(r) = run(&mut m).0 else { panic!() };
+    assert!(r.message.contains("rt.enq") && r.message.contains("fetch one first"), "{}", r.message);
+    assert!(r.instruction.contains("rt.enq t0"), "{}", r.instruction);
+    // rt.accum into a pixel another chip owns: chip 1's thread takes the one ray of its
+    // wavefront (tag 0, a pixel of chip 0).
+    let src = r#"
+        .globl _start
+    _start:
+        csrr s0, rt.tid
+        csrr s1, rt.chip
+        beqz s1, 2f
+        csrr t0, rt.tp
+        bnez t0, 2f
+        csrr t1, rt.tm
+        bnez t1, 2f
+        rt.emit zero, zero
+    2:  rt.sync a0
+        rt.fetch a1
+        bltz a1, 3f
+        rt.fetch a1
+        rt.accum ft0, ft0, ft0
+    3:  li a7, SYS_EXIT
+        li a0, 0
+        ecall
+    "#;
+    let program = program_from_source("accum.s", src).unwrap();
+    let mut m = Machine::new(BoardConfig::default().with_threads(1024).unwrap(), &program).unwrap();
+    m.mem.write_bytes(LAUNCH_BLOCK + launch::WIDTH, &16u32.to_le_bytes());
+    m.mem.write_bytes(LAUNCH_BLOCK + launch::HEIGHT, &16u32.to_le_bytes());
+    let Outcome::Fault(r) = run(&mut m).0 else { panic!() };
+    assert!(r.message.contains("belongs to chip 0, not chip 1"), "{}", r.message);
+    assert!(r.tid >= 512, "{r}");
+}
