@@ -1,7 +1,7 @@
 # Benchmark kernel: BVH traversal. Each thread traces RAYS camera rays (pixels tid,
 # tid + nthreads, ...) through the scene's BVH with a per-thread stack, testing boxes with
 # rt.box and triangles with rt.tri, and stores the sum of the hit primitive ids.
-	.equ RAYS, 16
+	.equ RAYS, 64
 	.equ LB, 0x90000000
 	.globl _start
 _start:

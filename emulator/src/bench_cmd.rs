@@ -46,22 +46,30 @@ pub fn bench(scene: Option<PathBuf>, max_threads: u32) -> Result<(), String> {
                 hosts_list.push(cores);
             }
             for hosts in hosts_list {
-                let mut config = BoardConfig::default().with_threads(threads).map_err(|e| format!("error: {e}"))?;
-                config.run.host_threads = hosts;
-                let mut m = Machine::new(config, &case.program)?;
-                if case.scene {
-                    m.mem.write_bytes(SCENE_BASE, &prepared.image.scene);
-                    m.mem.write_bytes(LAUNCH_BLOCK, &prepared.image.launch);
+                // A one-thread run is short: repeat it (fresh boards) so the time means something.
+                let reps = if threads == 1 { 200 } else { 1 };
+                let (mut secs, mut instructions, mut pages) = (0.0, 0, 0);
+                let mut values = Vec::new();
+                for _ in 0..reps {
+                    let mut config = BoardConfig::default().with_threads(threads).map_err(|e| format!("error: {e}"))?;
+                    config.run.host_threads = hosts;
+                    let mut m = Machine::new(config, &case.program)?;
+                    if case.scene {
+                        m.mem.write_bytes(SCENE_BASE, &prepared.image.scene);
+                        m.mem.write_bytes(LAUNCH_BLOCK, &prepared.image.launch);
+                    }
+                    let t = std::time::Instant::now();
+                    let outcome = m.run(&mut std::io::sink());
+                    secs += t.elapsed().as_secs_f64();
+                    if outcome != Outcome::Exited(0) {
+                        return Err(format!("error: {} on {threads} threads: {outcome:?}", case.name));
+                    }
+                    let s = m.stats();
+                    instructions += s.instructions;
+                    pages = s.pages;
+                    let results = symbol(&case.program, "results");
+                    values = (0..threads).map(|i| m.mem.peek_word(results + 4 * i)).collect();
                 }
-                let t = std::time::Instant::now();
-                let outcome = m.run(&mut std::io::sink());
-                let secs = t.elapsed().as_secs_f64();
-                if outcome != Outcome::Exited(0) {
-                    return Err(format!("error: {} on {threads} threads: {outcome:?}", case.name));
-                }
-                let s = m.stats();
-                let results = symbol(&case.program, "results");
-                let values: Vec<u32> = (0..threads).map(|i| m.mem.peek_word(results + 4 * i)).collect();
                 match &reference {
                     None => reference = Some(values),
                     Some(r) if *r != values => {
@@ -69,18 +77,16 @@ pub fn bench(scene: Option<PathBuf>, max_threads: u32) -> Result<(), String> {
                     }
                     Some(_) => {}
                 }
-                let per_thread = std::mem::size_of::<machrt::hart::Hart>() + s.pages * 4096 / threads as usize;
+                let per_thread = std::mem::size_of::<machrt::hart::Hart>() + pages * 4096 / threads as usize;
                 println!(
-                    "{:<14} {threads:>7} {hosts:>6} {:>14} {secs:>9.3} {:>9.1} {per_thread:>12}",
+                    "{:<14} {threads:>7} {hosts:>6} {instructions:>14} {secs:>9.3} {:>9.1} {per_thread:>12}",
                     case.name,
-                    s.instructions,
-                    s.instructions as f64 / secs / 1e6
+                    instructions as f64 / secs / 1e6
                 );
             }
         }
     }
-    println!(
-        "(results checked identical across host worker counts; bytes/thread: thread state + touched pages / threads)"
-    );
+    println!("(1-thread rows: 200 runs summed; results checked identical across host worker counts;");
+    println!(" bytes/thread: thread state + touched pages (program, scene, stacks) / threads)");
     Ok(())
 }
