@@ -85,15 +85,10 @@ fn read_f32s<const N: usize>(h: &mut Hart, mem: &Memory, addr: u32) -> Result<[f
     if addr & 3 != 0 {
         return Err(trap(h, mem, Cause::LoadMisaligned, addr));
     }
-    let mut out = [0.0; N];
-    for (i, o) in out.iter_mut().enumerate() {
-        let a = addr.wrapping_add(4 * i as u32);
-        match mem.load(a, 4) {
-            Ok(w) => *o = f32::from_bits(w),
-            Err(_) => return Err(trap(h, mem, Cause::LoadAccessFault, a)),
-        }
+    match mem.load_words::<N>(addr) {
+        Ok(w) => Ok(w.map(f32::from_bits)),
+        Err(fault) => Err(trap(h, mem, Cause::LoadAccessFault, fault.0)),
     }
-    Ok(out)
 }
 
 fn host_service(h: &mut Hart, env: &mut Env) -> Flow {
@@ -626,7 +621,7 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
             Flow::Next => {
                 n += 1;
                 h.instret += 1;
-                if !Arc::ptr_eq(&code, &h.code) {
+                if inst.op == O::FenceI {
                     // fence.i replaced this thread's code: pick up the new copy.
                     return (n, None);
                 }

@@ -162,6 +162,29 @@ impl Memory {
         Ok(self.load_misaligned(addr, size))
     }
 
+    /// Loads `N` consecutive aligned words (an Xrt node or triangle record) with one page
+    /// lookup when they share a page; `Err` names the first faulting address.
+    #[inline(always)]
+    pub fn load_words<const N: usize>(&self, addr: u32) -> Result<[u32; N], AccessFault> {
+        let bytes = 4 * N as u32;
+        let last = addr.wrapping_add(bytes - 4);
+        if addr & 3 == 0 && mapped(addr) && mapped(last) && addr >> 12 == last >> 12 {
+            let mut out = [0; N];
+            if let Some(p) = self.page(addr) {
+                let first = ((addr >> 2) & 1023) as usize;
+                for (o, w) in out.iter_mut().zip(&p.words[first..first + N]) {
+                    *o = w.load(Relaxed);
+                }
+            }
+            return Ok(out);
+        }
+        let mut out = [0; N];
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.load(addr.wrapping_add(4 * i as u32), 4)?;
+        }
+        Ok(out)
+    }
+
     #[cold]
     fn load_misaligned(&self, addr: u32, size: u32) -> u32 {
         (0..size).fold(0, |acc, i| acc | (self.byte(addr.wrapping_add(i)) << (8 * i)))
@@ -363,5 +386,25 @@ mod tests {
         assert_eq!(m.amo(a, AmoOp::Min, (-3i32) as u32, 0), Ok(8));
         assert_eq!(m.amo(a, AmoOp::MaxU, 2, 0), Ok((-3i32) as u32));
         assert_eq!(m.load(a, 4), Ok((-3i32) as u32));
+    }
+}
+
+#[cfg(test)]
+mod record_tests {
+    use super::*;
+
+    #[test]
+    fn records_load_within_and_across_pages() {
+        let m = Memory::new();
+        for i in 0..16u32 {
+            m.store(0x8000_0ff0 + 4 * i, 4, i + 1, 0).unwrap();
+        }
+        let within: [u32; 4] = m.load_words(0x8000_0ff0).unwrap();
+        assert_eq!(within, [1, 2, 3, 4]);
+        let across: [u32; 12] = m.load_words(0x8000_0ff8).unwrap();
+        assert_eq!(across, [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14]);
+        let untouched: [u32; 3] = m.load_words(0x9000_0000).unwrap();
+        assert_eq!(untouched, [0; 3]);
+        assert_eq!(m.load_words::<3>(0xefff_fffc), Err(AccessFault(0xf000_0000)));
     }
 }
