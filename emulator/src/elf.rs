@@ -223,7 +223,7 @@ fn read_symbols(r: &Reader, shoff: u32, shentsize: u16, shnum: u16) -> Result<Ve
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// A minimal valid executable: one PT_LOAD segment at 0x80000000 holding `code`.

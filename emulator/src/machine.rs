@@ -95,6 +95,9 @@ pub struct Machine {
     total: u64,
 }
 
+/// The most code decoded ahead of time (16 MiB: 4 M instructions).
+const MAX_DECODED: u32 = 16 << 20;
+
 /// The text of the instruction at `pc`, for reports.
 pub fn instruction_text(mem: &Memory, pc: u32) -> String {
     let w = mem.peek_word(pc);
@@ -112,11 +115,13 @@ impl Machine {
         for s in &program.segments {
             mem.write_bytes(s.vaddr, &s.data);
         }
-        // The decoded range spans the executable segments.
+        // The decoded range spans the executable segments, up to MAX_DECODED bytes from the
+        // lowest (code beyond it is fetched and decoded one word at a time).
         let exec: Vec<_> = program.segments.iter().filter(|s| s.exec).collect();
         let lo = exec.iter().map(|s| s.vaddr).min().unwrap_or(program.entry);
         let hi = exec.iter().map(|s| s.vaddr + s.memsz).max().unwrap_or(program.entry + 4);
-        let code = Arc::new(Code::decode_from(&mem, lo, (hi - lo + 3) & !3));
+        let len = (hi - lo).min(MAX_DECODED).div_ceil(4) * 4;
+        let code = Arc::new(Code::decode_from(&mem, lo, len));
         let b = &config.board;
         let per_chip = (b.tms_per_chip * b.tps_per_tm) as usize;
         let stack = config.run.stack_bytes;
@@ -155,7 +160,7 @@ impl Machine {
             mem,
             chips,
             tohost: program.tohost.unwrap_or(0),
-            code_range: (lo, (hi - lo + 3) & !3),
+            code_range: (lo, len),
             latest_code: Mutex::new(code),
             trace: BTreeSet::new(),
             total: 0,
@@ -412,4 +417,21 @@ fn run_traced(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
         }
     }
     (n, None)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_huge_code_segment_is_not_decoded_ahead_of_time() {
+        // `addi a0, zero, 0; ecall` in a 512 MiB executable segment (memsz, not file size).
+        let mut f = crate::elf::tests::tiny(&[0x0000_0513, 0x05d0_0893, 0x0000_0073]);
+        f[52 + 20..52 + 24].copy_from_slice(&0x2000_0000u32.to_le_bytes());
+        let program = crate::elf::parse(&f).unwrap();
+        let config = BoardConfig::default().with_threads(1).unwrap();
+        let mut m = Machine::new(config, &program).unwrap();
+        assert_eq!(m.code_range.1, MAX_DECODED);
+        assert_eq!(m.run(&mut std::io::sink()), Outcome::Exited(0));
+    }
 }
