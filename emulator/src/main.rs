@@ -144,39 +144,7 @@ enum Command {
         threads, each chip on one, so the results do not depend on the host.\n\n\
         Examples:\n  machrt run examples/asm/hello_threads.s --threads 16\n  \
         machrt run rv32ui-p-add --threads 1\n  machrt run prog.s --config board.toml --trace 0,5-7")]
-    Run {
-        /// An ELF executable, or assembly sources.
-        #[arg(required = true, value_name = "PROGRAM")]
-        program: Vec<PathBuf>,
-        /// Threads on the board (1-16: one TM; multiples of 16: TMs of 16; multiples of 512:
-        /// chips of 32 TMs). Default: the configuration's board (8 x 32 x 16 = 4096).
-        #[arg(long, value_name = "N", conflicts_with = "config")]
-        threads: Option<u32>,
-        /// Board configuration (TOML: [board], [run], [stream]); see `machrt run --print-config`.
-        #[arg(long, value_name = "BOARD.toml")]
-        config: Option<PathBuf>,
-        /// Print a commit-log line for every instruction of these threads, e.g. 0,4-7.
-        #[arg(long, value_name = "THREADS")]
-        trace: Option<String>,
-        /// Stop after this many instructions in all.
-        #[arg(long, value_name = "N")]
-        max_instructions: Option<u64>,
-        /// Instructions per turn of each thread.
-        #[arg(long, value_name = "N")]
-        quantum: Option<u64>,
-        /// Host worker threads (default: all cores).
-        #[arg(long, value_name = "N")]
-        host_threads: Option<u32>,
-        /// Folder searched by `.include` (repeatable), for assembly programs.
-        #[arg(short = 'I', value_name = "DIR")]
-        include: Vec<PathBuf>,
-        /// Print run statistics (instructions, per-class counts, MIPS) to stderr at the end.
-        #[arg(long)]
-        stats: bool,
-        /// Print the effective configuration (with every default) and exit.
-        #[arg(long)]
-        print_config: bool,
-    },
+    Run(run_cmd::RunArgs),
 }
 
 fn fail(msg: impl std::fmt::Display) -> ExitCode {
@@ -197,8 +165,8 @@ fn link_to(inputs: Vec<LinkInput>, out: &Path, entry: String) -> Result<(), Stri
     write(out, &linked.elf)
 }
 
-fn run(cli: Cli) -> Result<(), String> {
-    match cli.command {
+fn run(command: Command) -> Result<(), String> {
+    match command {
         Command::Asm { files, o, c, include, entry } => {
             if c && files.len() != 1 {
                 return Err("error: with -c, give exactly one source file per output object".into());
@@ -260,7 +228,7 @@ fn run(cli: Cli) -> Result<(), String> {
             print!("{}", machrt_isa::doc::isa_markdown());
             Ok(())
         }
-        Command::Run { .. } => unreachable!("handled in main"),
+        Command::Run(_) => unreachable!("main runs `machrt run` itself: it has its own exit statuses"),
         Command::Bench { scene, threads } => bench_cmd::bench(scene, threads),
     }
 }
@@ -352,36 +320,11 @@ fn reference(
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    if let Command::Run {
-        program,
-        threads,
-        config,
-        trace,
-        max_instructions,
-        quantum,
-        host_threads,
-        include,
-        stats,
-        print_config,
-    } = cli.command
-    {
-        let opts = run_cmd::RunArgs {
-            program,
-            threads,
-            config,
-            trace,
-            max_instructions,
-            quantum,
-            host_threads,
-            include,
-            stats,
-            print_config,
-        };
-        return run_cmd::run(opts);
-    }
-    match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => fail(e),
+    match Cli::parse().command {
+        Command::Run(args) => run_cmd::run(args),
+        command => match run(command) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(e),
+        },
     }
 }

@@ -8,16 +8,39 @@ use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// The options of `machrt run`.
+#[derive(clap::Args)]
 pub struct RunArgs {
+    /// An ELF executable, or assembly sources.
+    #[arg(required = true, value_name = "PROGRAM")]
     pub program: Vec<PathBuf>,
+    /// Threads on the board (1-16: one TM; multiples of 16: TMs of 16; multiples of 512:
+    /// chips of 32 TMs). Default: the configuration's board (8 x 32 x 16 = 4096).
+    #[arg(long, value_name = "N", conflicts_with = "config")]
     pub threads: Option<u32>,
+    /// Board configuration (TOML: [board], [run], [stream]); see `machrt run --print-config`.
+    #[arg(long, value_name = "BOARD.toml")]
     pub config: Option<PathBuf>,
+    /// Print a commit-log line for every instruction of these threads, e.g. 0,4-7.
+    #[arg(long, value_name = "THREADS")]
     pub trace: Option<String>,
+    /// Stop after this many instructions in all.
+    #[arg(long, value_name = "N")]
     pub max_instructions: Option<u64>,
+    /// Instructions per turn of each thread.
+    #[arg(long, value_name = "N")]
     pub quantum: Option<u64>,
+    /// Host worker threads (default: all cores).
+    #[arg(long, value_name = "N")]
     pub host_threads: Option<u32>,
+    /// Folder searched by `.include` (repeatable), for assembly programs.
+    #[arg(short = 'I', value_name = "DIR")]
     pub include: Vec<PathBuf>,
+    /// Print run statistics (instructions, per-class counts, MIPS) to stderr at the end.
+    #[arg(long)]
     pub stats: bool,
+    /// Print the effective configuration (with every default) and exit.
+    #[arg(long)]
     pub print_config: bool,
 }
 

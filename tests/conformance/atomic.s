@@ -4,27 +4,16 @@
 	.include "common.s"
 	.equ NVALUES, 8
 
-	.macro amos op
-	la s0, values
-	la s1, cell
-	li s2, 0
-1:	li s3, 0
-2:	slli t0, s2, 2
-	add t0, t0, s0
-	lw a0, 0(t0)
-	slli t1, s3, 2
-	add t1, t1, s0
-	lw a1, 0(t1)
+	.macro amo_body op
 	sw a0, 0(s1)
 	\op a2, a1, (s1)
 	lw a3, 0(s1)
 	save a2
 	save a3
-	addi s3, s3, 1
-	li t2, NVALUES
-	blt s3, t2, 2b
-	addi s2, s2, 1
-	blt s2, t2, 1b
+	.endm
+	.macro amos op
+	la s1, cell
+	for_pairs values, NVALUES, lw, a0, a1, amo_body, \op
 	.endm
 
 test_main:

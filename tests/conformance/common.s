@@ -43,3 +43,37 @@ _start:
 	sw t6, 4(s11)
 	addi s11, s11, 8
 	.endm
+
+# for_pairs TABLE, N, LOAD, R0, R1, BODY, ARG: for every (i, j) of TABLE x TABLE (N words each),
+# LOAD word i into R0 and word j into R1 (with lw or flw), then expand `BODY ARG`. BODY may use
+# the t registers; s0, s2 and s3 hold the loop state.
+	.macro for_pairs table, n, load, r0, r1, body, arg
+	la s0, \table
+	li s2, 0
+1:	li s3, 0
+2:	slli t0, s2, 2
+	add t0, t0, s0
+	\load \r0, 0(t0)
+	slli t1, s3, 2
+	add t1, t1, s0
+	\load \r1, 0(t1)
+	\body \arg
+	addi s3, s3, 1
+	li t2, \n
+	blt s3, t2, 2b
+	addi s2, s2, 1
+	blt s2, t2, 1b
+	.endm
+
+# for_each TABLE, N, LOAD, R0, BODY, ARG: the same over the N words of TABLE one at a time.
+	.macro for_each table, n, load, r0, body, arg
+	la s0, \table
+	li s2, 0
+1:	slli t0, s2, 2
+	add t0, t0, s0
+	\load \r0, 0(t0)
+	\body \arg
+	addi s2, s2, 1
+	li t2, \n
+	blt s2, t2, 1b
+	.endm

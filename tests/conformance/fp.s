@@ -9,45 +9,23 @@
 	.equ NINT, 10
 
 	# pairs OP: OP on every (value i, value j), dynamic rounding.
-	.macro pairs op
-	la s0, values
-	li s2, 0
-1:	li s3, 0
-2:	slli t0, s2, 2
-	add t0, t0, s0
-	flw fa0, 0(t0)
-	slli t1, s3, 2
-	add t1, t1, s0
-	flw fa1, 0(t1)
+	.macro fbin op
 	\op fa2, fa0, fa1
 	savef fa2
-	addi s3, s3, 1
-	li t2, NVALUES
-	blt s3, t2, 2b
-	addi s2, s2, 1
-	blt s2, t2, 1b
+	.endm
+	.macro pairs op
+	for_pairs values, NVALUES, flw, fa0, fa1, fbin, \op
 	.endm
 
 	# pairsx OP: OP with an integer result (comparisons).
-	.macro pairsx op
-	la s0, values
-	li s2, 0
-1:	li s3, 0
-2:	slli t0, s2, 2
-	add t0, t0, s0
-	flw fa0, 0(t0)
-	slli t1, s3, 2
-	add t1, t1, s0
-	flw fa1, 0(t1)
+	.macro fcmpx op
 	\op a2, fa0, fa1
 	save a2
 	csrrw t6, fflags, zero
 	save t6
-	addi s3, s3, 1
-	li t2, NVALUES
-	blt s3, t2, 2b
-	addi s2, s2, 1
-	blt s2, t2, 1b
+	.endm
+	.macro pairsx op
+	for_pairs values, NVALUES, flw, fa0, fa1, fcmpx, \op
 	.endm
 
 	# triples OP: fused OP on every (i, j, k) of the first NFMA values.
@@ -77,45 +55,30 @@
 	.endm
 
 	# unary OP over the values (FP result) and over the conversion inputs (integer result).
-	.macro singles op
-	la s0, values
-	li s2, 0
-1:	slli t0, s2, 2
-	add t0, t0, s0
-	flw fa0, 0(t0)
+	.macro funary op
 	\op fa2, fa0
 	savef fa2
-	addi s2, s2, 1
-	li t2, NVALUES
-	blt s2, t2, 1b
+	.endm
+	.macro singles op
+	for_each values, NVALUES, flw, fa0, funary, \op
 	.endm
 
-	.macro to_int op
-	la s0, cvt_in
-	li s2, 0
-1:	slli t0, s2, 2
-	add t0, t0, s0
-	flw fa0, 0(t0)
+	.macro toi op
 	\op a2, fa0
 	save a2
 	csrrw t6, fflags, zero
 	save t6
-	addi s2, s2, 1
-	li t2, NCVT
-	blt s2, t2, 1b
+	.endm
+	.macro to_int op
+	for_each cvt_in, NCVT, flw, fa0, toi, \op
 	.endm
 
-	.macro from_int op
-	la s0, int_in
-	li s2, 0
-1:	slli t0, s2, 2
-	add t0, t0, s0
-	lw a0, 0(t0)
+	.macro fromi op
 	\op fa2, a0
 	savef fa2
-	addi s2, s2, 1
-	li t2, NINT
-	blt s2, t2, 1b
+	.endm
+	.macro from_int op
+	for_each int_in, NINT, lw, a0, fromi, \op
 	.endm
 
 # Everything that depends on the rounding mode, run once per mode.

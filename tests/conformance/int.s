@@ -4,23 +4,12 @@
 	.include "common.s"
 	.equ NVALUES, 12
 
-	.macro pairs op
-	la s0, values
-	li s2, 0
-1:	li s3, 0
-2:	slli t0, s2, 2
-	add t0, t0, s0
-	lw a0, 0(t0)
-	slli t1, s3, 2
-	add t1, t1, s0
-	lw a1, 0(t1)
+	.macro rr op
 	\op a2, a0, a1
 	save a2
-	addi s3, s3, 1
-	li t2, NVALUES
-	blt s3, t2, 2b
-	addi s2, s2, 1
-	blt s2, t2, 1b
+	.endm
+	.macro pairs op
+	for_pairs values, NVALUES, lw, a0, a1, rr, \op
 	.endm
 
 	.macro imms op, i1, i2, i3
