@@ -129,6 +129,28 @@ fn spmd_threads_have_their_own_ids_and_share_memory() {
 }
 
 #[test]
+fn multi_chip_boards_give_the_same_memory_on_any_number_of_host_workers() {
+    let slots = symbol(SPMD, "slots");
+    let program = program_from_source("spmd.s", SPMD).unwrap();
+    let mut images = Vec::new();
+    for (hosts, quantum) in [(1, 1000), (2, 1000), (3, 7), (4, 1)] {
+        let mut config = BoardConfig::default();
+        config.board.chips = 4;
+        config.board.tms_per_chip = 2;
+        config.board.tps_per_tm = 8;
+        config.run.host_threads = hosts;
+        config.run.quantum = quantum;
+        let mut m = Machine::new(config, &program).unwrap();
+        let (o, _) = run(&mut m);
+        assert_eq!(o, Outcome::Exited(0), "{hosts} host workers");
+        assert_eq!(word(&m, symbol(SPMD, "counter")), 64);
+        assert_eq!(word(&m, symbol(SPMD, "plain")), 64, "the lock holds across chips on different workers");
+        images.push((0..64).map(|t| word(&m, slots + 4 * t)).collect::<Vec<_>>());
+    }
+    assert!(images.windows(2).all(|w| w[0] == w[1]));
+}
+
+#[test]
 fn unhandled_traps_report_thread_pc_and_instruction() {
     let src = r#"
         .globl _start
