@@ -22,6 +22,19 @@ pub enum Order {
     DepthFirst,
 }
 
+/// Where a treelet is in the scheduler.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Place {
+    /// Neither waiting, eligible nor in the working set.
+    Idle,
+    /// Holds rays; waits for its parent to drain.
+    Waiting,
+    /// Holds rays and may enter the working set.
+    Eligible,
+    /// In the scene buffer.
+    Working,
+}
+
 /// What `rt.fetch` found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fetch {
@@ -118,6 +131,8 @@ pub struct StreamUnit {
     working: Vec<(u32, u32)>,
     eligible: VecDeque<u32>,
     waiting: Vec<u32>,
+    /// Where each treelet stands, so the scheduler's checks cost O(1) however many there are.
+    place: Vec<Place>,
     shading: bool,
     next_shade: usize,
     /// Contributions to pixels: (ray, sequence, pixel, rgb).
@@ -155,6 +170,7 @@ impl StreamUnit {
             working: Vec::new(),
             eligible: VecDeque::new(),
             waiting: Vec::new(),
+            place: Vec::new(),
             shading: false,
             next_shade: 0,
             pending: Vec::new(),
@@ -186,8 +202,20 @@ impl StreamUnit {
         })
     }
 
+    fn place(&self, t: u32) -> Place {
+        self.place.get(t as usize).copied().unwrap_or(Place::Idle)
+    }
+
+    fn set_place(&mut self, t: u32, p: Place) {
+        let i = t as usize;
+        if i >= self.place.len() {
+            self.place.resize(i + 1, Place::Idle);
+        }
+        self.place[i] = p;
+    }
+
     fn in_working_set(&self, t: u32) -> bool {
-        self.working.iter().any(|&(w, _)| w == t)
+        self.place(t) == Place::Working
     }
 
     fn has_rays(&self, t: u32) -> bool {
@@ -196,19 +224,24 @@ impl StreamUnit {
 
     /// A treelet has drained when it is not being processed and holds no rays.
     fn drained(&self, t: u32) -> bool {
-        !self.in_working_set(t) && !self.has_rays(t) && !self.eligible.contains(&t)
+        !self.in_working_set(t) && !self.has_rays(t) && self.place(t) != Place::Eligible
     }
 
     fn consider(&mut self, t: u32, mem: &Memory) {
-        if self.in_working_set(t) || self.eligible.contains(&t) || !self.has_rays(t) {
+        let here = self.place(t);
+        if here == Place::Working || here == Place::Eligible || !self.has_rays(t) {
             return;
         }
         let parent = self.treelets(mem).get(t as usize).map_or(u32::MAX, |i| i.parent);
         if parent == u32::MAX || self.drained(parent) {
-            self.waiting.retain(|&w| w != t);
+            if here == Place::Waiting {
+                self.waiting.retain(|&w| w != t);
+            }
             self.eligible.push_back(t);
-        } else if !self.waiting.contains(&t) {
+            self.set_place(t, Place::Eligible);
+        } else if here != Place::Waiting {
             self.waiting.push(t);
+            self.set_place(t, Place::Waiting);
         }
     }
 
@@ -221,6 +254,7 @@ impl StreamUnit {
             let Some(t) = next else { break };
             let size = self.treelets(mem).get(t as usize).map_or(0, |i| i.size);
             self.working.push((t, 0));
+            self.set_place(t, Place::Working);
             self.stats.treelet_loads += 1;
             self.stats.bytes_streamed += u64::from(size);
             if let Some(b) = self.stats.bytes_streamed_per_wavefront.last_mut() {
@@ -235,8 +269,12 @@ impl StreamUnit {
             self.working[i].1 -= 1;
             if self.working[i].1 == 0 && !self.has_rays(treelet) {
                 self.working.remove(i);
+                self.set_place(treelet, Place::Idle);
                 // Its children may now go.
                 let waiting = std::mem::take(&mut self.waiting);
+                for &t in &waiting {
+                    self.set_place(t, Place::Idle);
+                }
                 for t in waiting {
                     self.consider(t, mem);
                 }
@@ -268,6 +306,9 @@ impl StreamUnit {
                 self.working.iter().any(|&(_, n)| n > 0) || !self.eligible.is_empty() || !self.waiting.is_empty();
             if busy {
                 return Fetch::Wait;
+            }
+            for &(t, _) in &self.working {
+                self.place[t as usize] = Place::Idle;
             }
             self.working.clear();
             self.shading = true;
@@ -428,6 +469,7 @@ impl StreamUnit {
         self.working.clear();
         self.eligible.clear();
         self.waiting.clear();
+        self.place.clear();
         self.shading = false;
         self.next_shade = 0;
         let n = self.rays.len() as u32;
@@ -477,5 +519,95 @@ impl StreamUnit {
     /// Rays queued anywhere (for deadlock reports).
     pub fn queued_rays(&self) -> usize {
         self.queues.values().map(|q| q.len()).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A binary tree of 7 treelets (0 -> 1, 2; 1 -> 3, 4; 2 -> 5, 6) in the launch block's
+    /// table, each 1000 bytes.
+    fn tree() -> Memory {
+        let mem = Memory::new();
+        let table = 0x9000_1000u32;
+        let put = |a: u32, v: u32| mem.write_bytes(a, &v.to_le_bytes());
+        put(LAUNCH_BLOCK + launch::TREELET_TABLE, table);
+        put(LAUNCH_BLOCK + launch::TREELET_COUNT, 7);
+        let parents = [u32::MAX, 0, 0, 1, 1, 2, 2];
+        for (i, p) in parents.iter().enumerate() {
+            let e = table + i as u32 * launch::TREELET_ENTRY_BYTES;
+            put(e + 4, 1000);
+            put(e + 8, *p);
+        }
+        mem
+    }
+
+    /// One thread drives a wavefront of 8 rays: ray r goes from treelet t to child
+    /// 2t + 1 + (r >> depth & 1). Returns the treelets in the order fetches returned them
+    /// (repeats collapsed) and the unit.
+    fn walk(order: Order, working_set: usize) -> (Vec<u32>, StreamUnit) {
+        let mem = tree();
+        let mut unit = StreamUnit::new(0, 1, 1, working_set, order, 64);
+        let mut ray = RayState::default();
+        for _ in 0..8 {
+            unit.emit(&ray, 0, 0).unwrap();
+        }
+        assert_eq!(unit.sync(0, 1, &mem), Some(8));
+        let mut seen = Vec::new();
+        let mut shaded = 0;
+        loop {
+            match unit.fetch(&mut ray, &mem) {
+                Fetch::Ray(t) => {
+                    if seen.last() != Some(&t) {
+                        seen.push(t);
+                    }
+                    if t < 3 {
+                        let depth = if t == 0 { 0 } else { 1 };
+                        let child = 2 * t + 1 + ((ray.ray_id as u32 >> depth) & 1);
+                        unit.enqueue(&ray, child, &mem).unwrap();
+                    }
+                }
+                Fetch::Shade => shaded += 1,
+                Fetch::Done => break,
+                Fetch::Wait => panic!("one thread never waits"),
+            }
+        }
+        assert_eq!(shaded, 8, "every ray is handed out once for shading");
+        (seen, unit)
+    }
+
+    #[test]
+    fn breadth_and_depth_first_orders() {
+        let (bfs, unit) = walk(Order::BreadthFirst, 1);
+        assert_eq!(bfs, [0, 1, 2, 3, 4, 5, 6]);
+        assert_eq!((unit.stats.treelet_loads, unit.stats.bytes_streamed), (7, 7000));
+        assert_eq!((unit.stats.enqueues, unit.stats.fetches), (16, 24));
+        let (dfs, _) = walk(Order::DepthFirst, 1);
+        assert_eq!(dfs, [0, 2, 6, 5, 1, 4, 3]);
+        // A larger working set streams each treelet once all the same.
+        let (_, unit) = walk(Order::BreadthFirst, 4);
+        assert_eq!(unit.stats.treelet_loads, 7);
+    }
+
+    #[test]
+    fn a_child_waits_for_its_parent_to_drain() {
+        let mem = tree();
+        let mut unit = StreamUnit::new(0, 1, 2, 8, Order::BreadthFirst, 64);
+        let (mut a, mut b) = (RayState::default(), RayState::default());
+        unit.emit(&a, 0, 0).unwrap();
+        unit.emit(&a, 1, 0).unwrap();
+        assert_eq!(unit.sync(0, 2, &mem), None);
+        assert_eq!(unit.sync(1, 2, &mem), Some(2));
+        assert_eq!(unit.fetch(&mut a, &mem), Fetch::Ray(0));
+        assert_eq!(unit.fetch(&mut b, &mem), Fetch::Ray(0));
+        unit.enqueue(&a, 1, &mem).unwrap();
+        // b still holds a ray of treelet 0: treelet 1 may not start, and a must wait.
+        assert_eq!(unit.fetch(&mut a, &mem), Fetch::Wait);
+        assert_eq!(unit.fetch(&mut b, &mem), Fetch::Ray(1), "0 drained when b let go");
+        assert_eq!(unit.fetch(&mut a, &mem), Fetch::Wait, "b holds the ray in treelet 1");
+        assert_eq!(unit.fetch(&mut b, &mem), Fetch::Shade);
+        assert_eq!(unit.fetch(&mut a, &mem), Fetch::Shade);
+        assert_eq!(unit.fetch(&mut a, &mem), Fetch::Done);
     }
 }
