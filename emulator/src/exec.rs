@@ -7,7 +7,7 @@ use crate::hart::{Cause, Hart, HartState};
 use crate::memory::{AmoOp, Memory};
 use crate::stream::{FETCH_DONE, FETCH_SHADE, Fetch, StreamUnit};
 use machrt_isa::encoding::{Inst, decode};
-use machrt_isa::intersect::{Aabb, ray_node, ray_triangle, ray_triangle_any};
+use machrt_isa::intersect::{Aabb, closer, cull_distance, ray_node, ray_triangle, ray_triangle_any};
 use machrt_isa::table::Opcode as O;
 use std::sync::{Arc, Mutex};
 
@@ -455,7 +455,12 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
                 Aabb { min: [b[0], b[1], b[2]], max: [b[3], b[4], b[5]] },
                 Aabb { min: [b[6], b[7], b[8]], max: [b[9], b[10], b[11]] },
             ];
-            let hit = ray_node(&h.ray.ray, &boxes);
+            // Boxes are entered up to tmax, or just past the current hit once there is one.
+            let mut r = h.ray.ray;
+            if h.ray.hit_prim >= 0 {
+                r.tmax = cull_distance(h.ray.hit_t, r.tmax);
+            }
+            let hit = ray_node(&r, &boxes);
             h.ray.box_t = [hit.t[0].unwrap_or(f32::INFINITY), hit.t[1].unwrap_or(f32::INFINITY)];
             wx!(hit.mask());
         }
@@ -465,21 +470,17 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
                 Err(flow) => return flow,
             };
             let tri = [[v[0], v[1], v[2]], [v[3], v[4], v[5]], [v[6], v[7], v[8]]];
-            let prim = x!(h, rs2) as i32;
+            let prim = x!(h, rs2);
             let rs = &mut h.ray;
-            // Test up to and including the current hit's distance, so equal distances can
-            // go to the lower primitive id (as the reference renderer does).
-            let mut r = rs.ray;
-            if rs.hit_prim >= 0 {
-                r.tmax = f32::from_bits(rs.hit_t.to_bits() + 1);
-            }
-            let kept = match ray_triangle(&r, &tri) {
-                Some(hit) if rs.hit_prim < 0 || hit.t < rs.hit_t || (hit.t == rs.hit_t && prim < rs.hit_prim) => {
+            // Hits within the ray's fixed (tmin, tmax); the closer rule picks among them, so
+            // the result does not depend on the order triangles are tested in.
+            let current = (rs.hit_prim >= 0).then_some((rs.hit_t, rs.hit_prim as u32));
+            let kept = match ray_triangle(&rs.ray, &tri) {
+                Some(hit) if closer(hit.t, prim, current) => {
                     rs.hit_t = hit.t;
                     rs.hit_u = hit.u;
                     rs.hit_v = hit.v;
-                    rs.hit_prim = prim;
-                    rs.ray.tmax = hit.t;
+                    rs.hit_prim = prim as i32;
                     true
                 }
                 _ => false,

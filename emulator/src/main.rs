@@ -112,6 +112,11 @@ enum Command {
         /// Host threads (default: all cores).
         #[arg(long, value_name = "N")]
         threads: Option<usize>,
+        /// How hits are found: `binary`, the kernels' own walk (counts node and triangle tests
+        /// and treelets), or `wide`, a 4-wide BVH collapsed from it (the same image, faster;
+        /// no node or treelet counts).
+        #[arg(long, value_name = "WALK", default_value = "binary", value_parser = ["binary", "wide"])]
+        walk: String,
         /// Output image: .png or .exr.
         #[arg(short, value_name = "OUT")]
         o: PathBuf,
@@ -223,7 +228,11 @@ fn run(command: Command) -> Result<(), String> {
             print!("{}", prepared.report());
             Ok(())
         }
-        Command::Reference { scene, res, spp, threads, o } => reference(scene, res, spp, threads, o),
+        Command::Reference { scene, res, spp, threads, walk, o } => {
+            let walk =
+                if walk == "wide" { machrt_kernels::render::Walk::Wide } else { machrt_kernels::render::Walk::Binary };
+            reference(scene, res, spp, threads, walk, o)
+        }
         Command::Isa => {
             print!("{}", machrt_isa::doc::isa_markdown());
             Ok(())
@@ -266,6 +275,7 @@ fn reference(
     res: Option<String>,
     spp: Option<u32>,
     threads: Option<usize>,
+    walk: machrt_kernels::render::Walk,
     o: PathBuf,
 ) -> Result<(), String> {
     let ext = o.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
@@ -283,7 +293,7 @@ fn reference(
             .expect("template"),
     );
     let t = std::time::Instant::now();
-    let frame = machrt_kernels::render::render(&prepared.image, spp, threads, &counts, Some(&bar));
+    let frame = machrt_kernels::render::render_with(&prepared.image, spp, threads, &counts, Some(&bar), walk);
     let secs = t.elapsed().as_secs_f64();
     bar.finish_and_clear();
     frame.save(&o).map_err(|e| format!("error: {e}"))?;
@@ -304,6 +314,10 @@ fn reference(
         b as f64 / secs / 1e6,
         s as f64 / secs / 1e6
     );
+    if walk == machrt_kernels::render::Walk::Wide {
+        println!("per ray: node, triangle and treelet counts come from the kernels' walk: use --walk binary");
+        return Ok(());
+    }
     println!(
         "per ray: {:.1} node tests (rt.box), {:.1} triangle tests",
         counts.box_tests.load(Relaxed) as f64 / total.max(1) as f64,

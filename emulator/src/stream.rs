@@ -338,7 +338,6 @@ impl StreamUnit {
             ray.hit_u = h.u;
             ray.hit_v = h.v;
             ray.hit_prim = h.prim;
-            ray.ray.tmax = h.t;
         } else {
             ray.hit_t = r.tmax;
             ray.hit_prim = -1;
@@ -381,7 +380,8 @@ impl StreamUnit {
             return Ok(false);
         }
         let rec = &mut self.hits[id];
-        let closer = rec.prim < 0 || ray.hit_t < rec.t || (ray.hit_t == rec.t && ray.hit_prim < rec.prim);
+        let current = (rec.prim >= 0).then_some((rec.t, rec.prim as u32));
+        let closer = machrt_isa::intersect::closer(ray.hit_t, ray.hit_prim as u32, current);
         if closer {
             *rec = HitRecord { t: ray.hit_t, u: ray.hit_u, v: ray.hit_v, prim: ray.hit_prim };
             self.stats.commits_kept += 1;
@@ -398,7 +398,6 @@ impl StreamUnit {
             ray.hit_u = h.u;
             ray.hit_v = h.v;
             ray.hit_prim = h.prim;
-            ray.ray.tmax = h.t;
         }
         Ok(h.prim)
     }

@@ -255,8 +255,11 @@ _start:
     rt.tri a3, s2, t0        # same t, lower id: kept
     rt.getf fs1, RT_HIT_T
     rt.geti a4, RT_HIT_PRIM
+    flw fa4, 16(s0)    # 6
+    rt.tlim fa0, fa4   # a shadow-ray interval (0, 6); clears the hit
     la s3, far
-    rt.tria a5, s3           # behind the current hit? no: any-hit ignores tmax? it uses tmax = 5
+    rt.tria a5, s3           # t = 14, beyond tmax: 0
+    rt.tria a6, s2           # t = 5: 1
     la s4, results
     sw a0, 0(s4)
     fsw fs0, 4(s4)
@@ -266,6 +269,7 @@ _start:
     fsw fs1, 20(s4)
     sw a4, 24(s4)
     sw a5, 28(s4)
+    sw a6, 32(s4)
     li a0, 0
     li a7, SYS_EXIT
     ecall
@@ -277,7 +281,8 @@ tri: .float -1, -1, 0, 1, -1, 0, 0, 1, 0
 far: .float -1, -1, 9, 1, -1, 9, 0, 1, 9
 consts: .float 0, -5, 1
     .word 0x7f800000
-results: .zero 32
+    .float 6
+results: .zero 36
 "#;
 
 #[test]
@@ -291,7 +296,7 @@ fn xrt_box_and_triangle_tests_have_analytic_answers() {
     assert_eq!((r(2), r(3), r(4)), (1, 0, 1), "first hit kept; equal t: the lower id wins");
     assert_eq!(f32::from_bits(r(5)), 5.0);
     assert_eq!(r(6), 3);
-    assert_eq!(r(7), 0, "the triangle at z = 9 lies beyond tmax = 5");
+    assert_eq!((r(7), r(8)), (0, 1), "any-hit within (0, 6): the triangle at t = 14 is beyond, t = 5 within");
 }
 
 /// A wavefront by hand on one chip of 4 threads: thread 0 emits 3 rays (tags 0..2, pixel

@@ -81,11 +81,17 @@ pub fn isa_markdown() -> String {
     for (n, v, d) in GETI_SELECTORS {
         let _ = writeln!(out, "| `{n}` | {v} | {d} |");
     }
-    out.push_str("\n## Host services\n\n`ecall` with the service in a7:\n\n| name | a7 | service |\n|---|---|---|\n");
-    for (n, v, d) in HOST_SERVICES {
-        let _ = writeln!(out, "| `{n}` | {v} | {d} |");
-    }
-    out.push_str("\nThe assembler predefines every selector and service name above as a constant.\n");
+    out.push_str("\n## The closest-hit rule\n\n");
+    let _ = writeln!(
+        out,
+        "`rt.tri` tests a triangle over the ray's own (tmin, tmax) as set by `rt.tlim`, and keeps a hit \
+         that is nearer than the current one, or equally near with a lower primitive id; `rt.commit` \
+         applies the same rule to the ray's hit record. Once a hit at distance t is recorded, `rt.box` \
+         tests boxes up to cull_distance(t) = min(t + |t| * 2^-20, tmax) (2^-20 = {:e}), a margin far above the rounding \
+         that separates a box's entry from a triangle on its face. So the closest hit of a ray does not \
+         depend on the order in which a traversal meets the triangles.",
+        crate::intersect::CULL_MARGIN
+    );
     out.push_str("\n## Host services\n\n`ecall` with the service in a7:\n\n| name | a7 | service |\n|---|---|---|\n");
     for (n, v, d) in HOST_SERVICES {
         let _ = writeln!(out, "| `{n}` | {v} | {d} |");

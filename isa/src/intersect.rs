@@ -20,6 +20,31 @@ pub const fn gamma(n: u32) -> f32 {
 /// so rounding can never make the test miss a box the exact ray passes through.
 pub const FAR_WIDEN: f32 = 1.0 + 2.0 * gamma(3);
 
+/// How far past a recorded hit boxes are still entered, relative to its distance: 2^-20, far
+/// above the rounding that separates a box's computed entry from the computed distance of a
+/// triangle on its face.
+pub const CULL_MARGIN: f32 = 1.0 / 1_048_576.0;
+
+/// The distance up to which boxes must still be entered once a hit at `t` is recorded (never
+/// beyond the ray's `tmax`). The margin makes the closest hit independent of the order in
+/// which a traversal meets the triangles: a triangle exactly as far as the current hit, in a
+/// box whose rounded entry lands just past it, is still tested and can win on its lower id.
+#[inline(always)]
+pub fn cull_distance(t: f32, tmax: f32) -> f32 {
+    let c = t + t.abs() * CULL_MARGIN;
+    if c < tmax { c } else { tmax }
+}
+
+/// The closest-hit rule shared by `rt.tri`, `rt.commit` and the renderers: a hit (t, prim)
+/// replaces the current one when nearer, or equally near with a lower primitive id.
+#[inline(always)]
+pub fn closer(t: f32, prim: u32, current: Option<(f32, u32)>) -> bool {
+    match current {
+        None => true,
+        Some((ct, cp)) => t < ct || (t == ct && prim < cp),
+    }
+}
+
 /// RISC-V `fmin.s`: the non-NaN operand when one is NaN, the canonical NaN when both are,
 /// and -0 below +0.
 #[inline(always)]
@@ -198,7 +223,7 @@ fn owns_edge(from: (f32, f32), to: (f32, f32), det_negative: bool) -> bool {
 /// recomputes zero edges in double; here the rest follows, so coordinates from 1e-30 to 1e30
 /// neither underflow nor overflow), and a point exactly on an edge or vertex belongs to exactly
 /// one of the triangles that share it.
-#[inline]
+#[inline(always)]
 pub fn ray_triangle(ray: &Ray, v: &[[f32; 3]; 3]) -> Option<TriHit> {
     if !ray.valid {
         return None;
@@ -245,9 +270,17 @@ pub fn ray_triangle(ray: &Ray, v: &[[f32; 3]; 3]) -> Option<TriHit> {
         let rcp = 1.0 / det;
         return Some(TriHit { t: t_scaled * rcp, u: u * rcp, v: vv * rcp });
     }
-    // An edge function is zero (the ray meets an edge or vertex), or a value underflowed or
-    // overflowed: decide in binary64, where products of binary32 values are exact, and let a
-    // point exactly on an edge belong to the edge's owner only.
+    ray_triangle_f64(ray, [ax, ay, bx, by, cx, cy], [az, bz, cz])
+}
+
+/// The rare path of [`ray_triangle`]: an edge function is zero (the ray meets an edge or
+/// vertex), or a value underflowed or overflowed. Decided in binary64, where products of
+/// binary32 values are exact, and a point exactly on an edge belongs to the edge's owner only.
+#[cold]
+#[inline(never)]
+fn ray_triangle_f64(ray: &Ray, xy: [f32; 6], z: [f32; 3]) -> Option<TriHit> {
+    let [ax, ay, bx, by, cx, cy] = xy;
+    let [az, bz, cz] = z;
     let d = f64::from;
     let su = d(cx) * d(by) - d(cy) * d(bx);
     let sv = d(ax) * d(cy) - d(ay) * d(cx);

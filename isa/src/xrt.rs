@@ -10,7 +10,7 @@ pub const GETF_SELECTORS: &[(&str, i32, &str)] = &[
     ("RT_DIR_Y", 4, "ray direction y"),
     ("RT_DIR_Z", 5, "ray direction z"),
     ("RT_TMIN", 6, "ray t_min"),
-    ("RT_TMAX", 7, "ray t_max (shrinks as closer hits are found)"),
+    ("RT_TMAX", 7, "ray t_max as set by rt.tlim (hits lie below it; boxes cull at the hit, see rt.box)"),
     ("RT_HIT_T", 8, "distance of the current hit"),
     ("RT_HIT_U", 9, "barycentric u of the current hit"),
     ("RT_HIT_V", 10, "barycentric v of the current hit"),

@@ -9,6 +9,7 @@ pub mod pcg;
 pub mod render;
 pub mod scene;
 pub mod treelet;
+pub mod wide;
 
 use std::time::Instant;
 

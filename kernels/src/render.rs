@@ -13,7 +13,7 @@
 
 use crate::layout::{Image, LIGHT_BYTES, MATERIAL_BYTES, META_CROSS, META_EMPTY};
 use crate::pcg::Pcg32;
-use machrt_isa::intersect::{Aabb, Ray, offset_origin, ray_node, ray_triangle};
+use machrt_isa::intersect::{Aabb, Ray, closer, cull_distance, offset_origin, ray_node, ray_triangle};
 use machrt_isa::memmap::SCENE_BASE;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -123,10 +123,22 @@ pub struct RayCounts {
     pub treelet_bytes: AtomicU64,
 }
 
+/// How the renderer finds hits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Walk {
+    /// The kernels' own walk over the binary BVH, counting node and triangle tests and
+    /// treelet visits as the kernels will make them.
+    Binary,
+    /// A 4-wide BVH collapsed from the binary one ([`crate::wide`]): the same hits and the
+    /// same image, faster; it counts rays but not node tests or treelets.
+    Wide,
+}
+
 /// The scene as the renderer reads it: the memory image as words.
 pub struct View<'a> {
     words: Vec<u32>,
     launch: &'a [u8],
+    wide: Option<crate::wide::WideBvh>,
 }
 
 fn rd(b: &[u8], o: usize) -> u32 {
@@ -135,8 +147,29 @@ fn rd(b: &[u8], o: usize) -> u32 {
 
 impl<'a> View<'a> {
     pub fn new(image: &'a Image) -> View<'a> {
+        View::with_walk(image, Walk::Binary)
+    }
+
+    pub fn with_walk(image: &'a Image, walk: Walk) -> View<'a> {
         let words = image.scene.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
-        View { words, launch: &image.launch }
+        let wide = (walk == Walk::Wide).then(|| crate::wide::WideBvh::build(image));
+        View { words, launch: &image.launch, wide }
+    }
+
+    /// The closest hit by this view's walk.
+    fn find_hit(&self, ray: &Ray, counts: &RayCounts) -> Option<(f32, u32, u32)> {
+        match &self.wide {
+            Some(w) => w.closest(ray),
+            None => self.closest(ray, counts),
+        }
+    }
+
+    /// Any hit by this view's walk.
+    fn find_any(&self, ray: &Ray, counts: &RayCounts) -> bool {
+        match &self.wide {
+            Some(w) => w.occluded(ray),
+            None => self.occluded(ray, counts),
+        }
     }
     fn w(&self, addr: u32) -> u32 {
         self.words[((addr - SCENE_BASE) / 4) as usize]
@@ -247,17 +280,15 @@ impl<'a> View<'a> {
         let mut r = *ray;
         self.traverse(&mut r, counts, |r, t| {
             let prim = self.w(t + 36);
-            // Up to and including the current best, so equal distances can tie-break.
-            r.tmax = match best {
-                Some((bt, _, _)) => f32::from_bits(bt.to_bits() + 1),
-                None => ray.tmax,
-            };
-            if let Some(h) = ray_triangle(r, &self.triangle(t))
-                && best.is_none_or(|(bt, bp, _)| h.t < bt || (h.t == bt && prim < bp))
+            // Triangles are tested over the ray's own (tmin, tmax) and the closer rule picks
+            // among the hits; boxes are entered just past the best hit (`cull_distance`), so
+            // the result does not depend on the order of the walk.
+            if let Some(h) = ray_triangle(ray, &self.triangle(t))
+                && closer(h.t, prim, best.map(|b| (b.0, b.1)))
             {
                 best = Some((h.t, prim, t));
+                r.tmax = cull_distance(h.t, ray.tmax);
             }
-            r.tmax = best.map_or(ray.tmax, |b| b.0);
             false
         });
         best
@@ -301,7 +332,7 @@ impl<'a> View<'a> {
         let mut bsdf_pdf = 0.0f32;
         let mut prev = pos;
         for segment in 1..=max_depth {
-            let Some((t, _prim, tri)) = self.closest(&ray, counts) else { break };
+            let Some((t, _prim, tri)) = self.find_hit(&ray, counts) else { break };
             let (kd, ke) = self.material(self.w(tri + 40));
             let p = add(ray.origin, mul(ray.dir, t));
             let ng = self.normal(tri);
@@ -351,7 +382,7 @@ impl<'a> View<'a> {
                 if cos_surf > 0.0 && cos_light > 0.0 {
                     let shadow = Ray::new(origin, wi, 0.0, dist * (1.0 - 1.0 / 4096.0));
                     counts.shadow.fetch_add(1, Ordering::Relaxed);
-                    if !self.occluded(&shadow, counts) {
+                    if !self.find_any(&shadow, counts) {
                         let (_, le) = self.material(self.w(l + 48));
                         let light_pdf = dist2 / (cos_light * total_area);
                         let bp = cos_surf * std::f32::consts::FRAC_1_PI;
@@ -385,7 +416,7 @@ pub struct Frame {
 }
 
 /// Renders `spp` frames (samples per pixel) in fixed order and averages them, on `threads`
-/// host threads (the result does not depend on the thread count).
+/// host threads (the result does not depend on the thread count), with the binary walk.
 pub fn render(
     image: &Image,
     spp: u32,
@@ -393,7 +424,19 @@ pub fn render(
     counts: &RayCounts,
     progress: Option<&indicatif::ProgressBar>,
 ) -> Frame {
-    let view = View::new(image);
+    render_with(image, spp, threads, counts, progress, Walk::Binary)
+}
+
+/// [`render`] with a choice of walk; both give the same image.
+pub fn render_with(
+    image: &Image,
+    spp: u32,
+    threads: usize,
+    counts: &RayCounts,
+    progress: Option<&indicatif::ProgressBar>,
+    walk: Walk,
+) -> Frame {
+    let view = View::with_walk(image, walk);
     let (w, h) = (view.lb_u(0x08), view.lb_u(0x0c));
     let first = view.lb_u(0x18);
     let mut rgb = vec![0.0f32; (w * h * 3) as usize];

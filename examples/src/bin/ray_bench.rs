@@ -62,6 +62,33 @@ fn main() {
         bounce.len(),
         bounce.len() as f64 / t_bounce / 1e6
     );
+    // The same rays through the 4-wide BVH collapsed from the binary one (a measurement of
+    // what a wide host structure gains; the reference renderer walks the binary BVH).
+    let t = Instant::now();
+    let wide = machrt_kernels::wide::WideBvh::build(&p.image);
+    let t_build = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let wide_hits: Vec<_> = camera.iter().map(|r| wide.closest(r)).collect();
+    let t_wide_camera = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let wide_bounce: Vec<_> = bounce.iter().map(|r| wide.closest(r)).collect();
+    let t_wide_bounce = t.elapsed().as_secs_f64();
+    let same = |a: &[Option<(f32, u32, u32)>], b: &[Option<(f32, u32, u32)>]| {
+        a.iter().zip(b).filter(|(x, y)| x.map(|h| (h.0.to_bits(), h.1)) == y.map(|h| (h.0.to_bits(), h.1))).count()
+    };
+    println!(
+        "wide4  camera  {:.2} M rays/s ({:.2}x), bounce {:.2} M rays/s ({:.2}x); {} nodes built in {t_build:.2} s; \
+         same (t, prim) as the binary walk: {}/{} camera, {}/{} bounce",
+        camera.len() as f64 / t_wide_camera / 1e6,
+        t_camera / t_wide_camera,
+        bounce.len() as f64 / t_wide_bounce / 1e6,
+        t_bounce / t_wide_bounce,
+        wide.node_count(),
+        same(&hits, &wide_hits),
+        hits.len(),
+        same(&bounce_hits, &wide_bounce),
+        bounce_hits.len()
+    );
     let name = Path::new(path).file_stem().unwrap().to_string_lossy().to_string();
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/ray-bench");
     std::fs::create_dir_all(&dir).unwrap();
