@@ -113,7 +113,7 @@ enum Command {
         #[arg(long, value_name = "N")]
         threads: Option<usize>,
         /// How hits are found: `binary`, the kernels' own walk (counts node and triangle tests
-        /// and treelets), or `wide`, a 4-wide BVH collapsed from it (the same image, faster;
+        /// and treelets), or `wide`, an 8-wide BVH collapsed from it (the same image, faster;
         /// no node or treelet counts).
         #[arg(long, value_name = "WALK", default_value = "binary", value_parser = ["binary", "wide"])]
         walk: String,

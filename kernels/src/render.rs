@@ -129,7 +129,7 @@ pub enum Walk {
     /// The kernels' own walk over the binary BVH, counting node and triangle tests and
     /// treelet visits as the kernels will make them.
     Binary,
-    /// A 4-wide BVH collapsed from the binary one ([`crate::wide`]): the same hits and the
+    /// An 8-wide BVH collapsed from the binary one ([`crate::wide`]): the same hits and the
     /// same image, faster; it counts rays but not node tests or treelets.
     Wide,
 }

@@ -1,4 +1,4 @@
-//! The 4-wide walk finds exactly the binary walk's hits: the same (t, primitive, triangle)
+//! The 8-wide walk finds exactly the binary walk's hits: the same (t, primitive, triangle)
 //! for every ray and the same occlusion answers, hence bit-identical images. On the embedded
 //! Cornell box always; on the bunny, Sponza (many coplanar triangles) and the dragon when
 //! ../shared/scenes is present.

@@ -62,7 +62,7 @@ fn main() {
         bounce.len(),
         bounce.len() as f64 / t_bounce / 1e6
     );
-    // The same rays through the 4-wide BVH collapsed from the binary one (a measurement of
+    // The same rays through the 8-wide BVH collapsed from the binary one (a measurement of
     // what a wide host structure gains; the reference renderer walks the binary BVH).
     let t = Instant::now();
     let wide = machrt_kernels::wide::WideBvh::build(&p.image);
@@ -77,7 +77,7 @@ fn main() {
         a.iter().zip(b).filter(|(x, y)| x.map(|h| (h.0.to_bits(), h.1)) == y.map(|h| (h.0.to_bits(), h.1))).count()
     };
     println!(
-        "wide4  camera  {:.2} M rays/s ({:.2}x), bounce {:.2} M rays/s ({:.2}x); {} nodes built in {t_build:.2} s; \
+        "wide8  camera  {:.2} M rays/s ({:.2}x), bounce {:.2} M rays/s ({:.2}x); {} nodes built in {t_build:.2} s; \
          same (t, prim) as the binary walk: {}/{} camera, {}/{} bounce",
         camera.len() as f64 / t_wide_camera / 1e6,
         t_camera / t_wide_camera,
