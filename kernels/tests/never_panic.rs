@@ -38,6 +38,10 @@ proptest! {
             {
                 let f = machrt_kernels::render::render(&p.image, 1, 1, &Default::default(), None);
                 prop_assert!(f.rgb.iter().all(|v| !v.is_nan()));
+                // The wide walk on the same odd meshes: no panic, and the same image.
+                let wide = machrt_kernels::render::Walk::Wide;
+                let g = machrt_kernels::render::render_with(&p.image, 1, 1, &Default::default(), None, wide);
+                prop_assert!(f.rgb.iter().zip(&g.rgb).all(|(a, b)| a.to_bits() == b.to_bits()));
             }
         }
     }
