@@ -91,58 +91,6 @@ fn read_f32s<const N: usize>(h: &mut Hart, mem: &Memory, addr: u32) -> Result<[f
     }
 }
 
-fn host_service(h: &mut Hart, env: &mut Env) -> Flow {
-    use std::io::Write;
-    let (a0, a7) = (h.x[10], h.x[17]);
-    match a7 {
-        1 => {
-            let _ = writeln!(env.out, "{}", a0 as i32);
-        }
-        2 => {
-            let _ = writeln!(env.out, "{:?}", f32::from_bits(h.f[10]));
-        }
-        4 => {
-            let mut a = a0;
-            loop {
-                match env.mem.load(a, 1) {
-                    Ok(0) => break,
-                    Ok(b) => env.out.push(b as u8),
-                    Err(_) => {
-                        return Flow::Stop(Stop::Fault(format!(
-                            "host service print_string: the string at {a0:#010x} runs into unmapped memory at {a:#010x}"
-                        )));
-                    }
-                }
-                a = a.wrapping_add(1);
-                if a.wrapping_sub(a0) > 1 << 20 {
-                    return Flow::Stop(Stop::Fault(format!(
-                        "host service print_string: no NUL within 1 MiB of {a0:#010x}"
-                    )));
-                }
-            }
-        }
-        11 => env.out.push(a0 as u8),
-        93 => return Flow::Stop(Stop::Exit(a0 as i32)),
-        1000 => {
-            h.regions.retain(|&(r, _)| r != a0);
-            h.regions.push((a0, h.instret));
-        }
-        1001 => {
-            if let Some(i) = h.regions.iter().position(|&(r, _)| r == a0) {
-                let (_, start) = h.regions.swap_remove(i);
-                *env.regions.entry(a0).or_default() += h.instret - start;
-            }
-        }
-        n => {
-            return Flow::Stop(Stop::Fault(format!(
-                "ecall: unknown host service {n} in a7 (see `machrt isa`: SYS_*), and no trap handler is installed"
-            )));
-        }
-    }
-    h.pc = h.pc.wrapping_add(4);
-    Flow::Next
-}
-
 fn stream_fault(e: crate::stream::StreamError) -> Flow {
     Flow::Stop(Stop::Fault(e.0))
 }
@@ -333,7 +281,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             if h.csr.mtvec != 0 {
                 return trap(h, mem, Cause::EcallM, 0);
             }
-            return host_service(h, env);
+            return crate::host::host_service(h, env);
         }
         O::Ebreak => return trap(h, mem, Cause::Breakpoint, pc),
         O::Mret => {
@@ -645,52 +593,5 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
 }
 
 #[cfg(test)]
-mod never_panic {
-    use super::*;
-    use crate::hart::ThreadIds;
-    use crate::stream::{Order, StreamUnit};
-    use proptest::prelude::*;
-
-    proptest! {
-        /// Any decodable word, on any register values and with memory or without, executes
-        /// to a next PC, a trap or a stop: never a panic.
-        #[test]
-        fn any_instruction_on_any_state(row in 0..machrt_isa::INSTRUCTIONS.len(), bits in any::<u32>(), regs in proptest::array::uniform32(any::<u32>()), handler in any::<bool>()) {
-            // A word of this row with random field values (reserved rounding modes aside).
-            let e = machrt_isa::INSTRUCTIONS[row].opcode.encoding();
-            let word = (bits & !e.mask) | e.bits;
-            let Some(inst) = decode(word) else { return Ok(()) };
-            let mem = Memory::new();
-            mem.write_bytes(0x8000_0000, &word.to_le_bytes());
-            let code = Arc::new(Code::decode_from(&mem, 0x8000_0000, 4));
-            let ids = ThreadIds { tid: 0, tp: 0, tm: 0, chip: 0, ntp: 1, ntm: 1, nchips: 1 };
-            let mut h = Hart::new(ids, 0x8000_0000, 0xe000_0000, Arc::clone(&code));
-            h.x = regs;
-            h.x[0] = 0;
-            h.f = regs;
-            h.frm = (regs[1] & 7) as u8;
-            if handler {
-                h.csr.mtvec = 0x8000_0000;
-            }
-            let mut stream = StreamUnit::new(0, 1, 1, 4, Order::BreadthFirst, 16);
-            let latest = Mutex::new(code);
-            let mut out = Vec::new();
-            let mut counts = vec![0; machrt_isa::INSTRUCTIONS.len()];
-            let mut regions = std::collections::BTreeMap::new();
-            let mut env = Env {
-                mem: &mem,
-                stream: &mut stream,
-                local: 0,
-                live: 1,
-                tohost: 0,
-                out: &mut out,
-                op_counts: &mut counts,
-                code_range: (0x8000_0000, 4),
-                latest_code: &latest,
-                regions: &mut regions,
-            };
-            let _ = step(&mut h, &mut env, inst);
-            prop_assert_eq!(h.x[0], 0);
-        }
-    }
-}
+#[path = "exec_tests.rs"]
+mod never_panic;

@@ -8,6 +8,7 @@ pub mod elf;
 pub mod exec;
 pub mod fpu;
 pub mod hart;
+pub mod host;
 pub mod load;
 pub mod machine;
 pub mod memory;

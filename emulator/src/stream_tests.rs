@@ -1,0 +1,88 @@
+//! Tests of `stream`.
+
+use super::*;
+
+/// A binary tree of 7 treelets (0 -> 1, 2; 1 -> 3, 4; 2 -> 5, 6) in the launch block's
+/// table, each 1000 bytes.
+fn tree() -> Memory {
+    let mem = Memory::new();
+    let table = 0x9000_1000u32;
+    let put = |a: u32, v: u32| mem.write_bytes(a, &v.to_le_bytes());
+    put(LAUNCH_BLOCK + launch::TREELET_TABLE, table);
+    put(LAUNCH_BLOCK + launch::TREELET_COUNT, 7);
+    let parents = [u32::MAX, 0, 0, 1, 1, 2, 2];
+    for (i, p) in parents.iter().enumerate() {
+        let e = table + i as u32 * launch::TREELET_ENTRY_BYTES;
+        put(e + 4, 1000);
+        put(e + 8, *p);
+    }
+    mem
+}
+
+/// One thread drives a wavefront of 8 rays: ray r goes from treelet t to child
+/// 2t + 1 + (r >> depth & 1). Returns the treelets in the order fetches returned them
+/// (repeats collapsed) and the unit.
+fn walk(order: Order, working_set: usize) -> (Vec<u32>, StreamUnit) {
+    let mem = tree();
+    let mut unit = StreamUnit::new(0, 1, 1, working_set, order, 64);
+    let mut ray = RayState::default();
+    for _ in 0..8 {
+        unit.emit(&ray, 0, 0).unwrap();
+    }
+    assert_eq!(unit.sync(0, 1, &mem), Some(8));
+    let mut seen = Vec::new();
+    let mut shaded = 0;
+    loop {
+        match unit.fetch(&mut ray, &mem) {
+            Fetch::Ray(t) => {
+                if seen.last() != Some(&t) {
+                    seen.push(t);
+                }
+                if t < 3 {
+                    let depth = if t == 0 { 0 } else { 1 };
+                    let child = 2 * t + 1 + ((ray.ray_id as u32 >> depth) & 1);
+                    unit.enqueue(&ray, child, &mem).unwrap();
+                }
+            }
+            Fetch::Shade => shaded += 1,
+            Fetch::Done => break,
+            Fetch::Wait => panic!("one thread never waits"),
+        }
+    }
+    assert_eq!(shaded, 8, "every ray is handed out once for shading");
+    (seen, unit)
+}
+
+#[test]
+fn breadth_and_depth_first_orders() {
+    let (bfs, unit) = walk(Order::BreadthFirst, 1);
+    assert_eq!(bfs, [0, 1, 2, 3, 4, 5, 6]);
+    assert_eq!((unit.stats.treelet_loads, unit.stats.bytes_streamed), (7, 7000));
+    assert_eq!((unit.stats.enqueues, unit.stats.fetches), (16, 24));
+    let (dfs, _) = walk(Order::DepthFirst, 1);
+    assert_eq!(dfs, [0, 2, 6, 5, 1, 4, 3]);
+    // A larger working set streams each treelet once all the same.
+    let (_, unit) = walk(Order::BreadthFirst, 4);
+    assert_eq!(unit.stats.treelet_loads, 7);
+}
+
+#[test]
+fn a_child_waits_for_its_parent_to_drain() {
+    let mem = tree();
+    let mut unit = StreamUnit::new(0, 1, 2, 8, Order::BreadthFirst, 64);
+    let (mut a, mut b) = (RayState::default(), RayState::default());
+    unit.emit(&a, 0, 0).unwrap();
+    unit.emit(&a, 1, 0).unwrap();
+    assert_eq!(unit.sync(0, 2, &mem), None);
+    assert_eq!(unit.sync(1, 2, &mem), Some(2));
+    assert_eq!(unit.fetch(&mut a, &mem), Fetch::Ray(0));
+    assert_eq!(unit.fetch(&mut b, &mem), Fetch::Ray(0));
+    unit.enqueue(&a, 1, &mem).unwrap();
+    // b still holds a ray of treelet 0: treelet 1 may not start, and a must wait.
+    assert_eq!(unit.fetch(&mut a, &mem), Fetch::Wait);
+    assert_eq!(unit.fetch(&mut b, &mem), Fetch::Ray(1), "0 drained when b let go");
+    assert_eq!(unit.fetch(&mut a, &mem), Fetch::Wait, "b holds the ray in treelet 1");
+    assert_eq!(unit.fetch(&mut b, &mem), Fetch::Shade);
+    assert_eq!(unit.fetch(&mut a, &mem), Fetch::Shade);
+    assert_eq!(unit.fetch(&mut a, &mem), Fetch::Done);
+}
