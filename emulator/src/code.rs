@@ -10,25 +10,18 @@ use machrt_isa::encoding::{Inst, decode};
 pub struct Code {
     pub base: u32,
     pub insts: Vec<Option<Inst>>,
-    pub words: Vec<u32>,
 }
 
 impl Code {
     /// Decodes `[base, base + len)` from memory.
     pub fn decode_from(mem: &Memory, base: u32, len: u32) -> Code {
-        let words: Vec<u32> = (0..len / 4).map(|i| mem.peek_word(base + 4 * i)).collect();
-        let insts = words.iter().map(|&w| decode(w)).collect();
-        Code { base, insts, words }
+        let insts = (0..len / 4).map(|i| decode(mem.peek_word(base + 4 * i))).collect();
+        Code { base, insts }
     }
 
     /// The decoded instruction at `pc`, if `pc` lies in this range.
     #[inline(always)]
     pub fn get(&self, pc: u32) -> Option<&Option<Inst>> {
         self.insts.get((pc.wrapping_sub(self.base) >> 2) as usize)
-    }
-
-    /// The raw word at `pc`, if in range.
-    pub fn word(&self, pc: u32) -> Option<u32> {
-        self.words.get((pc.wrapping_sub(self.base) >> 2) as usize).copied()
     }
 }

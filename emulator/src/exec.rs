@@ -3,7 +3,7 @@
 
 use crate::code::Code;
 use crate::fpu::{self, Compare, Round};
-use crate::hart::{Cause, Hart, HartState};
+use crate::hart::{Cause, Hart};
 use crate::memory::{AmoOp, Memory};
 use crate::stream::{FETCH_DONE, FETCH_SHADE, Fetch, StreamUnit};
 use machrt_isa::encoding::{Inst, decode};
@@ -539,7 +539,7 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
         let inst = match code.get(pc) {
             Some(Some(i)) => *i,
             Some(None) => {
-                let w = code.word(pc).unwrap_or(0);
+                let w = env.mem.peek_word(pc);
                 n += 1;
                 h.instret += 1;
                 if let Flow::Stop(s) = trap(h, env.mem, Cause::IllegalInstruction, w) {
@@ -576,15 +576,10 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
                 }
             }
             Flow::Stop(Stop::Blocked) => return (n, Some(Stop::Blocked)),
+            // The stop retires its instruction; the machine updates the thread's state.
             Flow::Stop(s) => {
                 n += 1;
                 h.instret += 1;
-                if matches!(s, Stop::Exit(_)) {
-                    h.state = HartState::Exited(match s {
-                        Stop::Exit(c) => c,
-                        _ => 0,
-                    });
-                }
                 return (n, Some(s));
             }
         }

@@ -449,11 +449,6 @@ impl StreamUnit {
         Some(self.release_barrier(mem))
     }
 
-    /// Whether `local` is waiting at the barrier (for deadlock reports and retries).
-    pub fn at_barrier(&self, local: usize) -> bool {
-        self.arrived[local]
-    }
-
     /// Completes a barrier that every live thread has reached: the release value for each.
     pub fn release_barrier(&mut self, mem: &Memory) -> u32 {
         if self.arrived_count == 0 {

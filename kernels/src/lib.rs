@@ -8,6 +8,7 @@ pub mod mesh;
 pub mod pcg;
 pub mod render;
 pub mod scene;
+mod stack;
 pub mod treelet;
 pub mod wide;
 

@@ -72,42 +72,6 @@ fn basis(n: V3) -> (V3, V3) {
     ([1.0 + sign * n[0] * n[0] * a, sign * b, -sign * n[0]], [b, sign + n[1] * n[1] * a, -n[1]])
 }
 
-/// The traversal stack: fixed-size for the usual depths, growing past them (a BVH can be
-/// deeper than any fixed bound on a degenerate scene).
-struct Stack {
-    fixed: [u32; 64],
-    len: usize,
-    spill: Vec<u32>,
-}
-
-impl Stack {
-    fn new(root: u32) -> Stack {
-        let mut s = Stack { fixed: [0; 64], len: 0, spill: Vec::new() };
-        s.push(root);
-        s
-    }
-    #[inline]
-    fn push(&mut self, v: u32) {
-        if self.len < 64 {
-            self.fixed[self.len] = v;
-            self.len += 1;
-        } else {
-            self.spill.push(v);
-        }
-    }
-    #[inline]
-    fn pop(&mut self) -> Option<u32> {
-        if let Some(v) = self.spill.pop() {
-            return Some(v);
-        }
-        if self.len == 0 {
-            return None;
-        }
-        self.len -= 1;
-        Some(self.fixed[self.len])
-    }
-}
-
 /// Counts of rays traced, by kind.
 #[derive(Debug, Default)]
 pub struct RayCounts {
@@ -216,7 +180,7 @@ impl<'a> View<'a> {
     /// which may shrink `ray.tmax` or return `true` to stop), then push the hit inner
     /// children far first so the near one is visited next. Counts tests and treelets.
     fn traverse(&self, ray: &mut Ray, counts: &RayCounts, mut leaf: impl FnMut(&mut Ray, u32) -> bool) {
-        let mut stack = Stack::new(self.lb_u(0x60));
+        let mut stack = crate::stack::Stack::new(self.lb_u(0x60));
         let (mut nbox, mut ntri) = (0u64, 0u64);
         let (mut visits, mut bytes) = (1u64, u64::from(self.treelet_size(0)));
         'walk: while let Some(node) = stack.pop() {

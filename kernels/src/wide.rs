@@ -11,6 +11,7 @@
 //! a walk meets the triangles, nor on the tree that orders them.
 
 use crate::layout::{Image, META_CROSS, META_EMPTY};
+use crate::stack::Stack;
 use machrt_isa::intersect::{FAR_WIDEN, Ray, closer, cull_distance, ray_triangle};
 use machrt_isa::memmap::{LAUNCH_BLOCK, SCENE_BASE};
 
@@ -197,8 +198,7 @@ impl WideBvh {
         let lanes = Lanes::new(ray);
         let mut best: Option<(f32, u32, u32)> = None;
         let mut cull = ray.tmax;
-        let mut stack = Stack::default();
-        stack.push((0, 0, ray.tmin));
+        let mut stack = Stack::new((0u32, 0u32, ray.tmin));
         // Entries are inner nodes (count 0) and leaves (first triangle, count), taken near
         // first, so a far leaf is culled by a hit found in a nearer subtree.
         while let Some((index, count, entry)) = stack.pop() {
@@ -249,42 +249,6 @@ impl WideBvh {
     }
 }
 
-/// The traversal stack: fixed-size for the usual depths, growing past them.
-struct Stack {
-    fixed: [(u32, u32, f32); 64],
-    len: usize,
-    spill: Vec<(u32, u32, f32)>,
-}
-
-impl Default for Stack {
-    fn default() -> Self {
-        Stack { fixed: [(0, 0, 0.0); 64], len: 0, spill: Vec::new() }
-    }
-}
-
-impl Stack {
-    #[inline]
-    fn push(&mut self, v: (u32, u32, f32)) {
-        if self.len < 64 {
-            self.fixed[self.len] = v;
-            self.len += 1;
-        } else {
-            self.spill.push(v);
-        }
-    }
-    #[inline]
-    fn pop(&mut self) -> Option<(u32, u32, f32)> {
-        if let Some(v) = self.spill.pop() {
-            return Some(v);
-        }
-        if self.len == 0 {
-            return None;
-        }
-        self.len -= 1;
-        Some(self.fixed[self.len])
-    }
-}
-
 impl WideBvh {
     /// Whether any triangle is hit in (tmin, tmax): the shadow-ray query, as
     /// `View::occluded` answers it.
@@ -309,8 +273,7 @@ impl WideBvh {
             return false;
         }
         let lanes = Lanes::new(ray);
-        let mut stack = Stack::default();
-        stack.push((0, 0, ray.tmin));
+        let mut stack = Stack::new((0u32, 0u32, ray.tmin));
         while let Some((index, count, _)) = stack.pop() {
             if count > 0 {
                 let first = index as usize;
