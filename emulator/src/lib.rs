@@ -7,6 +7,7 @@ pub mod config;
 pub mod elf;
 pub mod exec;
 pub mod fpu;
+pub mod frame;
 pub mod hart;
 pub mod host;
 pub mod load;

@@ -169,6 +169,12 @@ impl Machine {
 
     /// Runs until the program ends; host-service output goes to `out`, chip by chip each round.
     pub fn run(&mut self, out: &mut dyn Write) -> Outcome {
+        self.run_observed(out, &mut |_| {})
+    }
+
+    /// [`Machine::run`], calling `observe` with the instructions executed so far after every
+    /// round (for progress displays).
+    pub fn run_observed(&mut self, out: &mut dyn Write, observe: &mut dyn FnMut(u64)) -> Outcome {
         let workers = match self.config.run.host_threads {
             0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
             n => n as usize,
@@ -192,6 +198,7 @@ impl Machine {
             }
             let _ = out.flush();
             self.total += executed;
+            observe(self.total);
             if let Some(o) = end {
                 return o;
             }

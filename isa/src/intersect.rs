@@ -314,13 +314,19 @@ pub fn ray_triangle_any(ray: &Ray, v: &[[f32; 3]; 3]) -> bool {
     ray_triangle(ray, v).is_some()
 }
 
+/// The constants of [`offset_origin`] (Ray Tracing Gems, ch. 6).
+pub mod offset {
+    /// Below this magnitude a coordinate moves by a float offset instead of an integer one.
+    pub const ORIGIN: f32 = 1.0 / 32.0;
+    pub const FLOAT_SCALE: f32 = 1.0 / 65536.0;
+    pub const INT_SCALE: f32 = 256.0;
+}
+
 /// Offsets a secondary ray's origin along the geometric normal `n` (pointing to the side the
 /// ray leaves on) so it cannot re-hit the surface it starts on (Waechter and Binder, Ray
 /// Tracing Gems ch. 6): integer ULP steps away from the origin, a float step near it.
 pub fn offset_origin(p: [f32; 3], n: [f32; 3]) -> [f32; 3] {
-    const ORIGIN: f32 = 1.0 / 32.0;
-    const FLOAT_SCALE: f32 = 1.0 / 65536.0;
-    const INT_SCALE: f32 = 256.0;
+    use offset::{FLOAT_SCALE, INT_SCALE, ORIGIN};
     let mut out = [0.0; 3];
     for i in 0..3 {
         // `as i32` saturates, so huge or non-finite normals give a defined result.

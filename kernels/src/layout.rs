@@ -34,6 +34,29 @@
 //! | 0x88 | f32 | total emitting area (the light table's CDF is over area) |
 //! | 0x8c | u32 | address of the frame buffer |
 //! | 0x90 | u32 | treelet capacity in bytes |
+//! | 0x94 | u32 | address of the primitive table (u32 triangle record address per primitive id) |
+//! | 0x98 | u32 | work area: address of the path states (`PATH_BYTES` per pixel) |
+//! | 0x9c | u32 | work area: address of the per-chip work counters (u32 per chip) |
+//! | 0xa0 | u32 | work area: address of the per-thread ray counters (`RAY_COUNTER_BYTES` per thread) |
+//! | 0xa4 | u32 | work area: address of the hit log (`HIT_LOG_BYTES` per ray slot), 0 when off |
+//!
+//! The work-area fields are 0 in a scene image; [`place_work_areas`] lays the areas out past the
+//! frame buffer for a given board (they are untouched memory until a kernel writes them).
+//!
+//! **Path state** (`PATH_BYTES` = 80, per pixel; the stream kernel's memory of a path between
+//! wavefronts): f32[3] throughput at 0, f32 BSDF pdf of the ray in flight at 12, f32[3] the
+//! previous vertex at 16, u32 PCG32 state low and high words at 28 and 32, u32 reserved at 36,
+//! f32[3] next-event contributions waiting for their shadow rays at 40 (even segments) and 52
+//! (odd segments), f32[3] the sum over finished frames at 64, u32 reserved at 76.
+//!
+//! **Ray counters** (`RAY_COUNTER_BYTES` = 16, per thread): u32 camera, bounce and shadow rays
+//! this thread traced or emitted, u32 reserved.
+//!
+//! **Hit log** (for differential checks between kernels): one `HIT_LOG_BYTES` = 8 slot per
+//! pixel, segment and kind, at `((pixel * max_depth + segment - 1) * 2 + kind) * 8`, kind 0 the
+//! path ray of that segment and 1 the shadow ray traced alongside it. A path slot holds the hit's
+//! primitive id (-1: a miss) and the bits of its t (+inf for a miss); a shadow slot holds 1
+//! (occluded) or 0, then 1. A slot left zero was not traced (no hit lies at t = 0).
 //!
 //! **Node** (64 bytes, 64-aligned): f32[6] box of child 0 (min x y z, max x y z), f32[6] box
 //! of child 1, then per child a `ref` u32 at 48 (child 0) and 52 (child 1) and a `meta` u32 at
@@ -66,12 +89,54 @@ use crate::treelet::{NODE_BYTES, TRIANGLE_BYTES, Treelets};
 use machrt_isa::memmap::{LAUNCH_BLOCK_SIZE, SCENE_BASE, SCENE_END};
 
 pub const MAGIC: u32 = 0x4c54_524d;
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 pub const TREELET_ENTRY_BYTES: u32 = machrt_isa::memmap::launch::TREELET_ENTRY_BYTES;
 pub const MATERIAL_BYTES: u32 = 32;
 pub const LIGHT_BYTES: u32 = 64;
 pub const META_CROSS: u32 = 0x8000_0000;
 pub const META_EMPTY: u32 = 0x4000_0000;
+pub const PATH_BYTES: u32 = 80;
+pub const RAY_COUNTER_BYTES: u32 = 16;
+pub const HIT_LOG_BYTES: u32 = 8;
+
+/// Launch-block offsets of the fields kernels read (the table above).
+pub mod lb {
+    pub const MAGIC: u32 = 0x00;
+    pub const VERSION: u32 = 0x04;
+    pub const WIDTH: u32 = 0x08;
+    pub const HEIGHT: u32 = 0x0c;
+    pub const SPP: u32 = 0x10;
+    pub const MAX_DEPTH: u32 = 0x14;
+    pub const FIRST_FRAME: u32 = 0x18;
+    pub const CAMERA_POSITION: u32 = 0x20;
+    pub const CAMERA_CORNER: u32 = 0x30;
+    pub const CAMERA_DU: u32 = 0x40;
+    pub const CAMERA_DV: u32 = 0x50;
+    pub const ROOT: u32 = 0x60;
+    pub const NODE_COUNT: u32 = 0x64;
+    pub const TRIANGLE_COUNT: u32 = 0x68;
+    pub const TREELET_TABLE: u32 = 0x6c;
+    pub const TREELET_COUNT: u32 = 0x70;
+    pub const TREELET_CHILDREN: u32 = 0x74;
+    pub const MATERIALS: u32 = 0x78;
+    pub const MATERIAL_COUNT: u32 = 0x7c;
+    pub const LIGHTS: u32 = 0x80;
+    pub const LIGHT_COUNT: u32 = 0x84;
+    pub const LIGHT_AREA: u32 = 0x88;
+    pub const FRAMEBUFFER: u32 = 0x8c;
+    pub const TREELET_CAPACITY: u32 = 0x90;
+    pub const PRIMITIVES: u32 = 0x94;
+    pub const PATHS: u32 = 0x98;
+    pub const WORK_COUNTERS: u32 = 0x9c;
+    pub const RAY_COUNTERS: u32 = 0xa0;
+    pub const HIT_LOG: u32 = 0xa4;
+    // The fields the hardware reads are the hardware's constants.
+    const _: () = assert!(WIDTH == machrt_isa::memmap::launch::WIDTH);
+    const _: () = assert!(HEIGHT == machrt_isa::memmap::launch::HEIGHT);
+    const _: () = assert!(TREELET_TABLE == machrt_isa::memmap::launch::TREELET_TABLE);
+    const _: () = assert!(TREELET_COUNT == machrt_isa::memmap::launch::TREELET_COUNT);
+    const _: () = assert!(FRAMEBUFFER == machrt_isa::memmap::launch::FRAMEBUFFER);
+}
 
 /// The camera as kernels use it: the ray through pixel (x, y) at jitter (jx, jy) has direction
 /// `corner + du * (x + jx) + dv * (y + jy)` (each a binary32 operation, in that order).
@@ -260,6 +325,22 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
         nlights += 1;
     }
     off += nlights * LIGHT_BYTES;
+    // Primitive table: where each primitive's triangle record lies (shading finds a hit's
+    // material and vertices from the primitive id a hit record holds).
+    off = off.next_multiple_of(64);
+    let primitives = base + off;
+    let mut prim_addr = vec![0u32; mesh.triangles.len()];
+    for (n, node) in bvh.nodes.iter().enumerate() {
+        for (k, c) in node.child.iter().enumerate() {
+            if let Child::Leaf { first, count } = *c {
+                for j in 0..count {
+                    prim_addr[bvh.order[(first + j) as usize] as usize] = leaf_addr[n][k] + j * TRIANGLE_BYTES;
+                }
+            }
+        }
+    }
+    put(&mut img, off as usize, &u32s(&prim_addr));
+    off += mesh.triangles.len() as u32 * 4;
     off = off.next_multiple_of(64);
     let framebuffer = base + off;
     let fb_bytes = u64::from(scene.image.width) * u64::from(scene.image.height) * 12;
@@ -295,9 +376,67 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
         ]),
     );
     put(&mut lb, 0x88, &f32s(&[total]));
-    put(&mut lb, 0x8c, &u32s(&[framebuffer, treelets.capacity]));
+    put(&mut lb, 0x8c, &u32s(&[framebuffer, treelets.capacity, primitives]));
     lb.truncate(LAUNCH_BLOCK_SIZE as usize);
     Ok(Image { scene: img, launch: lb, framebuffer, framebuffer_bytes: fb_bytes as u32, treelet_addr, node_addr })
+}
+
+/// Where [`place_work_areas`] put the kernels' work areas.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WorkAreas {
+    pub paths: u32,
+    pub work_counters: u32,
+    pub ray_counters: u32,
+    /// 0 when the hit log is off.
+    pub hit_log: u32,
+    pub hit_log_bytes: u32,
+    /// First address past the areas.
+    pub end: u32,
+}
+
+/// Lays out the kernels' work areas past the frame buffer for a board of `chips` chips and
+/// `threads` threads, with or without a hit log, and writes their addresses into the launch
+/// block. Everything in them starts as zero.
+pub fn place_work_areas(image: &mut Image, chips: u32, threads: u32, hit_log: bool) -> Result<WorkAreas, LayoutError> {
+    let word = |o: u32| rd_u32(&image.launch, o);
+    let (w, h, depth) = (word(lb::WIDTH), word(lb::HEIGHT), word(lb::MAX_DEPTH));
+    let pixels = u64::from(w) * u64::from(h);
+    let mut at = u64::from(image.framebuffer) + u64::from(image.framebuffer_bytes);
+    let mut area = |bytes: u64| {
+        at = at.next_multiple_of(64);
+        let start = at;
+        at += bytes;
+        start
+    };
+    let paths = area(pixels * u64::from(PATH_BYTES));
+    let work_counters = area(u64::from(chips) * 4);
+    let ray_counters = area(u64::from(threads) * u64::from(RAY_COUNTER_BYTES));
+    let log_bytes = if hit_log { pixels * u64::from(depth) * 2 * u64::from(HIT_LOG_BYTES) } else { 0 };
+    let log = area(log_bytes);
+    if at > u64::from(SCENE_END) {
+        return Err(LayoutError(format!(
+            "the kernels' work areas for {pixels} pixels and {threads} threads end at 0x{at:x}, past the scene region's end 0x{SCENE_END:08x}; use a smaller image"
+        )));
+    }
+    let areas = WorkAreas {
+        paths: paths as u32,
+        work_counters: work_counters as u32,
+        ray_counters: ray_counters as u32,
+        hit_log: if hit_log { log as u32 } else { 0 },
+        hit_log_bytes: log_bytes as u32,
+        end: at as u32,
+    };
+    put(
+        &mut image.launch,
+        lb::PATHS as usize,
+        &u32s(&[areas.paths, areas.work_counters, areas.ray_counters, areas.hit_log]),
+    );
+    Ok(areas)
+}
+
+fn rd_u32(b: &[u8], o: u32) -> u32 {
+    let o = o as usize;
+    u32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]])
 }
 
 /// Triangle area in binary32, in a fixed order (kernels that sample lights use the table).

@@ -2,6 +2,7 @@
 //! its treelets, the memory image and launch block the kernels read, and the host reference
 //! renderer that is the executable specification of the kernels.
 
+pub mod asm;
 pub mod bvh;
 pub mod layout;
 pub mod mesh;

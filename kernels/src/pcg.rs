@@ -35,7 +35,7 @@ impl Pcg32 {
 
     /// A float in [0, 1): the top 24 bits times 2^-24 (exact).
     pub fn next_f32(&mut self) -> f32 {
-        (self.next_u32() >> 8) as f32 * (1.0 / 16_777_216.0)
+        (self.next_u32() >> 8) as f32 * crate::render::consts::UNIT_24
     }
 }
 

@@ -42,19 +42,39 @@ fn normalize(a: V3) -> V3 {
     mul(a, inv)
 }
 
+/// The binary32 constants of the path tracer, by name; `kernels/asm/machrt.inc` gives the
+/// kernels the same bits ([`crate::asm::header`]).
+pub mod consts {
+    pub const HALF_PI: f32 = std::f32::consts::FRAC_PI_2;
+    pub const INV_SQRT2: f32 = std::f32::consts::FRAC_1_SQRT_2;
+    pub const INV_PI: f32 = std::f32::consts::FRAC_1_PI;
+    /// Taylor coefficients of sin (theta^3 .. theta^9) and cos (theta^2 .. theta^8).
+    pub const SIN3: f32 = -1.0 / 6.0;
+    pub const SIN5: f32 = 1.0 / 120.0;
+    pub const SIN7: f32 = -1.0 / 5040.0;
+    pub const SIN9: f32 = 1.0 / 362_880.0;
+    pub const COS2: f32 = -0.5;
+    pub const COS4: f32 = 1.0 / 24.0;
+    pub const COS6: f32 = -1.0 / 720.0;
+    pub const COS8: f32 = 1.0 / 40_320.0;
+    /// A shadow ray stops this fraction of the way to its light point.
+    pub const SHADOW_REACH: f32 = 1.0 - 1.0 / 4096.0;
+    /// 2^-24: a 24-bit random integer times this is a float in [0, 1).
+    pub const UNIT_24: f32 = 1.0 / 16_777_216.0;
+}
+
 /// sin and cos of 2 pi u for u in [0, 1), by a fixed polynomial a kernel can follow: the
 /// quadrant q = floor(4u), theta = (4u - q - 1/2) pi/2 in [-pi/4, pi/4), Taylor terms to
 /// theta^9, a rotation by pi/4, then by q quarter turns.
 pub fn sincos_2pi(u: f32) -> (f32, f32) {
-    const HALF_PI: f32 = std::f32::consts::FRAC_PI_2;
-    const INV_SQRT2: f32 = std::f32::consts::FRAC_1_SQRT_2;
+    use consts::*;
     let t = u * 4.0;
     let q = (t as i32).clamp(0, 3);
     let theta = (t - q as f32 - 0.5) * HALF_PI;
     let x2 = theta * theta;
     // Horner forms of the Taylor series.
-    let s = theta * (1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362_880.0)))));
-    let c = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0))));
+    let s = theta * (1.0 + x2 * (SIN3 + x2 * (SIN5 + x2 * (SIN7 + x2 * SIN9))));
+    let c = 1.0 + x2 * (COS2 + x2 * (COS4 + x2 * (COS6 + x2 * COS8)));
     let (sa, ca) = ((s + c) * INV_SQRT2, (c - s) * INV_SQRT2);
     match q {
         0 => (sa, ca),
@@ -321,7 +341,7 @@ impl<'a> View<'a> {
                 break;
             }
             let origin = offset_origin(p, n);
-            let albedo = mul(kd, std::f32::consts::FRAC_1_PI);
+            let albedo = mul(kd, consts::INV_PI);
             // Next-event estimation: a light triangle by area, a uniform point on it.
             if nlights > 0 {
                 let target = u_light * total_area;
@@ -344,12 +364,12 @@ impl<'a> View<'a> {
                 let nl = normalize(cross(sub(l1, l0), sub(l2, l0)));
                 let cos_light = -dot(nl, wi);
                 if cos_surf > 0.0 && cos_light > 0.0 {
-                    let shadow = Ray::new(origin, wi, 0.0, dist * (1.0 - 1.0 / 4096.0));
+                    let shadow = Ray::new(origin, wi, 0.0, dist * consts::SHADOW_REACH);
                     counts.shadow.fetch_add(1, Ordering::Relaxed);
                     if !self.find_any(&shadow, counts) {
                         let (_, le) = self.material(self.w(l + 48));
                         let light_pdf = dist2 / (cos_light * total_area);
-                        let bp = cos_surf * std::f32::consts::FRAC_1_PI;
+                        let bp = cos_surf * consts::INV_PI;
                         let (a2, b2) = (light_pdf * light_pdf, bp * bp);
                         let weight = a2 / (a2 + b2);
                         let f = mul(albedo, cos_surf * weight / light_pdf);
@@ -360,7 +380,7 @@ impl<'a> View<'a> {
             // Cosine-weighted bounce: f cos / pdf = kd.
             let wo = View::cosine_direction(n, u_b1, u_b2);
             throughput = hadamard(throughput, kd);
-            bsdf_pdf = dot(n, wo) * std::f32::consts::FRAC_1_PI;
+            bsdf_pdf = dot(n, wo) * consts::INV_PI;
             if throughput.iter().all(|v| *v == 0.0) || bsdf_pdf <= 0.0 {
                 break;
             }

@@ -1,0 +1,173 @@
+//! The assembly kernels as data: their sources (kept in `kernels/asm/`), and the header
+//! `machrt.inc` they include, generated here from the layout's and the renderer's own constants
+//! so that no offset or float constant is written twice. `kernels/asm/machrt.inc` is that
+//! header committed for `machrt asm` users; a test keeps it equal (`MACHRT_BLESS=1` rewrites it).
+
+use crate::layout::{self, lb};
+use crate::render::consts;
+use std::fmt::Write;
+
+/// The two path-tracing kernels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// Whole paths per thread over the whole BVH with a per-thread stack (TRaX/STRaTA).
+    Conventional,
+    /// Wavefronts through the stream hardware (Dual Streaming, Mach-RT).
+    Stream,
+}
+
+impl Kernel {
+    /// The kernel's main source file name.
+    pub fn file(self) -> &'static str {
+        match self {
+            Kernel::Conventional => "conventional.s",
+            Kernel::Stream => "stream.s",
+        }
+    }
+}
+
+/// Ray kinds as the stream kernel emits them: `segment * 2 + KIND_PATH` for the path ray of a
+/// segment, `segment * 2` for the shadow ray traced in the same wavefront (so a pixel's shadow
+/// ray sorts, and adds its light, before the path ray's).
+pub const KIND_PATH: u32 = 1;
+
+/// The sources `.include` can name, by file name.
+pub const SOURCES: &[(&str, &str)] = &[
+    ("conventional.s", include_str!("../asm/conventional.s")),
+    ("stream.s", include_str!("../asm/stream.s")),
+    ("path.s", include_str!("../asm/path.s")),
+    ("gradient.s", include_str!("../asm/gradient.s")),
+];
+
+/// The committed copy of the generated header.
+pub const COMMITTED_HEADER: &str = include_str!("../asm/machrt.inc");
+
+/// A source by file name (`machrt.inc` is generated).
+pub fn source(name: &str) -> Option<String> {
+    if name == "machrt.inc" {
+        return Some(header());
+    }
+    SOURCES.iter().find(|(n, _)| *n == name).map(|(_, s)| s.to_string())
+}
+
+/// The text of `machrt.inc`.
+pub fn header() -> String {
+    let mut s = String::new();
+    s.push_str("# machrt.inc: the memory image's offsets and the path tracer's constants, for kernels.\n");
+    s.push_str("# Generated from kernels/src/layout.rs and kernels/src/render.rs; do not edit (a test\n");
+    s.push_str("# compares it; MACHRT_BLESS=1 cargo test -p machrt-kernels rewrites it).\n");
+    let mut equ = |name: &str, v: u32, what: &str| {
+        let _ = writeln!(s, "\t.equ {name:<20} 0x{v:08x}    # {what}");
+    };
+    equ("LAUNCH_BLOCK,", machrt_isa::memmap::LAUNCH_BLOCK, "launch block address");
+    let fields: &[(&str, u32, &str)] = &[
+        ("LB_WIDTH", lb::WIDTH, "u32 image width"),
+        ("LB_HEIGHT", lb::HEIGHT, "u32 image height"),
+        ("LB_SPP", lb::SPP, "u32 samples per pixel (frames)"),
+        ("LB_MAX_DEPTH", lb::MAX_DEPTH, "u32 max path segments"),
+        ("LB_FIRST_FRAME", lb::FIRST_FRAME, "u32 first frame index"),
+        ("LB_CAM_POS", lb::CAMERA_POSITION, "f32[3] camera position"),
+        ("LB_CAM_CORNER", lb::CAMERA_CORNER, "f32[3] direction to pixel (0,0)'s corner"),
+        ("LB_CAM_DU", lb::CAMERA_DU, "f32[3] direction step per pixel right"),
+        ("LB_CAM_DV", lb::CAMERA_DV, "f32[3] direction step per pixel down"),
+        ("LB_ROOT", lb::ROOT, "u32 root node address"),
+        ("LB_TREELETS", lb::TREELET_TABLE, "u32 treelet table address"),
+        ("LB_MATERIALS", lb::MATERIALS, "u32 material table address"),
+        ("LB_LIGHTS", lb::LIGHTS, "u32 light table address"),
+        ("LB_LIGHT_COUNT", lb::LIGHT_COUNT, "u32 light triangles"),
+        ("LB_LIGHT_AREA", lb::LIGHT_AREA, "f32 total emitting area"),
+        ("LB_FRAMEBUFFER", lb::FRAMEBUFFER, "u32 frame buffer address"),
+        ("LB_PRIMITIVES", lb::PRIMITIVES, "u32 primitive table address"),
+        ("LB_PATHS", lb::PATHS, "u32 path states address"),
+        ("LB_WORK_COUNTERS", lb::WORK_COUNTERS, "u32 per-chip work counters address"),
+        ("LB_RAY_COUNTERS", lb::RAY_COUNTERS, "u32 per-thread ray counters address"),
+        ("LB_HIT_LOG", lb::HIT_LOG, "u32 hit log address (0: off)"),
+    ];
+    for (n, v, w) in fields {
+        equ(&format!("{n},"), *v, w);
+    }
+    let records: &[(&str, u32, &str)] = &[
+        ("NODE_REF0", 48, "node: child 0 ref"),
+        ("NODE_REF1", 52, "node: child 1 ref"),
+        ("NODE_META0", 56, "node: child 0 meta"),
+        ("NODE_META1", 60, "node: child 1 meta"),
+        ("META_CROSS", layout::META_CROSS, "meta: inner child in another treelet (| id)"),
+        ("META_EMPTY", layout::META_EMPTY, "meta: empty child"),
+        ("TRI_BYTES", crate::treelet::TRIANGLE_BYTES, "triangle record size"),
+        ("TRI_PRIM", 36, "triangle: primitive id"),
+        ("TRI_MATERIAL", 40, "triangle: material id"),
+        ("TREELET_ENTRY", layout::TREELET_ENTRY_BYTES, "treelet table entry size"),
+        ("TREELET_ROOT", 12, "treelet entry: root node address"),
+        ("MATERIAL_BYTES", layout::MATERIAL_BYTES, "material record size"),
+        ("MAT_KD", 0, "material: f32[3] Kd"),
+        ("MAT_KE", 12, "material: f32[3] Ke"),
+        ("LIGHT_BYTES", layout::LIGHT_BYTES, "light record size"),
+        ("LIGHT_CDF", 40, "light: f32 cumulative area"),
+        ("LIGHT_MATERIAL", 48, "light: u32 material id"),
+        ("PATH_BYTES", layout::PATH_BYTES, "path state size"),
+        ("PATH_TP", 0, "path: f32[3] throughput"),
+        ("PATH_PDF", 12, "path: f32 BSDF pdf"),
+        ("PATH_PREV", 16, "path: f32[3] previous vertex"),
+        ("PATH_RNG", 28, "path: u32[2] PCG32 state (low, high)"),
+        ("PATH_NEE", 40, "path: f32[3][2] pending light, by segment parity"),
+        ("PATH_SUM", 64, "path: f32[3] sum of finished frames"),
+        ("RAY_COUNTER_BYTES", layout::RAY_COUNTER_BYTES, "per-thread ray counters size"),
+        ("RC_CAMERA", 0, "counter: camera rays"),
+        ("RC_BOUNCE", 4, "counter: bounce rays"),
+        ("RC_SHADOW", 8, "counter: shadow rays"),
+        ("HIT_LOG_BYTES", layout::HIT_LOG_BYTES, "hit log slot size"),
+        ("PIXEL_BLOCK", machrt_isa::memmap::PIXEL_BLOCK, "pixels dealt to chips in blocks of this many"),
+        ("PIXEL_BLOCK_SHIFT", machrt_isa::memmap::PIXEL_BLOCK.trailing_zeros(), "log2 of PIXEL_BLOCK"),
+        ("KIND_PATH", KIND_PATH, "ray kind bit: a path ray (else a shadow ray)"),
+        ("PCG_MUL_LO", crate::pcg::MULTIPLIER as u32, "PCG32 multiplier, low word"),
+        ("PCG_MUL_HI", (crate::pcg::MULTIPLIER >> 32) as u32, "PCG32 multiplier, high word"),
+    ];
+    for (n, v, w) in records {
+        equ(&format!("{n},"), *v, w);
+    }
+    let floats: &[(&str, f32)] = &[
+        ("F_ONE", 1.0),
+        ("F_HALF", 0.5),
+        ("F_FOUR", 4.0),
+        ("F_MINUS_ONE", -1.0),
+        ("F_INF", f32::INFINITY),
+        ("F_UNIT_24", consts::UNIT_24),
+        ("F_HALF_PI", consts::HALF_PI),
+        ("F_INV_SQRT2", consts::INV_SQRT2),
+        ("F_INV_PI", consts::INV_PI),
+        ("F_SIN3", consts::SIN3),
+        ("F_SIN5", consts::SIN5),
+        ("F_SIN7", consts::SIN7),
+        ("F_SIN9", consts::SIN9),
+        ("F_COS2", consts::COS2),
+        ("F_COS4", consts::COS4),
+        ("F_COS6", consts::COS6),
+        ("F_COS8", consts::COS8),
+        ("F_SHADOW_REACH", consts::SHADOW_REACH),
+        ("F_OFFSET_ORIGIN", machrt_isa::intersect::offset::ORIGIN),
+        ("F_OFFSET_FLOAT", machrt_isa::intersect::offset::FLOAT_SCALE),
+        ("F_OFFSET_INT", machrt_isa::intersect::offset::INT_SCALE),
+    ];
+    for (n, v) in floats {
+        equ(&format!("{n},"), v.to_bits(), &format!("binary32 {v:e}"));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_committed_header_is_the_generated_one() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/asm/machrt.inc");
+        let now = super::header();
+        if std::env::var_os("MACHRT_BLESS").is_some() {
+            std::fs::write(path, &now).unwrap();
+            return;
+        }
+        assert_eq!(
+            super::COMMITTED_HEADER,
+            now,
+            "kernels/asm/machrt.inc is stale: MACHRT_BLESS=1 cargo test -p machrt-kernels"
+        );
+    }
+}
