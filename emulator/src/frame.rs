@@ -180,7 +180,17 @@ pub fn simulate_with(prepared: &Prepared, program: &Program, opts: &FrameOptions
         b.finish_and_clear();
     }
     if outcome != Outcome::Exited(0) {
-        return Err(outcome_error(&outcome));
+        let mut e = outcome_error(&outcome);
+        if let Outcome::InstructionLimit(_) = outcome {
+            let threads = m.unfinished_threads();
+            for t in threads.iter().take(8) {
+                e.push_str(&format!("\n  {t}"));
+            }
+            if threads.len() > 8 {
+                e.push_str(&format!("\n  ... and {} more threads", threads.len() - 8));
+            }
+        }
+        return Err(e);
     }
     let (w, h) = (prepared.scene.image.width, prepared.scene.image.height);
     let rgb = (0..w * h * 3).map(|i| f32::from_bits(m.mem.peek_word(image.framebuffer + 4 * i))).collect();
@@ -296,4 +306,95 @@ pub fn report(run: &FrameRun, prepared: &Prepared, arch: Arch, scene_name: &str)
         });
     }
     out
+}
+
+/// The report as text for people (the same numbers as the JSON).
+pub fn text_report(r: &serde_json::Value) -> String {
+    use std::fmt::Write;
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(0.0);
+    let u = |v: &serde_json::Value| v.as_u64().unwrap_or(0);
+    let mut s = String::new();
+    let im = &r["image"];
+    let _ = writeln!(
+        s,
+        "machrt render: {} on {} ({} chips, {} threads), {} fidelity",
+        r["scene"].as_str().unwrap_or("?"),
+        r["arch"].as_str().unwrap_or("?"),
+        u(&r["board"]["chips"]),
+        u(&r["board"]["threads"]),
+        r["fidelity"].as_str().unwrap_or("?")
+    );
+    let _ = writeln!(
+        s,
+        "image         {}x{}, {} spp, max depth {}",
+        u(&im["width"]),
+        u(&im["height"]),
+        u(&im["spp"]),
+        u(&im["max_depth"])
+    );
+    let ins = &r["instructions"];
+    let _ = writeln!(s, "instructions  {} ({:.0} per ray)", u(&ins["total"]), f(&ins["per_ray"]));
+    let pt = &ins["per_thread"];
+    let _ = writeln!(
+        s,
+        "  per thread  min {}, median {}, max {}, mean {:.0}",
+        u(&pt["min"]),
+        u(&pt["median"]),
+        u(&pt["max"]),
+        f(&pt["mean"])
+    );
+    if let Some(classes) = ins["by_class"].as_object() {
+        let parts: Vec<String> =
+            classes.iter().filter(|(_, n)| u(n) > 0).map(|(c, n)| format!("{c} {}", u(n))).collect();
+        let _ = writeln!(s, "  by class    {}", parts.join(", "));
+    }
+    let rays = &r["rays"];
+    let _ = writeln!(
+        s,
+        "rays          {} (camera {}, bounce {}, shadow {})",
+        u(&rays["total"]),
+        u(&rays["camera"]),
+        u(&rays["bounce"]),
+        u(&rays["shadow"])
+    );
+    let t = &r["traversal"];
+    let _ = writeln!(
+        s,
+        "per ray       {:.1} box tests (rt.box), {:.1} triangle tests",
+        f(&t["box_tests_per_ray"]),
+        f(&t["triangle_tests_per_ray"])
+    );
+    let st = &r["stream"];
+    if st.is_object() {
+        let _ = writeln!(
+            s,
+            "stream        {} wavefronts (mean {:.0} rays), {:.2} treelet visits and {:.2} duplicates per ray",
+            u(&st["wavefronts"]),
+            f(&st["mean_wavefront_size"]),
+            f(&st["treelet_visits_per_ray"]),
+            f(&st["duplicates_per_ray"])
+        );
+        let _ = writeln!(
+            s,
+            "  streamed    {} bytes in {} treelet loads: {:.0} per wavefront, {:.1} per ray",
+            u(&st["bytes_streamed"]),
+            u(&st["treelet_loads"]),
+            f(&st["bytes_streamed_per_wavefront"]),
+            f(&st["bytes_streamed_per_ray"])
+        );
+    }
+    let h = &r["host"];
+    let _ = writeln!(s, "host          {:.2} s, {:.1} simulated MIPS", f(&h["wall_seconds"]), f(&h["simulated_mips"]));
+    let rf = &r["reference"];
+    if rf.is_object() {
+        let _ = writeln!(
+            s,
+            "reference     {:.2} s on {} host threads; images {}; emulation overhead {:.1}x",
+            f(&rf["wall_seconds"]),
+            u(&rf["host_threads"]),
+            if rf["identical"].as_bool() == Some(true) { "identical" } else { "DIFFER" },
+            f(&rf["emulation_overhead"])
+        );
+    }
+    s
 }

@@ -95,6 +95,9 @@ pub struct Machine {
     total: u64,
 }
 
+/// What one chip's turn in a round did: instructions executed, and the stop that ends the run.
+type ChipResult = (u64, Option<Outcome>);
+
 /// The most code decoded ahead of time (16 MiB: 4 M instructions).
 const MAX_DECODED: u32 = 16 << 20;
 
@@ -224,6 +227,28 @@ impl Machine {
         }
     }
 
+    /// Threads still running or waiting, with where they are (for a run stopped at the
+    /// instruction limit).
+    pub fn unfinished_threads(&self) -> Vec<ThreadReport> {
+        let mut v = Vec::new();
+        for c in &self.chips {
+            for h in &c.harts {
+                let what = match h.state {
+                    HartState::Running => "running",
+                    HartState::Blocked => "waiting on the stream hardware",
+                    HartState::Exited(_) | HartState::Parked => continue,
+                };
+                v.push(ThreadReport {
+                    tid: h.ids.tid,
+                    pc: h.pc,
+                    instruction: instruction_text(&self.mem, h.pc),
+                    message: format!("{what} after {} instructions", h.instret),
+                });
+            }
+        }
+        v
+    }
+
     fn blocked_threads(&self) -> Vec<ThreadReport> {
         let mut v = Vec::new();
         for c in &self.chips {
@@ -265,26 +290,30 @@ impl Machine {
         if workers <= 1 {
             return self.chips.iter_mut().map(|c| ctx.run_chip(c)).collect();
         }
+        // Chips are dealt one at a time to whichever worker is free, so uneven chips balance;
+        // within the round each chip is run by exactly one worker, so results do not depend
+        // on the dealing.
         let n = self.chips.len();
-        let mut results: Vec<Option<(u64, Option<Outcome>)>> = (0..n).map(|_| None).collect();
+        let slots: Vec<Mutex<Option<&mut Chip>>> = self.chips.iter_mut().map(|c| Mutex::new(Some(c))).collect();
+        let results: Vec<Mutex<Option<ChipResult>>> = (0..n).map(|_| Mutex::new(None)).collect();
+        let next = std::sync::atomic::AtomicUsize::new(0);
         std::thread::scope(|s| {
-            let mut handles = Vec::new();
-            let mut chips: Vec<(usize, &mut Chip)> = self.chips.iter_mut().enumerate().collect();
-            let mut groups: Vec<Vec<(usize, &mut Chip)>> = (0..workers).map(|_| Vec::new()).collect();
-            for (i, c) in chips.drain(..) {
-                groups[i % workers].push((i, c));
-            }
-            for group in groups {
-                let ctx = &ctx;
-                handles.push(s.spawn(move || group.into_iter().map(|(i, c)| (i, ctx.run_chip(c))).collect::<Vec<_>>()));
-            }
-            for h in handles {
-                for (i, r) in h.join().unwrap_or_default() {
-                    results[i] = Some(r);
-                }
+            for _ in 0..workers {
+                let (ctx, slots, results, next) = (&ctx, &slots, &results, &next);
+                s.spawn(move || {
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        if i >= n {
+                            break;
+                        }
+                        let chip = slots[i].lock().expect("chip slot").take().expect("each chip is dealt once");
+                        let r = ctx.run_chip(chip);
+                        *results[i].lock().expect("result slot") = Some(r);
+                    }
+                });
             }
         });
-        results.into_iter().map(|r| r.unwrap_or((0, None))).collect()
+        results.into_iter().map(|r| r.into_inner().ok().flatten().unwrap_or((0, None))).collect()
     }
 
     /// Totals so far.

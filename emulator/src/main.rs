@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 mod bench_cmd;
+mod render_cmd;
 mod run_cmd;
 
 #[derive(Parser)]
@@ -150,6 +151,23 @@ enum Command {
         Examples:\n  machrt run examples/asm/hello_threads.s --threads 16\n  \
         machrt run rv32ui-p-add --threads 1\n  machrt run prog.s --config board.toml --trace 0,5-7")]
     Run(run_cmd::RunArgs),
+    /// Render a full frame on the simulated hardware: image, report, statistics.
+    #[command(long_about = "Render a scene (the embedded Cornell box when none is given) on the \
+        simulated board: the architecture's assembly kernel (kernels/asm/) runs on every thread \
+        processor, and the frame buffer becomes OUTDIR/image.png and OUTDIR/image.exr. \
+        OUTDIR/report.json and OUTDIR/report.txt hold the run's numbers: instructions (total, by \
+        timing class, per thread), rays by kind, box and triangle tests per ray, treelet visits, \
+        duplicates and streamed bytes (stream kernels), wavefronts, host time and simulated MIPS.\n\n\
+        Architectures: mach-rt (stream kernel, 8 chips owning disjoint pixel blocks), dual-streaming \
+        (stream kernel, one chip), conventional (whole paths per thread over the whole BVH, one \
+        chip). The image equals `machrt reference` bit for bit; --reference checks it and times \
+        the reference beside the simulation.\n\n\
+        A kernel that traps, deadlocks or passes --max-instructions stops the run with the thread, \
+        PC and instruction, and exit status 125.\n\n\
+        Examples:\n  machrt render -o out\n  \
+        machrt render kernels/scenes/bunny.toml --arch conventional --res 256x256 -o bunny\n  \
+        machrt render kernels/scenes/bunny.toml --chips 8 --res 1024x1024 --reference -o bunny")]
+    Render(render_cmd::RenderArgs),
 }
 
 fn fail(msg: impl std::fmt::Display) -> ExitCode {
@@ -237,7 +255,9 @@ fn run(command: Command) -> Result<(), String> {
             print!("{}", machrt_isa::doc::isa_markdown());
             Ok(())
         }
-        Command::Run(_) => unreachable!("main runs `machrt run` itself: it has its own exit statuses"),
+        Command::Run(_) | Command::Render(_) => {
+            unreachable!("main runs `machrt run` and `machrt render` itself: they have their own exit statuses")
+        }
         Command::Bench { scene, threads } => bench_cmd::bench(scene, threads),
     }
 }
@@ -336,6 +356,7 @@ fn reference(
 fn main() -> ExitCode {
     match Cli::parse().command {
         Command::Run(args) => run_cmd::run(args),
+        Command::Render(args) => render_cmd::render(args),
         command => match run(command) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => fail(e),

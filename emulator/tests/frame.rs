@@ -2,7 +2,7 @@
 //! the reference image bit for bit, for every architecture and chip count.
 
 use machrt::config::BoardConfig;
-use machrt::frame::{Arch, FrameOptions, simulate};
+use machrt::frame::{Arch, FrameOptions, simulate, simulate_with};
 use machrt_kernels::render::{RayCounts, render};
 use machrt_kernels::scene::Scene;
 
@@ -26,17 +26,6 @@ fn first_difference(a: &[f32], b: &[f32]) -> Option<(usize, f32, f32)> {
     a.iter().zip(b).enumerate().find(|(_, (x, y))| x.to_bits() != y.to_bits()).map(|(i, (x, y))| (i, *x, *y))
 }
 
-#[test]
-fn smoke() {
-    let p = cornell(16, 16, 1);
-    let want = render(&p.image, 1, 1, &RayCounts::default(), None);
-    for arch in [Arch::Conventional, Arch::MachRt] {
-        let run = simulate(&p, &FrameOptions { arch, board: board(1, 2, 4), hit_log: false, progress: false })
-            .unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(first_difference(&run.frame.rgb, &want.rgb), None, "{arch:?}");
-    }
-}
-
 fn bunny(w: u32, h: u32, spp: u32) -> machrt_kernels::Prepared {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../kernels/scenes/bunny.toml");
     let mut s = Scene::load(std::path::Path::new(path)).unwrap();
@@ -46,23 +35,182 @@ fn bunny(w: u32, h: u32, spp: u32) -> machrt_kernels::Prepared {
     machrt_kernels::prepare(s).unwrap()
 }
 
-#[test]
-fn matrix_probe() {
-    for (name, p) in [("cornell", cornell(32, 32, 2)), ("bunny", bunny(24, 24, 1))] {
-        let want = render(&p.image, p.scene.image.spp, 2, &RayCounts::default(), None);
-        for arch in [Arch::Conventional, Arch::MachRt, Arch::DualStreaming] {
-            for chips in [1, 2, 8, 16] {
-                let t = std::time::Instant::now();
-                let run =
-                    simulate(&p, &FrameOptions { arch, board: board(chips, 32, 16), hit_log: false, progress: false })
-                        .unwrap_or_else(|e| panic!("{e}"));
-                eprintln!(
-                    "{name} {arch:?} {chips}: {:.2}s {} instr",
-                    t.elapsed().as_secs_f64(),
-                    run.stats.instructions
+const ARCHS: [Arch; 3] = [Arch::MachRt, Arch::DualStreaming, Arch::Conventional];
+
+fn options(arch: Arch, chips: u32) -> FrameOptions {
+    FrameOptions { arch, board: board(chips, 32, 16), hit_log: false, progress: false }
+}
+
+/// Every architecture on 1, 2, 8 and 16 chips (full 512-thread chips) gives the reference
+/// image bit for bit, and the same rays of each kind as the reference traced.
+fn bit_exact(name: &str, p: &machrt_kernels::Prepared) {
+    let counts = RayCounts::default();
+    let want = render(&p.image, p.scene.image.spp, 2, &counts, None);
+    use std::sync::atomic::Ordering::Relaxed;
+    let rays = (counts.camera.load(Relaxed), counts.bounce.load(Relaxed), counts.shadow.load(Relaxed));
+    for arch in ARCHS {
+        for chips in [1, 2, 8, 16] {
+            let run = simulate(p, &options(arch, chips)).unwrap_or_else(|e| panic!("{name} {arch:?} {chips}: {e}"));
+            if let Some((i, got, exp)) = first_difference(&run.frame.rgb, &want.rgb) {
+                panic!(
+                    "{name} {arch:?} on {chips} chips: pixel {} channel {}: {got:e} != reference {exp:e}",
+                    i / 3,
+                    i % 3
                 );
-                assert_eq!(first_difference(&run.frame.rgb, &want.rgb), None, "{name} {arch:?} {chips}");
+            }
+            assert_eq!(
+                (run.rays.camera, run.rays.bounce, run.rays.shadow),
+                rays,
+                "{name} {arch:?} {chips}: rays by kind"
+            );
+            if arch != Arch::Conventional {
+                let emitted: u64 = run.stats.stream.iter().map(|s| s.rays).sum();
+                assert_eq!(emitted, run.rays.total(), "{name} {arch:?} {chips}: rays the stream units saw");
             }
         }
     }
+}
+
+#[test]
+fn cornell_images_equal_the_reference_on_every_architecture() {
+    bit_exact("cornell 24x24 2spp", &cornell(24, 24, 2));
+}
+
+#[test]
+fn bunny_images_equal_the_reference_on_every_architecture() {
+    bit_exact("bunny 32x32", &bunny(32, 32, 1));
+}
+
+/// The documented large check (README): the dragon at 256x256.
+/// `cargo test --release -p machrt --test frame -- --ignored dragon`
+#[test]
+#[ignore]
+fn dragon_256_images_equal_the_reference_on_every_architecture() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../kernels/scenes/dragon.toml");
+    let Ok(mut s) = Scene::load(std::path::Path::new(path)) else {
+        panic!("the dragon scene needs ../shared/scenes (see kernels/scenes/dragon.toml)");
+    };
+    s.image.width = 256;
+    s.image.height = 256;
+    s.image.spp = 1;
+    bit_exact("dragon 256x256", &machrt_kernels::prepare(s).unwrap());
+}
+
+/// The hit log's path slots: (slot, primitive, t bits) of every traced path ray.
+fn logged(run: &machrt::frame::FrameRun) -> Vec<u32> {
+    run.hit_log.clone().expect("the hit log was asked for")
+}
+
+#[test]
+fn conventional_and_stream_kernels_find_the_same_hit_for_every_ray() {
+    for (name, p) in [("cornell", cornell(24, 24, 1)), ("bunny", bunny(40, 40, 1))] {
+        let mut logs = Vec::new();
+        for (arch, chips) in [(Arch::Conventional, 1), (Arch::MachRt, 4), (Arch::DualStreaming, 1)] {
+            let mut o = options(arch, chips);
+            o.hit_log = true;
+            let run = simulate(&p, &o).unwrap();
+            logs.push((arch, logged(&run)));
+        }
+        let (_, base) = &logs[0];
+        let traced = base.chunks(2).filter(|w| w[1] != 0).count();
+        let hits = base.chunks(4).filter(|w| w[1] != 0 && w[0] != u32::MAX).count();
+        assert!(traced > 1000 && hits > 100, "{name}: {traced} rays traced, {hits} path hits");
+        for (arch, log) in &logs[1..] {
+            for (slot, (a, b)) in base.chunks(2).zip(log.chunks(2)).enumerate() {
+                assert_eq!(
+                    a,
+                    b,
+                    "{name}: ray slot {slot} (pixel {}): conventional {a:x?}, {arch:?} {b:x?}",
+                    slot / (2 * p.scene.image.max_depth as usize)
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn stream_statistics_agree_with_the_treelets() {
+    let p = bunny(48, 48, 1);
+    let counts = RayCounts::default();
+    render(&p.image, 1, 2, &counts, None);
+    use std::sync::atomic::Ordering::Relaxed;
+    let ref_rays = counts.camera.load(Relaxed) + counts.bounce.load(Relaxed) + counts.shadow.load(Relaxed);
+    let ref_visits = counts.treelet_visits.load(Relaxed) as f64 / ref_rays as f64;
+    let sizes: Vec<u64> = p.treelets.treelets.iter().map(|t| u64::from(t.bytes)).collect();
+    let all_bytes: u64 = sizes.iter().sum();
+    assert!(sizes.len() > 4, "the bunny must have several treelets ({})", sizes.len());
+    for chips in [1, 8] {
+        let run = simulate(&p, &options(Arch::MachRt, chips)).unwrap();
+        let mut fetches = 0;
+        let mut rays = 0;
+        for (chip, st) in run.stats.stream.iter().enumerate() {
+            // Every ray is fetched once at the root and once per queue it was put in.
+            assert_eq!(st.fetches, st.rays + st.enqueues, "chip {chip}: fetches = rays + duplicates");
+            assert_eq!(st.wavefront_sizes.len() as u64, st.wavefronts);
+            assert_eq!(st.wavefront_sizes.iter().sum::<u64>(), st.rays);
+            assert_eq!(st.bytes_streamed_per_wavefront.iter().sum::<u64>(), st.bytes_streamed);
+            for (w, &b) in st.bytes_streamed_per_wavefront.iter().enumerate() {
+                // A treelet streams at most once per wavefront, and the root always does.
+                assert!(b >= sizes[0] && b <= all_bytes, "chip {chip} wavefront {w}: {b} bytes of {all_bytes}");
+            }
+            assert!(st.treelet_loads <= st.wavefronts * sizes.len() as u64);
+            // Path rays commit at every treelet they visit; shadow rays skip the visits after a block.
+            assert!(st.commits <= st.fetches && st.commits_kept <= st.commits);
+            fetches += st.fetches;
+            rays += st.rays;
+        }
+        let visits = fetches as f64 / rays as f64;
+        // The stream walk enters a child treelet whenever the parent's walk reaches it, culled
+        // only by hits known so far; the reference's depth-first walk knows more hits sooner,
+        // so the stream visits at least about as many, and never wildly more.
+        assert!(
+            visits >= 0.9 * ref_visits && visits <= 3.0 * ref_visits,
+            "{chips} chips: {visits:.2} treelet visits per ray, reference walk {ref_visits:.2}"
+        );
+    }
+}
+
+fn broken(src: &str, limit: u64) -> String {
+    let p = cornell(16, 16, 1);
+    let program = machrt::load::program_from_source("broken.s", src).unwrap();
+    let mut o = options(Arch::MachRt, 2);
+    o.board.board.tms_per_chip = 2;
+    o.board.board.tps_per_tm = 2;
+    o.board.run.max_instructions = limit;
+    match simulate_with(&p, &program, &o) {
+        Ok(_) => panic!("the broken kernel ran"),
+        Err(e) => e,
+    }
+}
+
+#[test]
+fn a_broken_kernel_gets_a_clear_report() {
+    let trap = broken(".globl _start\n_start:\n\tcsrr a0, rt.tid\n\tlw a1, 0(zero)\n", 0);
+    assert!(
+        trap.contains("thread 0 at pc 0x80000004")
+            && trap.contains("lw a1, 0x0(zero)")
+            && trap.contains("load access fault"),
+        "{trap}"
+    );
+    let deadlock = broken(
+        ".globl _start\n_start:\n\tcsrr s0, rt.tid\n\tbnez s0, 1f\n\trt.emit zero, zero\n1:\trt.sync a0\n\trt.fetch a1\n\trt.sync a0\n\tli a7, SYS_EXIT\n\tecall\n",
+        0,
+    );
+    assert!(
+        deadlock.contains("deadlock") && deadlock.contains("rt.sync") && deadlock.contains("rt.fetch"),
+        "{deadlock}"
+    );
+    let spin = broken(".globl _start\n_start:\n1:\taddi a0, a0, 1\n\tj 1b\n", 100_000);
+    assert!(
+        spin.contains("instruction limit reached")
+            && spin.contains("thread 0 at pc 0x80000000 (")
+            && spin.contains("running after"),
+        "{spin}"
+    );
+    // The real kernel under a limit stops the same way.
+    let p = cornell(16, 16, 1);
+    let mut o = options(Arch::Conventional, 1);
+    o.board.run.max_instructions = 50_000;
+    let e = simulate(&p, &o).err().expect("the limit stops the run");
+    assert!(e.contains("instruction limit"), "{e}");
 }

@@ -16,8 +16,7 @@
 #   machrt asm kernels/asm/conventional.s -o conventional   # assemble it yourself
 #   machrt render --arch conventional -o out                 # what `render` runs
 
-	.include "machrt.inc"
-	.include "path.s"
+	.include "path.s"                # (it includes machrt.inc)
 
 	.text
 	.globl _start

@@ -18,6 +18,8 @@
 # Routines may use every t, a, ft and fa register. Those that call others keep their return
 # address in the vertex block.
 
+	.include "machrt.inc"
+
 # The vertex block: what one path vertex needs between routines.
 	.equ V_P, 0                  # f32[3] hit point
 	.equ V_N, 12                 # f32[3] normal facing the incoming ray

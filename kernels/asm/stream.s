@@ -23,8 +23,7 @@
 #   machrt asm kernels/asm/stream.s -o stream     # assemble it yourself
 #   machrt render --arch mach-rt -o out            # what `render` runs
 
-	.include "machrt.inc"
-	.include "path.s"
+	.include "path.s"                # (it includes machrt.inc)
 
 	.text
 	.globl _start
