@@ -88,7 +88,7 @@ fn errors_exit_non_zero_with_a_located_message() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in ["asm", "link", "objdump", "isa"] {
+    for sub in ["asm", "link", "objdump", "isa", "render", "run", "reference", "scene", "bench"] {
         let o = machrt(&[sub, "--help"]);
         assert!(o.status.success(), "{sub} --help");
         assert!(String::from_utf8_lossy(&o.stdout).contains("Usage: machrt"), "{sub}");
@@ -212,4 +212,59 @@ fn run_reports_bad_programs_configs_and_traps() {
     );
     let o = machrt(&["run", "--print-config", good.to_str().unwrap()]);
     assert!(o.status.success() && text(&o).contains("tps_per_tm = 16"), "{}", text(&o));
+}
+
+#[test]
+fn render_writes_the_image_and_the_report() {
+    let d = scratch("render");
+    let out = d.join("frame");
+    let o = machrt(&["render", "--res", "16x16", "--chips", "2", "--reference", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    for f in ["image.png", "image.exr", "report.json", "report.txt"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["arch"], "mach-rt");
+    assert_eq!(report["board"]["chips"], 2);
+    assert_eq!(report["reference"]["identical"], true);
+    assert_eq!(report["rays"]["camera"], 256);
+    for key in ["total", "by_class", "per_thread", "per_ray"] {
+        assert!(!report["instructions"][key].is_null(), "instructions.{key}");
+    }
+    for key in
+        ["treelet_visits_per_ray", "duplicates_per_ray", "bytes_streamed_per_wavefront", "bytes_streamed_per_ray"]
+    {
+        assert!(report["stream"][key].is_number(), "stream.{key}");
+    }
+    assert!(report["host"]["simulated_mips"].as_f64().unwrap() > 0.0);
+    // The PNG is the reference's.
+    let reference = d.join("reference.png");
+    let o = machrt(&["reference", "--res", "16x16", "-o", reference.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(std::fs::read(out.join("image.png")).unwrap(), std::fs::read(&reference).unwrap());
+    let o = machrt(&["render", "--arch", "conventional", "--res", "8x8", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("on conventional (1 chips"), "{}", text(&o));
+}
+
+#[test]
+fn render_rejects_bad_input_and_reports_a_stopped_kernel() {
+    let d = scratch("render-bad");
+    let out = d.join("x");
+    let o = out.to_str().unwrap();
+    for (args, want) in [
+        (vec!["render", "--arch", "gpu", "-o", o], "unknown architecture `gpu`"),
+        (vec!["render", "--fidelity", "latency", "-o", o], "only `functional` runs today"),
+        (vec!["render", "--fidelity", "exact", "-o", o], "--fidelity `exact`"),
+        (vec!["render", "--chips", "0", "-o", o], "--chips 0"),
+        (vec!["render", "--res", "0x4", "-o", o], "--res `0x4`"),
+        (vec!["render", "no-such-scene.toml", "-o", o], "no-such-scene.toml"),
+    ] {
+        let r = machrt(&args);
+        assert_eq!(r.status.code(), Some(1), "{args:?}: {}", text(&r));
+        assert!(text(&r).contains(want), "{args:?}: {}", text(&r));
+    }
+    let r = machrt(&["render", "--res", "8x8", "--max-instructions", "20000", "-o", o]);
+    assert_eq!(r.status.code(), Some(125), "{}", text(&r));
+    assert!(text(&r).contains("instruction limit reached") && text(&r).contains("thread "), "{}", text(&r));
 }
