@@ -214,3 +214,31 @@ fn a_broken_kernel_gets_a_clear_report() {
     let e = simulate(&p, &o).err().expect("the limit stops the run");
     assert!(e.contains("instruction limit"), "{e}");
 }
+
+#[test]
+fn runs_do_not_depend_on_host_workers_or_the_quantum() {
+    let p = bunny(32, 32, 1);
+    let run = |arch: Arch, hosts: u32, quantum: u64| {
+        let mut o = options(arch, 4);
+        o.board.board.tms_per_chip = 4;
+        o.hit_log = true;
+        o.board.run.host_threads = hosts;
+        o.board.run.quantum = quantum;
+        simulate(&p, &o).unwrap()
+    };
+    for arch in [Arch::MachRt, Arch::Conventional] {
+        let a = run(arch, 1, 1000);
+        let b = run(arch, 2, 1000);
+        // Same quantum: every count is the same, thread by thread.
+        assert_eq!(a.stats.per_thread, b.stats.per_thread, "{arch:?}");
+        assert_eq!(a.stats.per_opcode, b.stats.per_opcode, "{arch:?}");
+        assert_eq!(a.stats.stream, b.stats.stream, "{arch:?}");
+        // Another interleaving moves work between threads, never the image or a hit.
+        let c = run(arch, 2, 3);
+        for other in [&b, &c] {
+            assert_eq!(first_difference(&a.frame.rgb, &other.frame.rgb), None, "{arch:?}");
+            assert_eq!(a.hit_log, other.hit_log, "{arch:?}");
+            assert_eq!(a.rays, other.rays, "{arch:?}");
+        }
+    }
+}

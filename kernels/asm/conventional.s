@@ -177,13 +177,6 @@ done:
 3:
 .endm
 
-.macro KEEP_FIRST
-	mv a3, t1
-.endm
-.macro PUSH_NOW
-	addi sp, sp, -4
-	sw t1, 0(sp)
-.endm
 
 # closest: a0 = the nearest hit's triangle record (0: none), fa0 = its t.
 .macro CLOSEST_TRI

@@ -98,6 +98,38 @@ fconsts:
 	fsub.s \cz, \cz, \t
 .endm
 
+# (ft9, ft10, ft11) = normalize((v1 - v0) x (v2 - v0)) of the triangle (or light) record at
+# `base`; the edges go through the six registers given. ft0-ft2 scratch.
+.macro TRI_NORMAL base, ax, ay, az, bx, by, bz
+	flw ft0, 0(\base)
+	flw ft1, 4(\base)
+	flw ft2, 8(\base)
+	flw \ax, 12(\base)
+	flw \ay, 16(\base)
+	flw \az, 20(\base)
+	fsub.s \ax, \ax, ft0
+	fsub.s \ay, \ay, ft1
+	fsub.s \az, \az, ft2
+	flw \bx, 24(\base)
+	flw \by, 28(\base)
+	flw \bz, 32(\base)
+	fsub.s \bx, \bx, ft0
+	fsub.s \by, \by, ft1
+	fsub.s \bz, \bz, ft2
+	CROSS ft9, ft10, ft11, \ax, \ay, \az, \bx, \by, \bz, ft0
+	NORMALIZE ft9, ft10, ft11, ft0, ft1
+.endm
+
+# What a BVH walk does with an inner child (its node address in t1) that a node's rt.box hit:
+# the nearer one waits in a3 until the farther one is on the stack, then goes on top.
+.macro KEEP_FIRST
+	mv a3, t1
+.endm
+.macro PUSH_NOW
+	addi sp, sp, -4
+	sw t1, 0(sp)
+.endm
+
 # Common setup of a thread: s0, gp, s7, s8, s9, fs10, fs11.
 .macro THREAD_SETUP
 	li s0, LAUNCH_BLOCK
@@ -195,6 +227,17 @@ draw5:
 	ret
 
 # ---------------------------------------------------------------------------------------------
+# out = (corner + du fx) + dv fy for the axis at byte offset `axis`; fx in ft0, fy in ft1.
+.macro CAMERA_AXIS axis, out
+	flw ft2, LB_CAM_CORNER+\axis(s0)
+	flw ft3, LB_CAM_DU+\axis(s0)
+	flw ft4, LB_CAM_DV+\axis(s0)
+	fmul.s ft3, ft3, ft0
+	fadd.s ft2, ft2, ft3
+	fmul.s ft4, ft4, ft1
+	fadd.s \out, ft2, ft4
+.endm
+
 # camera_ray: the ray through a jittered point of pixel s1 (the stream must be seeded): sets
 # the ray state, and starts the path: throughput 1, pdf 0, previous vertex the camera.
 camera_ray:
@@ -209,27 +252,9 @@ camera_ray:
 	fcvt.s.wu ft1, t2
 	fadd.s ft0, ft0, fa1         # fx = x + jx
 	fadd.s ft1, ft1, fa0         # fy = y + jy
-	flw ft2, LB_CAM_CORNER(s0)   # dir = (corner + du fx) + dv fy, per axis
-	flw ft3, LB_CAM_DU(s0)
-	flw ft4, LB_CAM_DV(s0)
-	fmul.s ft3, ft3, ft0
-	fadd.s ft2, ft2, ft3
-	fmul.s ft4, ft4, ft1
-	fadd.s fa2, ft2, ft4
-	flw ft2, LB_CAM_CORNER+4(s0)
-	flw ft3, LB_CAM_DU+4(s0)
-	flw ft4, LB_CAM_DV+4(s0)
-	fmul.s ft3, ft3, ft0
-	fadd.s ft2, ft2, ft3
-	fmul.s ft4, ft4, ft1
-	fadd.s fa3, ft2, ft4
-	flw ft2, LB_CAM_CORNER+8(s0)
-	flw ft3, LB_CAM_DU+8(s0)
-	flw ft4, LB_CAM_DV+8(s0)
-	fmul.s ft3, ft3, ft0
-	fadd.s ft2, ft2, ft3
-	fmul.s ft4, ft4, ft1
-	fadd.s fa4, ft2, ft4
+	CAMERA_AXIS 0, fa2           # dir = (corner + du fx) + dv fy, per axis
+	CAMERA_AXIS 4, fa3
+	CAMERA_AXIS 8, fa4
 	NORMALIZE fa2, fa3, fa4, ft5, ft6
 	flw fs4, LB_CAM_POS(s0)      # the camera is the path's first vertex
 	flw fs5, LB_CAM_POS+4(s0)
@@ -266,24 +291,7 @@ surface:
 	fsw ft6, V_P(s9)
 	fsw ft7, V_P+4(s9)
 	fsw ft8, V_P+8(s9)
-	# The geometric normal: normalize((v1 - v0) x (v2 - v0)).
-	flw ft0, 0(a0)
-	flw ft1, 4(a0)
-	flw ft2, 8(a0)
-	flw fa1, 12(a0)
-	flw fa2, 16(a0)
-	flw fa3, 20(a0)
-	fsub.s fa1, fa1, ft0
-	fsub.s fa2, fa2, ft1
-	fsub.s fa3, fa3, ft2
-	flw fa4, 24(a0)
-	flw fa5, 28(a0)
-	flw fa6, 32(a0)
-	fsub.s fa4, fa4, ft0
-	fsub.s fa5, fa5, ft1
-	fsub.s fa6, fa6, ft2
-	CROSS ft9, ft10, ft11, fa1, fa2, fa3, fa4, fa5, fa6, fa7
-	NORMALIZE ft9, ft10, ft11, ft0, ft1
+	TRI_NORMAL a0, fa1, fa2, fa3, fa4, fa5, fa6   # the geometric normal, ft9-ft11
 	DOT fa7, ft9, ft10, ft11, ft3, ft4, ft5, ft0
 	fneg.s fa7, fa7              # cos_out = -(ng . dir)
 	# Material: Kd into the vertex block, Ke into fa4-fa6.
@@ -435,24 +443,8 @@ vertex_lights:
 	flw ft1, V_N+4(s9)
 	flw ft2, V_N+8(s9)
 	DOT fa5, ft0, ft1, ft2, fa0, fa1, fa2, ft4   # cos_surf = n . wi
-	# The light's normal: normalize((l1 - l0) x (l2 - l0)); cos_light = -(nl . wi).
-	flw ft0, 0(t2)
-	flw ft1, 4(t2)
-	flw ft2, 8(t2)
-	flw ft3, 12(t2)
-	flw ft4, 16(t2)
-	flw ft5, 20(t2)
-	fsub.s ft3, ft3, ft0
-	fsub.s ft4, ft4, ft1
-	fsub.s ft5, ft5, ft2
-	flw ft6, 24(t2)
-	flw ft7, 28(t2)
-	flw ft8, 32(t2)
-	fsub.s ft6, ft6, ft0
-	fsub.s ft7, ft7, ft1
-	fsub.s ft8, ft8, ft2
-	CROSS ft9, ft10, ft11, ft3, ft4, ft5, ft6, ft7, ft8, ft0
-	NORMALIZE ft9, ft10, ft11, ft0, ft1
+	# The light's normal (ft9-ft11); cos_light = -(nl . wi).
+	TRI_NORMAL t2, ft3, ft4, ft5, ft6, ft7, ft8
 	DOT fa6, ft9, ft10, ft11, fa0, fa1, fa2, ft0
 	fneg.s fa6, fa6              # cos_light
 	fmv.w.x ft0, zero

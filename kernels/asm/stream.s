@@ -25,6 +25,23 @@
 
 	.include "path.s"                # (it includes machrt.inc)
 
+# rd = this thread's rank among its chip's threads (tm * ntp + tp).
+.macro CHIP_RANK rd
+	csrr \rd, rt.tp
+	csrr t0, rt.tm
+	csrr t1, rt.ntp
+	mul t0, t0, t1
+	add \rd, \rd, t0
+.endm
+
+# rd += the chip's thread count: the thread's next share of the chip's pixels.
+.macro NEXT_RANK rd
+	csrr t0, rt.ntp
+	csrr t1, rt.ntm
+	mul t0, t0, t1
+	add \rd, \rd, t0
+.endm
+
 	.text
 	.globl _start
 _start:
@@ -33,11 +50,7 @@ _start:
 	sw zero, V_FRAME(s9)
 frame:
 	# Ray generation: this thread's share of the chip's pixels, one camera ray each.
-	csrr a4, rt.tp
-	csrr t0, rt.tm
-	csrr t1, rt.ntp
-	mul t0, t0, t1
-	add a4, a4, t0               # a4: the thread's rank in its chip
+	CHIP_RANK a4                 # a4: the thread's rank in its chip
 camera:
 	mv a0, a4
 	csrr a1, rt.chip
@@ -60,10 +73,7 @@ camera:
 	li t0, 1 * 2 + KIND_PATH
 	rt.emit s1, t0
 	COUNT RC_CAMERA
-	csrr t0, rt.ntp
-	csrr t1, rt.ntm
-	mul t0, t0, t1
-	add a4, a4, t0
+	NEXT_RANK a4
 	j camera
 
 wave:
@@ -77,13 +87,6 @@ fetch:
 	j wave                       # -1: this wavefront is over
 
 # ---------------------------------------------------------------------------------------------
-.macro KEEP_FIRST
-	mv a3, t1
-.endm
-.macro PUSH_NOW
-	addi sp, sp, -4
-	sw t1, 0(sp)
-.endm
 
 # SVISIT: child `bit` of the node at a1 (rt.box mask in a2). Leaves are tested here; an inner
 # child of this treelet goes to `inner`; a child in another treelet gets the ray queued.
@@ -279,11 +282,7 @@ frame_done:
 	fcvt.s.wu fa5, t1
 	fdiv.s fa5, fs11, fa5        # 1 / spp
 	sltu a5, t0, t1              # a5: another frame follows
-	csrr a4, rt.tp
-	csrr t0, rt.tm
-	csrr t1, rt.ntp
-	mul t0, t0, t1
-	add a4, a4, t0
+	CHIP_RANK a4
 1:	mv a0, a4
 	csrr a1, rt.chip
 	csrr a2, rt.nchips
@@ -314,10 +313,7 @@ frame_done:
 5:	addi t3, t3, 4
 	li t6, 12
 	bne t3, t6, 2b
-	csrr t0, rt.ntp
-	csrr t1, rt.ntm
-	mul t0, t0, t1
-	add a4, a4, t0
+	NEXT_RANK a4
 	j 1b
 4:	bnez a5, frame
 	li a0, 0
