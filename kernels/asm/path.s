@@ -16,9 +16,10 @@
 #   fs3      BSDF pdf of the ray      fs10     total emitting area
 #   fs4-fs6  previous vertex          fs11     1.0
 # Routines may use every t, a, ft and fa register. Those that call others keep their return
-# address in the vertex block.
+# address in the vertex block. fmath.s holds the constants and vector macros, pcg.s the
+# random streams.
 
-	.include "machrt.inc"
+	.include "pcg.s"
 
 # The vertex block: what one path vertex needs between routines.
 	.equ V_P, 0                  # f32[3] hit point
@@ -34,91 +35,6 @@
 	.equ V_RA_DRAW, 104
 	.equ V_FRAME, 108            # the kernel's frame counter
 	.equ V_BYTES, 112
-
-# Offsets into the float constant table (fconsts, at gp).
-	.equ K_ONE, 0
-	.equ K_HALF, 4
-	.equ K_FOUR, 8
-	.equ K_MINUS_ONE, 12
-	.equ K_INF, 16
-	.equ K_UNIT_24, 20
-	.equ K_HALF_PI, 24
-	.equ K_INV_SQRT2, 28
-	.equ K_INV_PI, 32
-	.equ K_SIN3, 36
-	.equ K_SIN5, 40
-	.equ K_SIN7, 44
-	.equ K_SIN9, 48
-	.equ K_COS2, 52
-	.equ K_COS4, 56
-	.equ K_COS6, 60
-	.equ K_COS8, 64
-	.equ K_SHADOW_REACH, 68
-	.equ K_OFFSET_ORIGIN, 72
-	.equ K_OFFSET_FLOAT, 76
-	.equ K_OFFSET_INT, 80
-
-	.section .rodata
-	.p2align 2
-fconsts:
-	.word F_ONE, F_HALF, F_FOUR, F_MINUS_ONE, F_INF, F_UNIT_24, F_HALF_PI, F_INV_SQRT2
-	.word F_INV_PI, F_SIN3, F_SIN5, F_SIN7, F_SIN9, F_COS2, F_COS4, F_COS6, F_COS8
-	.word F_SHADOW_REACH, F_OFFSET_ORIGIN, F_OFFSET_FLOAT, F_OFFSET_INT
-	.text
-
-# d = a . b = ((ax bx) + (ay by)) + (az bz); t is a scratch register; d may not be an input.
-.macro DOT d, ax, ay, az, bx, by, bz, t
-	fmul.s \d, \ax, \bx
-	fmul.s \t, \ay, \by
-	fadd.s \d, \d, \t
-	fmul.s \t, \az, \bz
-	fadd.s \d, \d, \t
-.endm
-
-# (x, y, z) *= 1 / sqrt(x x + y y + z z); t1, t2 scratch.
-.macro NORMALIZE x, y, z, t1, t2
-	DOT \t1, \x, \y, \z, \x, \y, \z, \t2
-	fsqrt.s \t1, \t1
-	fdiv.s \t1, fs11, \t1
-	fmul.s \x, \x, \t1
-	fmul.s \y, \y, \t1
-	fmul.s \z, \z, \t1
-.endm
-
-# (cx, cy, cz) = a x b; no output may be an input.
-.macro CROSS cx, cy, cz, ax, ay, az, bx, by, bz, t
-	fmul.s \cx, \ay, \bz
-	fmul.s \t, \az, \by
-	fsub.s \cx, \cx, \t
-	fmul.s \cy, \az, \bx
-	fmul.s \t, \ax, \bz
-	fsub.s \cy, \cy, \t
-	fmul.s \cz, \ax, \by
-	fmul.s \t, \ay, \bx
-	fsub.s \cz, \cz, \t
-.endm
-
-# (ft9, ft10, ft11) = normalize((v1 - v0) x (v2 - v0)) of the triangle (or light) record at
-# `base`; the edges go through the six registers given. ft0-ft2 scratch.
-.macro TRI_NORMAL base, ax, ay, az, bx, by, bz
-	flw ft0, 0(\base)
-	flw ft1, 4(\base)
-	flw ft2, 8(\base)
-	flw \ax, 12(\base)
-	flw \ay, 16(\base)
-	flw \az, 20(\base)
-	fsub.s \ax, \ax, ft0
-	fsub.s \ay, \ay, ft1
-	fsub.s \az, \az, ft2
-	flw \bx, 24(\base)
-	flw \by, 28(\base)
-	flw \bz, 32(\base)
-	fsub.s \bx, \bx, ft0
-	fsub.s \by, \by, ft1
-	fsub.s \bz, \bz, ft2
-	CROSS ft9, ft10, ft11, \ax, \ay, \az, \bx, \by, \bz, ft0
-	NORMALIZE ft9, ft10, ft11, ft0, ft1
-.endm
 
 # What a BVH walk does with an inner child (its node address in t1) that a node's rt.box hit:
 # the nearer one waits in a3 until the farther one is on the stack, then goes on top.
@@ -152,67 +68,6 @@ fconsts:
 	addi t0, t0, 1
 	sw t0, \off(s8)
 .endm
-
-# ---------------------------------------------------------------------------------------------
-# PCG32 (pcg32_random_r): state = state * MULTIPLIER + increment, in 32-bit halves.
-.macro PCG_ADVANCE
-	li t0, PCG_MUL_LO
-	li t1, PCG_MUL_HI
-	mul t2, s2, t1               # lo * mul_hi
-	mul t3, s3, t0               # hi * mul_lo
-	add t2, t2, t3
-	mulhu t3, s2, t0             # the carry half of lo * mul_lo
-	add t2, t2, t3               # high word of state * MULTIPLIER
-	mul t3, s2, t0               # low word
-	add s2, t3, s4               # + increment, low word
-	sltu t3, s2, t3              # its carry
-	add t2, t2, s5
-	add s3, t2, t3
-.endm
-
-# rng_u32: a0 = the next output (XSH RR of the old state); advances the state. t0-t6.
-rng_u32:
-	srli t4, s2, 18              # x = state ^ (state >> 18), in halves
-	slli t5, s3, 14
-	or t4, t4, t5
-	xor t4, t4, s2
-	srli t5, s3, 18
-	xor t5, t5, s3
-	srli t4, t4, 27              # xorshifted = low word of x >> 27
-	slli t5, t5, 5
-	or t4, t4, t5
-	srli t6, s3, 27              # rot = state >> 59
-	srl a0, t4, t6               # rotate right by rot (a shift by 32 - 0 is a shift by 0)
-	neg t5, t6
-	sll t5, t4, t5
-	or a0, a0, t5
-	PCG_ADVANCE
-	ret
-
-# rng_float: fa0 = the top 24 bits of the next output times 2^-24, in [0, 1). t0-t6, a0,
-# a7, ft0.
-rng_float:
-	mv a7, ra
-	call rng_u32
-	srli a0, a0, 8
-	fcvt.s.wu fa0, a0
-	flw ft0, K_UNIT_24(gp)
-	fmul.s fa0, fa0, ft0
-	jr a7
-
-# rng_seed: the stream of pixel a0 in frame a1 (pcg32_srandom_r(frame, pixel)). t0-t6, a0.
-rng_seed:
-	slli s4, a0, 1               # increment = (pixel << 1) | 1, 64 bits
-	ori s4, s4, 1
-	srli s5, a0, 31
-	li s2, 0
-	li s3, 0
-	PCG_ADVANCE                  # state = 0 * MULTIPLIER + increment
-	add s2, s2, a1               # state += frame
-	sltu t0, s2, a1
-	add s3, s3, t0
-	PCG_ADVANCE
-	ret
 
 # draw5: the vertex's five random numbers into V_U: light choice, light point (2), bounce (2).
 draw5:
@@ -687,3 +542,4 @@ chip_pixel:
 	andi a0, a0, PIXEL_BLOCK - 1
 	add a0, a0, t0
 	ret
+

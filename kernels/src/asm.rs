@@ -36,6 +36,8 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("conventional.s", include_str!("../asm/conventional.s")),
     ("stream.s", include_str!("../asm/stream.s")),
     ("path.s", include_str!("../asm/path.s")),
+    ("pcg.s", include_str!("../asm/pcg.s")),
+    ("fmath.s", include_str!("../asm/fmath.s")),
     ("gradient.s", include_str!("../asm/gradient.s")),
 ];
 
