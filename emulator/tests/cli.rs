@@ -264,6 +264,10 @@ fn render_rejects_bad_input_and_reports_a_stopped_kernel() {
         assert_eq!(r.status.code(), Some(1), "{args:?}: {}", text(&r));
         assert!(text(&r).contains(want), "{args:?}: {}", text(&r));
     }
+    // A kernel run without a scene says what it needs.
+    let r = machrt(&["run", "kernels/asm/conventional.s", "--threads", "4"]);
+    assert_eq!(r.status.code(), Some(2), "{}", text(&r));
+    assert!(text(&r).contains("no scene"), "{}", text(&r));
     let r = machrt(&["render", "--res", "8x8", "--max-instructions", "20000", "-o", o]);
     assert_eq!(r.status.code(), Some(125), "{}", text(&r));
     assert!(text(&r).contains("instruction limit reached") && text(&r).contains("thread "), "{}", text(&r));

@@ -2,6 +2,10 @@
 # Generated from kernels/src/layout.rs and kernels/src/render.rs; do not edit (a test
 # compares it; MACHRT_BLESS=1 cargo test -p machrt-kernels rewrites it).
 	.equ LAUNCH_BLOCK,        0x90000000    # launch block address
+	.equ LAYOUT_MAGIC,        0x4c54524d    # launch block magic ("MRTL")
+	.equ LAYOUT_VERSION,      0x00000002    # launch block layout version
+	.equ LB_MAGIC,            0x00000000    # u32 magic
+	.equ LB_VERSION,          0x00000004    # u32 layout version
 	.equ LB_WIDTH,            0x00000008    # u32 image width
 	.equ LB_HEIGHT,           0x0000000c    # u32 image height
 	.equ LB_SPP,              0x00000010    # u32 samples per pixel (frames)

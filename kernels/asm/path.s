@@ -46,9 +46,16 @@
 	sw t1, 0(sp)
 .endm
 
-# Common setup of a thread: s0, gp, s7, s8, s9, fs10, fs11.
+# Common setup of a thread: s0, gp, s7, s8, s9, fs10, fs11. Without a scene of this layout
+# in the launch block (a kernel run by `machrt run` rather than `machrt render`) it says so.
 .macro THREAD_SETUP
 	li s0, LAUNCH_BLOCK
+	lw t0, LB_MAGIC(s0)
+	li t1, LAYOUT_MAGIC
+	bne t0, t1, no_scene
+	lw t0, LB_VERSION(s0)
+	li t1, LAYOUT_VERSION
+	bne t0, t1, no_scene
 	la gp, fconsts
 	lw s7, LB_MAX_DEPTH(s0)
 	csrr t0, rt.tid
@@ -531,6 +538,21 @@ log_hit:
 	sw a0, 0(t0)
 	sw a1, 4(t0)
 1:	ret
+
+# no_scene: thread 0 explains, every thread exits with status 2.
+no_scene:
+	csrr t0, rt.tid
+	bnez t0, 1f
+	la a0, no_scene_text
+	li a7, SYS_PRINT_STRING
+	ecall
+1:	li a0, 2
+	li a7, SYS_EXIT
+	ecall
+	.section .rodata
+no_scene_text:
+	.asciz "error: the launch block holds no scene in the layout this kernel reads (render kernels with machrt render)\n"
+	.text
 
 # chip_pixel: a0 = the a0-th pixel of this chip (chips own blocks of PIXEL_BLOCK pixels, dealt
 # round-robin: memmap::pixel_owner). a1 = chip, a2 = chips. t0.

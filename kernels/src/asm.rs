@@ -62,7 +62,11 @@ pub fn header() -> String {
         let _ = writeln!(s, "\t.equ {name:<20} 0x{v:08x}    # {what}");
     };
     equ("LAUNCH_BLOCK,", machrt_isa::memmap::LAUNCH_BLOCK, "launch block address");
+    equ("LAYOUT_MAGIC,", layout::MAGIC, "launch block magic (\"MRTL\")");
+    equ("LAYOUT_VERSION,", layout::VERSION, "launch block layout version");
     let fields: &[(&str, u32, &str)] = &[
+        ("LB_MAGIC", lb::MAGIC, "u32 magic"),
+        ("LB_VERSION", lb::VERSION, "u32 layout version"),
         ("LB_WIDTH", lb::WIDTH, "u32 image width"),
         ("LB_HEIGHT", lb::HEIGHT, "u32 image height"),
         ("LB_SPP", lb::SPP, "u32 samples per pixel (frames)"),

@@ -6,7 +6,7 @@
 //! | offset | type | field |
 //! |---|---|---|
 //! | 0x00 | u32 | magic `0x4c54524d` ("MRTL") |
-//! | 0x04 | u32 | layout version (1) |
+//! | 0x04 | u32 | layout version (2) |
 //! | 0x08 | u32 | image width in pixels |
 //! | 0x0c | u32 | image height in pixels |
 //! | 0x10 | u32 | samples per pixel (frames to accumulate) |
