@@ -26,13 +26,61 @@ fn first_difference(a: &[f32], b: &[f32]) -> Option<(usize, f32, f32)> {
     a.iter().zip(b).enumerate().find(|(_, (x, y))| x.to_bits() != y.to_bits()).map(|(i, (x, y))| (i, *x, *y))
 }
 
-fn bunny(w: u32, h: u32, spp: u32) -> machrt_kernels::Prepared {
+/// The bunny from ../shared/scenes, or `None` (with a message) where that folder is absent.
+fn bunny(w: u32, h: u32, spp: u32) -> Option<machrt_kernels::Prepared> {
+    let shared = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/scenes");
+    if !std::path::Path::new(shared).is_dir() {
+        eprintln!("bunny: skipped, ../shared/scenes is absent");
+        return None;
+    }
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../kernels/scenes/bunny.toml");
     let mut s = Scene::load(std::path::Path::new(path)).unwrap();
     s.image.width = w;
     s.image.height = h;
     s.image.spp = spp;
-    machrt_kernels::prepare(s).unwrap()
+    Some(machrt_kernels::prepare(s).unwrap())
+}
+
+/// A scene made here, so that it runs everywhere: a bumpy sphere of 7,200 triangles on a
+/// floor under a quad light, cut into 4 KB treelets (dozens of them, several levels deep).
+fn bumpy(w: u32, h: u32) -> machrt_kernels::Prepared {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/test-scratch/frame-bumpy");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut obj = String::from("mtllib bumpy.mtl\nusemtl white\n");
+    let (rings, segs) = (40, 90);
+    for i in 0..=rings {
+        for j in 0..segs {
+            let (th, ph) =
+                (std::f64::consts::PI * i as f64 / rings as f64, std::f64::consts::TAU * j as f64 / segs as f64);
+            let r = 0.4 * (1.0 + 0.08 * (5.0 * th).sin() * (7.0 * ph).cos());
+            obj += &format!(
+                "v {:.6} {:.6} {:.6}\n",
+                r * th.sin() * ph.cos(),
+                0.45 + r * th.cos(),
+                r * th.sin() * ph.sin()
+            );
+        }
+    }
+    for i in 0..rings {
+        for j in 0..segs {
+            let a = i * segs + j + 1;
+            let b = i * segs + (j + 1) % segs + 1;
+            obj += &format!("f {a} {b} {}\nf {b} {} {}\n", a + segs, b + segs, a + segs);
+        }
+    }
+    let v = (rings + 1) * segs;
+    obj += &format!("v -2 0 -2\nv 2 0 -2\nv 2 0 2\nv -2 0 2\nf {} {} {} {}\n", v + 1, v + 4, v + 3, v + 2);
+    std::fs::write(dir.join("bumpy.obj"), obj).unwrap();
+    std::fs::write(dir.join("bumpy.mtl"), "newmtl white\nKd 0.7 0.7 0.7\n").unwrap();
+    let toml = format!(
+        "obj = \"bumpy.obj\"\n[camera]\nposition = [0.0, 0.6, 1.6]\nlook_at = [0.0, 0.4, 0.0]\nup = [0.0, 1.0, 0.0]\nfov = 45.0\n\
+         [image]\nwidth = {w}\nheight = {h}\nspp = 1\nmax_depth = 5\n[treelets]\nsize = 4096\n\
+         [[light]]\nvertices = [[-0.3, 1.5, -0.3], [0.3, 1.5, -0.3], [0.3, 1.5, 0.3], [-0.3, 1.5, 0.3]]\nradiance = [8.0, 8.0, 8.0]\n"
+    );
+    std::fs::write(dir.join("bumpy.toml"), toml).unwrap();
+    let p = machrt_kernels::prepare(Scene::load(&dir.join("bumpy.toml")).unwrap_or_else(|e| panic!("{e}"))).unwrap();
+    assert!(p.treelets.treelets.len() > 20, "{} treelets", p.treelets.treelets.len());
+    p
 }
 
 const ARCHS: [Arch; 3] = [Arch::MachRt, Arch::DualStreaming, Arch::Conventional];
@@ -78,7 +126,14 @@ fn cornell_images_equal_the_reference_on_every_architecture() {
 
 #[test]
 fn bunny_images_equal_the_reference_on_every_architecture() {
-    bit_exact("bunny 32x32", &bunny(32, 32, 1));
+    if let Some(p) = bunny(32, 32, 1) {
+        bit_exact("bunny 32x32", &p);
+    }
+}
+
+#[test]
+fn many_treelet_images_equal_the_reference_on_every_architecture() {
+    bit_exact("bumpy 32x32", &bumpy(32, 32));
 }
 
 /// The documented large check (README): the dragon at 256x256.
@@ -103,7 +158,9 @@ fn logged(run: &machrt::frame::FrameRun) -> Vec<u32> {
 
 #[test]
 fn conventional_and_stream_kernels_find_the_same_hit_for_every_ray() {
-    for (name, p) in [("cornell", cornell(24, 24, 1)), ("bunny", bunny(40, 40, 1))] {
+    let mut scenes = vec![("cornell", cornell(24, 24, 1)), ("bumpy", bumpy(32, 32))];
+    scenes.extend(bunny(40, 40, 1).map(|p| ("bunny", p)));
+    for (name, p) in scenes {
         let mut logs = Vec::new();
         for (arch, chips) in [(Arch::Conventional, 1), (Arch::MachRt, 4), (Arch::DualStreaming, 1)] {
             let mut o = options(arch, chips);
@@ -130,7 +187,14 @@ fn conventional_and_stream_kernels_find_the_same_hit_for_every_ray() {
 
 #[test]
 fn stream_statistics_agree_with_the_treelets() {
-    let p = bunny(48, 48, 1);
+    let mut scenes = vec![bumpy(40, 40)];
+    scenes.extend(bunny(48, 48, 1));
+    for p in &scenes {
+        treelet_statistics(p);
+    }
+}
+
+fn treelet_statistics(p: &machrt_kernels::Prepared) {
     let counts = RayCounts::default();
     render(&p.image, 1, 2, &counts, None);
     use std::sync::atomic::Ordering::Relaxed;
@@ -138,9 +202,9 @@ fn stream_statistics_agree_with_the_treelets() {
     let ref_visits = counts.treelet_visits.load(Relaxed) as f64 / ref_rays as f64;
     let sizes: Vec<u64> = p.treelets.treelets.iter().map(|t| u64::from(t.bytes)).collect();
     let all_bytes: u64 = sizes.iter().sum();
-    assert!(sizes.len() > 4, "the bunny must have several treelets ({})", sizes.len());
+    assert!(sizes.len() > 4, "the scene must have several treelets ({})", sizes.len());
     for chips in [1, 8] {
-        let run = simulate(&p, &options(Arch::MachRt, chips)).unwrap();
+        let run = simulate(p, &options(Arch::MachRt, chips)).unwrap();
         let mut fetches = 0;
         let mut rays = 0;
         for (chip, st) in run.stats.stream.iter().enumerate() {
@@ -217,7 +281,7 @@ fn a_broken_kernel_gets_a_clear_report() {
 
 #[test]
 fn runs_do_not_depend_on_host_workers_or_the_quantum() {
-    let p = bunny(32, 32, 1);
+    let p = bumpy(32, 32);
     let run = |arch: Arch, hosts: u32, quantum: u64| {
         let mut o = options(arch, 4);
         o.board.board.tms_per_chip = 4;
