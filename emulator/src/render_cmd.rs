@@ -103,6 +103,9 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, (u8, String)> {
     let scene_name = scene.name.clone();
     let prepared = machrt_kernels::prepare(scene).map_err(|e| bad(format!("error: {e}")))?;
     std::fs::create_dir_all(&args.o).map_err(|e| bad(format!("error: cannot create `{}`: {e}", args.o.display())))?;
+    // An image too large for the memory map is the user's input, not a failed run.
+    machrt_kernels::layout::work_areas(&prepared.image, board.board.chips, board.threads(), false)
+        .map_err(|e| bad(format!("error: {e}")))?;
     let opts = FrameOptions { arch, board, hit_log: false, progress: true };
     let run = simulate(&prepared, &opts).map_err(|e| (RUN_FAILED, e))?;
     let mut json = report(&run, &prepared, arch, &scene_name);

@@ -259,6 +259,7 @@ fn render_rejects_bad_input_and_reports_a_stopped_kernel() {
         (vec!["render", "--chips", "0", "-o", o], "--chips 0"),
         (vec!["render", "--res", "0x4", "-o", o], "--res `0x4`"),
         (vec!["render", "no-such-scene.toml", "-o", o], "no-such-scene.toml"),
+        (vec!["render", "--res", "4096x4096", "-o", o], "use a smaller image"),
     ] {
         let r = machrt(&args);
         assert_eq!(r.status.code(), Some(1), "{args:?}: {}", text(&r));

@@ -398,6 +398,17 @@ pub struct WorkAreas {
 /// `threads` threads, with or without a hit log, and writes their addresses into the launch
 /// block. Everything in them starts as zero.
 pub fn place_work_areas(image: &mut Image, chips: u32, threads: u32, hit_log: bool) -> Result<WorkAreas, LayoutError> {
+    let areas = work_areas(image, chips, threads, hit_log)?;
+    put(
+        &mut image.launch,
+        lb::PATHS as usize,
+        &u32s(&[areas.paths, areas.work_counters, areas.ray_counters, areas.hit_log]),
+    );
+    Ok(areas)
+}
+
+/// Where [`place_work_areas`] would put the work areas, or why they do not fit.
+pub fn work_areas(image: &Image, chips: u32, threads: u32, hit_log: bool) -> Result<WorkAreas, LayoutError> {
     let word = |o: u32| rd_u32(&image.launch, o);
     let (w, h, depth) = (word(lb::WIDTH), word(lb::HEIGHT), word(lb::MAX_DEPTH));
     let pixels = u64::from(w) * u64::from(h);
@@ -426,11 +437,6 @@ pub fn place_work_areas(image: &mut Image, chips: u32, threads: u32, hit_log: bo
         hit_log_bytes: log_bytes as u32,
         end: at as u32,
     };
-    put(
-        &mut image.launch,
-        lb::PATHS as usize,
-        &u32s(&[areas.paths, areas.work_counters, areas.ray_counters, areas.hit_log]),
-    );
     Ok(areas)
 }
 
