@@ -75,6 +75,13 @@ impl Default for StreamConfig {
 }
 
 impl BoardConfig {
+    /// Reads and parses a config file; errors name the file, then the line and the key.
+    pub fn load(path: &std::path::Path) -> Result<BoardConfig, String> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("error: cannot read `{}`: {e}", path.display()))?;
+        BoardConfig::from_toml(&text).map_err(|e| format!("error: {}: {e}", path.display()))
+    }
+
     /// Parses TOML; errors name the line and the key.
     pub fn from_toml(text: &str) -> Result<BoardConfig, String> {
         let c: BoardConfig = toml::from_str(text).map_err(|e| e.to_string())?;

@@ -8,8 +8,8 @@ use crate::elf::Program;
 use crate::machine::{Machine, Outcome, RunStats};
 use machrt_asm::link::LinkInput;
 use machrt_asm::{AsmOptions, LinkOptions, SourceLoader, assemble_with, link};
+use machrt_isa::Opcode;
 use machrt_isa::memmap::{LAUNCH_BLOCK, SCENE_BASE};
-use machrt_isa::{INSTRUCTIONS, Opcode, TimingClass};
 use machrt_kernels::Prepared;
 use machrt_kernels::asm::Kernel;
 use machrt_kernels::layout::{self, WorkAreas};
@@ -125,21 +125,7 @@ pub fn outcome_error(outcome: &Outcome) -> String {
         Outcome::Exited(0) => String::new(),
         Outcome::Exited(c) => format!("error: the kernel exited with status {c}"),
         Outcome::Tohost(v) => format!("error: the kernel wrote {v:#x} to tohost"),
-        Outcome::InstructionLimit(n) => format!("error: instruction limit reached after {n} instructions"),
-        Outcome::Fault(r) => format!("error: {r}"),
-        Outcome::Deadlock(threads) => {
-            let mut s = format!(
-                "error: deadlock: every remaining thread waits on the stream hardware ({} threads)",
-                threads.len()
-            );
-            for t in threads.iter().take(32) {
-                s.push_str(&format!("\n  {t}"));
-            }
-            if threads.len() > 32 {
-                s.push_str(&format!("\n  ... and {} more", threads.len() - 32));
-            }
-            s
-        }
+        other => other.error_text(),
     }
 }
 
@@ -234,11 +220,8 @@ fn ratio(a: u64, b: u64) -> f64 {
 pub fn report(run: &FrameRun, prepared: &Prepared, arch: Arch, scene_name: &str) -> serde_json::Value {
     use serde_json::json;
     let s = &run.stats;
-    let mut by_class = serde_json::Map::new();
-    for class in TimingClass::ALL {
-        let n: u64 = INSTRUCTIONS.iter().zip(&s.per_opcode).filter(|(r, _)| r.class == class).map(|(_, n)| n).sum();
-        by_class.insert(class.name().to_string(), json!(n));
-    }
+    let by_class: serde_json::Map<String, serde_json::Value> =
+        s.by_class().into_iter().map(|(c, n)| (c.name().to_string(), json!(n))).collect();
     let mut per_thread = s.per_thread.clone();
     per_thread.sort_unstable();
     let pick = |q: f64| per_thread.get(((per_thread.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(0);

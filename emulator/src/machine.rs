@@ -10,9 +10,9 @@ use crate::exec::{self, Env, Stop};
 use crate::hart::{Hart, HartState, ThreadIds};
 use crate::memory::Memory;
 use crate::stream::{StreamStats, StreamUnit};
-use machrt_isa::INSTRUCTIONS;
 use machrt_isa::format::{FormatOptions, format};
 use machrt_isa::memmap::{STACK_BASE, STACK_END};
+use machrt_isa::{INSTRUCTIONS, TimingClass};
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::sync::{Arc, Mutex};
@@ -61,6 +61,29 @@ impl std::fmt::Display for ThreadReport {
 }
 
 impl Outcome {
+    /// What went wrong, for the user: empty for a run that ended normally (an exit or
+    /// `tohost`); a deadlock lists up to 32 of the waiting threads.
+    pub fn error_text(&self) -> String {
+        match self {
+            Outcome::Exited(_) | Outcome::Tohost(_) => String::new(),
+            Outcome::InstructionLimit(n) => format!("error: instruction limit reached after {n} instructions"),
+            Outcome::Fault(r) => format!("error: {r}"),
+            Outcome::Deadlock(threads) => {
+                let mut s = format!(
+                    "error: deadlock: every remaining thread waits on the stream hardware ({} threads)",
+                    threads.len()
+                );
+                for t in threads.iter().take(32) {
+                    s.push_str(&format!("\n  {t}"));
+                }
+                if threads.len() > 32 {
+                    s.push_str(&format!("\n  ... and {} more", threads.len() - 32));
+                }
+                s
+            }
+        }
+    }
+
     /// The process exit status `machrt run` returns.
     pub fn exit_status(&self) -> i32 {
         match self {
@@ -80,6 +103,19 @@ pub struct RunStats {
     pub regions: BTreeMap<u32, u64>,
     pub stream: Vec<StreamStats>,
     pub pages: usize,
+}
+
+impl RunStats {
+    /// Instructions executed per timing class, in the table's class order.
+    pub fn by_class(&self) -> Vec<(TimingClass, u64)> {
+        TimingClass::ALL
+            .iter()
+            .map(|&c| {
+                let n = INSTRUCTIONS.iter().zip(&self.per_opcode).filter(|(r, _)| r.class == c).map(|(_, n)| n).sum();
+                (c, n)
+            })
+            .collect()
+    }
 }
 
 /// A loaded board, ready to run.

@@ -75,11 +75,7 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, (u8, String)> {
         other => return Err(bad(format!("error: --fidelity `{other}`: expected functional, latency or contention"))),
     }
     let mut board = match &args.config {
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).map_err(|e| bad(format!("error: cannot read `{}`: {e}", p.display())))?;
-            BoardConfig::from_toml(&text).map_err(|e| bad(format!("error: {}: {e}", p.display())))?
-        }
+        Some(p) => BoardConfig::load(p).map_err(bad)?,
         None => {
             let mut b = BoardConfig::default();
             b.board.chips = arch.default_chips();

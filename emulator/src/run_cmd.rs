@@ -68,10 +68,7 @@ pub fn parse_threads(s: &str, nthreads: u32) -> Result<BTreeSet<u32>, String> {
 
 fn build(args: &RunArgs) -> Result<BoardConfig, String> {
     let mut config = match &args.config {
-        Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| format!("error: cannot read `{}`: {e}", p.display()))?;
-            BoardConfig::from_toml(&text).map_err(|e| format!("error: {}: {e}", p.display()))?
-        }
+        Some(p) => BoardConfig::load(p)?,
         None => BoardConfig::default(),
     };
     if let Some(n) = args.threads {
@@ -126,33 +123,17 @@ fn run_inner(args: &RunArgs) -> Result<ExitCode, String> {
             s.instructions as f64 / secs.max(1e-9) / 1e6,
             s.pages
         );
-        let mut by_class = std::collections::BTreeMap::new();
-        for (row, n) in machrt_isa::INSTRUCTIONS.iter().zip(&s.per_opcode) {
-            *by_class.entry(row.class.name()).or_insert(0u64) += n;
-        }
-        let classes: Vec<String> = by_class.iter().filter(|(_, n)| **n > 0).map(|(c, n)| format!("{c} {n}")).collect();
+        let classes: Vec<String> =
+            s.by_class().iter().filter(|(_, n)| *n > 0).map(|(c, n)| format!("{} {n}", c.name())).collect();
         eprintln!("machrt: by class: {}", classes.join(", "));
         for (r, n) in &s.regions {
             eprintln!("machrt: stats region {r}: {n} instructions");
         }
     }
     let status = outcome.exit_status();
-    match &outcome {
-        Outcome::Exited(_) | Outcome::Tohost(_) => {}
-        Outcome::InstructionLimit(n) => eprintln!("error: instruction limit reached after {n} instructions"),
-        Outcome::Fault(r) => eprintln!("error: {r}"),
-        Outcome::Deadlock(threads) => {
-            eprintln!(
-                "error: deadlock: every remaining thread waits on the stream hardware ({} threads)",
-                threads.len()
-            );
-            for t in threads.iter().take(32) {
-                eprintln!("  {t}");
-            }
-            if threads.len() > 32 {
-                eprintln!("  ... and {} more", threads.len() - 32);
-            }
-        }
+    let error = outcome.error_text();
+    if !error.is_empty() {
+        eprintln!("{error}");
     }
     Ok(match outcome {
         Outcome::Exited(_) | Outcome::Tohost(_) => {

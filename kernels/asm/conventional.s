@@ -22,6 +22,7 @@
 	.globl _start
 _start:
 	THREAD_SETUP
+	addi sp, sp, -16             # 0(sp): the pixel's sum over frames
 	csrr s10, rt.chip
 	lw s11, LB_WORK_COUNTERS(s0)
 	slli t0, s10, 2
@@ -39,21 +40,21 @@ next_pixel:
 	mv s1, a0
 	# The frames of this pixel, summed in order, then averaged: as the reference does.
 	fmv.w.x ft0, zero
-	fsw ft0, V_NEE(s9)           # the running sum lives in V_NEE between samples
-	fsw ft0, V_NEE+4(s9)
-	fsw ft0, V_NEE+8(s9)
+	fsw ft0, 0(sp)
+	fsw ft0, 4(sp)
+	fsw ft0, 8(sp)
 	sw zero, V_FRAME(s9)
 frame:
 	call sample
-	flw ft0, V_NEE(s9)
+	flw ft0, 0(sp)
 	fadd.s ft0, ft0, fs7
-	fsw ft0, V_NEE(s9)
-	flw ft0, V_NEE+4(s9)
+	fsw ft0, 0(sp)
+	flw ft0, 4(sp)
 	fadd.s ft0, ft0, fs8
-	fsw ft0, V_NEE+4(s9)
-	flw ft0, V_NEE+8(s9)
+	fsw ft0, 4(sp)
+	flw ft0, 8(sp)
 	fadd.s ft0, ft0, fs9
-	fsw ft0, V_NEE+8(s9)
+	fsw ft0, 8(sp)
 	lw t0, V_FRAME(s9)
 	addi t0, t0, 1
 	sw t0, V_FRAME(s9)
@@ -65,13 +66,13 @@ frame:
 	li t1, 12
 	mul t1, s1, t1
 	add t0, t0, t1
-	flw ft1, V_NEE(s9)
+	flw ft1, 0(sp)
 	fmul.s ft1, ft1, ft0
 	fsw ft1, 0(t0)
-	flw ft1, V_NEE+4(s9)
+	flw ft1, 4(sp)
 	fmul.s ft1, ft1, ft0
 	fsw ft1, 4(t0)
-	flw ft1, V_NEE+8(s9)
+	flw ft1, 8(sp)
 	fmul.s ft1, ft1, ft0
 	fsw ft1, 8(t0)
 	j next_pixel
@@ -83,14 +84,6 @@ finished:
 # sample: the radiance of pixel s1 in frame V_FRAME, into fs7-fs9.
 sample:
 	sw ra, V_RA_KERNEL(s9)
-	# The sum of earlier frames sits in V_NEE; a sample needs that slot, so park the sum.
-	flw ft0, V_NEE(s9)
-	flw ft1, V_NEE+4(s9)
-	flw ft2, V_NEE+8(s9)
-	addi sp, sp, -16
-	fsw ft0, 0(sp)
-	fsw ft1, 4(sp)
-	fsw ft2, 8(sp)
 	mv a0, s1
 	lw a1, LB_FIRST_FRAME(s0)
 	lw t0, V_FRAME(s9)
@@ -104,14 +97,14 @@ sample:
 	li s6, 1
 segment:
 	call closest                 # a0: triangle record or 0, fa0: t
-	mv s10, a0                   # (s10 is free until the pixel is done; restored below)
+	mv a4, a0                    # (log_hit keeps a4)
 	rt.geti a0, RT_HIT_PRIM
 	fmv.x.w a1, fa0
 	li a2, 0
 	mv a3, s6
 	call log_hit
-	beqz s10, done
-	mv a0, s10
+	beqz a4, done
+	mv a0, a4
 	call surface
 	beqz a0, 1f
 	fadd.s fs7, fs7, fa1         # radiance += emitted light
@@ -123,13 +116,13 @@ segment:
 	beqz a0, 2f
 	call shadow_ray
 	COUNT RC_SHADOW
-	call occluded
-	mv s10, a0
+	call occluded                # a0: 1 when blocked
+	mv a4, a0
 	li a1, 1
 	li a2, 1
 	addi a3, s6, 1
 	call log_hit
-	bnez s10, 2f
+	bnez a4, 2f
 	flw ft0, V_NEE(s9)           # radiance += the light's contribution
 	fadd.s fs7, fs7, ft0
 	flw ft0, V_NEE+4(s9)
@@ -142,41 +135,11 @@ segment:
 	addi s6, s6, 1
 	j segment
 done:
-	csrr s10, rt.chip
-	flw ft0, 0(sp)
-	flw ft1, 4(sp)
-	flw ft2, 8(sp)
-	addi sp, sp, 16
-	fsw ft0, V_NEE(s9)
-	fsw ft1, V_NEE+4(s9)
-	fsw ft2, V_NEE+8(s9)
 	lw ra, V_RA_KERNEL(s9)
 	ret
 
 # ---------------------------------------------------------------------------------------------
-# The walk over the whole BVH, for the ray in ray state: pop a node, rt.box its two children,
-# take hit leaves' triangles at once (near child first), push hit inner children so that the
-# near one is popped next. a6 keeps the stack's base; a3 the first child when it is inner.
-
-# VISIT: child `bit` of the node at a1 (rt.box mask in a2); `leaf` tests the triangle at t1;
-# an inner child is handed to `inner`.
-.macro VISIT bit, refoff, metaoff, inner, leaf
-	andi t0, a2, \bit
-	beqz t0, 3f
-	lw t1, \refoff(a1)
-	lw t2, \metaoff(a1)
-	beq t2, a7, 3f               # empty
-	beqz t2, 1f                  # inner, this treelet
-	bltz t2, 1f                  # inner, another treelet: no matter here
-2:	\leaf
-	addi t1, t1, TRI_BYTES
-	addi t2, t2, -1
-	bnez t2, 2b
-	j 3f
-1:	\inner
-3:
-.endm
-
+# The walk over the whole BVH (walk.s), for the ray in ray state; treelets mean nothing here.
 
 # closest: a0 = the nearest hit's triangle record (0: none), fa0 = its t.
 .macro CLOSEST_TRI
@@ -187,35 +150,10 @@ done:
 4:
 .endm
 
-# The body of a walk: `leaf` per triangle.
-.macro WALK leaf
-	lw t0, LB_ROOT(s0)
-	mv a6, sp
-	addi sp, sp, -4
-	sw t0, 0(sp)
-	li a7, META_EMPTY
-5:	beq sp, a6, 8f
-	lw a1, 0(sp)
-	addi sp, sp, 4
-	rt.box a2, a1
-	li a3, 0
-	andi t0, a2, 4
-	bnez t0, 6f
-	VISIT 1, NODE_REF0, NODE_META0, KEEP_FIRST, \leaf
-	VISIT 2, NODE_REF1, NODE_META1, PUSH_NOW, \leaf
-	j 7f
-6:	VISIT 2, NODE_REF1, NODE_META1, KEEP_FIRST, \leaf
-	VISIT 1, NODE_REF0, NODE_META0, PUSH_NOW, \leaf
-7:	beqz a3, 5b
-	addi sp, sp, -4
-	sw a3, 0(sp)
-	j 5b
-8:
-.endm
-
 closest:
 	li a0, 0
-	WALK CLOSEST_TRI
+	lw t0, LB_ROOT(s0)
+	WALK CLOSEST_TRI, AS_INNER
 	rt.getf fa0, RT_HIT_T
 	ret
 
@@ -226,7 +164,8 @@ closest:
 .endm
 
 occluded:
-	WALK ANY_TRI
+	lw t0, LB_ROOT(s0)
+	WALK ANY_TRI, AS_INNER
 	li a0, 0
 	ret
 occluded_yes:

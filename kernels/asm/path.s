@@ -17,9 +17,10 @@
 #   fs4-fs6  previous vertex          fs11     1.0
 # Routines may use every t, a, ft and fa register. Those that call others keep their return
 # address in the vertex block. fmath.s holds the constants and vector macros, pcg.s the
-# random streams.
+# random streams, walk.s the BVH walk.
 
 	.include "pcg.s"
+	.include "walk.s"
 
 # The vertex block: what one path vertex needs between routines.
 	.equ V_P, 0                  # f32[3] hit point
@@ -35,16 +36,6 @@
 	.equ V_RA_DRAW, 104
 	.equ V_FRAME, 108            # the kernel's frame counter
 	.equ V_BYTES, 112
-
-# What a BVH walk does with an inner child (its node address in t1) that a node's rt.box hit:
-# the nearer one waits in a3 until the farther one is on the stack, then goes on top.
-.macro KEEP_FIRST
-	mv a3, t1
-.endm
-.macro PUSH_NOW
-	addi sp, sp, -4
-	sw t1, 0(sp)
-.endm
 
 # Common setup of a thread: s0, gp, s7, s8, s9, fs10, fs11. Without a scene of this layout
 # in the launch block (a kernel run by `machrt run` rather than `machrt render`) it says so.
@@ -218,6 +209,18 @@ surface:
 9:	ret
 
 # ---------------------------------------------------------------------------------------------
+# V_NEE[axis] = (throughput * ((Kd / pi) * s)) * Le for the axis at byte offset `axis`, with
+# 1/pi in ft2, s = cos_surf weight / light_pdf in ft4, the light's material at t1.
+.macro NEE_AXIS axis, tp
+	flw ft5, V_KD+\axis(s9)
+	fmul.s ft5, ft5, ft2         # albedo = Kd / pi
+	fmul.s ft5, ft5, ft4         # f
+	fmul.s ft5, \tp, ft5         # (throughput f) Le
+	flw ft6, MAT_KE+\axis(t1)
+	fmul.s ft5, ft5, ft6
+	fsw ft5, V_NEE+\axis(s9)
+.endm
+
 # vertex_lights: offsets the vertex's origin (V_ORIGIN), then next-event estimation: a light
 # triangle chosen by area with V_U[0], a uniform point on it from V_U[1..2]. Returns a0 = 1
 # when the point can light the vertex, with the shadow ray in V_WI / V_REACH and the light it
@@ -335,27 +338,9 @@ vertex_lights:
 	slli t0, t0, 5
 	lw t1, LB_MATERIALS(s0)
 	add t1, t1, t0               # the light's material: Le
-	flw ft5, V_KD(s9)
-	fmul.s ft5, ft5, ft2         # albedo = Kd / pi
-	fmul.s ft5, ft5, ft4         # f
-	fmul.s ft5, fs0, ft5         # (throughput f) Le
-	flw ft6, MAT_KE(t1)
-	fmul.s ft5, ft5, ft6
-	fsw ft5, V_NEE(s9)
-	flw ft5, V_KD+4(s9)
-	fmul.s ft5, ft5, ft2
-	fmul.s ft5, ft5, ft4
-	fmul.s ft5, fs1, ft5
-	flw ft6, MAT_KE+4(t1)
-	fmul.s ft5, ft5, ft6
-	fsw ft5, V_NEE+4(s9)
-	flw ft5, V_KD+8(s9)
-	fmul.s ft5, ft5, ft2
-	fmul.s ft5, ft5, ft4
-	fmul.s ft5, fs2, ft5
-	flw ft6, MAT_KE+8(t1)
-	fmul.s ft5, ft5, ft6
-	fsw ft5, V_NEE+8(s9)
+	NEE_AXIS 0, fs0
+	NEE_AXIS 4, fs1
+	NEE_AXIS 8, fs2
 	li a0, 1
 9:	ret
 

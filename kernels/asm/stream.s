@@ -88,33 +88,23 @@ fetch:
 
 # ---------------------------------------------------------------------------------------------
 
-# SVISIT: child `bit` of the node at a1 (rt.box mask in a2). Leaves are tested here; an inner
-# child of this treelet goes to `inner`; a child in another treelet gets the ray queued.
-.macro SVISIT bit, refoff, metaoff, inner
-	andi t0, a2, \bit
-	beqz t0, 3f
-	lw t1, \refoff(a1)
-	lw t2, \metaoff(a1)
-	beq t2, a7, 3f               # empty
-	beqz t2, 1f                  # inner, this treelet
-	bltz t2, 5f                  # another treelet
-2:	lw t3, TRI_PRIM(t1)
+# A path ray keeps the closest hit; a shadow ray (a5 = 0) stops at its first.
+.macro STREAM_TRI
+	lw t3, TRI_PRIM(t1)
 	rt.tri t4, t1, t3
-	beqz t4, 6f
+	beqz t4, 4f
 	beqz a5, blocked
-6:	addi t1, t1, TRI_BYTES
-	addi t2, t2, -1
-	bnez t2, 2b
-	j 3f
-5:	slli t2, t2, 1               # the treelet id: meta without META_CROSS
-	srli t2, t2, 1
-	rt.enq t2
-	j 3f
-1:	\inner
-3:
+4:
 .endm
 
-# traverse: the fetched ray in treelet a0.
+# A child in another treelet: queue the ray there (the id is meta without META_CROSS).
+.macro ENQUEUE inner
+	slli t2, t2, 1
+	srli t2, t2, 1
+	rt.enq t2
+.endm
+
+# traverse: the fetched ray in treelet a0, walked within that treelet only (walk.s).
 traverse:
 	rt.geti a5, RT_KIND
 	andi a5, a5, KIND_PATH       # a5: 1 closest hit, 0 any hit
@@ -125,34 +115,13 @@ traverse:
 	slli t0, a0, 5               # * TREELET_ENTRY
 	add t1, t1, t0
 	lw t0, TREELET_ROOT(t1)
-	mv a6, sp
-	addi sp, sp, -4
-	sw t0, 0(sp)
-	li a7, META_EMPTY
-walk_pop:
-	beq sp, a6, walk_done
-	lw a1, 0(sp)
-	addi sp, sp, 4
-	rt.box a2, a1                # both children; bit 2: child 1 is nearer
-	li a3, 0
-	andi t0, a2, 4
-	bnez t0, walk_far_first
-	SVISIT 1, NODE_REF0, NODE_META0, KEEP_FIRST
-	SVISIT 2, NODE_REF1, NODE_META1, PUSH_NOW
-	j walk_push
-walk_far_first:
-	SVISIT 2, NODE_REF1, NODE_META1, KEEP_FIRST
-	SVISIT 1, NODE_REF0, NODE_META0, PUSH_NOW
-walk_push:
-	beqz a3, walk_pop            # the nearer inner child goes on top
-	addi sp, sp, -4
-	sw a3, 0(sp)
-	j walk_pop
-blocked:
-	mv sp, a6                    # a shadow ray hit something: stop
+	WALK STREAM_TRI, ENQUEUE
 walk_done:
 	rt.commit t0                 # keep the closer of this hit and the record's
 	j fetch
+blocked:
+	mv sp, a6                    # a shadow ray hit something: stop
+	j walk_done
 
 # ---------------------------------------------------------------------------------------------
 # shade: a ray handed out with its final hit record.
@@ -193,13 +162,10 @@ shade_path:
 	lw t0, LB_PRIMITIVES(s0)
 	slli t1, s11, 2
 	add t0, t0, t1
-	lw a0, 0(t0)                 # the hit triangle's record
-	fsw fa0, V_REACH(s9)
-	sw a0, V_WI(s9)
+	lw a4, 0(t0)                 # the hit triangle's record (path_state, load_path keep a4, fa0)
 	call path_state
 	call load_path
-	lw a0, V_WI(s9)
-	flw fa0, V_REACH(s9)
+	mv a0, a4
 	call surface
 	beqz a0, 1f
 	rt.accum fa1, fa2, fa3       # emitted light
@@ -292,11 +258,12 @@ frame_done:
 	mul t0, t0, t1
 	bgeu a0, t0, 4f
 	mv s1, a0
+	call path_state
+	mv t2, a0                    # t2 -> the path state
 	lw t0, LB_FRAMEBUFFER(s0)
 	li t1, 12
 	mul t1, s1, t1
 	add t0, t0, t1               # t0 -> the pixel
-	call path_state_t2
 	fmv.w.x ft3, zero
 	li t3, 0
 2:	add t4, t0, t3
@@ -319,10 +286,3 @@ frame_done:
 	li a0, 0
 	li a7, SYS_EXIT
 	ecall
-
-# path_state_t2: t2 = the path state of pixel s1. t6.
-path_state_t2:
-	li t6, PATH_BYTES
-	mul t2, s1, t6
-	add t2, t2, s10
-	ret

@@ -37,6 +37,7 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("stream.s", include_str!("../asm/stream.s")),
     ("path.s", include_str!("../asm/path.s")),
     ("pcg.s", include_str!("../asm/pcg.s")),
+    ("walk.s", include_str!("../asm/walk.s")),
     ("fmath.s", include_str!("../asm/fmath.s")),
     ("gradient.s", include_str!("../asm/gradient.s")),
 ];

@@ -188,6 +188,13 @@ pub struct Image {
     pub node_addr: Vec<u32>,
 }
 
+impl Image {
+    /// The scene bytes as little-endian words (word i at `SCENE_BASE + 4 i`).
+    pub fn scene_words(&self) -> Vec<u32> {
+        self.scene.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
+    }
+}
+
 fn put(buf: &mut Vec<u8>, at: usize, bytes: &[u8]) {
     if buf.len() < at + bytes.len() {
         buf.resize(at + bytes.len(), 0);
@@ -409,7 +416,7 @@ pub fn place_work_areas(image: &mut Image, chips: u32, threads: u32, hit_log: bo
 
 /// Where [`place_work_areas`] would put the work areas, or why they do not fit.
 pub fn work_areas(image: &Image, chips: u32, threads: u32, hit_log: bool) -> Result<WorkAreas, LayoutError> {
-    let word = |o: u32| rd_u32(&image.launch, o);
+    let word = |o: u32| read_u32(&image.launch, o as usize);
     let (w, h, depth) = (word(lb::WIDTH), word(lb::HEIGHT), word(lb::MAX_DEPTH));
     let pixels = u64::from(w) * u64::from(h);
     let mut at = u64::from(image.framebuffer) + u64::from(image.framebuffer_bytes);
@@ -440,8 +447,8 @@ pub fn work_areas(image: &Image, chips: u32, threads: u32, hit_log: bool) -> Res
     Ok(areas)
 }
 
-fn rd_u32(b: &[u8], o: u32) -> u32 {
-    let o = o as usize;
+/// The little-endian word at byte `o` of an image part (the launch block, scene bytes).
+pub(crate) fn read_u32(b: &[u8], o: usize) -> u32 {
     u32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]])
 }
 

@@ -11,7 +11,7 @@
 //! normal and also reflect. `max_depth` counts path segments as Mitsuba does. Random numbers
 //! per vertex, always five in this order: light choice, light point (2), bounce (2).
 
-use crate::layout::{Image, LIGHT_BYTES, MATERIAL_BYTES, META_CROSS, META_EMPTY};
+use crate::layout::{Image, LIGHT_BYTES, MATERIAL_BYTES, META_CROSS, META_EMPTY, read_u32};
 use crate::pcg::Pcg32;
 use machrt_isa::intersect::{Aabb, Ray, closer, cull_distance, offset_origin, ray_node, ray_triangle};
 use machrt_isa::memmap::SCENE_BASE;
@@ -125,18 +125,14 @@ pub struct View<'a> {
     wide: Option<crate::wide::WideBvh>,
 }
 
-fn rd(b: &[u8], o: usize) -> u32 {
-    u32::from_le_bytes([b[o], b[o + 1], b[o + 2], b[o + 3]])
-}
-
 impl<'a> View<'a> {
     pub fn new(image: &'a Image) -> View<'a> {
         View::with_walk(image, Walk::Binary)
     }
 
     pub fn with_walk(image: &'a Image, walk: Walk) -> View<'a> {
-        let words = image.scene.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
-        let wide = (walk == Walk::Wide).then(|| crate::wide::WideBvh::build(image));
+        let words = image.scene_words();
+        let wide = (walk == Walk::Wide).then(|| crate::wide::WideBvh::from_words(&words, &image.launch));
         View { words, launch: &image.launch, wide }
     }
 
@@ -165,10 +161,10 @@ impl<'a> View<'a> {
         [self.f(addr), self.f(addr + 4), self.f(addr + 8)]
     }
     fn lb_u(&self, o: usize) -> u32 {
-        rd(self.launch, o)
+        read_u32(self.launch, o)
     }
     fn lb_f(&self, o: usize) -> f32 {
-        f32::from_bits(rd(self.launch, o))
+        f32::from_bits(read_u32(self.launch, o))
     }
     fn lb_v3(&self, o: usize) -> V3 {
         [self.lb_f(o), self.lb_f(o + 4), self.lb_f(o + 8)]

@@ -69,8 +69,11 @@ impl WideBvh {
     /// Collapses the binary BVH of a memory image: each wide node takes a binary node's
     /// children and keeps opening the inner child of largest surface area until it has four.
     pub fn build(image: &Image) -> WideBvh {
-        let words: Vec<u32> =
-            image.scene.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+        WideBvh::from_words(&image.scene_words(), &image.launch)
+    }
+
+    /// [`WideBvh::build`] from the scene as words (a caller that already has them).
+    pub fn from_words(words: &[u32], launch: &[u8]) -> WideBvh {
         let w = |a: u32| words[((a - SCENE_BASE) / 4) as usize];
         let f = |a: u32| f32::from_bits(w(a));
         let children = |node: u32| -> Vec<BinChild> {
@@ -84,11 +87,8 @@ impl WideBvh {
                 .filter(|c| c.meta != META_EMPTY)
                 .collect()
         };
-        let lb = |o: usize| {
-            u32::from_le_bytes([image.launch[o], image.launch[o + 1], image.launch[o + 2], image.launch[o + 3]])
-        };
         debug_assert_eq!(LAUNCH_BLOCK & 0xfff, 0);
-        let root = lb(0x60);
+        let root = crate::layout::read_u32(launch, crate::layout::lb::ROOT as usize);
         #[cfg(target_arch = "x86_64")]
         let avx = std::arch::is_x86_feature_detected!("avx");
         #[cfg(not(target_arch = "x86_64"))]
