@@ -43,6 +43,26 @@ pub struct Linked {
     pub entry: u32,
     pub sections: Vec<OutSection>,
     pub symbols: Vec<(String, u32, bool)>,
+    /// Where each input's sections went: `[input][section]`, `None` for sections not placed.
+    /// With an input's line table this maps source lines to addresses.
+    pub section_addrs: Vec<Vec<Option<u32>>>,
+}
+
+impl Linked {
+    /// Source line of every instruction address: (address, file, line), from the inputs' line
+    /// tables, in the inputs' order.
+    pub fn line_map(&self, tables: &[&[crate::asm::LineEntry]]) -> Vec<(u32, std::rc::Rc<str>, u32)> {
+        let mut out = Vec::new();
+        for (ii, table) in tables.iter().enumerate() {
+            for e in *table {
+                if let Some(Some(base)) = self.section_addrs.get(ii).and_then(|s| s.get(e.section)) {
+                    out.push((base.wrapping_add(e.offset as u32), e.file.clone(), e.line));
+                }
+            }
+        }
+        out.sort_by_key(|x| x.0);
+        out
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -488,7 +508,7 @@ pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnost
         symbols.push((n.clone(), *a, true));
     }
     let elf = write_executable(&outs, &symbols, entry, flags);
-    Ok(Linked { elf, entry, sections: outs, symbols })
+    Ok(Linked { elf, entry, sections: outs, symbols, section_addrs: addr })
 }
 
 fn section_index_for(outs: &[OutSection], present: &[usize], a: u32) -> Option<usize> {

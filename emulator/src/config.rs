@@ -1,17 +1,48 @@
-//! Board configuration for functional runs: how many chips, TMs and TPs, the interleaving
-//! quantum, limits, and the stream scheduler. Strict TOML (unknown keys are errors); every
-//! field has a unit and a default.
+//! Board configuration: how many chips, TMs and TPs, the interleaving quantum, limits, the
+//! stream scheduler, and (from `crate::timing::config`) the timing models. Strict TOML (unknown
+//! keys are errors); every field has a unit and a default.
 
 use crate::stream::Order;
+use crate::timing::config::{
+    CacheConfig, DramConfig, Energy, Fidelity, ICache, Latencies, Timing, Units, default_l1, default_l2,
+};
 use serde::{Deserialize, Serialize};
 
 /// The whole configuration (`machrt run --config BOARD.toml`).
-#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct BoardConfig {
     pub board: Board,
     pub run: RunLimits,
     pub stream: StreamConfig,
+    pub timing: Timing,
+    pub latency: Latencies,
+    pub units: Units,
+    pub icache: ICache,
+    /// Per TM.
+    pub l1: CacheConfig,
+    /// Per chip.
+    pub l2: CacheConfig,
+    pub dram: DramConfig,
+    pub energy: Energy,
+}
+
+impl Default for BoardConfig {
+    fn default() -> Self {
+        BoardConfig {
+            board: Board::default(),
+            run: RunLimits::default(),
+            stream: StreamConfig::default(),
+            timing: Timing::default(),
+            latency: Latencies::default(),
+            units: Units::default(),
+            icache: ICache::default(),
+            l1: default_l1(),
+            l2: default_l2(),
+            dram: DramConfig::default(),
+            energy: Energy::default(),
+        }
+    }
 }
 
 /// The thread hierarchy. Defaults: Mach-RT paper, Table 1 (8 chips x 32 TMs x 16 TPs).
@@ -41,6 +72,11 @@ pub struct RunLimits {
     pub host_threads: u32,
     /// Stack bytes per thread, carved from the stack region top-down (bytes).
     pub stack_bytes: u32,
+    /// How much is timed: `functional`, `latency` or `contention` (DESIGN.md 7).
+    pub fidelity: Fidelity,
+    /// Cycles each chip runs per round in timed runs before the chips meet (cycles): the
+    /// granularity of progress, instruction limits and cross-chip memory ordering.
+    pub epoch_cycles: u64,
 }
 
 /// The stream scheduler (DESIGN.md 6.2).
@@ -64,7 +100,14 @@ impl Default for Board {
 
 impl Default for RunLimits {
     fn default() -> Self {
-        RunLimits { quantum: 1000, max_instructions: 0, host_threads: 0, stack_bytes: 64 * 1024 }
+        RunLimits {
+            quantum: 1000,
+            max_instructions: 0,
+            host_threads: 0,
+            stack_bytes: 64 * 1024,
+            fidelity: Fidelity::Functional,
+            epoch_cycles: 50_000,
+        }
     }
 }
 
@@ -74,7 +117,22 @@ impl Default for StreamConfig {
     }
 }
 
+/// The architectures' presets (DESIGN.md 2), by name.
+pub const PRESETS: [&str; 3] = ["mach-rt", "dual-streaming", "conventional"];
+
 impl BoardConfig {
+    /// An architecture's board: `mach-rt` 8 chips, `dual-streaming` and `conventional` one
+    /// chip; the same TM, cache, DRAM and energy defaults (Mach-RT Table 1).
+    pub fn preset(name: &str) -> Result<BoardConfig, String> {
+        let mut c = BoardConfig::default();
+        c.board.chips = match name {
+            "mach-rt" => 8,
+            "dual-streaming" | "conventional" => 1,
+            other => return Err(format!("unknown preset `{other}`: expected {}", PRESETS.join(", "))),
+        };
+        Ok(c)
+    }
+
     /// Reads and parses a config file; errors name the file, then the line and the key.
     pub fn load(path: &std::path::Path) -> Result<BoardConfig, String> {
         let text =
@@ -112,6 +170,35 @@ impl BoardConfig {
         if self.stream.working_set == 0 || self.stream.max_rays == 0 {
             return Err("stream.working_set and stream.max_rays must be at least 1".into());
         }
+        if self.run.epoch_cycles == 0 {
+            return Err("run.epoch_cycles must be at least 1".into());
+        }
+        let t = &self.timing;
+        if !(t.clock_ghz > 0.0 && t.clock_ghz.is_finite()) {
+            return Err(format!("timing.clock_ghz = {}: must be a positive number", t.clock_ghz));
+        }
+        if t.lookahead_cycles > 4096 {
+            return Err(format!("timing.lookahead_cycles = {}: at most 4096", t.lookahead_cycles));
+        }
+        if self.icache.banks != 0 && !self.icache.banks.is_power_of_two() {
+            return Err(format!("icache.banks = {}: must be a power of two (or 0)", self.icache.banks));
+        }
+        for (name, u) in [
+            ("units.ray_box", &self.units.ray_box),
+            ("units.ray_tri", &self.units.ray_tri),
+            ("units.fp_div_sqrt", &self.units.fp_div_sqrt),
+            ("units.int_mul_div", &self.units.int_mul_div),
+        ] {
+            if u.interval == 0 || u.interval > 1024 {
+                return Err(format!("{name}.interval = {}: must be 1 to 1024 cycles", u.interval));
+            }
+        }
+        self.l1.validate("l1")?;
+        self.l2.validate("l2")?;
+        if self.l1.line_bytes > self.l2.line_bytes {
+            return Err("l1.line_bytes must not exceed l2.line_bytes".into());
+        }
+        self.dram.validate(self.l2.line_bytes)?;
         Ok(())
     }
 
@@ -146,6 +233,96 @@ impl BoardConfig {
         self.validate()?;
         Ok(self)
     }
+}
+
+/// The doc comments of the configuration structs, read from their own source, so that the
+/// printed configuration explains each field with the same words as the code (one source).
+fn field_docs() -> std::collections::HashMap<(String, String), String> {
+    let mut docs = std::collections::HashMap::new();
+    for src in [include_str!("config.rs"), include_str!("timing/config.rs")] {
+        let mut current = String::new();
+        let mut pending: Vec<&str> = Vec::new();
+        for line in src.lines().map(str::trim) {
+            if let Some(d) = line.strip_prefix("///") {
+                pending.push(d.trim());
+            } else if line.starts_with("#[") {
+                continue;
+            } else if let Some(rest) = line.strip_prefix("pub struct ") {
+                current = rest.split([' ', '{']).next().unwrap_or("").to_string();
+                docs.insert((current.clone(), String::new()), pending.join(" "));
+                pending.clear();
+            } else if let Some(rest) = line.strip_prefix("pub ") {
+                if let Some((field, _)) = rest.split_once(':')
+                    && !pending.is_empty()
+                    && !field.contains(' ')
+                {
+                    docs.insert((current.clone(), field.to_string()), pending.join(" "));
+                }
+                pending.clear();
+            } else {
+                pending.clear();
+            }
+        }
+    }
+    docs
+}
+
+/// The struct behind each section of the TOML.
+fn section_struct(section: &str) -> &'static str {
+    match section {
+        "board" => "Board",
+        "run" => "RunLimits",
+        "stream" => "StreamConfig",
+        "timing" => "Timing",
+        "latency" => "Latencies",
+        "units" => "Units",
+        "icache" => "ICache",
+        "l1" | "l2" => "CacheConfig",
+        "dram" => "DramConfig",
+        "energy" => "Energy",
+        _ => "",
+    }
+}
+
+/// The configuration as TOML with every field, each preceded by its documentation.
+pub fn annotated_toml(c: &BoardConfig) -> Result<String, String> {
+    let text = toml::to_string(c).map_err(|e| e.to_string())?;
+    let docs = field_docs();
+    let wrap = |out: &mut String, doc: &str| {
+        let mut line = String::from("#");
+        for w in doc.split_whitespace() {
+            if line.len() + w.len() > 96 {
+                out.push_str(&line);
+                out.push('\n');
+                line = String::from("#");
+            }
+            line.push(' ');
+            line.push_str(w);
+        }
+        if line.len() > 1 {
+            out.push_str(&line);
+            out.push('\n');
+        }
+    };
+    let mut out = String::from("# machrt board configuration: every field with its value (units in the comments).\n");
+    let mut section = String::new();
+    for line in text.lines() {
+        if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            section = name.to_string();
+            if let Some(d) = docs.get(&(section_struct(&section).to_string(), String::new())) {
+                wrap(&mut out, d);
+            }
+        } else if let Some((key, _)) = line.split_once(" = ")
+            && let Some(d) = docs.get(&(section_struct(&section).to_string(), key.trim().to_string()))
+        {
+            wrap(&mut out, d);
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    // What is printed must read back as the same configuration.
+    debug_assert_eq!(BoardConfig::from_toml(&out).ok().as_ref(), Some(c));
+    Ok(out)
 }
 
 #[cfg(test)]

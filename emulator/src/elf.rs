@@ -24,6 +24,9 @@ pub struct Program {
     pub tohost: Option<u32>,
     /// Every defined symbol (name, value), for traces and reports.
     pub symbols: Vec<(String, u32)>,
+    /// Source line of each instruction address (address, file, line), when the program was
+    /// assembled here; empty for an ELF read from disk.
+    pub lines: Vec<(u32, String, u32)>,
 }
 
 /// Why a file is not a runnable executable.
@@ -180,7 +183,7 @@ pub fn parse(data: &[u8]) -> Result<Program, ElfError> {
     }
     let symbols = if shnum > 0 && shoff != 0 { read_symbols(&r, shoff, shentsize, shnum)? } else { Vec::new() };
     let tohost = symbols.iter().find(|(n, _)| n == "tohost").map(|&(_, v)| v);
-    Ok(Program { entry, flags, segments, tohost, symbols })
+    Ok(Program { entry, flags, segments, tohost, symbols, lines: Vec::new() })
 }
 
 fn read_symbols(r: &Reader, shoff: u32, shentsize: u16, shnum: u16) -> Result<Vec<(String, u32)>, ElfError> {

@@ -530,6 +530,71 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
     Flow::Next
 }
 
+/// Watches a run instruction by instruction (the timing engine): `before` may stop the run
+/// ahead of an instruction, which then is not executed; `after` sees each one that ran and may
+/// stop the run after it. Monomorphised into [`run_with`], so the functional loop pays nothing.
+pub trait Observer {
+    /// `idx` is the instruction's index in `h.code`.
+    fn before(&mut self, h: &Hart, idx: usize, inst: &Inst) -> bool;
+    fn after(&mut self, env: &Env, pc: u32) -> bool;
+    /// The run stopped at a word outside the predecoded code or not an instruction.
+    fn undecoded(&mut self);
+}
+
+/// [`run`] with an observer; stops at words that are not predecoded instructions (the
+/// observer hears of it) so that the caller can take them one at a time.
+#[inline(always)]
+pub fn run_with<W: Observer>(h: &mut Hart, env: &mut Env, budget: u64, obs: &mut W) -> (u64, Option<Stop>) {
+    let code = Arc::clone(&h.code);
+    let mut n = 0;
+    while n < budget {
+        let pc = h.pc;
+        let idx = (pc.wrapping_sub(code.base) >> 2) as usize;
+        let Some(Some(inst)) = code.insts.get(idx).copied() else {
+            obs.undecoded();
+            return (n, None);
+        };
+        if !obs.before(h, idx, &inst) {
+            return (n, None);
+        }
+        match step(h, env, inst) {
+            Flow::Next => {
+                n += 1;
+                h.instret += 1;
+                if !obs.after(env, pc) || inst.op == O::FenceI {
+                    return (n, None);
+                }
+            }
+            Flow::Stop(Stop::Blocked) => return (n, Some(Stop::Blocked)),
+            Flow::Stop(s) => {
+                n += 1;
+                h.instret += 1;
+                obs.after(env, pc);
+                return (n, Some(s));
+            }
+        }
+    }
+    (n, None)
+}
+
+/// Runs the one instruction `inst` (already fetched from `h.pc`; `None` for a word that is not
+/// an instruction or lies outside the decoded code), for the timed engine: no per-call setup.
+#[inline]
+pub fn run_one(h: &mut Hart, env: &mut Env, inst: Option<Inst>) -> (u64, Option<Stop>) {
+    let Some(inst) = inst else { return run(h, env, 1) };
+    match step(h, env, inst) {
+        Flow::Next => {
+            h.instret += 1;
+            (1, None)
+        }
+        Flow::Stop(Stop::Blocked) => (0, Some(Stop::Blocked)),
+        Flow::Stop(s) => {
+            h.instret += 1;
+            (1, Some(s))
+        }
+    }
+}
+
 /// Runs up to `budget` instructions; returns how many ran and why it stopped early, if it did.
 pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
     let code = Arc::clone(&h.code);

@@ -7,7 +7,7 @@ use crate::config::BoardConfig;
 use crate::elf::Program;
 use crate::machine::{Machine, Outcome, RunStats};
 use machrt_asm::link::LinkInput;
-use machrt_asm::{AsmOptions, LinkOptions, SourceLoader, assemble_with, link};
+use machrt_asm::{AsmOptions, SourceLoader, assemble_with};
 use machrt_isa::Opcode;
 use machrt_isa::memmap::{LAUNCH_BLOCK, SCENE_BASE};
 use machrt_kernels::Prepared;
@@ -51,10 +51,7 @@ impl Arch {
     }
     /// Chips when the command line names none: Mach-RT's 8 (paper, Table 1); one otherwise.
     pub fn default_chips(self) -> u32 {
-        match self {
-            Arch::MachRt => 8,
-            Arch::DualStreaming | Arch::Conventional => 1,
-        }
+        BoardConfig::preset(self.name()).map_or(1, |c| c.board.chips)
     }
 }
 
@@ -75,8 +72,7 @@ pub fn kernel_program(kernel: Kernel) -> Result<Program, String> {
     let text = machrt_kernels::asm::source(name).ok_or_else(|| format!("no kernel source `{name}`"))?;
     let a = assemble_with(name, &text, &KernelSources, &AsmOptions::default()).map_err(|d| d.render())?;
     let inputs = vec![LinkInput { name: name.to_string(), object: a.object }];
-    let linked = link(&inputs, &LinkOptions { entry: Some("_start".into()) }).map_err(|d| d.render())?;
-    crate::elf::parse(&linked.elf).map_err(|e| format!("error: linked kernel: {e}"))
+    crate::load::finish(&inputs, &[a.lines])
 }
 
 /// What to simulate.
@@ -100,6 +96,10 @@ pub struct FrameRun {
     /// The hit log's words, when asked for.
     pub hit_log: Option<Vec<u32>>,
     pub wall_seconds: f64,
+    /// Timed runs: cycles, statistics and the summary.
+    pub timing: Option<crate::timing::summary::BoardTiming>,
+    /// Per-PC profile of a timed run (code base, counts), for `machrt profile`.
+    pub profile: Option<crate::timing::profile::Profile>,
     pub threads: u32,
     pub chips: u32,
     pub board: BoardConfig,
@@ -189,7 +189,11 @@ pub fn simulate_with(prepared: &Prepared, program: &Program, opts: &FrameOptions
     }
     let hit_log =
         opts.hit_log.then(|| (0..areas.hit_log_bytes / 4).map(|i| m.mem.peek_word(areas.hit_log + 4 * i)).collect());
+    let timing = crate::timing::summary::summarize(&mut m);
+    let profile = crate::timing::profile::Profile::collect(&m);
     Ok(FrameRun {
+        timing,
+        profile,
         frame: Frame { width: w, height: h, rgb },
         stats: m.stats(),
         rays,
@@ -232,7 +236,7 @@ pub fn report(run: &FrameRun, prepared: &Prepared, arch: Arch, scene_name: &str)
     let mut out = json!({
         "scene": scene_name,
         "arch": arch.name(),
-        "fidelity": "functional",
+        "fidelity": run.board.run.fidelity.name(),
         "kernel": arch.kernel().file(),
         "image": { "width": im.width, "height": im.height, "spp": im.spp, "max_depth": im.max_depth },
         "board": { "chips": run.chips, "threads": run.threads,
@@ -255,6 +259,13 @@ pub fn report(run: &FrameRun, prepared: &Prepared, arch: Arch, scene_name: &str)
             "pages_touched": s.pages,
         },
     });
+    if let Some(t) = &run.timing {
+        let mut summary = t.summary.clone();
+        summary["rays_per_second"] = json!(ratio(rays, 1) / t.seconds.max(1e-30));
+        summary["dram"]["bytes_per_ray"] = json!(summary["dram"]["bytes"].as_f64().unwrap_or(0.0) / rays.max(1) as f64);
+        out["timing"] = summary;
+        out["stats"] = t.stats.json();
+    }
     if arch.kernel() == Kernel::Stream {
         let sum = |f: &dyn Fn(&crate::stream::StreamStats) -> u64| s.stream.iter().map(f).sum::<u64>();
         let (fetches, enqueues, bytes, loads) =

@@ -14,6 +14,7 @@ pub mod load;
 pub mod machine;
 pub mod memory;
 pub mod stream;
+pub mod timing;
 
 pub use config::BoardConfig;
 pub use machine::{Machine, Outcome, RunStats};

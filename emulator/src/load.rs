@@ -3,7 +3,7 @@
 
 use crate::elf::{self, Program};
 use machrt_asm::link::LinkInput;
-use machrt_asm::{AsmOptions, LinkOptions, assemble_file, assemble_source, link};
+use machrt_asm::{AsmOptions, LineEntry, LinkOptions, assemble_file, assemble_source, link};
 use std::path::PathBuf;
 
 /// Loads an executable from one ELF file or from one or more `.s` files.
@@ -20,24 +20,35 @@ pub fn load_program(files: &[PathBuf], include_dirs: &[PathBuf]) -> Result<Progr
     }
     let opts = AsmOptions { include_dirs: include_dirs.to_vec() };
     let mut inputs = Vec::new();
+    let mut tables = Vec::new();
     let mut errors = String::new();
     for f in files {
         match assemble_file(f, &opts) {
-            Ok(a) => inputs.push(LinkInput { name: f.display().to_string(), object: a.object }),
+            Ok(a) => {
+                inputs.push(LinkInput { name: f.display().to_string(), object: a.object });
+                tables.push(a.lines);
+            }
             Err(d) => errors.push_str(&d.render()),
         }
     }
     if !errors.is_empty() {
         return Err(errors.trim_end().to_string());
     }
-    let linked = link(&inputs, &LinkOptions { entry: Some("_start".into()) }).map_err(|d| d.render())?;
-    elf::parse(&linked.elf).map_err(|e| format!("error: linked program: {e}"))
+    finish(&inputs, &tables)
+}
+
+/// Links assembled inputs into a program that keeps their line tables.
+pub fn finish(inputs: &[LinkInput], tables: &[Vec<LineEntry>]) -> Result<Program, String> {
+    let linked = link(inputs, &LinkOptions { entry: Some("_start".into()) }).map_err(|d| d.render())?;
+    let mut p = elf::parse(&linked.elf).map_err(|e| format!("error: linked program: {e}"))?;
+    let refs: Vec<&[LineEntry]> = tables.iter().map(Vec::as_slice).collect();
+    p.lines = linked.line_map(&refs).into_iter().map(|(a, f, l)| (a, f.to_string(), l)).collect();
+    Ok(p)
 }
 
 /// Assembles and links one in-memory source (tests, examples).
 pub fn program_from_source(name: &str, text: &str) -> Result<Program, String> {
     let a = assemble_source(name, text).map_err(|d| d.render())?;
     let inputs = vec![LinkInput { name: name.to_string(), object: a.object }];
-    let linked = link(&inputs, &LinkOptions { entry: Some("_start".into()) }).map_err(|d| d.render())?;
-    elf::parse(&linked.elf).map_err(|e| format!("error: linked program: {e}"))
+    finish(&inputs, &[a.lines])
 }

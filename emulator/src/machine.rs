@@ -10,6 +10,9 @@ use crate::exec::{self, Env, Stop};
 use crate::hart::{Hart, HartState, ThreadIds};
 use crate::memory::Memory;
 use crate::stream::{StreamStats, StreamUnit};
+use crate::timing::Fidelity;
+use crate::timing::engine::{ChipTiming, Slice};
+use crate::timing::params::Params;
 use machrt_isa::format::{FormatOptions, format};
 use machrt_isa::memmap::{STACK_BASE, STACK_END};
 use machrt_isa::{INSTRUCTIONS, TimingClass};
@@ -27,6 +30,8 @@ pub struct Chip {
     out: Vec<u8>,
     pub op_counts: Vec<u64>,
     pub regions: BTreeMap<u32, u64>,
+    /// The chip's timing models (latency and contention fidelity).
+    pub timing: Option<Box<ChipTiming>>,
 }
 
 /// Why a run ended.
@@ -129,6 +134,10 @@ pub struct Machine {
     /// Threads whose every instruction is traced.
     pub trace: BTreeSet<u32>,
     total: u64,
+    /// Timed runs: the cycle the chips have all reached.
+    epoch_end: u64,
+    /// The program's line table (address, file, line), for profiles.
+    pub lines: Vec<(u32, String, u32)>,
 }
 
 /// What one chip's turn in a round did: instructions executed, and the stop that ends the run.
@@ -165,6 +174,11 @@ impl Machine {
         let per_chip = (b.tms_per_chip * b.tps_per_tm) as usize;
         let stack = config.run.stack_bytes;
         let mut chips = Vec::new();
+        let params = std::sync::Arc::new(Params::new(&config));
+        let fidelity = config.run.fidelity;
+        let pre = std::sync::Arc::new(
+            code.insts.iter().map(|i| i.as_ref().map_or(crate::timing::params::Pre::NONE, |i| params.pre(i))).collect(),
+        );
         for chip in 0..b.chips {
             let mut harts = Vec::with_capacity(per_chip);
             for local in 0..per_chip as u32 {
@@ -192,6 +206,17 @@ impl Machine {
                 // Padded past a cache line on both sides of the counts other workers write.
                 op_counts: vec![0; INSTRUCTIONS.len() + 32],
                 regions: BTreeMap::new(),
+                timing: (fidelity != Fidelity::Functional).then(|| {
+                    Box::new(ChipTiming::new(
+                        std::sync::Arc::clone(&params),
+                        fidelity,
+                        chip,
+                        b.tms_per_chip as usize,
+                        b.tps_per_tm as usize,
+                        Arc::clone(&code),
+                        Arc::clone(&pre),
+                    ))
+                }),
             });
         }
         Ok(Machine {
@@ -203,6 +228,8 @@ impl Machine {
             latest_code: Mutex::new(code),
             trace: BTreeSet::new(),
             total: 0,
+            epoch_end: 0,
+            lines: program.lines.clone(),
         })
     }
 
@@ -222,8 +249,12 @@ impl Machine {
         .max(1);
         let quantum = self.config.run.quantum;
         let limit = self.config.run.max_instructions;
+        let timed = self.config.run.fidelity != Fidelity::Functional;
         loop {
             let versions: Vec<u64> = self.chips.iter().map(|c| c.stream.version).collect();
+            if timed {
+                self.epoch_end += self.config.run.epoch_cycles;
+            }
             let results = self.round(workers, quantum);
             let mut executed = 0;
             let mut end: Option<Outcome> = None;
@@ -257,7 +288,8 @@ impl Machine {
                 return Outcome::Exited(code);
             }
             let changed = self.chips.iter().zip(&versions).any(|(c, v)| c.stream.version != *v);
-            if executed == 0 && !changed {
+            let waiting_for_time = self.chips.iter().any(|c| c.timing.as_ref().is_some_and(|t| t.has_future()));
+            if executed == 0 && !changed && !waiting_for_time {
                 return Outcome::Deadlock(self.blocked_threads());
             }
         }
@@ -315,6 +347,7 @@ impl Machine {
     /// executed and the stop that ends the run, if any.
     fn round(&mut self, workers: usize, quantum: u64) -> Vec<(u64, Option<Outcome>)> {
         let mem = &self.mem;
+        let limit = self.config.run.max_instructions;
         let ctx = RoundCtx {
             mem,
             tohost: self.tohost,
@@ -322,6 +355,8 @@ impl Machine {
             latest_code: &self.latest_code,
             trace: &self.trace,
             quantum,
+            until: self.epoch_end,
+            budget: if limit == 0 { u64::MAX } else { limit.saturating_sub(self.total) },
         };
         if workers <= 1 {
             return self.chips.iter_mut().map(|c| ctx.run_chip(c)).collect();
@@ -388,10 +423,17 @@ struct RoundCtx<'a> {
     latest_code: &'a Mutex<Arc<Code>>,
     trace: &'a BTreeSet<u32>,
     quantum: u64,
+    /// Timed runs: run each chip up to this cycle.
+    until: u64,
+    /// Instructions left before the limit.
+    budget: u64,
 }
 
 impl RoundCtx<'_> {
     fn run_chip(&self, chip: &mut Chip) -> (u64, Option<Outcome>) {
+        if chip.timing.is_some() {
+            return self.run_chip_timed(chip);
+        }
         let mut executed = 0;
         for local in 0..chip.harts.len() {
             let h = &mut chip.harts[local];
@@ -447,10 +489,107 @@ impl RoundCtx<'_> {
     }
 }
 
+impl RoundCtx<'_> {
+    /// A timed round: threads of the chip issue in cycle order (the engine picks who is next)
+    /// until every one is past `until`, waiting, or done.
+    fn run_chip_timed(&self, chip: &mut Chip) -> (u64, Option<Outcome>) {
+        let mut executed = 0;
+        let mut timing = chip.timing.take().expect("a timed chip");
+        let result = loop {
+            if executed >= self.budget {
+                break None;
+            }
+            let Some((local, slice_end)) = timing.next_thread(self.until) else { break None };
+            let h = &mut chip.harts[local];
+            if matches!(h.state, HartState::Exited(_) | HartState::Parked) {
+                continue;
+            }
+            h.state = HartState::Running;
+            let traced = !self.trace.is_empty() && self.trace.contains(&h.ids.tid);
+            let mut stop_run = None;
+            loop {
+                let h = &mut chip.harts[local];
+                let version = chip.stream.version;
+                let mut env = Env {
+                    mem: self.mem,
+                    stream: &mut chip.stream,
+                    local,
+                    live: chip.live,
+                    tohost: self.tohost,
+                    out: &mut chip.out,
+                    op_counts: &mut chip.op_counts,
+                    code_range: self.code_range,
+                    latest_code: self.latest_code,
+                    regions: &mut chip.regions,
+                };
+                let budget = self.budget - executed;
+                let (n, end) = timing.run_slice(local, h, &mut env, slice_end, budget, traced);
+                executed += n;
+                let mut ended = false;
+                let mut more = false;
+                match end {
+                    Slice::Requeue => timing.requeue(local),
+                    Slice::Budget => timing.requeue(local),
+                    Slice::MemWait => {}
+                    Slice::StreamWait => h.state = HartState::Blocked,
+                    Slice::Changed => more = true,
+                    Slice::Stop(Stop::Blocked) => unreachable!("stream waits end as StreamWait"),
+                    Slice::Stop(Stop::Exit(code)) => {
+                        h.state = HartState::Exited(code);
+                        ended = true;
+                    }
+                    Slice::Stop(Stop::Parked) => {
+                        h.state = HartState::Parked;
+                        ended = true;
+                    }
+                    Slice::Stop(Stop::Tohost(v)) => stop_run = Some(Outcome::Tohost(v)),
+                    Slice::Stop(Stop::Fault(message)) => {
+                        let report = ThreadReport {
+                            tid: h.ids.tid,
+                            pc: h.pc,
+                            instruction: instruction_text(self.mem, h.pc),
+                            message,
+                        };
+                        stop_run = Some(Outcome::Fault(report));
+                    }
+                }
+                if ended {
+                    chip.live -= 1;
+                    chip.stream.version += 1;
+                    timing.finish(local);
+                }
+                if chip.stream.version != version {
+                    self.wake(chip, &mut timing, local);
+                }
+                if !more || stop_run.is_some() {
+                    break;
+                }
+            }
+            if stop_run.is_some() {
+                break stop_run;
+            }
+        };
+        chip.timing = Some(timing);
+        (executed, result)
+    }
+
+    /// The stream state changed: threads waiting on it try again from the cycle of the thread
+    /// that changed it.
+    fn wake(&self, chip: &mut Chip, timing: &mut ChipTiming, by: usize) {
+        let t = timing.next_cycle(by);
+        for l in timing.stream_changed(t) {
+            let h = &mut chip.harts[l as usize];
+            if h.state == HartState::Blocked {
+                h.state = HartState::Running;
+            }
+        }
+    }
+}
+
 /// Runs one instruction at a time, writing a commit-log line for each (close to Spike's
 /// `--log-commits`): thread, pc, raw word, instruction text, then the register and memory
 /// writes it made.
-fn run_traced(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
+pub(crate) fn run_traced(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
     let mut n = 0;
     while n < budget {
         let pc = h.pc;

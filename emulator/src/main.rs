@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 mod bench_cmd;
+mod profile_cmd;
 mod render_cmd;
 mod run_cmd;
 
@@ -168,6 +169,31 @@ enum Command {
         machrt render kernels/scenes/bunny.toml --arch conventional --res 256x256 -o bunny\n  \
         machrt render kernels/scenes/bunny.toml --chips 8 --res 1024x1024 --reference -o bunny")]
     Render(render_cmd::RenderArgs),
+    /// Profile a timed run per instruction: source line, executions, issue rate, stalls.
+    #[command(long_about = "Run a frame (as `machrt render`: SCENE, --arch, --chips, --res, --spp, \
+        --config) or a program (--program, as `machrt run`: --threads, --config) with timing \
+        (--fidelity contention by default, or latency), and print an annotated listing of every \
+        executed instruction: its source file:line from the assembler's line table, address, \
+        text, executions, issue rate (executions / (executions + stall cycles before it)), its \
+        share of all stall cycles, the stall cycles later instructions spent waiting on its \
+        result (blamed), and its stall cycles by reason (data / unit / icache / mem_l1 / mem_l2 / \
+        mem_dram / stream). The run's timing summary goes to standard error; -o writes both as JSON.\n\n\
+        Examples:\n  machrt profile kernels/scenes/bunny.toml --arch conventional --res 64x64 --top 20\n  \
+        machrt profile --program examples/asm/hello_threads.s --threads 16 -o prof.json")]
+    Profile(profile_cmd::ProfileArgs),
+    /// Print an architecture's complete configuration (every field, with its default).
+    #[command(long_about = "Print the effective configuration of a preset (mach-rt, \
+        dual-streaming, conventional) as TOML, every field with its default; edit it and pass it \
+        to --config. With --config FILE, prints that file's effective configuration instead \
+        (after checking it).\n\nExample:\n  machrt config --preset conventional > board.toml")]
+    Config {
+        /// mach-rt, dual-streaming or conventional.
+        #[arg(long, value_name = "NAME", default_value = "mach-rt")]
+        preset: String,
+        /// A configuration file to check and print in full.
+        #[arg(long, value_name = "BOARD.toml", conflicts_with = "preset")]
+        config: Option<PathBuf>,
+    },
 }
 
 fn fail(msg: impl std::fmt::Display) -> ExitCode {
@@ -255,7 +281,15 @@ fn run(command: Command) -> Result<(), String> {
             print!("{}", machrt_isa::doc::isa_markdown());
             Ok(())
         }
-        Command::Run(_) | Command::Render(_) => {
+        Command::Config { preset, config } => {
+            let c = match config {
+                Some(p) => machrt::config::BoardConfig::load(&p)?,
+                None => machrt::config::BoardConfig::preset(&preset).map_err(|e| format!("error: {e}"))?,
+            };
+            print!("{}", machrt::config::annotated_toml(&c)?);
+            Ok(())
+        }
+        Command::Run(_) | Command::Render(_) | Command::Profile(_) => {
             unreachable!("main runs `machrt run` and `machrt render` itself: they have their own exit statuses")
         }
         Command::Bench { scene, threads } => bench_cmd::bench(scene, threads),
@@ -357,6 +391,7 @@ fn main() -> ExitCode {
     match Cli::parse().command {
         Command::Run(args) => run_cmd::run(args),
         Command::Render(args) => render_cmd::render(args),
+        Command::Profile(args) => profile_cmd::profile(args),
         command => match run(command) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => fail(e),

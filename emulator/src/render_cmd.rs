@@ -4,14 +4,17 @@
 
 use machrt::config::BoardConfig;
 use machrt::frame::{Arch, FrameOptions, report, simulate};
+use machrt::timing::Fidelity;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// A simulation that ran and failed (trap, deadlock, instruction limit), as `machrt run`.
 const RUN_FAILED: u8 = 125;
 
-#[derive(clap::Args)]
-pub struct RenderArgs {
+/// What to simulate: the scene, the architecture and board, the fidelity (shared by
+/// `machrt render`, `machrt profile`).
+#[derive(clap::Args, Clone)]
+pub struct FrameArgs {
     /// Scene file (TOML); the embedded Cornell box when omitted.
     pub scene: Option<PathBuf>,
     /// The architecture: mach-rt (stream kernel, 8 chips), dual-streaming (stream kernel, 1
@@ -27,10 +30,13 @@ pub struct RenderArgs {
     /// Samples per pixel (frames accumulated in order), overriding the scene file's.
     #[arg(long, value_name = "N")]
     pub spp: Option<u32>,
-    /// Simulation fidelity. `functional`: every instruction executed, no timing.
-    #[arg(long, value_name = "LEVEL", default_value = "functional")]
-    pub fidelity: String,
-    /// Board configuration (TOML, as `machrt run --config`); --chips overrides its chips.
+    /// Simulation fidelity: `functional` (every instruction executed, no timing), `latency`
+    /// (fixed latencies, no contention) or `contention` (the full models). Default: the
+    /// configuration's run.fidelity (functional).
+    #[arg(long, value_name = "LEVEL")]
+    pub fidelity: Option<String>,
+    /// Board configuration (TOML, as `machrt run --config`; `machrt config --preset ARCH`
+    /// prints a complete one); --chips overrides its chips.
     #[arg(long, value_name = "BOARD.toml")]
     pub config: Option<PathBuf>,
     /// Host worker threads (0: one per core).
@@ -39,13 +45,61 @@ pub struct RenderArgs {
     /// Stop after this many simulated instructions in all (0: no limit).
     #[arg(long, value_name = "N")]
     pub max_instructions: Option<u64>,
+}
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub frame: FrameArgs,
     /// Also render with the host reference renderer, compare the images byte for byte and
     /// report its time (the ratio of the two is the emulation overhead).
     #[arg(long)]
     pub reference: bool,
-    /// Output folder: image.png, image.exr, report.json, report.txt.
+    /// Output folder: image.png, image.exr, report.json, report.txt (and stats.txt for timed
+    /// runs).
     #[arg(short, value_name = "OUTDIR")]
     pub o: PathBuf,
+}
+
+/// A frame ready to simulate.
+pub struct FrameJob {
+    pub arch: Arch,
+    pub prepared: machrt_kernels::Prepared,
+    pub scene_name: String,
+    pub opts: FrameOptions,
+}
+
+/// Builds the board and the scene from the arguments (errors are usage errors: exit 1).
+pub fn frame_job(args: &FrameArgs, progress: bool) -> Result<FrameJob, String> {
+    let arch = Arch::parse(&args.arch).map_err(|e| format!("error: --arch: {e}"))?;
+    let mut board = match &args.config {
+        Some(p) => BoardConfig::load(p)?,
+        None => BoardConfig::preset(arch.name())?,
+    };
+    if let Some(f) = &args.fidelity {
+        board.run.fidelity = Fidelity::parse(f).map_err(|e| format!("error: {e}"))?;
+    }
+    if let Some(c) = args.chips {
+        if !(1..=256).contains(&c) {
+            return Err(format!("error: --chips {c}: allowed 1..=256"));
+        }
+        board.board.chips = c;
+    }
+    if let Some(h) = args.host_threads {
+        board.run.host_threads = h;
+    }
+    if let Some(n) = args.max_instructions {
+        board.run.max_instructions = n;
+    }
+    board.validate().map_err(|e| format!("error: {e}"))?;
+    let scene = crate::load_scene(args.scene.clone(), args.res.clone(), args.spp)?;
+    let scene_name = scene.name.clone();
+    let prepared = machrt_kernels::prepare(scene).map_err(|e| format!("error: {e}"))?;
+    // An image too large for the memory map is the user's input, not a failed run.
+    machrt_kernels::layout::work_areas(&prepared.image, board.board.chips, board.threads(), false)
+        .map_err(|e| format!("error: {e}"))?;
+    let opts = FrameOptions { arch, board, hit_log: false, progress };
+    Ok(FrameJob { arch, prepared, scene_name, opts })
 }
 
 pub fn render(args: RenderArgs) -> ExitCode {
@@ -63,48 +117,11 @@ fn bad(msg: String) -> (u8, String) {
 }
 
 fn render_inner(args: &RenderArgs) -> Result<ExitCode, (u8, String)> {
-    let arch = Arch::parse(&args.arch).map_err(|e| bad(format!("error: --arch: {e}")))?;
-    match args.fidelity.as_str() {
-        "functional" => {}
-        "latency" | "contention" => {
-            return Err(bad(format!(
-                "error: --fidelity {}: timing models are not built yet; only `functional` runs today",
-                args.fidelity
-            )));
-        }
-        other => return Err(bad(format!("error: --fidelity `{other}`: expected functional, latency or contention"))),
-    }
-    let mut board = match &args.config {
-        Some(p) => BoardConfig::load(p).map_err(bad)?,
-        None => {
-            let mut b = BoardConfig::default();
-            b.board.chips = arch.default_chips();
-            b
-        }
-    };
-    if let Some(c) = args.chips {
-        if !(1..=256).contains(&c) {
-            return Err(bad(format!("error: --chips {c}: allowed 1..=256")));
-        }
-        board.board.chips = c;
-    }
-    if let Some(h) = args.host_threads {
-        board.run.host_threads = h;
-    }
-    if let Some(n) = args.max_instructions {
-        board.run.max_instructions = n;
-    }
-    board.validate().map_err(|e| bad(format!("error: {e}")))?;
-    let scene = crate::load_scene(args.scene.clone(), args.res.clone(), args.spp).map_err(bad)?;
-    let scene_name = scene.name.clone();
-    let prepared = machrt_kernels::prepare(scene).map_err(|e| bad(format!("error: {e}")))?;
+    let job = frame_job(&args.frame, true).map_err(bad)?;
     std::fs::create_dir_all(&args.o).map_err(|e| bad(format!("error: cannot create `{}`: {e}", args.o.display())))?;
-    // An image too large for the memory map is the user's input, not a failed run.
-    machrt_kernels::layout::work_areas(&prepared.image, board.board.chips, board.threads(), false)
-        .map_err(|e| bad(format!("error: {e}")))?;
-    let opts = FrameOptions { arch, board, hit_log: false, progress: true };
-    let run = simulate(&prepared, &opts).map_err(|e| (RUN_FAILED, e))?;
-    let mut json = report(&run, &prepared, arch, &scene_name);
+    let (arch, prepared, scene_name) = (job.arch, &job.prepared, &job.scene_name);
+    let run = simulate(prepared, &job.opts).map_err(|e| (RUN_FAILED, e))?;
+    let mut json = report(&run, prepared, arch, scene_name);
     if args.reference {
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
         let t = std::time::Instant::now();
@@ -130,7 +147,12 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, (u8, String)> {
     write("report.json", format!("{:#}\n", json).as_bytes())?;
     write("report.txt", text.as_bytes())?;
     print!("{text}");
-    println!("wrote {}/{{image.png, image.exr, report.json, report.txt}}", args.o.display());
+    if let Some(t) = &run.timing {
+        write("stats.txt", t.stats.text().as_bytes())?;
+        println!("wrote {}/{{image.png, image.exr, report.json, report.txt, stats.txt}}", args.o.display());
+    } else {
+        println!("wrote {}/{{image.png, image.exr, report.json, report.txt}}", args.o.display());
+    }
     if json["reference"]["identical"] == serde_json::json!(false) {
         return Err((RUN_FAILED, "error: the simulated image differs from the reference image".into()));
     }

@@ -42,6 +42,15 @@ pub struct RunArgs {
     /// Print the effective configuration (with every default) and exit.
     #[arg(long)]
     pub print_config: bool,
+    /// `functional` (no timing), `latency` (fixed latencies, no contention) or `contention`
+    /// (shared units, banks, MSHRs, DRAM scheduling). Default: the configuration's
+    /// `run.fidelity` (functional).
+    #[arg(long, value_name = "LEVEL")]
+    pub fidelity: Option<String>,
+    /// Timed runs: write the statistics (every registered path, and the summary) to this JSON
+    /// file; `--stats` prints the summary.
+    #[arg(long, value_name = "FILE.json")]
+    pub stats_json: Option<PathBuf>,
 }
 
 /// Exit status when the run itself fails (trap, deadlock, limit, bad input).
@@ -82,6 +91,9 @@ fn build(args: &RunArgs) -> Result<BoardConfig, String> {
     }
     if let Some(h) = args.host_threads {
         config.run.host_threads = h;
+    }
+    if let Some(f) = &args.fidelity {
+        config.run.fidelity = machrt::timing::Fidelity::parse(f).map_err(|e| format!("error: {e}"))?;
     }
     config.validate().map_err(|e| format!("error: {e}"))?;
     Ok(config)
@@ -129,6 +141,18 @@ fn run_inner(args: &RunArgs) -> Result<ExitCode, String> {
         for (r, n) in &s.regions {
             eprintln!("machrt: stats region {r}: {n} instructions");
         }
+    }
+    if let Some(t) = machrt::timing::summary::summarize(&mut machine) {
+        if args.stats {
+            eprint!("{}", machrt::timing::summary::text(&t.summary));
+        }
+        if let Some(path) = &args.stats_json {
+            let j = serde_json::json!({ "summary": t.summary, "stats": t.stats.json() });
+            let text = serde_json::to_string_pretty(&j).map_err(|e| e.to_string())?;
+            std::fs::write(path, text).map_err(|e| format!("error: cannot write `{}`: {e}", path.display()))?;
+        }
+    } else if args.stats_json.is_some() {
+        return Err("error: --stats-json needs a timed run (--fidelity latency or contention)".into());
     }
     let status = outcome.exit_status();
     let error = outcome.error_text();

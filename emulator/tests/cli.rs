@@ -254,7 +254,6 @@ fn render_rejects_bad_input_and_reports_a_stopped_kernel() {
     let o = out.to_str().unwrap();
     for (args, want) in [
         (vec!["render", "--arch", "gpu", "-o", o], "unknown architecture `gpu`"),
-        (vec!["render", "--fidelity", "latency", "-o", o], "only `functional` runs today"),
         (vec!["render", "--fidelity", "exact", "-o", o], "--fidelity `exact`"),
         (vec!["render", "--chips", "0", "-o", o], "--chips 0"),
         (vec!["render", "--res", "0x4", "-o", o], "--res `0x4`"),

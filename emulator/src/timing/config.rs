@@ -1,0 +1,457 @@
+//! The timing models' configuration: clock, per-class latencies, the TM's shared units, the
+//! instruction cache, L1, L2, DRAM and the energy table. Strict TOML like the rest of
+//! `BoardConfig`; every field has a unit, a default and the source of that default.
+
+use serde::{Deserialize, Serialize};
+
+/// How much of the machine is timed (DESIGN.md 7).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize, PartialOrd, Ord)]
+#[serde(rename_all = "kebab-case")]
+pub enum Fidelity {
+    /// No timing: instruction, ray and traffic counts, and the image.
+    #[default]
+    Functional,
+    /// Fixed latencies per instruction class and per memory level (cache tags decide the
+    /// level); no contention: unlimited units, banks, MSHRs and bandwidth.
+    Latency,
+    /// The full models: shared units, banks, MSHRs, DRAM scheduling, refresh.
+    Contention,
+}
+
+impl Fidelity {
+    pub fn name(self) -> &'static str {
+        match self {
+            Fidelity::Functional => "functional",
+            Fidelity::Latency => "latency",
+            Fidelity::Contention => "contention",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<Fidelity, String> {
+        match s {
+            "functional" => Ok(Fidelity::Functional),
+            "latency" => Ok(Fidelity::Latency),
+            "contention" => Ok(Fidelity::Contention),
+            other => Err(format!("--fidelity `{other}`: expected functional, latency or contention")),
+        }
+    }
+}
+
+/// The timing engine itself.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Timing {
+    /// Core clock (GHz). Mach-RT Table 1: 2.0.
+    pub clock_ghz: f64,
+    /// How far (cycles) a thread may run ahead of the earliest thread of its chip before the
+    /// engine switches to another. Shared units and banks are reserved by cycle, so requests
+    /// that arrive out of order within this window still see each other; only cache tag
+    /// order can differ. Smaller is closer to strict time order and slower to simulate.
+    pub lookahead_cycles: u64,
+    /// Width of one bucket of the issue-rate timelines in the report (cycles).
+    pub sample_cycles: u64,
+    /// Accesses to the stack region (memmap 0xC0000000..0xE0000000) go to the TP's private
+    /// local store instead of the caches, as in TRaX/SimTRaX where each thread's stack lives in
+    /// its own local memory. `false` sends them through L1/L2/DRAM like any other address.
+    pub stack_in_local_store: bool,
+    /// Local store access latency (cycles).
+    pub local_store_cycles: u32,
+}
+
+impl Default for Timing {
+    fn default() -> Self {
+        Timing {
+            clock_ghz: 2.0,
+            lookahead_cycles: 64,
+            sample_cycles: 20_000,
+            stack_in_local_store: true,
+            local_store_cycles: 1,
+        }
+    }
+}
+
+/// Result latency of each compute class (cycles from issue until a dependent instruction may
+/// issue). Memory classes take theirs from the hierarchy. Defaults: SimTRaX 65 nm units (FP
+/// add/mul 2, FP inverse/divide 16, integer/compare/branch 1); Arches v2 intersection
+/// pipelines (box 3, triangle 22).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Latencies {
+    pub int_alu: u32,
+    pub int_mul: u32,
+    pub int_div: u32,
+    pub branch: u32,
+    pub jump: u32,
+    pub fp_add: u32,
+    pub fp_mul: u32,
+    pub fp_fma: u32,
+    pub fp_div: u32,
+    pub fp_sqrt: u32,
+    pub fp_misc: u32,
+    pub csr: u32,
+    pub system: u32,
+    pub fence: u32,
+    pub ray_state: u32,
+    pub ray_box: u32,
+    pub ray_tri: u32,
+    /// Stream instructions (rt.fetch, rt.enq, rt.commit, ...): the stream scheduler's answer
+    /// time; issue 7 models the scheduler itself.
+    pub stream: u32,
+}
+
+impl Default for Latencies {
+    fn default() -> Self {
+        Latencies {
+            int_alu: 1,
+            int_mul: 2,
+            int_div: 20,
+            branch: 1,
+            jump: 1,
+            fp_add: 2,
+            fp_mul: 2,
+            fp_fma: 2,
+            fp_div: 16,
+            fp_sqrt: 16,
+            fp_misc: 1,
+            csr: 1,
+            system: 1,
+            fence: 1,
+            ray_state: 1,
+            ray_box: 3,
+            ray_tri: 22,
+            stream: 4,
+        }
+    }
+}
+
+/// One kind of unit shared by the TPs of a TM.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SharedUnit {
+    /// Pipelines of this kind per TM (count; 0 = one private unit per TP, never contended).
+    pub count: u32,
+    /// Cycles between two issues into one pipeline (cycles; 1 = fully pipelined).
+    pub interval: u32,
+}
+
+/// The TM's shared units (Mach-RT Table 1: 1 ray-box pipeline, 2 ray-triangle pipelines, FP
+/// divide/sqrt shared per TM; integer multiply/divide shared as in TRaX). Arbitration: a
+/// request takes the earliest cycle at or after its issue cycle in which a pipeline of the
+/// kind has a free input slot (first come, first served by cycle); two requests for the same
+/// cycle are granted in simulation order, which within one cycle is thread order.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Units {
+    pub ray_box: SharedUnit,
+    /// Arches v2: the triangle pipeline issues every 8 cycles.
+    pub ray_tri: SharedUnit,
+    pub fp_div_sqrt: SharedUnit,
+    pub int_mul_div: SharedUnit,
+}
+
+impl Default for Units {
+    fn default() -> Self {
+        Units {
+            ray_box: SharedUnit { count: 1, interval: 1 },
+            ray_tri: SharedUnit { count: 2, interval: 8 },
+            fp_div_sqrt: SharedUnit { count: 1, interval: 1 },
+            int_mul_div: SharedUnit { count: 1, interval: 1 },
+        }
+    }
+}
+
+/// The TM's instruction cache: banked, shared by its TPs. The kernels' code (a few KB) fits,
+/// so only bank conflicts are timed; every fetch hits.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ICache {
+    /// Banks (count, power of two); instruction word `pc / 4` lives in bank `(pc / 4) % banks`.
+    /// Each bank serves one fetch per cycle, even to TPs fetching the same word. 0: no bank
+    /// conflicts are modelled.
+    pub banks: u32,
+}
+
+impl Default for ICache {
+    fn default() -> Self {
+        ICache { banks: 16 }
+    }
+}
+
+/// What a store does at a cache level.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum WritePolicy {
+    /// Write-back, write-allocate: a store miss fetches the line; dirty lines are written on
+    /// eviction.
+    WriteBack,
+    /// Write-through, no write-allocate: every store goes on to the next level; a store hit
+    /// updates the line in place.
+    WriteThrough,
+}
+
+/// A tag-only cache level (L1 per TM, L2 per chip). LRU replacement.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CacheConfig {
+    /// Capacity (bytes).
+    pub size_bytes: u32,
+    /// Line size (bytes, power of two).
+    pub line_bytes: u32,
+    /// Associativity (ways; size / line / ways sets, a power of two).
+    pub ways: u32,
+    /// Banks (count, power of two), interleaved by line; each serves one access per cycle.
+    pub banks: u32,
+    /// Cycles from access to data for a hit (cycles).
+    pub hit_cycles: u32,
+    /// Outstanding misses (count); a miss that finds them all busy waits for the first to
+    /// finish.
+    pub mshrs: u32,
+    pub write_policy: WritePolicy,
+}
+
+/// DRAM model choice.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum DramModel {
+    /// Channels, banks, row buffers, FR-FCFS with write drain, refresh.
+    Gddr5,
+    /// A fixed latency plus the channel's bandwidth (one line per `burst_cycles`).
+    Simple,
+}
+
+/// Physical address to (channel, bank, row, column).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum AddressMapping {
+    /// From high to low bits: row, bank, column, channel, line offset. Consecutive lines go to
+    /// consecutive channels; a row holds `row_bytes` of one channel.
+    RowBankColumnChannel,
+    /// Row, column, bank, channel: consecutive lines of a channel spread over its banks.
+    RowColumnBankChannel,
+}
+
+/// GDDR5 memory (DESIGN.md 2: SimTRaX/USIMM parameters at a 2 GHz DRAM clock; IDD values
+/// from the same configuration). Timing fields are in DRAM clock cycles.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct DramConfig {
+    pub model: DramModel,
+    /// DRAM command clock (GHz).
+    pub clock_ghz: f64,
+    /// Independent channels (count). Mach-RT Table 1: 16 x 32-bit.
+    pub channels: u32,
+    /// Banks per channel (count).
+    pub banks: u32,
+    /// Row (page) size per bank (bytes).
+    pub row_bytes: u32,
+    /// Bytes a channel moves per DRAM clock (bytes): 32-bit GDDR5 at 4 transfers per clock = 16,
+    /// so 16 channels x 16 B x 2 GHz = 512 GB/s.
+    pub bytes_per_clock: u32,
+    pub mapping: AddressMapping,
+    /// Pending reads per channel before new ones wait (count).
+    pub read_queue: u32,
+    /// Buffered writes per channel (count); writes drain when the queue reaches
+    /// `write_high`, until it falls to `write_low`, or when no read is waiting.
+    pub write_queue: u32,
+    pub write_high: u32,
+    pub write_low: u32,
+    pub t_cas: u32,
+    pub t_cwl: u32,
+    pub t_rcd: u32,
+    pub t_rp: u32,
+    pub t_ras: u32,
+    pub t_rc: u32,
+    pub t_rrd: u32,
+    pub t_faw: u32,
+    pub t_wr: u32,
+    pub t_wtr: u32,
+    pub t_rtp: u32,
+    pub t_ccd: u32,
+    pub t_rfc: u32,
+    /// Refresh interval (DRAM cycles; 0 = no refresh).
+    pub t_refi: u32,
+    /// `simple` model: cycles from request to data (DRAM cycles).
+    pub simple_latency: u32,
+    /// Supply voltage (V) and currents (mA) for the IDD power model (Micron TN-41-01 method).
+    pub vdd: f64,
+    pub idd0: f64,
+    pub idd2n: f64,
+    pub idd3n: f64,
+    pub idd4r: f64,
+    pub idd4w: f64,
+    pub idd5: f64,
+    /// Devices per channel (count): one x32 GDDR5 device per 32-bit channel.
+    pub devices_per_channel: u32,
+}
+
+impl Default for DramConfig {
+    fn default() -> Self {
+        DramConfig {
+            model: DramModel::Gddr5,
+            clock_ghz: 2.0,
+            channels: 16,
+            banks: 16,
+            row_bytes: 8192,
+            bytes_per_clock: 16,
+            mapping: AddressMapping::RowBankColumnChannel,
+            read_queue: 64,
+            write_queue: 64,
+            write_high: 48,
+            write_low: 16,
+            t_cas: 28,
+            t_cwl: 20,
+            t_rcd: 28,
+            t_rp: 28,
+            t_ras: 70,
+            t_rc: 98,
+            t_rrd: 13,
+            t_faw: 80,
+            t_wr: 30,
+            t_wtr: 15,
+            t_rtp: 15,
+            t_ccd: 4,
+            t_rfc: 220,
+            t_refi: 15600,
+            simple_latency: 100,
+            vdd: 1.5,
+            idd0: 120.0,
+            idd2n: 70.0,
+            idd3n: 67.0,
+            idd4r: 250.0,
+            idd4w: 250.0,
+            idd5: 260.0,
+            devices_per_channel: 1,
+        }
+    }
+}
+
+/// Per-event energies (nJ). Caches: CACTI-style 65 nm figures used by SimTRaX (32 KB, 4 banks,
+/// 64 B lines: 0.165 nJ per access; 512 KB, 8 banks: 0.560 nJ). Compute: Horowitz, "Computing's
+/// energy problem", ISSCC 2014 (45 nm: int add 0.1 pJ, int mul 3.1 pJ, FP add 0.9 pJ, FP mul
+/// 3.7 pJ), scaled by 2 to 65 nm, with divide/sqrt and the intersection pipelines as
+/// multiples of those (a box test is ~12 FP add/mul, a triangle test ~30).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Energy {
+    pub int_alu: f64,
+    pub int_mul: f64,
+    pub int_div: f64,
+    pub fp_add: f64,
+    pub fp_mul: f64,
+    pub fp_fma: f64,
+    pub fp_div: f64,
+    pub fp_sqrt: f64,
+    pub ray_box: f64,
+    pub ray_tri: f64,
+    /// Any other instruction's execution (branches, CSR, ray state, stream requests).
+    pub other: f64,
+    /// One register file read or write (32 x 32-bit, per access).
+    pub register_access: f64,
+    /// One instruction fetch from the TM's instruction cache.
+    pub icache_access: f64,
+    pub l1_access: f64,
+    pub l2_access: f64,
+    /// One access to a TP's local store (stack), 4 KB SRAM.
+    pub local_store_access: f64,
+    /// One access to the stream hardware's on-chip buffers (ray storage, queues, hit records).
+    pub stream_buffer_access: f64,
+}
+
+impl Default for Energy {
+    fn default() -> Self {
+        Energy {
+            int_alu: 0.0002,
+            int_mul: 0.0062,
+            int_div: 0.0124,
+            fp_add: 0.0018,
+            fp_mul: 0.0074,
+            fp_fma: 0.0092,
+            fp_div: 0.0296,
+            fp_sqrt: 0.0296,
+            ray_box: 0.06,
+            ray_tri: 0.16,
+            other: 0.0002,
+            register_access: 0.0015,
+            icache_access: 0.033,
+            l1_access: 0.165,
+            l2_access: 0.560,
+            local_store_access: 0.01,
+            stream_buffer_access: 0.12,
+        }
+    }
+}
+
+pub fn default_l1() -> CacheConfig {
+    CacheConfig {
+        size_bytes: 32 * 1024,
+        line_bytes: 64,
+        ways: 4,
+        banks: 8,
+        hit_cycles: 1,
+        mshrs: 16,
+        write_policy: WritePolicy::WriteThrough,
+    }
+}
+
+pub fn default_l2() -> CacheConfig {
+    CacheConfig {
+        size_bytes: 512 * 1024,
+        line_bytes: 64,
+        ways: 16,
+        banks: 32,
+        hit_cycles: 3,
+        mshrs: 64,
+        write_policy: WritePolicy::WriteBack,
+    }
+}
+
+impl CacheConfig {
+    pub fn validate(&self, name: &str) -> Result<(), String> {
+        let p2 = |v: u32| v != 0 && v.is_power_of_two();
+        if !p2(self.line_bytes) || self.line_bytes < 4 {
+            return Err(format!("{name}.line_bytes = {}: must be a power of two, at least 4", self.line_bytes));
+        }
+        if self.ways == 0 || !self.size_bytes.is_multiple_of(self.line_bytes * self.ways) {
+            return Err(format!(
+                "{name}: size_bytes {} must be a multiple of line_bytes x ways ({} x {})",
+                self.size_bytes, self.line_bytes, self.ways
+            ));
+        }
+        let sets = self.size_bytes / self.line_bytes / self.ways;
+        if !p2(sets) {
+            return Err(format!("{name}: {sets} sets (size / line / ways) must be a power of two"));
+        }
+        if !p2(self.banks) {
+            return Err(format!("{name}.banks = {}: must be a power of two", self.banks));
+        }
+        if self.mshrs == 0 || self.hit_cycles == 0 {
+            return Err(format!("{name}: mshrs and hit_cycles must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+impl DramConfig {
+    pub fn validate(&self, line_bytes: u32) -> Result<(), String> {
+        let p2 = |v: u32| v != 0 && v.is_power_of_two();
+        if !p2(self.channels) || !p2(self.banks) {
+            return Err("dram.channels and dram.banks must be powers of two".into());
+        }
+        if !p2(self.row_bytes) || self.row_bytes < line_bytes {
+            return Err(format!("dram.row_bytes = {}: a power of two, at least one L2 line", self.row_bytes));
+        }
+        if self.bytes_per_clock == 0 || self.clock_ghz.is_nan() || self.clock_ghz <= 0.0 {
+            return Err("dram.bytes_per_clock and dram.clock_ghz must be positive".into());
+        }
+        if self.read_queue == 0 || self.write_queue == 0 || self.write_low >= self.write_high {
+            return Err("dram: read_queue and write_queue must be at least 1, write_low below write_high".into());
+        }
+        if self.write_high > self.write_queue {
+            return Err("dram.write_high must not exceed dram.write_queue".into());
+        }
+        if self.t_refi != 0 && self.t_refi <= self.t_rfc {
+            return Err("dram.t_refi must exceed dram.t_rfc (or be 0 for no refresh)".into());
+        }
+        Ok(())
+    }
+}

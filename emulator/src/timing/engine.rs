@@ -1,0 +1,737 @@
+//! One chip in time: each TP issues in order, one instruction per cycle at most, held back by
+//! a register scoreboard, the TM's shared units, the instruction cache's banks, the memory
+//! hierarchy and the stream hardware. Event-driven: threads wait in a heap keyed by the cycle
+//! they can next issue (ties by thread), DRAM decisions are events, and a waiting thread costs
+//! nothing until it is woken. The functional core executes; this only says when.
+
+use super::cache::PENDING;
+use super::calendar::{Calendar, Pool};
+use super::config::Fidelity;
+use super::memsys::{Answer, Kind, Level, MemSys, Waiter};
+use super::params::{MemOp, Params, Pre, SINK, SLOTS, Unit};
+use super::report::{Groups, fill, register};
+use super::stats::Registry;
+use crate::code::Code;
+use crate::exec::{self, Env, Stop};
+use crate::hart::Hart;
+use crate::machine::run_traced;
+use machrt_isa::encoding::Inst;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+use std::sync::Arc;
+
+/// Why a TP did not issue in a cycle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Reason {
+    /// Waiting for a compute result (blamed on the instruction that produces it).
+    Data = 0,
+    /// A shared unit of the TM had no free input slot.
+    Unit = 1,
+    /// The instruction cache bank was taken by another TP.
+    ICache = 2,
+    /// Waiting for data served by the L1 (bank conflicts included), the L2 or DRAM, or for an
+    /// MSHR of that level.
+    MemL1 = 3,
+    MemL2 = 4,
+    MemDram = 5,
+    /// Waiting in rt.fetch or rt.sync for the stream hardware.
+    Stream = 6,
+}
+
+pub const REASONS: [Reason; 7] =
+    [Reason::Data, Reason::Unit, Reason::ICache, Reason::MemL1, Reason::MemL2, Reason::MemDram, Reason::Stream];
+
+impl Reason {
+    pub fn name(self) -> &'static str {
+        match self {
+            Reason::Data => "data",
+            Reason::Unit => "unit",
+            Reason::ICache => "icache",
+            Reason::MemL1 => "mem_l1",
+            Reason::MemL2 => "mem_l2",
+            Reason::MemDram => "mem_dram",
+            Reason::Stream => "stream",
+        }
+    }
+
+    fn of_level(l: Level) -> Reason {
+        match l {
+            Level::Local | Level::L1 => Reason::MemL1,
+            Level::L2 => Reason::MemL2,
+            Level::Dram => Reason::MemDram,
+        }
+    }
+}
+
+/// Per-PC profile counts.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PcStat {
+    pub executions: u64,
+    /// Stall cycles before this instruction could issue, by reason.
+    pub stalls: [u64; 7],
+    /// Data-dependence and memory stall cycles of later instructions waiting on this one's result.
+    pub blamed: u64,
+}
+
+/// Scoreboard arrays are a power of two long, so that a masked slot number needs no bounds
+/// check on the hot path.
+const SLOT_ROOM: usize = 128;
+const _: () = assert!(SLOTS <= SLOT_ROOM);
+
+#[inline(always)]
+fn slot(s: u8) -> usize {
+    usize::from(s) & (SLOT_ROOM - 1)
+}
+
+/// One TP's timing state.
+#[derive(Clone, Debug)]
+struct Tp {
+    /// Earliest cycle of the next issue.
+    next: u64,
+    ready: [u64; SLOT_ROOM],
+    producer: [u32; SLOT_ROOM],
+    why: [Reason; SLOT_ROOM],
+    /// Since when, and why, the thread has been waiting off the heap.
+    waiting: Option<(u64, Reason)>,
+    issued: u64,
+    stalls: [u64; 7],
+    done_at: Option<u64>,
+    /// The timeline bucket of the last issue, and the first cycle past it.
+    bucket: usize,
+    bucket_end: u64,
+    /// This TP's TM (kept to spare a division per instruction).
+    tm: usize,
+    /// `issued` when the current timeline bucket began.
+    bucket_start_issued: u64,
+}
+
+impl Tp {
+    fn new() -> Tp {
+        Tp {
+            next: 0,
+            ready: [0; SLOT_ROOM],
+            producer: [0; SLOT_ROOM],
+            why: [Reason::Data; SLOT_ROOM],
+            waiting: None,
+            issued: 0,
+            stalls: [0; 7],
+            done_at: None,
+            bucket: 0,
+            bucket_end: 0,
+            tm: 0,
+            bucket_start_issued: 0,
+        }
+    }
+}
+
+/// What [`ChipTiming::issue`] decided.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Issue {
+    /// Issued; execute it now.
+    Go,
+    /// Blocked on a DRAM answer; not executed, retry when woken.
+    Wait,
+}
+
+/// Why [`ChipTiming::run_slice`] returned.
+#[derive(Debug)]
+pub enum Slice {
+    /// The thread reached the slice's end cycle: put it back on the heap.
+    Requeue,
+    /// The instruction budget ran out (the thread goes back on the heap).
+    Budget,
+    /// Waiting for DRAM (off the heap until answered).
+    MemWait,
+    /// Waiting in rt.fetch / rt.sync.
+    StreamWait,
+    /// The chip's stream state changed: wake the waiting threads, then go on with this one.
+    Changed,
+    /// The thread stopped (exit, park, tohost, fault).
+    Stop(Stop),
+}
+
+/// The engine watching one thread's slice inside the interpreter loop.
+struct Timed<'a> {
+    t: &'a mut ChipTiming,
+    local: usize,
+    slice_end: u64,
+    version: u64,
+    end: Option<Slice>,
+    /// The facts of the instruction in flight (for the stream instructions timed after).
+    current: Pre,
+    slow: bool,
+}
+
+impl exec::Observer for Timed<'_> {
+    #[inline(always)]
+    fn before(&mut self, h: &Hart, idx: usize, inst: &Inst) -> bool {
+        let t = &mut *self.t;
+        if t.tps[self.local].next > self.slice_end {
+            self.end = Some(Slice::Requeue);
+            return false;
+        }
+        let pre = match t.pre.get(idx) {
+            Some(p) if Arc::ptr_eq(&h.code, &t.code) => *p,
+            _ => t.p.pre(inst),
+        };
+        self.current = pre;
+        if !pre.waits && t.issue(self.local, h, Some(*inst), &pre) == Issue::Wait {
+            self.end = Some(Slice::MemWait);
+            return false;
+        }
+        true
+    }
+
+    #[inline(always)]
+    fn after(&mut self, env: &Env, pc: u32) -> bool {
+        if self.current.waits {
+            let pre = self.current;
+            self.t.issue_stream(self.local, pc, &pre);
+        }
+        if env.stream.version != self.version {
+            self.end = Some(Slice::Changed);
+            return false;
+        }
+        true
+    }
+
+    fn undecoded(&mut self) {
+        self.slow = true;
+    }
+}
+
+/// Per-TM counts.
+#[derive(Clone, Debug, Default)]
+pub struct TmCounts {
+    /// Cycles of input slots taken, per shared unit (`Unit` order).
+    pub unit_busy: [u64; 4],
+    /// Issue cycles lost waiting for each unit.
+    pub unit_wait: [u64; 4],
+    /// Issues that used each unit.
+    pub unit_ops: [u64; 4],
+    pub icache_wait: u64,
+    /// Accesses served by the TPs' local stores.
+    pub local_store: u64,
+}
+
+pub struct ChipTiming {
+    pub fidelity: Fidelity,
+    pub p: Arc<Params>,
+    /// The program's decoded code and each word's timing facts.
+    code: Arc<Code>,
+    pre: Arc<Vec<Pre>>,
+    tps: Vec<Tp>,
+    units: Vec<[Pool; 5]>,
+    icache: Vec<Vec<Calendar>>,
+    pub mem: MemSys,
+    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    stream_waiting: Vec<u32>,
+    pub tm_counts: Vec<TmCounts>,
+    /// Per PC from the code base.
+    pub profile: Vec<PcStat>,
+    pub code_base: u32,
+    /// Instructions issued per TM and per thread in each `sample_cycles` bucket.
+    pub tm_timeline: Vec<Vec<u32>>,
+    pub thread_timeline: Vec<Vec<u16>>,
+    forgotten_before: u64,
+    /// Latest cycle anything finished.
+    pub last_cycle: u64,
+    /// Lines DRAM moved per timeline bucket.
+    pub dram_timeline: Vec<u32>,
+    /// This chip's statistics, registered at construction.
+    pub stats: Registry,
+    pub groups: Groups,
+}
+
+/// How far behind the earliest thread the reservation calendars keep their past (cycles): a
+/// thread woken by DRAM may issue a little before the others' earliest cycle.
+const KEEP_PAST: u64 = 4096;
+
+impl ChipTiming {
+    pub fn new(
+        p: Arc<Params>,
+        fidelity: Fidelity,
+        chip: u32,
+        tms: usize,
+        tps_per_tm: usize,
+        code: Arc<Code>,
+        pre: Arc<Vec<Pre>>,
+    ) -> ChipTiming {
+        let mut stats = Registry::default();
+        let groups = register(&mut stats, chip, tms);
+        let threads = tms * tps_per_tm;
+        let pool = |n: u32| if fidelity == Fidelity::Contention && n > 0 { Pool::new(n) } else { Pool::new(0) };
+        let counts = [p.unit_counts[0], p.unit_counts[1], p.unit_counts[2], p.unit_counts[3], 0];
+        let units = (0..tms).map(|_| counts.map(pool)).collect();
+        let icache = (0..tms)
+            .map(|_| {
+                if fidelity == Fidelity::Contention { vec![Calendar::default(); p.icache_banks.max(1)] } else { vec![] }
+            })
+            .collect();
+        let mem = MemSys::new(tms, &p.l1, &p.l2, &p.dram, p.clock_ghz, fidelity);
+        let mut heap = BinaryHeap::with_capacity(threads);
+        for t in 0..threads as u32 {
+            heap.push(Reverse((0, t)));
+        }
+        ChipTiming {
+            fidelity,
+            p,
+            tps: (0..threads).map(|l| Tp { tm: l / tps_per_tm, ..Tp::new() }).collect(),
+            pre,
+            units,
+            icache,
+            mem,
+            heap,
+            stream_waiting: Vec::new(),
+            tm_counts: vec![TmCounts::default(); tms],
+            profile: vec![PcStat::default(); code.insts.len()],
+            code_base: code.base,
+            code,
+            tm_timeline: vec![Vec::new(); tms],
+            thread_timeline: vec![Vec::new(); threads],
+            forgotten_before: 0,
+            last_cycle: 0,
+            dram_timeline: Vec::new(),
+            stats,
+            groups,
+        }
+    }
+
+    /// Reservations granted beyond a calendar's horizon.
+    pub fn calendar_overflows(&self) -> u64 {
+        let units: u64 = self.units.iter().flat_map(|u| u.iter()).map(|p| p.beyond_horizon()).sum();
+        let ic: u64 = self.icache.iter().flatten().map(|c| c.beyond_horizon).sum();
+        units + ic
+    }
+
+    /// Fills the registered statistics (at the end of a run).
+    pub fn fill_stats(&mut self, op_counts: &[u64], board_cycles: u64) {
+        let mut reg = std::mem::take(&mut self.stats);
+        let g = self.groups.clone();
+        fill(&mut reg, &g, self, op_counts, board_cycles);
+        self.stats = reg;
+    }
+
+    /// The next thread to run and the cycle its slice ends (`None`: no thread can run before
+    /// `until`). DRAM decisions due before the earliest thread are made first.
+    pub fn next_thread(&mut self, until: u64) -> Option<(usize, u64)> {
+        loop {
+            let tmin = self.heap.peek().map_or(u64::MAX, |Reverse((t, _))| *t);
+            if let Some(td) = self.mem.dram.next_event()
+                && td <= tmin
+                && td < until
+            {
+                if let Some((id, d)) = self.mem.dram.step() {
+                    self.dram_answered(id, d);
+                }
+                continue;
+            }
+            if tmin >= until {
+                return None;
+            }
+            let Reverse((t, local)) = self.heap.pop().expect("peeked");
+            if t >= self.forgotten_before + 2 * KEEP_PAST {
+                self.forgotten_before = t - KEEP_PAST;
+                self.forget(self.forgotten_before);
+            }
+            let second = self.heap.peek().map_or(t, |Reverse((s, _))| *s);
+            let end = second.max(t).saturating_add(self.p.lookahead).min(until);
+            return Some((local as usize, end));
+        }
+    }
+
+    fn forget(&mut self, before: u64) {
+        for u in &mut self.units {
+            for p in u.iter_mut() {
+                p.advance(before);
+            }
+        }
+        for banks in &mut self.icache {
+            for b in banks {
+                b.advance(before);
+            }
+        }
+        self.mem.advance(before);
+    }
+
+    fn dram_answered(&mut self, id: u32, d: u64) {
+        self.last_cycle = self.last_cycle.max(d);
+        let bucket = (d / self.p.sample_cycles) as usize;
+        if self.dram_timeline.len() <= bucket {
+            self.dram_timeline.resize(bucket + 1, 0);
+        }
+        self.dram_timeline[bucket] += 1;
+        for w in self.mem.resolve(id, d) {
+            match w {
+                Waiter::Reg { local, reg, at_least } => {
+                    let tp = &mut self.tps[local as usize];
+                    if tp.ready[reg as usize] == PENDING | u64::from(id) {
+                        tp.ready[reg as usize] = d.max(at_least);
+                    }
+                }
+                Waiter::Wake { local } => {
+                    let tp = &mut self.tps[local as usize];
+                    if tp.done_at.is_none() && tp.waiting.is_some() {
+                        self.heap.push(Reverse((tp.next.max(d), local)));
+                    }
+                }
+            }
+        }
+    }
+
+    /// Runs thread `local` until its next issue cycle passes `slice_end`, it waits, stops,
+    /// changes the chip's stream state, or has run `budget` instructions.
+    pub fn run_slice(
+        &mut self,
+        local: usize,
+        h: &mut Hart,
+        env: &mut Env,
+        slice_end: u64,
+        budget: u64,
+        traced: bool,
+    ) -> (u64, Slice) {
+        let mut executed = 0;
+        let version = env.stream.version;
+        loop {
+            if executed >= budget {
+                return (executed, Slice::Budget);
+            }
+            if !traced {
+                let mut obs = Timed { t: self, local, slice_end, version, end: None, current: Pre::NONE, slow: false };
+                let (n, stop) = exec::run_with(h, env, budget - executed, &mut obs);
+                let (end, slow) = (obs.end.take(), obs.slow);
+                executed += n;
+                if let Some(stop) = stop {
+                    if stop == Stop::Blocked {
+                        self.wait_stream(local);
+                        return (executed, Slice::StreamWait);
+                    }
+                    return (executed, Slice::Stop(stop));
+                }
+                if let Some(end) = end {
+                    return (executed, end);
+                }
+                if !slow {
+                    // The budget, or a fence.i: go round again.
+                    continue;
+                }
+            }
+            // One instruction the slow way: traced, or not predecoded.
+            if self.tps[local].next > slice_end {
+                return (executed, Slice::Requeue);
+            }
+            let idx = (h.pc.wrapping_sub(h.code.base) >> 2) as usize;
+            let inst = match h.code.insts.get(idx) {
+                Some(Some(i)) => Some(*i),
+                _ => None,
+            };
+            let pre = inst.map_or(Pre::NONE, |i| self.p.pre(&i));
+            if !pre.waits && self.issue(local, h, inst, &pre) == Issue::Wait {
+                return (executed, Slice::MemWait);
+            }
+            let pc = h.pc;
+            let (n, stop) = if traced { run_traced(h, env, 1) } else { exec::run_one(h, env, inst) };
+            executed += n;
+            if pre.waits {
+                if stop == Some(Stop::Blocked) {
+                    self.wait_stream(local);
+                    return (executed, Slice::StreamWait);
+                }
+                self.issue_stream(local, pc, &pre);
+            }
+            if let Some(s) = stop {
+                return (executed, Slice::Stop(s));
+            }
+            if env.stream.version != version {
+                return (executed, Slice::Changed);
+            }
+        }
+    }
+
+    /// The cycle thread `local` can next issue.
+    pub fn next_cycle(&self, local: usize) -> u64 {
+        self.tps[local].next
+    }
+
+    /// Puts a thread that ran to its slice end back on the heap.
+    pub fn requeue(&mut self, local: usize) {
+        self.heap.push(Reverse((self.tps[local].next, local as u32)));
+    }
+
+    /// A thread waits in rt.fetch or rt.sync from its next cycle.
+    pub fn wait_stream(&mut self, local: usize) {
+        let tp = &mut self.tps[local];
+        tp.waiting = Some((tp.next, Reason::Stream));
+        self.stream_waiting.push(local as u32);
+    }
+
+    /// The stream state changed at cycle `t`: every waiting thread tries again from then.
+    /// Returns them, so the machine can mark them runnable.
+    pub fn stream_changed(&mut self, t: u64) -> Vec<u32> {
+        let woken = std::mem::take(&mut self.stream_waiting);
+        for &l in &woken {
+            let tp = &mut self.tps[l as usize];
+            if tp.done_at.is_none() {
+                tp.next = tp.next.max(t);
+                self.heap.push(Reverse((tp.next, l)));
+            }
+        }
+        woken
+    }
+
+    /// A thread ended (exit or park).
+    pub fn finish(&mut self, local: usize) {
+        let tp = &mut self.tps[local];
+        tp.done_at = Some(tp.next);
+        self.last_cycle = self.last_cycle.max(tp.next);
+    }
+
+    /// Whether any thread can still run (now or after `until`), or DRAM has work.
+    pub fn has_future(&self) -> bool {
+        !self.heap.is_empty() || self.mem.dram.busy()
+    }
+
+    /// Times the instruction at `h.pc` (not yet executed; its operands are in `h`), reserving
+    /// what it uses. `inst` is `None` for a word that is not an instruction (it traps).
+    #[inline(always)]
+    pub fn issue(&mut self, local: usize, h: &Hart, inst: Option<Inst>, pre: &Pre) -> Issue {
+        let p = &*self.p;
+        let Some(inst) = inst else {
+            let t = self.tps[local].next;
+            self.retire_at(local, h.pc, t, None);
+            return Issue::Go;
+        };
+        let tp = &mut self.tps[local];
+        let tm = tp.tm;
+        let mut t = tp.next;
+        let mut reason = None;
+        let mut blame = None;
+        // Sources, then the destinations (an in-order pipeline does not overtake a write).
+        let slots = [pre.srcs[0], pre.srcs[1], pre.srcs[2], pre.srcs[3], pre.waw[0], pre.waw[1]];
+        let rd = &tp.ready;
+        let ready = [
+            rd[slot(slots[0])],
+            rd[slot(slots[1])],
+            rd[slot(slots[2])],
+            rd[slot(slots[3])],
+            rd[slot(slots[4])],
+            rd[slot(slots[5])],
+        ];
+        let latest = ready[0].max(ready[1]).max(ready[2]).max(ready[3]).max(ready[4]).max(ready[5]);
+        if latest > t {
+            let k = ready.iter().position(|&r| r == latest).unwrap_or(0);
+            let r = slot(slots[k]);
+            if latest >= PENDING {
+                let id = (latest & !PENDING) as u32;
+                tp.waiting = Some((tp.next, tp.why[r]));
+                self.mem.wait(id, Waiter::Wake { local: local as u32 });
+                return Issue::Wait;
+            }
+            t = latest;
+            reason = Some(tp.why[r]);
+            blame = Some(tp.producer[r]);
+        }
+        // A thread back from a wait for an MSHR blames that wait.
+        if let Some((_, why)) = tp.waiting.take()
+            && reason.is_none()
+        {
+            reason = Some(why);
+        }
+        let unit = pre.unit;
+        let interval = p.unit_interval[unit as usize];
+        if self.fidelity == Fidelity::Contention {
+            // The issue slot: an instruction-cache bank and the shared unit's input slot, in
+            // one cycle.
+            let banked = p.icache_banks != 0;
+            let bank = &mut self.icache[tm][(h.pc >> 2) as usize & p.icache_banks.saturating_sub(1)];
+            let pool = &mut self.units[tm][unit as usize];
+            let t0 = t;
+            let (s, lane) = loop {
+                let s_i = if banked { bank.earliest(t, 1) } else { t };
+                let (s_u, lane) = pool.earliest(s_i, interval);
+                if s_u == s_i {
+                    break (s_i, lane);
+                }
+                t = s_u;
+            };
+            let counts = &mut self.tm_counts[tm];
+            if s > t0 {
+                if banked && bank.earliest(t0, 1) > t0 {
+                    counts.icache_wait += s - t0;
+                    reason = Some(Reason::ICache);
+                } else {
+                    counts.unit_wait[unit as usize] += s - t0;
+                    reason = Some(Reason::Unit);
+                }
+                blame = None;
+            }
+            if banked {
+                bank.take(s, 1);
+            }
+            if let Some(lane) = lane {
+                pool.lanes[lane].take(s, interval);
+            }
+            t = s;
+        }
+        let counts = &mut self.tm_counts[tm];
+        if unit != Unit::Local {
+            counts.unit_ops[unit as usize] += 1;
+            counts.unit_busy[unit as usize] += u64::from(interval);
+        }
+        // The result.
+        let (result, why) = match pre.mem {
+            MemOp::None => (t + u64::from(pre.lat), Reason::Data),
+            op => {
+                let offset = match op {
+                    MemOp::Atomic | MemOp::Record(_) => 0,
+                    _ => inst.imm as u32,
+                };
+                let addr = h.x[(inst.rs1 & 31) as usize].wrapping_add(offset);
+                let (bytes, kind) = match op {
+                    MemOp::Load(b) | MemOp::Record(b) => (b, Kind::Load),
+                    MemOp::Store(b) => (b, Kind::Store),
+                    MemOp::Atomic | MemOp::None => (4, Kind::Atomic),
+                };
+                let stack = (machrt_isa::memmap::STACK_BASE..machrt_isa::memmap::STACK_END).contains(&addr);
+                match p.local_store {
+                    Some(lat) if stack => {
+                        counts.local_store += 1;
+                        (t + lat + u64::from(pre.lat), Reason::MemL1)
+                    }
+                    _ => match self.mem.access(tm, addr, bytes, kind, t) {
+                        // Records (rt.box, rt.tri) go on through their unit's pipeline.
+                        Answer::Data { ready, level } => {
+                            let r = if ready >= PENDING { ready } else { ready + u64::from(pre.lat) };
+                            (r, Reason::of_level(level))
+                        }
+                        Answer::Blocked(id) => {
+                            let tp = &mut self.tps[local];
+                            tp.waiting = Some((tp.next, Reason::MemDram));
+                            self.mem.wait(id, Waiter::Wake { local: local as u32 });
+                            return Issue::Wait;
+                        }
+                    },
+                }
+            }
+        };
+        let tp = &mut self.tps[local];
+        for d in pre.dsts {
+            let d = slot(d);
+            tp.ready[d] = result;
+            tp.producer[d] = h.pc;
+            tp.why[d] = why;
+        }
+        if result >= PENDING {
+            let at_least = t + u64::from(p.l1.hit_cycles);
+            for d in pre.dsts {
+                if d as usize != SINK {
+                    self.mem.wait((result & !PENDING) as u32, Waiter::Reg { local: local as u32, reg: d, at_least });
+                }
+            }
+        }
+        self.retire_at(local, h.pc, t, reason.map(|r| (r, blame)));
+        Issue::Go
+    }
+
+    /// Times a stream instruction that has just executed (rt.fetch / rt.sync did not wait).
+    pub fn issue_stream(&mut self, local: usize, pc: u32, pre: &Pre) {
+        let tp = &mut self.tps[local];
+        let mut t = tp.next;
+        let mut reason = None;
+        for r in pre.srcs.into_iter().chain(pre.waw) {
+            let r = r as usize;
+            if tp.ready[r] < PENDING && tp.ready[r] > t {
+                t = tp.ready[r];
+                reason = Some((tp.why[r], Some(tp.producer[r])));
+            }
+        }
+        if let Some((_, why)) = tp.waiting.take() {
+            reason = Some((why, None));
+        }
+        for d in pre.dsts {
+            tp.ready[d as usize] = t + u64::from(pre.lat);
+            tp.producer[d as usize] = pc;
+            tp.why[d as usize] = Reason::Data;
+        }
+        self.retire_at(local, pc, t, reason);
+    }
+
+    /// Books an issue at cycle `t`: stall cycles since the TP could last issue, profile,
+    /// timelines.
+    #[inline(always)]
+    fn retire_at(&mut self, local: usize, pc: u32, t: u64, stall: Option<(Reason, Option<u32>)>) {
+        let tp = &mut self.tps[local];
+        let lost = t - tp.next;
+        let why = stall.map_or(Reason::Data, |s| s.0);
+        if lost > 0 {
+            tp.stalls[why as usize] += lost;
+        }
+        tp.issued += 1;
+        tp.next = t + 1;
+        if t >= tp.bucket_end {
+            self.new_bucket(local, t, 1);
+        }
+        let base = self.code_base;
+        let idx = (pc.wrapping_sub(base) >> 2) as usize;
+        if let Some(s) = self.profile.get_mut(idx) {
+            s.executions += 1;
+            if lost > 0 {
+                s.stalls[why as usize] += lost;
+            }
+        }
+        if lost > 0
+            && let Some((Reason::Data | Reason::MemL1 | Reason::MemL2 | Reason::MemDram, Some(src))) = stall
+            && let Some(s) = self.profile.get_mut((src.wrapping_sub(base) >> 2) as usize)
+        {
+            s.blamed += lost;
+        }
+    }
+
+    /// Books the issues of a thread's finished timeline bucket and starts the one holding `t`;
+    /// the last `carried` issues belong to the new one.
+    #[cold]
+    fn new_bucket(&mut self, local: usize, t: u64, carried: u64) {
+        let tp = &mut self.tps[local];
+        let n = tp.issued - carried - tp.bucket_start_issued;
+        let (old, tm) = (tp.bucket, tp.tm);
+        let sample = self.p.sample_cycles;
+        tp.bucket = (t / sample) as usize;
+        tp.bucket_end = (t / sample + 1) * sample;
+        tp.bucket_start_issued = tp.issued - carried;
+        if n > 0 {
+            add_at(&mut self.tm_timeline[tm], old, n as u32);
+            let line = &mut self.thread_timeline[local];
+            if line.len() <= old {
+                line.resize(old + 1, 0);
+            }
+            line[old] = line[old].saturating_add(n.min(u64::from(u16::MAX)) as u16);
+        }
+    }
+
+    /// Books every thread's current timeline bucket (before reading the timelines).
+    pub fn flush_timelines(&mut self) {
+        for l in 0..self.tps.len() {
+            let t = self.tps[l].bucket_end;
+            self.new_bucket(l, t, 0);
+        }
+    }
+
+    /// Per-thread totals: (issued, stalls by reason, finish cycle).
+    pub fn thread_totals(&self) -> Vec<(u64, [u64; 7], u64)> {
+        self.tps.iter().map(|t| (t.issued, t.stalls, t.done_at.unwrap_or(t.next))).collect()
+    }
+
+    /// The cycle this chip finished: its last issue or memory answer.
+    pub fn finish_cycle(&self) -> u64 {
+        let last_issue = self.tps.iter().map(|t| t.done_at.unwrap_or(t.next)).max().unwrap_or(0);
+        last_issue.max(self.last_cycle).max(self.mem.dram.counts.last_data)
+    }
+}
+
+fn add_at(line: &mut Vec<u32>, i: usize, n: u32) {
+    if line.len() <= i {
+        line.resize(i + 1, 0);
+    }
+    line[i] += n;
+}

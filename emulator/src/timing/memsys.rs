@@ -1,0 +1,446 @@
+//! One chip's memory hierarchy in time: an L1 per TM (banks, MSHRs), the chip's L2 (banks,
+//! MSHRs) and DRAM. An access returns the cycle its data is ready, or a DRAM request it waits
+//! on; when DRAM answers, the lines and registers that waited learn their time.
+
+use super::cache::{Cache, CacheCounts, Lookup, PENDING};
+use super::calendar::Calendar;
+use super::config::{CacheConfig, DramConfig, Fidelity, WritePolicy};
+use super::dram::{Dram, ReqId};
+use std::collections::HashMap;
+
+/// Which level answered an access.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Level {
+    /// The TP's own local store (the stack).
+    Local,
+    L1,
+    L2,
+    Dram,
+}
+
+impl Level {
+    pub fn name(self) -> &'static str {
+        match self {
+            Level::Local => "local",
+            Level::L1 => "l1",
+            Level::L2 => "l2",
+            Level::Dram => "dram",
+        }
+    }
+}
+
+/// What kind of access.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Load,
+    Store,
+    /// Read-modify-write, performed at the L2 (the L1 is bypassed).
+    Atomic,
+}
+
+/// The answer to an access.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Answer {
+    /// Data at `ready` (which may be `PENDING | request`), served by `level`.
+    Data { ready: u64, level: Level },
+    /// Every MSHR waits on DRAM: retry once this request is answered.
+    Blocked(ReqId),
+}
+
+/// Someone to tell when a DRAM read returns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Waiter {
+    /// A thread's register: ready at max(DRAM time, `at_least`).
+    Reg { local: u32, reg: u8, at_least: u64 },
+    /// A blocked thread to run again.
+    Wake { local: u32 },
+}
+
+/// Outstanding misses of one cache: line and fill time (maybe pending).
+#[derive(Clone, Debug, Default)]
+struct Mshrs {
+    cap: usize,
+    busy: Vec<u64>,
+}
+
+impl Mshrs {
+    /// The cycle at or after `t` a new miss may start, or the request to wait for.
+    fn admit(&mut self, t: u64) -> Result<u64, ReqId> {
+        self.busy.retain(|&r| r >= PENDING || r > t);
+        if self.busy.len() < self.cap {
+            return Ok(t);
+        }
+        match self.busy.iter().enumerate().filter(|(_, r)| **r < PENDING).min_by_key(|(_, r)| **r) {
+            Some((i, &r)) => {
+                self.busy.swap_remove(i);
+                Ok(r)
+            }
+            None => Err((self.busy[0] & !PENDING) as ReqId),
+        }
+    }
+
+    fn resolve(&mut self, pending: u64, ready: u64) {
+        for r in &mut self.busy {
+            if *r == pending {
+                *r = ready;
+            }
+        }
+    }
+}
+
+struct Request {
+    l2_line: u32,
+    /// TMs whose L1 holds the line waiting on this request.
+    l1s: Vec<(u16, u32)>,
+    waiters: Vec<Waiter>,
+}
+
+/// Counts beyond the caches' own.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MemCounts {
+    /// Cycles accesses waited for a busy L1 / L2 bank.
+    pub l1_bank_wait: u64,
+    pub l2_bank_wait: u64,
+    /// Cycles misses waited for a free MSHR.
+    pub l1_mshr_wait: u64,
+    pub l2_mshr_wait: u64,
+    /// Lines moved between L1s and L2, and between L2 and DRAM.
+    pub l1_l2_lines: u64,
+    pub l2_dram_lines: u64,
+    pub atomics: u64,
+}
+
+/// One recorded line access, for the cache validation against pycachesim.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LineAccess {
+    pub line: u32,
+    pub store: bool,
+}
+
+pub struct MemSys {
+    contention: bool,
+    l1_hit: u64,
+    l2_hit: u64,
+    l1_line_shift: u32,
+    l2_line_shift: u32,
+    l1_through: bool,
+    pub l1: Vec<Cache>,
+    l1_banks: Vec<Vec<Calendar>>,
+    l1_mshrs: Vec<Mshrs>,
+    pub l2: Cache,
+    l2_banks: Vec<Calendar>,
+    l2_mshrs: Mshrs,
+    pub dram: Dram,
+    requests: HashMap<ReqId, Request>,
+    pub counts: MemCounts,
+    /// Line accesses reaching TM 0's L1 and the L2, when recording.
+    pub trace: Option<(Vec<LineAccess>, Vec<LineAccess>)>,
+}
+
+impl MemSys {
+    pub fn new(
+        tms: usize,
+        l1: &CacheConfig,
+        l2: &CacheConfig,
+        dram: &DramConfig,
+        core_ghz: f64,
+        fidelity: Fidelity,
+    ) -> MemSys {
+        let contention = fidelity == Fidelity::Contention;
+        MemSys {
+            contention,
+            l1_hit: u64::from(l1.hit_cycles),
+            l2_hit: u64::from(l2.hit_cycles),
+            l1_line_shift: l1.line_bytes.trailing_zeros(),
+            l1_through: l1.write_policy == WritePolicy::WriteThrough,
+            l2_line_shift: l2.line_bytes.trailing_zeros(),
+            l1: (0..tms).map(|_| Cache::new(l1)).collect(),
+            l1_banks: (0..tms).map(|_| vec![Calendar::default(); l1.banks as usize]).collect(),
+            l1_mshrs: (0..tms).map(|_| Mshrs { cap: l1.mshrs as usize, busy: Vec::new() }).collect(),
+            l2: Cache::new(l2),
+            l2_banks: vec![Calendar::default(); l2.banks as usize],
+            l2_mshrs: Mshrs { cap: l2.mshrs as usize, busy: Vec::new() },
+            dram: Dram::new(dram, core_ghz, l2.line_bytes, !contention),
+            requests: HashMap::new(),
+            counts: MemCounts::default(),
+            trace: None,
+        }
+    }
+
+    /// Forgets reservations before `now` (monotone).
+    pub fn advance(&mut self, now: u64) {
+        if !self.contention {
+            return;
+        }
+        for banks in &mut self.l1_banks {
+            for b in banks {
+                b.advance(now);
+            }
+        }
+        for b in &mut self.l2_banks {
+            b.advance(now);
+        }
+    }
+
+    fn l1_bank(&mut self, tm: usize, line: u32, t: u64) -> u64 {
+        if !self.contention {
+            return t;
+        }
+        let banks = &mut self.l1_banks[tm];
+        let n = banks.len() as u32;
+        let s = banks[(line % n) as usize].reserve(t, 1);
+        self.counts.l1_bank_wait += s - t;
+        s
+    }
+
+    fn l2_bank(&mut self, line: u32, t: u64) -> u64 {
+        if !self.contention {
+            return t;
+        }
+        let n = self.l2_banks.len() as u32;
+        let s = self.l2_banks[(line % n) as usize].reserve(t, 1);
+        self.counts.l2_bank_wait += s - t;
+        s
+    }
+
+    /// An access of `bytes` at `addr` from TM `tm`, issued at cycle `t`. Stores answer when
+    /// the L1 has taken them (the thread does not wait for them).
+    pub fn access(&mut self, tm: usize, addr: u32, bytes: u32, kind: Kind, t: u64) -> Answer {
+        let first = addr >> self.l1_line_shift;
+        let last = (addr.wrapping_add(bytes.max(1) - 1)) >> self.l1_line_shift;
+        let last = if last < first { first } else { last.min(first + 1) };
+        // MSHR admission first, so that a blocked access changes nothing.
+        let mut t = t;
+        if self.contention && kind == Kind::Load {
+            for line in first..=last {
+                if !self.l1[tm].contains(line) {
+                    match self.l1_mshrs[tm].admit(t) {
+                        Ok(s) => {
+                            self.counts.l1_mshr_wait += s - t;
+                            t = s;
+                        }
+                        Err(r) => return Answer::Blocked(r),
+                    }
+                    let l2_line = self.l2_line(line);
+                    if !self.l2.contains(l2_line) {
+                        match self.l2_mshrs.admit(t) {
+                            Ok(s) => {
+                                self.counts.l2_mshr_wait += s - t;
+                                t = s;
+                            }
+                            Err(r) => return Answer::Blocked(r),
+                        }
+                    }
+                }
+            }
+        }
+        let mut ready = 0u64;
+        let mut level = Level::L1;
+        for line in first..=last {
+            let (r, l) = match kind {
+                Kind::Load => self.load_line(tm, line, t),
+                Kind::Store => (self.store_line(tm, line, t), Level::L1),
+                Kind::Atomic => self.atomic_line(tm, line, t),
+            };
+            level = level.max(l);
+            ready = merge(ready, r);
+        }
+        Answer::Data { ready, level }
+    }
+
+    fn l2_line(&self, l1_line: u32) -> u32 {
+        (l1_line << self.l1_line_shift) >> self.l2_line_shift
+    }
+
+    fn record(&mut self, l1: Option<(usize, LineAccess)>, l2: Option<LineAccess>) {
+        if let Some((a, b)) = &mut self.trace {
+            if let Some((0, x)) = l1 {
+                a.push(x);
+            }
+            if let Some(x) = l2 {
+                b.push(x);
+            }
+        }
+    }
+
+    fn load_line(&mut self, tm: usize, line: u32, t: u64) -> (u64, Level) {
+        self.record(Some((tm, LineAccess { line, store: false })), None);
+        let s = self.l1_bank(tm, line, t);
+        let at = s + self.l1_hit;
+        match self.l1[tm].access(line, false, PENDING) {
+            Lookup::Hit { ready } => {
+                if ready > at {
+                    self.l1[tm].note_in_flight();
+                }
+                (merge(at, ready), Level::L1)
+            }
+            Lookup::Miss { .. } => {
+                self.counts.l1_l2_lines += 1;
+                let (ready, level) = self.l2_read(line, at);
+                self.l1[tm].resolve(line, PENDING, ready);
+                if ready >= PENDING {
+                    let id = (ready & !PENDING) as ReqId;
+                    if let Some(r) = self.requests.get_mut(&id) {
+                        r.l1s.push((tm as u16, line));
+                    }
+                }
+                if self.contention {
+                    self.l1_mshrs[tm].busy.push(ready);
+                }
+                (ready, level)
+            }
+        }
+    }
+
+    /// An L2 read of the line holding L1 line `l1_line`, arriving at `t`.
+    fn l2_read(&mut self, l1_line: u32, t: u64) -> (u64, Level) {
+        let line = self.l2_line(l1_line);
+        self.record(None, Some(LineAccess { line, store: false }));
+        let s = self.l2_bank(line, t);
+        let at = s + self.l2_hit;
+        match self.l2.access(line, false, PENDING) {
+            Lookup::Hit { ready } => {
+                if ready > at {
+                    self.l2.note_in_flight();
+                }
+                (merge(at, ready), Level::L2)
+            }
+            Lookup::Miss { evicted, .. } => {
+                self.write_back(evicted, at);
+                let ready = self.dram_read(line, at);
+                (ready, Level::Dram)
+            }
+        }
+    }
+
+    fn dram_read(&mut self, line: u32, at: u64) -> u64 {
+        self.counts.l2_dram_lines += 1;
+        let id = self.dram.enqueue(line << self.l2_line_shift, false, at).expect("reads have ids");
+        let pending = PENDING | u64::from(id);
+        self.l2.resolve(line, PENDING, pending);
+        self.requests.insert(id, Request { l2_line: line, l1s: Vec::new(), waiters: Vec::new() });
+        if self.contention {
+            self.l2_mshrs.busy.push(pending);
+        }
+        pending
+    }
+
+    fn write_back(&mut self, evicted: Option<(u32, bool)>, at: u64) {
+        if let Some((victim, true)) = evicted {
+            self.counts.l2_dram_lines += 1;
+            self.dram.enqueue(victim << self.l2_line_shift, true, at);
+        }
+    }
+
+    fn store_line(&mut self, tm: usize, line: u32, t: u64) -> u64 {
+        self.record(Some((tm, LineAccess { line, store: true })), None);
+        let s = self.l1_bank(tm, line, t);
+        let at = s + self.l1_hit;
+        let through = match self.l1[tm].access(line, true, at) {
+            Lookup::Hit { .. } => self.l1_through,
+            Lookup::Miss { allocated, evicted } => {
+                if allocated {
+                    // A write-back L1: fetch the line; a dirty victim goes down.
+                    if let Some((v, true)) = evicted {
+                        self.l2_store(v, at);
+                    }
+                    let (ready, _) = self.l2_read(line, at);
+                    self.l1[tm].resolve(line, at, ready);
+                    false
+                } else {
+                    true
+                }
+            }
+        };
+        if through {
+            self.l2_store(line, at);
+        }
+        at
+    }
+
+    /// A store (or dirty line) from an L1 arriving at the L2 at `t`.
+    fn l2_store(&mut self, l1_line: u32, t: u64) {
+        self.counts.l1_l2_lines += 1;
+        let line = self.l2_line(l1_line);
+        self.record(None, Some(LineAccess { line, store: true }));
+        let s = self.l2_bank(line, t);
+        let at = s + self.l2_hit;
+        if let Lookup::Miss { allocated, evicted } = self.l2.access(line, true, PENDING) {
+            if allocated {
+                self.write_back(evicted, at);
+                self.dram_read(line, at);
+            } else {
+                self.counts.l2_dram_lines += 1;
+                self.dram.enqueue(line << self.l2_line_shift, true, at);
+            }
+        }
+    }
+
+    fn atomic_line(&mut self, tm: usize, line: u32, t: u64) -> (u64, Level) {
+        self.counts.atomics += 1;
+        // Through the L1 (whose copy, if any, is updated in place) to the L2's atomic unit.
+        let s = self.l1_bank(tm, line, t);
+        let at = s + self.l1_hit;
+        self.counts.l1_l2_lines += 1;
+        let l2_line = self.l2_line(line);
+        let s2 = self.l2_bank(l2_line, at);
+        let at2 = s2 + self.l2_hit;
+        match self.l2.access(l2_line, true, PENDING) {
+            Lookup::Hit { ready } => (merge(at2, ready), Level::L2),
+            Lookup::Miss { evicted, .. } => {
+                self.write_back(evicted, at2);
+                (self.dram_read(l2_line, at2), Level::Dram)
+            }
+        }
+    }
+
+    /// Registers a thread's interest in a pending request.
+    pub fn wait(&mut self, id: ReqId, w: Waiter) {
+        if let Some(r) = self.requests.get_mut(&id) {
+            r.waiters.push(w);
+        }
+    }
+
+    /// DRAM answered request `id` at cycle `d`: fills the lines and returns who waited.
+    pub fn resolve(&mut self, id: ReqId, d: u64) -> Vec<Waiter> {
+        let Some(r) = self.requests.remove(&id) else { return Vec::new() };
+        let pending = PENDING | u64::from(id);
+        self.l2.resolve(r.l2_line, pending, d);
+        self.l2_mshrs.resolve(pending, d);
+        for (tm, line) in r.l1s {
+            self.l1[tm as usize].resolve(line, pending, d);
+            self.l1_mshrs[tm as usize].resolve(pending, d);
+        }
+        r.waiters
+    }
+
+    pub fn l1_counts(&self) -> CacheCounts {
+        let mut c = CacheCounts::default();
+        for l in &self.l1 {
+            add_counts(&mut c, &l.counts);
+        }
+        c
+    }
+}
+
+/// The later of two ready times; a pending one wins (it is later than anything known now).
+#[inline]
+pub fn merge(a: u64, b: u64) -> u64 {
+    if b >= PENDING {
+        b
+    } else if a >= PENDING {
+        a
+    } else {
+        a.max(b)
+    }
+}
+
+pub fn add_counts(a: &mut CacheCounts, b: &CacheCounts) {
+    a.load_hits += b.load_hits;
+    a.load_misses += b.load_misses;
+    a.store_hits += b.store_hits;
+    a.store_misses += b.store_misses;
+    a.evictions += b.evictions;
+    a.writebacks += b.writebacks;
+    a.hits_in_flight += b.hits_in_flight;
+}

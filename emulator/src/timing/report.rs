@@ -1,0 +1,196 @@
+//! What a timed run reports: each chip's registered statistics filled from its models, the
+//! energy by component, and the board's summary (cycles, frame time, issue rate, stall
+//! breakdown, unit utilisation, hit rates, DRAM row-hit rate and bandwidth, energy, EDP).
+
+use super::cache::CacheCounts;
+use super::engine::{ChipTiming, REASONS};
+use super::params::{UNIT_NAMES, Unit};
+use super::stats::{
+    CACHE_STATS, CHIP_STATS, DRAM_STATS, ENERGY_STATS, Group, ICACHE_STATS, Registry, TP_STATS, UNIT_STATS,
+};
+use machrt_isa::{INSTRUCTIONS, TimingClass};
+
+/// Handles of one chip's registered statistics.
+#[derive(Clone, Debug)]
+pub struct Groups {
+    chip: Group,
+    tms: Vec<(Group, [Group; 4], Group)>,
+    l1: Group,
+    l2: Group,
+    dram: Group,
+    energy: Group,
+}
+
+/// Registers a chip's statistics (called when the chip's models are built).
+pub fn register(reg: &mut Registry, chip: u32, tms: usize) -> Groups {
+    let p = format!("chip{chip}");
+    let chip_g = reg.group(&p, CHIP_STATS);
+    let tms = (0..tms)
+        .map(|tm| {
+            let t = format!("{p}.tm{tm}");
+            let tp = reg.group(&format!("{t}.tp"), TP_STATS);
+            let units = UNIT_NAMES.map(|u| reg.group(&format!("{t}.{u}"), UNIT_STATS));
+            let ic = reg.group(&format!("{t}.icache"), ICACHE_STATS);
+            (tp, units, ic)
+        })
+        .collect();
+    Groups {
+        chip: chip_g,
+        tms,
+        l1: reg.group(&format!("{p}.l1"), CACHE_STATS),
+        l2: reg.group(&format!("{p}.l2"), CACHE_STATS),
+        dram: reg.group(&format!("{p}.dram"), DRAM_STATS),
+        energy: reg.group(&format!("{p}.energy"), ENERGY_STATS),
+    }
+}
+
+fn accesses(c: &CacheCounts) -> u64 {
+    c.load_hits + c.load_misses + c.store_hits + c.store_misses
+}
+
+fn cache_values(c: &CacheCounts, bank_wait: u64, mshr_wait: u64) -> Vec<f64> {
+    let a = accesses(c);
+    let hits = c.load_hits + c.store_hits;
+    vec![
+        c.load_hits as f64,
+        c.load_misses as f64,
+        c.store_hits as f64,
+        c.store_misses as f64,
+        c.hits_in_flight as f64,
+        c.evictions as f64,
+        c.writebacks as f64,
+        if a == 0 { 0.0 } else { hits as f64 / a as f64 },
+        bank_wait as f64,
+        mshr_wait as f64,
+    ]
+}
+
+/// Energy of one chip by component (nJ), in `ENERGY_STATS` order.
+pub fn energy(t: &ChipTiming, op_counts: &[u64], cycles: u64) -> [f64; 10] {
+    let e = &t.p.energy;
+    let mut compute = 0.0;
+    let mut regs = 0u64;
+    let mut stream_ops = 0u64;
+    for (row, &n) in INSTRUCTIONS.iter().zip(op_counts) {
+        let per = match row.class {
+            TimingClass::IntAlu => e.int_alu,
+            TimingClass::IntMul => e.int_mul,
+            TimingClass::IntDiv => e.int_div,
+            TimingClass::FpAdd => e.fp_add,
+            TimingClass::FpMul => e.fp_mul,
+            TimingClass::FpFma => e.fp_fma,
+            TimingClass::FpDiv => e.fp_div,
+            TimingClass::FpSqrt => e.fp_sqrt,
+            TimingClass::RayBox => e.ray_box,
+            TimingClass::RayTri => e.ray_tri,
+            _ => e.other,
+        };
+        compute += per * n as f64;
+        regs +=
+            n * row.operands.iter().filter(|o| o.fields().first().is_some_and(|f| f.name().starts_with("r"))).count()
+                as u64;
+        if row.class == TimingClass::Stream {
+            stream_ops += n;
+        }
+    }
+    compute += regs as f64 * e.register_access;
+    let fetches: u64 = t.thread_totals().iter().map(|x| x.0).sum();
+    let l1 = accesses(&t.mem.l1_counts()) as f64 * e.l1_access;
+    let l2 = accesses(&t.mem.l2.counts) as f64 * e.l2_access;
+    let d = t.mem.dram.energy_nj(cycles, t.p.clock_ghz);
+    let icache = fetches as f64 * e.icache_access;
+    let stream = stream_ops as f64 * e.stream_buffer_access;
+    let local: u64 = t.tm_counts.iter().map(|c| c.local_store).sum();
+    let l1 = l1 + local as f64 * e.local_store_access;
+    let total = compute + icache + l1 + l2 + stream + d.iter().sum::<f64>();
+    [compute, icache, l1, l2, stream, d[0], d[1], d[2], d[3], total]
+}
+
+/// Fills a chip's registered statistics at the end of a run.
+pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64], board_cycles: u64) {
+    let cycles = t.finish_cycle().max(1);
+    let threads = t.thread_totals();
+    let instructions: u64 = threads.iter().map(|x| x.0).sum();
+    let tps = threads.len().max(1) as f64;
+    let per_tm = threads.len() / g.tms.len().max(1);
+    let m = &t.mem.counts;
+    let overflows = t.calendar_overflows();
+    reg.set(
+        g.chip,
+        &[
+            cycles as f64,
+            instructions as f64,
+            instructions as f64 / cycles as f64 / tps,
+            m.l1_l2_lines as f64,
+            m.l2_dram_lines as f64,
+            overflows as f64,
+        ],
+    );
+    for (tm, (tp_g, unit_g, ic_g)) in g.tms.iter().enumerate() {
+        let mine = &threads[tm * per_tm..(tm + 1) * per_tm];
+        let issued: u64 = mine.iter().map(|x| x.0).sum();
+        let mut v = vec![issued as f64];
+        for r in REASONS {
+            v.push(mine.iter().map(|x| x.1[r as usize]).sum::<u64>() as f64);
+        }
+        v.push(issued as f64 / cycles as f64 / per_tm.max(1) as f64);
+        reg.set(*tp_g, &v);
+        let c = &t.tm_counts[tm];
+        for (k, ug) in unit_g.iter().enumerate() {
+            let lanes = f64::from(t.p.unit_counts[k].max(1));
+            reg.set(
+                *ug,
+                &[
+                    c.unit_ops[k] as f64,
+                    c.unit_busy[k] as f64,
+                    c.unit_wait[k] as f64,
+                    c.unit_busy[k] as f64 / (cycles as f64 * lanes),
+                ],
+            );
+        }
+        reg.set(*ic_g, &[issued as f64, c.icache_wait as f64]);
+    }
+    reg.set(g.l1, &cache_values(&t.mem.l1_counts(), m.l1_bank_wait, m.l1_mshr_wait));
+    reg.set(g.l2, &cache_values(&t.mem.l2.counts, m.l2_bank_wait, m.l2_mshr_wait));
+    let d = &t.mem.dram.counts;
+    let dram_acc = d.reads + d.writes;
+    let bytes = dram_acc * u64::from(t.p.l2.line_bytes);
+    let seconds = cycles as f64 / (t.p.clock_ghz * 1e9);
+    let peak = peak_bandwidth(t);
+    reg.set(
+        g.dram,
+        &[
+            d.reads as f64,
+            d.writes as f64,
+            d.row_hits as f64,
+            d.row_misses as f64,
+            d.row_conflicts as f64,
+            if dram_acc == 0 {
+                0.0
+            } else {
+                d.row_hits as f64 / (d.row_hits + d.row_misses + d.row_conflicts).max(1) as f64
+            },
+            d.activates as f64,
+            d.refreshes as f64,
+            if d.reads == 0 { 0.0 } else { d.read_latency_sum as f64 / d.reads as f64 },
+            bytes as f64,
+            bytes as f64 / seconds / 1e9,
+            peak,
+            d.busy_cycles as f64,
+        ],
+    );
+    reg.set(g.energy, &energy(t, op_counts, board_cycles.max(cycles)));
+}
+
+/// The highest DRAM bandwidth over one timeline bucket (GB/s), from the lines moved per
+/// bucket.
+fn peak_bandwidth(t: &ChipTiming) -> f64 {
+    let bucket_s = t.p.sample_cycles as f64 / (t.p.clock_ghz * 1e9);
+    let line = f64::from(t.p.l2.line_bytes);
+    t.dram_timeline.iter().map(|&n| f64::from(n) * line / bucket_s / 1e9).fold(0.0, f64::max)
+}
+
+/// Names of the shared units, for reports.
+pub fn unit_name(u: Unit) -> &'static str {
+    UNIT_NAMES.get(u as usize).copied().unwrap_or("local")
+}
