@@ -44,7 +44,10 @@ fn bunny(w: u32, h: u32, spp: u32) -> Option<machrt_kernels::Prepared> {
 /// A scene made here, so that it runs everywhere: a bumpy sphere of 7,200 triangles on a
 /// floor under a quad light, cut into 4 KB treelets (dozens of them, several levels deep).
 fn bumpy(w: u32, h: u32) -> machrt_kernels::Prepared {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/test-scratch/frame-bumpy");
+    // A folder per call: tests run in parallel and must not read each other's half-written files.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../target/test-scratch/frame-bumpy-{n}"));
     std::fs::create_dir_all(&dir).unwrap();
     let mut obj = String::from("mtllib bumpy.mtl\nusemtl white\n");
     let (rings, segs) = (40, 90);
@@ -304,5 +307,59 @@ fn runs_do_not_depend_on_host_workers_or_the_quantum() {
             assert_eq!(a.hit_log, other.hit_log, "{arch:?}");
             assert_eq!(a.rays, other.rays, "{arch:?}");
         }
+    }
+}
+
+/// Timing never changes what is computed: at latency and contention fidelity every
+/// architecture gives the reference image, the same rays and the same hits as functional runs.
+#[test]
+fn timed_runs_give_the_same_image_rays_and_hits() {
+    use machrt::timing::Fidelity;
+    let p = bumpy(24, 24);
+    let counts = RayCounts::default();
+    let want = render(&p.image, p.scene.image.spp, 2, &counts, None);
+    for arch in ARCHS {
+        let mut o = options(arch, 2);
+        o.board.board.tms_per_chip = 4;
+        o.hit_log = true;
+        let functional = simulate(&p, &o).unwrap();
+        assert!(functional.timing.is_none());
+        for fidelity in [Fidelity::Latency, Fidelity::Contention] {
+            o.board.run.fidelity = fidelity;
+            let run = simulate(&p, &o).unwrap_or_else(|e| panic!("{arch:?} {fidelity:?}: {e}"));
+            assert_eq!(first_difference(&run.frame.rgb, &want.rgb), None, "{arch:?} {fidelity:?}");
+            assert_eq!(run.rays, functional.rays, "{arch:?} {fidelity:?}");
+            assert_eq!(run.hit_log, functional.hit_log, "{arch:?} {fidelity:?}");
+            // Whole paths per thread do the same work in any order; stream kernels spin in
+            // rt.fetch a number of times that depends on the interleaving.
+            if arch == Arch::Conventional {
+                assert_eq!(run.stats.instructions, functional.stats.instructions, "{fidelity:?}");
+            }
+            let t = run.timing.as_ref().expect("timed");
+            assert!(t.cycles > 0 && t.summary["issue_rate"].as_f64().unwrap() > 0.0, "{arch:?} {fidelity:?}");
+        }
+    }
+}
+
+/// Timed results are deterministic: the same cycles, statistics and profile whatever the
+/// number of host workers.
+#[test]
+fn timed_runs_do_not_depend_on_host_workers() {
+    use machrt::timing::Fidelity;
+    let p = bumpy(24, 24);
+    for arch in [Arch::MachRt, Arch::Conventional] {
+        let run = |hosts: u32| {
+            let mut o = options(arch, 4);
+            o.board.board.tms_per_chip = 2;
+            o.board.run.fidelity = Fidelity::Contention;
+            o.board.run.host_threads = hosts;
+            simulate(&p, &o).unwrap()
+        };
+        let (a, b) = (run(1), run(2));
+        let (ta, tb) = (a.timing.unwrap(), b.timing.unwrap());
+        assert_eq!(ta.cycles, tb.cycles, "{arch:?}");
+        assert_eq!(ta.stats.values, tb.stats.values, "{arch:?}");
+        assert_eq!(ta.summary, tb.summary, "{arch:?}");
+        assert_eq!(a.stats.per_thread, b.stats.per_thread, "{arch:?}");
     }
 }

@@ -1,0 +1,220 @@
+//! Timing microbenchmarks with known answers: each measures the stall cycles before one
+//! instruction (marked by a label) in the per-PC profile, and asserts the exact count derived
+//! in its comment from the default configuration (DESIGN.md 2): L1 hit 1 cycle, L2 hit 3,
+//! DRAM tRCD = tCAS = tRP = 28 and a 4-cycle line burst at a 2 GHz core and DRAM clock.
+//! A TP can issue one instruction per cycle, so an instruction whose operand is ready L cycles
+//! after its producer issued waits L - 1 cycles.
+
+use machrt::config::BoardConfig;
+use machrt::load::program_from_source;
+use machrt::machine::{Machine, Outcome};
+use machrt::timing::Fidelity;
+use machrt::timing::engine::Reason;
+use machrt::timing::profile::Profile;
+
+struct Run {
+    m: Machine,
+    profile: Profile,
+    symbols: Vec<(String, u32)>,
+}
+
+fn run(src: &str, threads: u32, fidelity: Fidelity, tweak: impl FnOnce(&mut BoardConfig)) -> Run {
+    let program = program_from_source("bench.s", src).unwrap_or_else(|e| panic!("{e}"));
+    let mut config = BoardConfig::default().with_threads(threads).unwrap();
+    config.run.fidelity = fidelity;
+    tweak(&mut config);
+    let mut m = Machine::new(config, &program).unwrap();
+    let o = m.run(&mut std::io::sink());
+    assert_eq!(o, Outcome::Exited(0), "{}", o.error_text());
+    let profile = Profile::collect(&m).expect("a timed run has a profile");
+    Run { m, profile, symbols: program.symbols }
+}
+
+impl Run {
+    /// Stall cycles before the instruction at `label`, summed over threads, by reason.
+    fn stalls(&self, label: &str) -> [u64; 7] {
+        let pc = self.symbols.iter().find(|(n, _)| n == label).unwrap_or_else(|| panic!("no label {label}")).1;
+        let e = self.profile.entries.iter().find(|e| e.pc == pc).unwrap_or_else(|| panic!("{label} never ran"));
+        e.stat.stalls
+    }
+
+    fn stall(&self, label: &str) -> u64 {
+        self.stalls(label).iter().sum()
+    }
+
+    fn cycles(&self) -> u64 {
+        self.profile.cycles
+    }
+}
+
+fn exit() -> &'static str {
+    "\n    li a0, 0\n    li a7, 93\n    ecall\n"
+}
+
+#[test]
+fn dependency_chains_wait_for_each_class_latency() {
+    // (producer, consumer, latency): the consumer reads the producer's result.
+    let cases = [
+        ("add t2, t0, t1", "add t3, t2, t2", 1),
+        ("mul t2, t0, t1", "add t3, t2, t2", 2),
+        ("div t2, t0, t1", "add t3, t2, t2", 20),
+        ("fadd.s f3, f1, f2", "fadd.s f4, f3, f3", 2),
+        ("fmul.s f3, f1, f2", "fadd.s f4, f3, f3", 2),
+        ("fmadd.s f3, f1, f2, f1", "fadd.s f4, f3, f3", 2),
+        ("fdiv.s f3, f1, f2", "fadd.s f4, f3, f3", 16),
+        ("fsqrt.s f3, f1", "fadd.s f4, f3, f3", 16),
+        ("fmin.s f3, f1, f2", "fadd.s f4, f3, f3", 1),
+    ];
+    for fidelity in [Fidelity::Latency, Fidelity::Contention] {
+        for (producer, consumer, latency) in cases {
+            let src = format!(
+                "    .globl _start\n_start:\n    li t0, 3\n    li t1, 5\n    fcvt.s.w f1, t0\n    fcvt.s.w f2, t1\n    \
+                 nop\n    nop\n    nop\n    nop\n    {producer}\nprobe:\n    {consumer}{}",
+                exit()
+            );
+            let r = run(&src, 1, fidelity, |_| {});
+            let s = r.stalls("probe");
+            assert_eq!(s[Reason::Data as usize], latency - 1, "{producer} -> {consumer} ({fidelity:?})");
+            assert_eq!(r.stall("probe"), latency - 1, "{producer}: only data stalls");
+            // 13 instructions, one per cycle, plus the chain's wait.
+            assert_eq!(r.cycles(), 13 + latency - 1, "{producer} ({fidelity:?})");
+        }
+    }
+}
+
+/// Sixteen TPs of one TM in lockstep (no instruction-cache banks) reach one `fdiv.s` in the
+/// same cycle.
+fn divides(count: u32, interval: u32) -> Run {
+    let src = format!(
+        "    .globl _start\n_start:\n    li t0, 3\n    li t1, 5\n    fcvt.s.w f1, t0\n    fcvt.s.w f2, t1\n    \
+         nop\n    nop\nprobe:\n    fdiv.s f3, f1, f2{}",
+        exit()
+    );
+    run(&src, 16, Fidelity::Contention, |c| {
+        c.icache.banks = 0;
+        c.units.fp_div_sqrt.count = count;
+        c.units.fp_div_sqrt.interval = interval;
+    })
+}
+
+#[test]
+fn a_shared_unit_serialises_the_tps_of_its_tm() {
+    // One pipeline taking a new divide every 4 cycles: the k-th TP waits 4k, in all
+    // 4 x (0 + 1 + ... + 15) = 480.
+    let r = divides(1, 4);
+    assert_eq!(r.stalls("probe")[Reason::Unit as usize], 480);
+    assert_eq!(r.stall("probe"), 480);
+    // Two pipelines: pairs wait 0, 0, 4, 4, ...: 2 x 4 x (0 + ... + 7) = 224.
+    assert_eq!(divides(2, 4).stall("probe"), 224);
+    // Fully pipelined: one a cycle, 0 + 1 + ... + 15 = 120.
+    assert_eq!(divides(1, 1).stall("probe"), 120);
+    // Private units (count 0) never wait.
+    assert_eq!(divides(0, 4).stall("probe"), 0);
+    // Latency fidelity has no contention.
+    let src =
+        "    .globl _start\n_start:\n    nop\nprobe:\n    fdiv.s f3, f1, f2\n    li a0, 0\n    li a7, 93\n    ecall\n";
+    assert_eq!(run(src, 16, Fidelity::Latency, |_| {}).stall("probe"), 0);
+}
+
+#[test]
+fn instruction_cache_banks_serialise_tps_fetching_one_word() {
+    // 16 TPs at the same PC in cycle 0: bank (pc/4) % 16 serves one a cycle, so they issue in
+    // cycles 0..15 (120 stall cycles in all). From then on TPs issuing in one cycle are 1-15
+    // words apart, in different banks: no more conflicts.
+    let src = format!(
+        "    .globl _start\n_start:\nprobe:\n    addi t0, zero, 1\n    addi t1, zero, 2\n    addi t2, zero, 3{}",
+        exit()
+    );
+    let r = run(&src, 16, Fidelity::Contention, |_| {});
+    assert_eq!(r.stalls("probe")[Reason::ICache as usize], 120);
+    let total: u64 = r.profile.entries.iter().map(|e| e.stall_cycles()).sum();
+    assert_eq!(total, 120);
+    // The last TP issues its 6 instructions in cycles 15..20: 21 cycles.
+    assert_eq!(r.cycles(), 21);
+    // Without banks every TP issues in lockstep.
+    let r = run(&src, 16, Fidelity::Contention, |c| c.icache.banks = 0);
+    assert_eq!((r.stall("probe"), r.cycles()), (0, 6));
+}
+
+#[test]
+fn memory_latency_by_level_and_dram_row_state() {
+    // A line at 0xA0000000 is DRAM channel 0, bank 0. A load issued at t reads its L1 bank
+    // at t; on a miss the L2 is asked at t + 1 and answers at t + 4, or sends the miss to DRAM
+    // then. The dependent instruction could issue at t + 1, so it waits:
+    //   L1 hit: 0; L2 hit: 3;
+    //   DRAM, bank precharged: 3 + tRCD + tCAS + burst = 3 + 28 + 28 + 4 = 63;
+    //   DRAM, row open (same channel and bank, +1024 B): 3 + tCAS + burst = 35;
+    //   DRAM, another row open (+2 MiB): 3 + tRP + tRCD + tCAS + burst = 91.
+    // The L2 hit comes from the first line after three more lines 8 KB apart pushed it out
+    // of its 4-way L1 set (the +2 MiB line shares that set too).
+    let src = format!(
+        "    .globl _start\n_start:\n    lui t0, 0xa0000\n    li t3, 0x200000\n    add t3, t0, t3\n    \
+         li t4, 8192\n    add t4, t0, t4\n    add t5, t4, t4\n    sub t5, t5, t0\n    add t6, t5, t4\n    sub t6, t6, t0\n\
+         \n    lw t1, 0(t0)\ndram_closed:\n    addi t2, t1, 1\
+         \n    lw t1, 0(t0)\nl1_hit:\n    addi t2, t1, 1\
+         \n    lw t1, 1024(t0)\ndram_row_hit:\n    addi t2, t1, 1\
+         \n    lw t1, 0(t3)\ndram_conflict:\n    addi t2, t1, 1\
+         \n    lw t1, 0(t4)\n    addi t2, t1, 1\n    lw t1, 0(t5)\n    addi t2, t1, 1\n    lw t1, 0(t6)\n    addi t2, t1, 1\
+         \n    lw t1, 0(t0)\nl2_hit:\n    addi t2, t1, 1{}",
+        exit()
+    );
+    let r = run(&src, 1, Fidelity::Contention, |_| {});
+    for (label, want, reason) in [
+        ("dram_closed", 63, Reason::MemDram),
+        ("l1_hit", 0, Reason::MemL1),
+        ("dram_row_hit", 35, Reason::MemDram),
+        ("dram_conflict", 91, Reason::MemDram),
+        ("l2_hit", 3, Reason::MemL2),
+    ] {
+        let s = r.stalls(label);
+        assert_eq!(s[reason as usize], want, "{label}: {s:?}");
+        assert_eq!(r.stall(label), want, "{label}: {s:?}");
+    }
+    // Latency fidelity: every DRAM read takes the closed-row time.
+    let r = run(&src, 1, Fidelity::Latency, |_| {});
+    assert_eq!((r.stall("dram_row_hit"), r.stall("dram_conflict"), r.stall("l2_hit")), (63, 63, 3));
+}
+
+/// Two TPs of one TM warm two lines, wait for both, then load one line each in the same
+/// cycle and use it.
+fn bank_pair(second_line_offset: u32) -> Run {
+    let src = format!(
+        "    .globl _start\n_start:\n    lui t0, 0xa0000\n    csrr t5, mhartid\n    li t6, {second_line_offset}\n    \
+         mul t5, t5, t6\n    add t5, t0, t5\n    lw t1, 0(t0)\n    lw t2, {second_line_offset}(t0)\n    \
+         add t3, t1, t2\n    nop\n    lw t1, 0(t5)\nprobe:\n    addi t2, t1, 1{}",
+        exit()
+    );
+    run(&src, 2, Fidelity::Contention, |c| {
+        c.icache.banks = 0;
+        c.units.int_mul_div.count = 0;
+    })
+}
+
+#[test]
+fn l1_bank_conflicts_delay_the_second_tp() {
+    // Lines 8 apart share an L1 bank (8 banks, interleaved by line): the second TP's load
+    // reads the bank a cycle later, so its use waits 1 cycle; the first waits none.
+    assert_eq!(bank_pair(512).stall("probe"), 1);
+    // Adjacent lines are in different banks.
+    assert_eq!(bank_pair(64).stall("probe"), 0);
+}
+
+#[test]
+fn the_stack_is_served_by_the_local_store() {
+    // sw/lw on the stack: a 1-cycle local store, never the caches.
+    let src = format!(
+        "    .globl _start\n_start:\n    li t0, 7\n    sw t0, -4(sp)\n    lw t1, -4(sp)\nprobe:\n    addi t2, t1, 1{}",
+        exit()
+    );
+    let r = run(&src, 1, Fidelity::Contention, |_| {});
+    assert_eq!(r.stall("probe"), 0);
+    let c = r.m.chips[0].timing.as_ref().unwrap();
+    assert_eq!(c.mem.l1_counts().load_hits + c.mem.l1_counts().load_misses, 0);
+    // Through the caches instead: the store (cycle 1) passes the write-through L1 without
+    // allocating, reaches the L2 at 2 and misses at 5; the write-back L2 allocates the line and
+    // fetches it from DRAM (ACT 5, data 61..65). The load (cycle 2) misses the L1, finds the line
+    // in flight in the L2 and waits for the fill: ready at 65 instead of 3, 62 stall cycles.
+    let r = run(&src, 1, Fidelity::Contention, |c| c.timing.stack_in_local_store = false);
+    assert_eq!(r.stall("probe"), 62);
+    assert_eq!(r.m.chips[0].timing.as_ref().unwrap().mem.l2.counts.hits_in_flight, 1);
+}
