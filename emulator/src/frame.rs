@@ -6,6 +6,7 @@
 use crate::config::BoardConfig;
 use crate::elf::Program;
 use crate::machine::{Machine, Outcome, RunStats};
+use crate::timing::memsys::LineAccess;
 use machrt_asm::link::LinkInput;
 use machrt_asm::{AsmOptions, SourceLoader, assemble_with};
 use machrt_isa::Opcode;
@@ -85,6 +86,9 @@ pub struct FrameOptions {
     pub hit_log: bool,
     /// Show a progress line on standard error.
     pub progress: bool,
+    /// Timed runs: record the line accesses reaching chip 0's TM 0 L1 and its L2 (for the
+    /// cache validation).
+    pub cache_trace: bool,
 }
 
 /// One simulated frame.
@@ -100,6 +104,8 @@ pub struct FrameRun {
     pub timing: Option<crate::timing::summary::BoardTiming>,
     /// Per-PC profile of a timed run (code base, counts), for `machrt profile`.
     pub profile: Option<crate::timing::profile::Profile>,
+    /// The recorded line accesses (TM 0's L1, chip 0's L2), when asked for.
+    pub cache_trace: Option<(Vec<LineAccess>, Vec<LineAccess>)>,
     pub threads: u32,
     pub chips: u32,
     pub board: BoardConfig,
@@ -140,6 +146,11 @@ pub fn simulate_with(prepared: &Prepared, program: &Program, opts: &FrameOptions
     let mut m = Machine::new(board.clone(), program).map_err(|e| format!("error: {e}"))?;
     m.mem.write_bytes(SCENE_BASE, &image.scene);
     m.mem.write_bytes(LAUNCH_BLOCK, &image.launch);
+    if opts.cache_trace
+        && let Some(t) = m.chips[0].timing.as_mut()
+    {
+        t.mem.trace = Some((Vec::new(), Vec::new()));
+    }
     let bar = opts.progress.then(|| {
         let b = indicatif::ProgressBar::new_spinner();
         b.set_style(
@@ -189,11 +200,13 @@ pub fn simulate_with(prepared: &Prepared, program: &Program, opts: &FrameOptions
     }
     let hit_log =
         opts.hit_log.then(|| (0..areas.hit_log_bytes / 4).map(|i| m.mem.peek_word(areas.hit_log + 4 * i)).collect());
+    let cache_trace = m.chips[0].timing.as_mut().and_then(|t| t.mem.trace.take());
     let timing = crate::timing::summary::summarize(&mut m);
     let profile = crate::timing::profile::Profile::collect(&m);
     Ok(FrameRun {
         timing,
         profile,
+        cache_trace,
         frame: Frame { width: w, height: h, rgb },
         stats: m.stats(),
         rays,

@@ -98,7 +98,7 @@ pub fn frame_job(args: &FrameArgs, progress: bool) -> Result<FrameJob, String> {
     // An image too large for the memory map is the user's input, not a failed run.
     machrt_kernels::layout::work_areas(&prepared.image, board.board.chips, board.threads(), false)
         .map_err(|e| format!("error: {e}"))?;
-    let opts = FrameOptions { arch, board, hit_log: false, progress };
+    let opts = FrameOptions { arch, board, hit_log: false, progress, cache_trace: false };
     Ok(FrameJob { arch, prepared, scene_name, opts })
 }
 

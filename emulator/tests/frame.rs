@@ -89,7 +89,7 @@ fn bumpy(w: u32, h: u32) -> machrt_kernels::Prepared {
 const ARCHS: [Arch; 3] = [Arch::MachRt, Arch::DualStreaming, Arch::Conventional];
 
 fn options(arch: Arch, chips: u32) -> FrameOptions {
-    FrameOptions { arch, board: board(chips, 32, 16), hit_log: false, progress: false }
+    FrameOptions { arch, board: board(chips, 32, 16), hit_log: false, progress: false, cache_trace: false }
 }
 
 /// Every architecture on 1, 2, 8 and 16 chips (full 512-thread chips) gives the reference

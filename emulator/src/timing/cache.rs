@@ -76,17 +76,21 @@ impl Cache {
         let key = (line + 1) << 1;
         let slots = &mut self.tags[set..set + self.ways];
         if let Some(w) = slots.iter().position(|&t| t & !1 == key) {
-            let dirty = slots[w] & 1 | u32::from(store && self.policy == WritePolicy::WriteBack);
             let ready = self.ready[set + w];
+            if store {
+                // A store hit updates the line in place (and dirties it under write-back)
+                // without refreshing its recency: only loads and fills do (pycachesim's policy,
+                // which the validation compares against).
+                slots[w] |= u32::from(self.policy == WritePolicy::WriteBack);
+                self.counts.store_hits += 1;
+                return Lookup::Hit { ready };
+            }
+            let tag = slots[w];
             slots.copy_within(0..w, 1);
-            slots[0] = key | dirty;
+            slots[0] = tag;
             self.ready.copy_within(set..set + w, set + 1);
             self.ready[set] = ready;
-            if store {
-                self.counts.store_hits += 1;
-            } else {
-                self.counts.load_hits += 1;
-            }
+            self.counts.load_hits += 1;
             return Lookup::Hit { ready };
         }
         if store {

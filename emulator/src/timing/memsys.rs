@@ -96,13 +96,13 @@ struct Request {
 }
 
 /// Counts beyond the caches' own.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct MemCounts {
-    /// Cycles accesses waited for a busy L1 / L2 bank.
-    pub l1_bank_wait: u64,
+    /// Cycles accesses waited for a busy L1 (per TM) / L2 bank.
+    pub l1_bank_wait: Vec<u64>,
     pub l2_bank_wait: u64,
-    /// Cycles misses waited for a free MSHR.
-    pub l1_mshr_wait: u64,
+    /// Cycles misses waited for a free MSHR (L1: per TM).
+    pub l1_mshr_wait: Vec<u64>,
     pub l2_mshr_wait: u64,
     /// Lines moved between L1s and L2, and between L2 and DRAM.
     pub l1_l2_lines: u64,
@@ -162,7 +162,7 @@ impl MemSys {
             l2_mshrs: Mshrs { cap: l2.mshrs as usize, busy: Vec::new() },
             dram: Dram::new(dram, core_ghz, l2.line_bytes, !contention),
             requests: HashMap::new(),
-            counts: MemCounts::default(),
+            counts: MemCounts { l1_bank_wait: vec![0; tms], l1_mshr_wait: vec![0; tms], ..MemCounts::default() },
             trace: None,
         }
     }
@@ -189,7 +189,7 @@ impl MemSys {
         let banks = &mut self.l1_banks[tm];
         let n = banks.len() as u32;
         let s = banks[(line % n) as usize].reserve(t, 1);
-        self.counts.l1_bank_wait += s - t;
+        self.counts.l1_bank_wait[tm] += s - t;
         s
     }
 
@@ -216,7 +216,7 @@ impl MemSys {
                 if !self.l1[tm].contains(line) {
                     match self.l1_mshrs[tm].admit(t) {
                         Ok(s) => {
-                            self.counts.l1_mshr_wait += s - t;
+                            self.counts.l1_mshr_wait[tm] += s - t;
                             t = s;
                         }
                         Err(r) => return Answer::Blocked(r),
@@ -378,6 +378,7 @@ impl MemSys {
 
     fn atomic_line(&mut self, tm: usize, line: u32, t: u64) -> (u64, Level) {
         self.counts.atomics += 1;
+        self.record(None, Some(LineAccess { line: self.l2_line(line), store: true }));
         // Through the L1 (whose copy, if any, is updated in place) to the L2's atomic unit.
         let s = self.l1_bank(tm, line, t);
         let at = s + self.l1_hit;

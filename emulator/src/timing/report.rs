@@ -14,8 +14,7 @@ use machrt_isa::{INSTRUCTIONS, TimingClass};
 #[derive(Clone, Debug)]
 pub struct Groups {
     chip: Group,
-    tms: Vec<(Group, [Group; 4], Group)>,
-    l1: Group,
+    tms: Vec<(Group, [Group; 4], Group, Group)>,
     l2: Group,
     dram: Group,
     energy: Group,
@@ -31,13 +30,13 @@ pub fn register(reg: &mut Registry, chip: u32, tms: usize) -> Groups {
             let tp = reg.group(&format!("{t}.tp"), TP_STATS);
             let units = UNIT_NAMES.map(|u| reg.group(&format!("{t}.{u}"), UNIT_STATS));
             let ic = reg.group(&format!("{t}.icache"), ICACHE_STATS);
-            (tp, units, ic)
+            let l1 = reg.group(&format!("{t}.l1"), CACHE_STATS);
+            (tp, units, ic, l1)
         })
         .collect();
     Groups {
         chip: chip_g,
         tms,
-        l1: reg.group(&format!("{p}.l1"), CACHE_STATS),
         l2: reg.group(&format!("{p}.l2"), CACHE_STATS),
         dram: reg.group(&format!("{p}.dram"), DRAM_STATS),
         energy: reg.group(&format!("{p}.energy"), ENERGY_STATS),
@@ -126,7 +125,7 @@ pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64], b
             overflows as f64,
         ],
     );
-    for (tm, (tp_g, unit_g, ic_g)) in g.tms.iter().enumerate() {
+    for (tm, (tp_g, unit_g, ic_g, l1_g)) in g.tms.iter().enumerate() {
         let mine = &threads[tm * per_tm..(tm + 1) * per_tm];
         let issued: u64 = mine.iter().map(|x| x.0).sum();
         let mut v = vec![issued as f64];
@@ -149,8 +148,8 @@ pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64], b
             );
         }
         reg.set(*ic_g, &[issued as f64, c.icache_wait as f64]);
+        reg.set(*l1_g, &cache_values(&t.mem.l1[tm].counts, m.l1_bank_wait[tm], m.l1_mshr_wait[tm]));
     }
-    reg.set(g.l1, &cache_values(&t.mem.l1_counts(), m.l1_bank_wait, m.l1_mshr_wait));
     reg.set(g.l2, &cache_values(&t.mem.l2.counts, m.l2_bank_wait, m.l2_mshr_wait));
     let d = &t.mem.dram.counts;
     let dram_acc = d.reads + d.writes;
