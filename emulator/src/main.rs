@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 mod bench_cmd;
+mod dram_cmd;
 mod profile_cmd;
 mod render_cmd;
 mod run_cmd;
@@ -181,6 +182,14 @@ enum Command {
         Examples:\n  machrt profile kernels/scenes/bunny.toml --arch conventional --res 64x64 --top 20\n  \
         machrt profile --program examples/asm/hello_threads.s --threads 16 -o prof.json")]
     Profile(profile_cmd::ProfileArgs),
+    /// Run the DRAM model alone on a request trace (DRAMsim3's trace format).
+    #[command(long_about = "Run the configured DRAM model (the [dram] section of --config, or the \
+        built-in GDDR5) on a trace of line requests in DRAMsim3's text format, one per line: \
+        `0x1F40 READ 120` (hex address, READ or WRITE, arrival cycle in DRAM clocks). Prints \
+        reads, writes, average read latency, bandwidth and row-buffer hit rate; VALIDATION.md \
+        compares these with DRAMsim3 on the same traces.\n\nExample:\n  \
+        machrt dram trace.txt --config gddr5-dramsim3.toml --request-bytes 128")]
+    Dram(dram_cmd::DramArgs),
     /// Print an architecture's complete configuration (every field, with its default).
     #[command(long_about = "Print the effective configuration of a preset (mach-rt, \
         dual-streaming, conventional) as TOML, every field with its default; edit it and pass it \
@@ -281,6 +290,7 @@ fn run(command: Command) -> Result<(), String> {
             print!("{}", machrt_isa::doc::isa_markdown());
             Ok(())
         }
+        Command::Dram(args) => dram_cmd::dram(args),
         Command::Config { preset, config } => {
             let c = match config {
                 Some(p) => machrt::config::BoardConfig::load(&p)?,

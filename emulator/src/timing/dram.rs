@@ -104,6 +104,8 @@ pub struct Dram {
     /// Fixed latency, no queueing (latency fidelity).
     fixed: bool,
     pub counts: DramCounts,
+    /// The cycle of the latest scheduling decision.
+    pub last_decision: u64,
     /// Reads finished by fixed-latency or simple models at enqueue, to hand out in order.
     ready: std::collections::VecDeque<(ReqId, u64)>,
 }
@@ -155,6 +157,7 @@ impl Dram {
             seq: 0,
             fixed,
             counts: DramCounts::default(),
+            last_decision: 0,
             ready: std::collections::VecDeque::new(),
         }
     }
@@ -255,6 +258,7 @@ impl Dram {
         let low = self.cfg.write_low as usize;
         let c = &mut self.channels[ci];
         let now = c.wake;
+        self.last_decision = now;
         // Refreshes due by now: all banks precharge, then none may activate for tRFC.
         while c.next_refresh <= now {
             let mut start = c.next_refresh.max(c.cmd_free);
@@ -370,6 +374,21 @@ impl Dram {
         }
         self.counts.read_latency_sum += end - r.arrival;
         Some((r.id, end))
+    }
+
+    /// Whether the channel of `addr` has room for another read (or write): `read_queue` /
+    /// `write_queue` requests wait there. The full simulation never fills it (the L2's MSHRs
+    /// bound the reads); a trace-driven run waits for room, as a memory controller's client.
+    pub fn can_accept(&self, addr: u32, write: bool) -> bool {
+        if self.fixed || self.cfg.model == DramModel::Simple {
+            return true;
+        }
+        let c = &self.channels[self.map(addr).0];
+        if write {
+            c.writes.len() < self.cfg.write_queue as usize
+        } else {
+            c.reads.len() < self.cfg.read_queue as usize
+        }
     }
 
     /// Whether any request is still queued.
