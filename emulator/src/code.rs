@@ -7,6 +7,7 @@ use crate::memory::Memory;
 use machrt_isa::encoding::{Inst, decode};
 
 /// A decoded code range; `None` marks words that are not instructions.
+#[derive(Clone)]
 pub struct Code {
     pub base: u32,
     pub insts: Vec<Option<Inst>>,

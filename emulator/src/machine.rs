@@ -180,6 +180,10 @@ impl Machine {
             code.insts.iter().map(|i| i.as_ref().map_or(crate::timing::params::Pre::NONE, |i| params.pre(i))).collect(),
         );
         for chip in 0..b.chips {
+            // Each chip gets its own copy of the decoded code: its threads clone the handle
+            // often, and a count shared by chips on different host cores would bounce between
+            // them (and the code's own fields share that cache line).
+            let code = if chip == 0 { Arc::clone(&code) } else { Arc::new(code.as_ref().clone()) };
             let mut harts = Vec::with_capacity(per_chip);
             for local in 0..per_chip as u32 {
                 let tid = chip * per_chip as u32 + local;

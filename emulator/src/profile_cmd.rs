@@ -65,6 +65,7 @@ fn profile_inner(mut args: ProfileArgs) -> Result<(), (u8, String)> {
         }
         let f = args.frame.fidelity.as_deref().unwrap_or("contention");
         config.run.fidelity = Fidelity::parse(f).map_err(|e| usage(format!("error: {e}")))?;
+        config.timing.profile = true;
         if let Some(h) = args.frame.host_threads {
             config.run.host_threads = h;
         }
@@ -87,7 +88,8 @@ fn profile_inner(mut args: ProfileArgs) -> Result<(), (u8, String)> {
                 "error: --threads is for --program runs without a scene; use --chips or --config".into(),
             ));
         }
-        let job = frame_job(&args.frame, true).map_err(usage)?;
+        let mut job = frame_job(&args.frame, true).map_err(usage)?;
+        job.opts.board.timing.profile = true;
         let program = if args.program.is_empty() {
             machrt::frame::kernel_program(job.arch.kernel()).map_err(|e| (RUN_FAILED, e))?
         } else {

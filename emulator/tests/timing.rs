@@ -22,6 +22,7 @@ fn run(src: &str, threads: u32, fidelity: Fidelity, tweak: impl FnOnce(&mut Boar
     let program = program_from_source("bench.s", src).unwrap_or_else(|e| panic!("{e}"));
     let mut config = BoardConfig::default().with_threads(threads).unwrap();
     config.run.fidelity = fidelity;
+    config.timing.profile = true;
     tweak(&mut config);
     let mut m = Machine::new(config, &program).unwrap();
     let o = m.run(&mut std::io::sink());

@@ -48,8 +48,14 @@ pub struct Timing {
     /// that arrive out of order within this window still see each other; only cache tag
     /// order can differ. Smaller is closer to strict time order and slower to simulate.
     pub lookahead_cycles: u64,
+    /// The same at latency fidelity (cycles), where threads share no unit, bank or queue, so
+    /// only the order of cache-tag updates depends on it.
+    pub latency_lookahead_cycles: u64,
     /// Width of one bucket of the issue-rate timelines in the report (cycles).
     pub sample_cycles: u64,
+    /// Record the per-PC profile (executions, stalls, blame). `machrt profile` turns it on;
+    /// off, timed runs are faster and report everything else.
+    pub profile: bool,
     /// Accesses to the stack region (memmap 0xC0000000..0xE0000000) go to the TP's private
     /// local store instead of the caches, as in TRaX/SimTRaX where each thread's stack lives in
     /// its own local memory. `false` sends them through L1/L2/DRAM like any other address.
@@ -63,7 +69,9 @@ impl Default for Timing {
         Timing {
             clock_ghz: 2.0,
             lookahead_cycles: 64,
+            latency_lookahead_cycles: 1000,
             sample_cycles: 20_000,
+            profile: false,
             stack_in_local_store: true,
             local_store_cycles: 1,
         }

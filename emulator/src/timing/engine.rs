@@ -336,7 +336,8 @@ impl ChipTiming {
                 self.forget(self.forgotten_before);
             }
             let second = self.heap.peek().map_or(t, |Reverse((s, _))| *s);
-            let end = second.max(t).saturating_add(self.p.lookahead).min(until);
+            let ahead = if self.fidelity == Fidelity::Latency { self.p.latency_lookahead } else { self.p.lookahead };
+            let end = second.max(t).saturating_add(ahead).min(until);
             return Some((local as usize, end));
         }
     }
@@ -671,6 +672,9 @@ impl ChipTiming {
         tp.next = t + 1;
         if t >= tp.bucket_end {
             self.new_bucket(local, t, 1);
+        }
+        if !self.p.profile {
+            return;
         }
         let base = self.code_base;
         let idx = (pc.wrapping_sub(base) >> 2) as usize;

@@ -36,10 +36,13 @@ pub struct Profile {
 }
 
 impl Profile {
-    /// Merges every chip's counts (`None` for a functional run).
+    /// Merges every chip's counts (`None` for a functional run, or with `timing.profile` off).
     pub fn collect(m: &Machine) -> Option<Profile> {
         let timings: Vec<_> = m.chips.iter().filter_map(|c| c.timing.as_ref()).collect();
         let first = timings.first()?;
+        if !first.p.profile {
+            return None;
+        }
         let base = first.code_base;
         let mut merged = vec![PcStat::default(); first.profile.len()];
         for t in &timings {
