@@ -390,6 +390,16 @@ pub fn text_report(r: &serde_json::Value) -> String {
             f(&st["bytes_streamed_per_ray"])
         );
     }
+    let t = &r["timing"];
+    if t.is_object() {
+        s.push_str(&crate::timing::summary::text(t));
+        let _ = writeln!(
+            s,
+            "  {:.3e} rays/s; DRAM {:.1} bytes per ray",
+            f(&t["rays_per_second"]),
+            f(&t["dram"]["bytes_per_ray"])
+        );
+    }
     let h = &r["host"];
     let _ = writeln!(s, "host          {:.2} s, {:.1} simulated MIPS", f(&h["wall_seconds"]), f(&h["simulated_mips"]));
     let rf = &r["reference"];

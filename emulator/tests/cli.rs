@@ -272,3 +272,79 @@ fn render_rejects_bad_input_and_reports_a_stopped_kernel() {
     assert_eq!(r.status.code(), Some(125), "{}", text(&r));
     assert!(text(&r).contains("instruction limit reached") && text(&r).contains("thread "), "{}", text(&r));
 }
+
+#[test]
+fn timed_runs_profiles_configs_and_dram_traces_from_the_command_line() {
+    let d = scratch("timing");
+    let prog = d.join("loop.s");
+    std::fs::write(
+        &prog,
+        "    .globl _start\n_start:\n    li t0, 100\n1:\n    fdiv.s f1, f2, f3\n    fadd.s f4, f1, f1\n    addi t0, t0, -1\n    \
+         bnez t0, 1b\n    li a0, 0\n    li a7, 93\n    ecall\n",
+    )
+    .unwrap();
+    let p = prog.to_str().unwrap();
+    // run --fidelity prints the timing summary with --stats and writes every statistic.
+    let stats = d.join("stats.json");
+    let o = machrt(&[
+        "run",
+        p,
+        "--threads",
+        "16",
+        "--fidelity",
+        "contention",
+        "--stats",
+        "--stats-json",
+        stats.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("timing (contention):") && text(&o).contains("cycles"), "{}", text(&o));
+    let j: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+    assert!(j["stats"]["chip0.tm0.fp_div_sqrt.busy_cycles"]["value"].as_f64().unwrap() >= 1600.0, "{j:#}");
+    assert_eq!(j["stats"]["chip0.tm0.l1.load_hits"]["unit"], "accesses");
+    // profile: an annotated listing with source lines, and JSON.
+    let prof = d.join("prof.json");
+    let o = machrt(&["profile", "--program", p, "--threads", "16", "-o", prof.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let out = text(&o);
+    assert!(out.contains("loop.s:5") && out.contains("fdiv.s"), "{out}");
+    let j: serde_json::Value = serde_json::from_slice(&std::fs::read(&prof).unwrap()).unwrap();
+    let fadd = j["profile"]["pcs"].as_array().unwrap().iter().find(|r| r["line"] == 6).unwrap();
+    assert_eq!(fadd["executions"], 1600);
+    assert!(fadd["stall_cycles"]["data"].as_u64().unwrap() >= 1600 * 15, "{fadd:#}");
+    // profile and config refuse what they cannot do.
+    let o = machrt(&["profile", "--program", p, "--fidelity", "functional"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let o = machrt(&["run", p, "--fidelity", "exact"]);
+    assert_ne!(o.status.code(), Some(0));
+    assert!(text(&o).contains("--fidelity `exact`"), "{}", text(&o));
+    // config --preset prints a complete configuration that reads back.
+    let o = machrt(&["config", "--preset", "conventional"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let cfg = d.join("board.toml");
+    std::fs::write(&cfg, &o.stdout).unwrap();
+    assert!(text(&o).contains("chips = 1") && text(&o).contains("# Row (page) size per bank (bytes)."), "{}", text(&o));
+    let o = machrt(&["run", p, "--config", cfg.to_str().unwrap(), "--fidelity", "latency"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = machrt(&["config", "--preset", "gpu"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("unknown preset `gpu`"), "{}", text(&o));
+    std::fs::write(&cfg, "[l2]\nsize_bytes = 1000\nline_bytes = 64\nways = 4\nbanks = 4\nhit_cycles = 3\nmshrs = 8\nwrite_policy = \"write-back\"\n").unwrap();
+    let o = machrt(&["run", p, "--config", cfg.to_str().unwrap()]);
+    assert_ne!(o.status.code(), Some(0));
+    assert!(text(&o).contains("l2: size_bytes 1000"), "{}", text(&o));
+    // dram: a trace in, latency and row-hit rate out; bad lines are named.
+    let trace = d.join("t.trace");
+    std::fs::write(&trace, "0x0 READ 0\n0x400 READ 0\n0x200000 READ 0\n").unwrap();
+    let o = machrt(&["dram", trace.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        (j["row_hits"].as_u64(), j["row_misses"].as_u64(), j["row_conflicts"].as_u64()),
+        (Some(1), Some(1), Some(1))
+    );
+    std::fs::write(&trace, "0x0 READ 0\n0x40 FETCH 3\n").unwrap();
+    let o = machrt(&["dram", trace.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("t.trace:2: `FETCH`"), "{}", text(&o));
+}

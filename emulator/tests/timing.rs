@@ -219,3 +219,19 @@ fn the_stack_is_served_by_the_local_store() {
     assert_eq!(r.stall("probe"), 62);
     assert_eq!(r.m.chips[0].timing.as_ref().unwrap().mem.l2.counts.hits_in_flight, 1);
 }
+
+#[test]
+fn a_thread_waiting_in_rt_sync_books_stream_stalls() {
+    // Thread 1 reaches rt.sync at cycle 2 and waits; thread 0 spins 50 times round a 2-cycle
+    // loop (cycles 3..102) and arrives at 103, which releases the barrier; thread 1 issues its
+    // rt.sync at 104: 102 cycles waiting for the stream hardware.
+    let src = format!(
+        "    .globl _start\n_start:\n    csrr t0, mhartid\n    bnez t0, 1f\n    li t1, 50\n2:\n    addi t1, t1, -1\n    \
+         bnez t1, 2b\n1:\nsync:\n    rt.sync a0{}",
+        exit()
+    );
+    let r = run(&src, 2, Fidelity::Contention, |c| c.icache.banks = 0);
+    let s = r.stalls("sync");
+    assert_eq!(s[Reason::Stream as usize], 102, "{s:?}");
+    assert_eq!(r.stall("sync"), 102);
+}

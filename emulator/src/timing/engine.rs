@@ -102,6 +102,8 @@ struct Tp {
     bucket_end: u64,
     /// This TP's TM (kept to spare a division per instruction).
     tm: usize,
+    /// The cycle the stream hardware last woke this thread from rt.fetch / rt.sync.
+    stream_wake: u64,
     /// `issued` when the current timeline bucket began.
     bucket_start_issued: u64,
 }
@@ -121,6 +123,7 @@ impl Tp {
             bucket_end: 0,
             tm: 0,
             bucket_start_issued: 0,
+            stream_wake: 0,
         }
     }
 }
@@ -474,8 +477,9 @@ impl ChipTiming {
         for &l in &woken {
             let tp = &mut self.tps[l as usize];
             if tp.done_at.is_none() {
-                tp.next = tp.next.max(t);
-                self.heap.push(Reverse((tp.next, l)));
+                // The wait is booked when the instruction finally issues.
+                tp.stream_wake = tp.stream_wake.max(t);
+                self.heap.push(Reverse((tp.next.max(t), l)));
             }
         }
         woken
@@ -647,9 +651,11 @@ impl ChipTiming {
                 reason = Some((tp.why[r], Some(tp.producer[r])));
             }
         }
-        if let Some((_, why)) = tp.waiting.take() {
-            reason = Some((why, None));
+        if tp.stream_wake > t {
+            t = tp.stream_wake;
+            reason = Some((Reason::Stream, None));
         }
+        tp.waiting = None;
         for d in pre.dsts {
             tp.ready[d as usize] = t + u64::from(pre.lat);
             tp.producer[d as usize] = pc;

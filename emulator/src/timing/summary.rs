@@ -111,6 +111,9 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
             json!({ "cycles": stalls[r as usize], "fraction": stalls[r as usize] as f64 / tp_cycles }),
         );
     }
+    // TP cycles neither issuing nor stalled: before a thread's first issue or after it ended.
+    let idle = (tp_cycles - issued as f64 - stalls.iter().sum::<u64>() as f64).max(0.0);
+    stall_json.insert("idle".into(), json!({ "cycles": idle, "fraction": idle / tp_cycles }));
     let mut units = serde_json::Map::new();
     for (k, name) in UNIT_NAMES.iter().enumerate() {
         let lanes = f64::from(match k {
@@ -182,9 +185,13 @@ pub fn text(s: &Value) -> String {
         s["clock_ghz"],
         f(&s["issue_rate"])
     );
-    let stalls: Vec<String> =
-        REASONS.iter().map(|r| format!("{} {:.1}%", r.name(), 100.0 * f(&s["stalls"][r.name()]["fraction"]))).collect();
-    out += &format!("  stalls (share of TP cycles): {}\n", stalls.join(", "));
+    let stalls: Vec<String> = REASONS
+        .iter()
+        .map(|r| r.name())
+        .chain(["idle"])
+        .map(|r| format!("{r} {:.1}%", 100.0 * f(&s["stalls"][r]["fraction"])))
+        .collect();
+    out += &format!("  TP cycles: issuing {:.1}%; stalled: {}\n", 100.0 * f(&s["issue_rate"]), stalls.join(", "));
     let units: Vec<String> =
         UNIT_NAMES.iter().map(|u| format!("{u} {:.1}%", 100.0 * f(&s["units"][*u]["utilisation"]))).collect();
     out += &format!("  unit utilisation: {}\n", units.join(", "));
