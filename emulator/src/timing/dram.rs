@@ -106,6 +106,9 @@ pub struct Dram {
     pub counts: DramCounts,
     /// The cycle of the latest scheduling decision.
     pub last_decision: u64,
+    /// Lines moved per `bucket_cycles` (by the cycle their data ended), for peak bandwidth.
+    pub timeline: Vec<u32>,
+    pub bucket_cycles: u64,
     /// Reads finished by fixed-latency or simple models at enqueue, to hand out in order.
     ready: std::collections::VecDeque<(ReqId, u64)>,
 }
@@ -158,6 +161,8 @@ impl Dram {
             fixed,
             counts: DramCounts::default(),
             last_decision: 0,
+            timeline: Vec::new(),
+            bucket_cycles: 20_000,
             ready: std::collections::VecDeque::new(),
         }
     }
@@ -190,6 +195,29 @@ impl Dram {
         (ch as usize, bank, row)
     }
 
+    fn moved(&mut self, end: u64) {
+        self.counts.last_data = self.counts.last_data.max(end);
+        let b = (end / self.bucket_cycles.max(1)) as usize;
+        if self.timeline.len() <= b {
+            self.timeline.resize(b + 1, 0);
+        }
+        self.timeline[b] += 1;
+    }
+
+    /// At latency fidelity a read's data time is known when it is made: counts it and returns
+    /// that time (`None` for the queued models).
+    pub fn answer_now(&mut self, addr: u32, at: u64) -> Option<u64> {
+        if !self.fixed {
+            return None;
+        }
+        let _ = addr;
+        let done = at + self.closed_row_latency();
+        self.counts.reads += 1;
+        self.counts.read_latency_sum += done - at;
+        self.moved(done);
+        Some(done)
+    }
+
     /// Queues a line read (returns its id; [`Dram::step`] reports its data time) or a line
     /// write (fire and forget: `None`), arriving at cycle `at`.
     pub fn enqueue(&mut self, addr: u32, write: bool, at: u64) -> Option<ReqId> {
@@ -211,7 +239,7 @@ impl Dram {
                 self.counts.busy_cycles += self.t.burst;
                 start + self.t.burst
             };
-            self.counts.last_data = self.counts.last_data.max(done);
+            self.moved(done);
             if write {
                 return None;
             }
@@ -368,7 +396,7 @@ impl Dram {
             u64::MAX
         };
         self.counts.busy_cycles += t.burst;
-        self.counts.last_data = self.counts.last_data.max(end);
+        self.moved(end);
         if r.write {
             return None;
         }

@@ -240,8 +240,6 @@ pub struct ChipTiming {
     forgotten_before: u64,
     /// Latest cycle anything finished.
     pub last_cycle: u64,
-    /// Lines DRAM moved per timeline bucket.
-    pub dram_timeline: Vec<u32>,
     /// This chip's statistics, registered at construction.
     pub stats: Registry,
     pub groups: Groups,
@@ -272,7 +270,8 @@ impl ChipTiming {
                 if fidelity == Fidelity::Contention { vec![Calendar::default(); p.icache_banks.max(1)] } else { vec![] }
             })
             .collect();
-        let mem = MemSys::new(tms, &p.l1, &p.l2, &p.dram, p.clock_ghz, fidelity);
+        let mut mem = MemSys::new(tms, &p.l1, &p.l2, &p.dram, p.clock_ghz, fidelity);
+        mem.dram.bucket_cycles = p.sample_cycles;
         let mut heap = BinaryHeap::with_capacity(threads);
         for t in 0..threads as u32 {
             heap.push(Reverse((0, t)));
@@ -295,7 +294,6 @@ impl ChipTiming {
             thread_timeline: vec![Vec::new(); threads],
             forgotten_before: 0,
             last_cycle: 0,
-            dram_timeline: Vec::new(),
             stats,
             groups,
         }
@@ -361,11 +359,6 @@ impl ChipTiming {
 
     fn dram_answered(&mut self, id: u32, d: u64) {
         self.last_cycle = self.last_cycle.max(d);
-        let bucket = (d / self.p.sample_cycles) as usize;
-        if self.dram_timeline.len() <= bucket {
-            self.dram_timeline.resize(bucket + 1, 0);
-        }
-        self.dram_timeline[bucket] += 1;
         for w in self.mem.resolve(id, d) {
             match w {
                 Waiter::Reg { local, reg, at_least } => {

@@ -315,6 +315,11 @@ impl MemSys {
 
     fn dram_read(&mut self, line: u32, at: u64) -> u64 {
         self.counts.l2_dram_lines += 1;
+        if let Some(done) = self.dram.answer_now(line << self.l2_line_shift, at) {
+            // Fixed latency: the answer is known now, nobody needs to wait for an event.
+            self.l2.resolve(line, PENDING, done);
+            return done;
+        }
         let id = self.dram.enqueue(line << self.l2_line_shift, false, at).expect("reads have ids");
         let pending = PENDING | u64::from(id);
         self.l2.resolve(line, PENDING, pending);

@@ -186,7 +186,7 @@ pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64], b
 fn peak_bandwidth(t: &ChipTiming) -> f64 {
     let bucket_s = t.p.sample_cycles as f64 / (t.p.clock_ghz * 1e9);
     let line = f64::from(t.p.l2.line_bytes);
-    t.dram_timeline.iter().map(|&n| f64::from(n) * line / bucket_s / 1e9).fold(0.0, f64::max)
+    t.mem.dram.timeline.iter().map(|&n| f64::from(n) * line / bucket_s / 1e9).fold(0.0, f64::max)
 }
 
 /// Names of the shared units, for reports.

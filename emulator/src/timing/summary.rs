@@ -80,7 +80,7 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
         for (k, v) in energy(t, &c.op_counts, cycles).iter().enumerate() {
             e[k] += v;
         }
-        for (i, &n) in t.dram_timeline.iter().enumerate() {
+        for (i, &n) in t.mem.dram.timeline.iter().enumerate() {
             if i < peak_lines.len() {
                 peak_lines[i] += u64::from(n);
             }
