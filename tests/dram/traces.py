@@ -4,7 +4,9 @@
 Writes, in DRAMsim3's trace format (`0xADDRESS READ|WRITE CYCLE`, cycles in DRAM clocks),
 128-byte requests (one GDDR5 x32 burst on a 128-bit channel):
   seq_half.trace      consecutive addresses, one read every 8 cycles (half the peak rate)
-  seq_full.trace      consecutive addresses, one read every 4 cycles (the peak rate)
+  seq_66.trace        the same every 6 cycles (two thirds of the peak)
+  seq_80.trace        the same every 5 cycles (80% of the peak)
+  seq_full.trace      the same every 4 cycles (the peak rate)
   random.trace        uniformly random lines in 256 MB, one read every 20 cycles (seed 1)
   conflict.trace      two rows of one bank in turn, one read every 100 cycles
   mixed.trace         random lines, one in three a write, one every 20 cycles (seed 2)
@@ -31,6 +33,8 @@ def main():
     n = int(sys.argv[2]) if len(sys.argv) > 2 else 20000
     out.mkdir(parents=True, exist_ok=True)
     write(out / "seq_half.trace", [(i * LINE, "READ", 8 * i) for i in range(n)])
+    write(out / "seq_66.trace", [(i * LINE, "READ", 6 * i) for i in range(n)])
+    write(out / "seq_80.trace", [(i * LINE, "READ", 5 * i) for i in range(n)])
     write(out / "seq_full.trace", [(i * LINE, "READ", 4 * i) for i in range(n)])
     rng = random.Random(1)
     write(out / "random.trace", [(rng.randrange(0, 256 << 20, LINE), "READ", 20 * i) for i in range(n)])
@@ -41,7 +45,7 @@ def main():
         out / "mixed.trace",
         [(rng.randrange(0, 256 << 20, LINE), "WRITE" if rng.random() < 1 / 3 else "READ", 20 * i) for i in range(n)],
     )
-    print(f"wrote 5 traces of {n} requests to {out}")
+    print(f"wrote 7 traces of {n} requests to {out}")
 
 
 if __name__ == "__main__":

@@ -355,13 +355,15 @@ pub struct Energy {
     pub other: f64,
     /// One register file read or write (32 x 32-bit, per access).
     pub register_access: f64,
-    /// One instruction fetch from the TM's instruction cache.
+    /// One instruction fetch from the TM's instruction cache: an estimate, a fifth of the
+    /// 32 KB cache's 0.165 nJ for a cache of a few KB.
     pub icache_access: f64,
     pub l1_access: f64,
     pub l2_access: f64,
-    /// One access to a TP's local store (stack), 4 KB SRAM.
+    /// One access to a TP's local store (stack): an estimate for a few-KB SRAM.
     pub local_store_access: f64,
-    /// One access to the stream hardware's on-chip buffers (ray storage, queues, hit records).
+    /// One access to the stream hardware's on-chip buffers (ray storage, queues, hit records):
+    /// an estimate between the L1's and the L2's until issue 7 models the buffers.
     pub stream_buffer_access: f64,
 }
 

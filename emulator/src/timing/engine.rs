@@ -43,6 +43,19 @@ pub const REASONS: [Reason; 7] =
     [Reason::Data, Reason::Unit, Reason::ICache, Reason::MemL1, Reason::MemL2, Reason::MemDram, Reason::Stream];
 
 impl Reason {
+    #[inline(always)]
+    fn from_bits(v: u64) -> Reason {
+        match v & 7 {
+            0 => Reason::Data,
+            1 => Reason::Unit,
+            2 => Reason::ICache,
+            3 => Reason::MemL1,
+            4 => Reason::MemL2,
+            5 => Reason::MemDram,
+            _ => Reason::Stream,
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Reason::Data => "data",
@@ -79,6 +92,15 @@ pub struct PcStat {
 const SLOT_ROOM: usize = 128;
 const _: () = assert!(SLOTS <= SLOT_ROOM);
 
+/// A ready time and the reason a wait for it is booked to, in one word that orders by time:
+/// `time << REASON_BITS | reason`, so the latest of several operands brings its reason along.
+const REASON_BITS: u32 = 3;
+
+#[inline(always)]
+fn stamp(t: u64, why: Reason) -> u64 {
+    t << REASON_BITS | why as u64
+}
+
 #[inline(always)]
 fn slot(s: u8) -> usize {
     usize::from(s) & (SLOT_ROOM - 1)
@@ -89,9 +111,11 @@ fn slot(s: u8) -> usize {
 struct Tp {
     /// Earliest cycle of the next issue.
     next: u64,
+    /// Per register: the cycle its value is ready and why it takes that long ([`stamp`]), or
+    /// `PENDING | request` while DRAM has not answered.
     ready: [u64; SLOT_ROOM],
+    /// The instruction that writes it (profiles only).
     producer: [u32; SLOT_ROOM],
-    why: [Reason; SLOT_ROOM],
     /// Since when, and why, the thread has been waiting off the heap.
     waiting: Option<(u64, Reason)>,
     issued: u64,
@@ -114,7 +138,6 @@ impl Tp {
             next: 0,
             ready: [0; SLOT_ROOM],
             producer: [0; SLOT_ROOM],
-            why: [Reason::Data; SLOT_ROOM],
             waiting: None,
             issued: 0,
             stalls: [0; 7],
@@ -363,8 +386,8 @@ impl ChipTiming {
             match w {
                 Waiter::Reg { local, reg, at_least } => {
                     let tp = &mut self.tps[local as usize];
-                    if tp.ready[reg as usize] == PENDING | u64::from(id) {
-                        tp.ready[reg as usize] = d.max(at_least);
+                    if tp.ready[slot(reg)] == PENDING | u64::from(id) {
+                        tp.ready[slot(reg)] = stamp(d.max(at_least), Reason::MemDram);
                     }
                 }
                 Waiter::Wake { local } => {
@@ -517,18 +540,19 @@ impl ChipTiming {
             rd[slot(slots[5])],
         ];
         let latest = ready[0].max(ready[1]).max(ready[2]).max(ready[3]).max(ready[4]).max(ready[5]);
-        if latest > t {
-            let k = ready.iter().position(|&r| r == latest).unwrap_or(0);
-            let r = slot(slots[k]);
-            if latest >= PENDING {
-                let id = (latest & !PENDING) as u32;
-                tp.waiting = Some((tp.next, tp.why[r]));
-                self.mem.wait(id, Waiter::Wake { local: local as u32 });
-                return Issue::Wait;
+        if latest >= PENDING {
+            let id = (latest & !PENDING) as u32;
+            tp.waiting = Some((tp.next, Reason::MemDram));
+            self.mem.wait(id, Waiter::Wake { local: local as u32 });
+            return Issue::Wait;
+        }
+        if latest >> REASON_BITS > t {
+            t = latest >> REASON_BITS;
+            reason = Some(Reason::from_bits(latest));
+            if p.profile {
+                let k = ready.iter().position(|&r| r == latest).unwrap_or(0);
+                blame = Some(tp.producer[slot(slots[k])]);
             }
-            t = latest;
-            reason = Some(tp.why[r]);
-            blame = Some(tp.producer[r]);
         }
         // A thread back from a wait for an MSHR blames that wait.
         if let Some((_, why)) = tp.waiting.take()
@@ -614,11 +638,13 @@ impl ChipTiming {
             }
         };
         let tp = &mut self.tps[local];
+        let value = if result >= PENDING { result } else { stamp(result, why) };
         for d in pre.dsts {
             let d = slot(d);
-            tp.ready[d] = result;
-            tp.producer[d] = h.pc;
-            tp.why[d] = why;
+            tp.ready[d] = value;
+            if p.profile {
+                tp.producer[d] = h.pc;
+            }
         }
         if result >= PENDING {
             let at_least = t + u64::from(p.l1.hit_cycles);
@@ -638,10 +664,11 @@ impl ChipTiming {
         let mut t = tp.next;
         let mut reason = None;
         for r in pre.srcs.into_iter().chain(pre.waw) {
-            let r = r as usize;
-            if tp.ready[r] < PENDING && tp.ready[r] > t {
-                t = tp.ready[r];
-                reason = Some((tp.why[r], Some(tp.producer[r])));
+            let r = slot(r);
+            let v = tp.ready[r];
+            if v < PENDING && v >> REASON_BITS > t {
+                t = v >> REASON_BITS;
+                reason = Some((Reason::from_bits(v), Some(tp.producer[r])));
             }
         }
         if tp.stream_wake > t {
@@ -650,9 +677,8 @@ impl ChipTiming {
         }
         tp.waiting = None;
         for d in pre.dsts {
-            tp.ready[d as usize] = t + u64::from(pre.lat);
-            tp.producer[d as usize] = pc;
-            tp.why[d as usize] = Reason::Data;
+            tp.ready[slot(d)] = stamp(t + u64::from(pre.lat), Reason::Data);
+            tp.producer[slot(d)] = pc;
         }
         self.retire_at(local, pc, t, reason);
     }
