@@ -433,31 +433,42 @@ struct RoundCtx<'a> {
     budget: u64,
 }
 
-impl RoundCtx<'_> {
+impl<'r> RoundCtx<'r> {
+    /// A thread of the chip and what it sees.
+    fn thread<'c>(&self, chip: &'c mut Chip, local: usize) -> (&'c mut Hart, Env<'c>)
+    where
+        'r: 'c,
+    {
+        let Chip { harts, stream, live, out, op_counts, regions, .. } = chip;
+        let env = Env {
+            mem: self.mem,
+            stream,
+            local,
+            live: *live,
+            tohost: self.tohost,
+            out,
+            op_counts,
+            code_range: self.code_range,
+            latest_code: self.latest_code,
+            regions,
+        };
+        (&mut harts[local], env)
+    }
+
     fn run_chip(&self, chip: &mut Chip) -> (u64, Option<Outcome>) {
         if chip.timing.is_some() {
             return self.run_chip_timed(chip);
         }
         let mut executed = 0;
         for local in 0..chip.harts.len() {
-            let h = &mut chip.harts[local];
-            match h.state {
+            match chip.harts[local].state {
                 HartState::Running => {}
-                HartState::Blocked if h.blocked_at != chip.stream.version => h.state = HartState::Running,
+                HartState::Blocked if chip.harts[local].blocked_at != chip.stream.version => {
+                    chip.harts[local].state = HartState::Running
+                }
                 _ => continue,
             }
-            let mut env = Env {
-                mem: self.mem,
-                stream: &mut chip.stream,
-                local,
-                live: chip.live,
-                tohost: self.tohost,
-                out: &mut chip.out,
-                op_counts: &mut chip.op_counts,
-                code_range: self.code_range,
-                latest_code: self.latest_code,
-                regions: &mut chip.regions,
-            };
+            let (h, mut env) = self.thread(chip, local);
             let (n, stop) = if self.trace.contains(&h.ids.tid) {
                 run_traced(h, &mut env, self.quantum)
             } else {
@@ -512,20 +523,8 @@ impl RoundCtx<'_> {
             let traced = !self.trace.is_empty() && self.trace.contains(&h.ids.tid);
             let mut stop_run = None;
             loop {
-                let h = &mut chip.harts[local];
                 let version = chip.stream.version;
-                let mut env = Env {
-                    mem: self.mem,
-                    stream: &mut chip.stream,
-                    local,
-                    live: chip.live,
-                    tohost: self.tohost,
-                    out: &mut chip.out,
-                    op_counts: &mut chip.op_counts,
-                    code_range: self.code_range,
-                    latest_code: self.latest_code,
-                    regions: &mut chip.regions,
-                };
+                let (h, mut env) = self.thread(chip, local);
                 let budget = self.budget - executed;
                 let (n, end) = timing.run_slice(local, h, &mut env, slice_end, budget, traced);
                 executed += n;

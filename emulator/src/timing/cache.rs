@@ -31,6 +31,18 @@ pub struct CacheCounts {
     pub hits_in_flight: u64,
 }
 
+impl std::ops::AddAssign for CacheCounts {
+    fn add_assign(&mut self, b: CacheCounts) {
+        self.load_hits += b.load_hits;
+        self.load_misses += b.load_misses;
+        self.store_hits += b.store_hits;
+        self.store_misses += b.store_misses;
+        self.evictions += b.evictions;
+        self.writebacks += b.writebacks;
+        self.hits_in_flight += b.hits_in_flight;
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Cache {
     ways: usize,

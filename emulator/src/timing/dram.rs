@@ -73,6 +73,21 @@ pub struct DramCounts {
     pub last_data: u64,
 }
 
+impl std::ops::AddAssign for DramCounts {
+    fn add_assign(&mut self, b: DramCounts) {
+        self.reads += b.reads;
+        self.writes += b.writes;
+        self.row_hits += b.row_hits;
+        self.row_misses += b.row_misses;
+        self.row_conflicts += b.row_conflicts;
+        self.activates += b.activates;
+        self.refreshes += b.refreshes;
+        self.read_latency_sum += b.read_latency_sum;
+        self.busy_cycles += b.busy_cycles;
+        self.last_data = self.last_data.max(b.last_data);
+    }
+}
+
 /// DRAM parameters converted to core cycles.
 #[derive(Clone, Debug)]
 struct T {

@@ -423,7 +423,7 @@ impl MemSys {
     pub fn l1_counts(&self) -> CacheCounts {
         let mut c = CacheCounts::default();
         for l in &self.l1 {
-            add_counts(&mut c, &l.counts);
+            c += l.counts;
         }
         c
     }
@@ -439,14 +439,4 @@ pub fn merge(a: u64, b: u64) -> u64 {
     } else {
         a.max(b)
     }
-}
-
-pub fn add_counts(a: &mut CacheCounts, b: &CacheCounts) {
-    a.load_hits += b.load_hits;
-    a.load_misses += b.load_misses;
-    a.store_hits += b.store_hits;
-    a.store_misses += b.store_misses;
-    a.evictions += b.evictions;
-    a.writebacks += b.writebacks;
-    a.hits_in_flight += b.hits_in_flight;
 }

@@ -65,16 +65,9 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
                 unit_busy[k] += tc.unit_busy[k];
             }
         }
-        super::memsys::add_counts(&mut l1, &t.mem.l1_counts());
-        super::memsys::add_counts(&mut l2, &t.mem.l2.counts);
-        let d = &t.mem.dram.counts;
-        dram.reads += d.reads;
-        dram.writes += d.writes;
-        dram.row_hits += d.row_hits;
-        dram.row_misses += d.row_misses;
-        dram.row_conflicts += d.row_conflicts;
-        dram.read_latency_sum += d.read_latency_sum;
-        dram.refreshes += d.refreshes;
+        l1 += t.mem.l1_counts();
+        l2 += t.mem.l2.counts;
+        dram += t.mem.dram.counts;
         lines.0 += t.mem.counts.l1_l2_lines;
         lines.1 += t.mem.counts.l2_dram_lines;
         for (k, v) in energy(t, &c.op_counts, cycles).iter().enumerate() {
