@@ -12,6 +12,7 @@ pub mod memsys;
 pub mod params;
 pub mod profile;
 pub mod report;
+pub mod slice;
 pub mod stats;
 pub mod summary;
 

@@ -1,0 +1,90 @@
+//! The board's timed round: each chip's threads issue in cycle order, the chip's timing
+//! engine picking who runs next, until every thread is past the round's end cycle, waiting or
+//! done.
+
+use super::*;
+
+impl RoundCtx<'_> {
+    /// A timed round: threads of the chip issue in cycle order (the engine picks who is next)
+    /// until every one is past `until`, waiting, or done.
+    pub(super) fn run_chip_timed(&self, chip: &mut Chip) -> (u64, Option<Outcome>) {
+        let mut executed = 0;
+        let mut timing = chip.timing.take().expect("a timed chip");
+        let result = loop {
+            if executed >= self.budget {
+                break None;
+            }
+            let Some((local, slice_end)) = timing.next_thread(self.until) else { break None };
+            let h = &mut chip.harts[local];
+            if matches!(h.state, HartState::Exited(_) | HartState::Parked) {
+                continue;
+            }
+            h.state = HartState::Running;
+            let traced = !self.trace.is_empty() && self.trace.contains(&h.ids.tid);
+            let mut stop_run = None;
+            loop {
+                let version = chip.stream.version;
+                let (h, mut env) = self.thread(chip, local);
+                let budget = self.budget - executed;
+                let (n, end) = timing.run_slice(local, h, &mut env, slice_end, budget, traced);
+                executed += n;
+                let mut ended = false;
+                let mut more = false;
+                match end {
+                    Slice::Requeue => timing.requeue(local),
+                    Slice::Budget => timing.requeue(local),
+                    Slice::MemWait => {}
+                    Slice::StreamWait => h.state = HartState::Blocked,
+                    Slice::Changed => more = true,
+                    Slice::Stop(Stop::Blocked) => unreachable!("stream waits end as StreamWait"),
+                    Slice::Stop(Stop::Exit(code)) => {
+                        h.state = HartState::Exited(code);
+                        ended = true;
+                    }
+                    Slice::Stop(Stop::Parked) => {
+                        h.state = HartState::Parked;
+                        ended = true;
+                    }
+                    Slice::Stop(Stop::Tohost(v)) => stop_run = Some(Outcome::Tohost(v)),
+                    Slice::Stop(Stop::Fault(message)) => {
+                        let report = ThreadReport {
+                            tid: h.ids.tid,
+                            pc: h.pc,
+                            instruction: instruction_text(self.mem, h.pc),
+                            message,
+                        };
+                        stop_run = Some(Outcome::Fault(report));
+                    }
+                }
+                if ended {
+                    chip.live -= 1;
+                    chip.stream.version += 1;
+                    timing.finish(local);
+                }
+                if chip.stream.version != version {
+                    self.wake(chip, &mut timing, local);
+                }
+                if !more || stop_run.is_some() {
+                    break;
+                }
+            }
+            if stop_run.is_some() {
+                break stop_run;
+            }
+        };
+        chip.timing = Some(timing);
+        (executed, result)
+    }
+
+    /// The stream state changed: threads waiting on it try again from the cycle of the thread
+    /// that changed it.
+    fn wake(&self, chip: &mut Chip, timing: &mut ChipTiming, by: usize) {
+        let t = timing.next_cycle(by);
+        for l in timing.stream_changed(t) {
+            let h = &mut chip.harts[l as usize];
+            if h.state == HartState::Blocked {
+                h.state = HartState::Running;
+            }
+        }
+    }
+}

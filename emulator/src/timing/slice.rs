@@ -1,0 +1,150 @@
+//! Running one thread's slice in time: the engine watches the interpreter loop instruction by
+//! instruction (an [`exec::Observer`]), times each instruction before it executes, and stops
+//! the slice when the thread reaches the slice's end cycle, waits for DRAM or the stream
+//! hardware, stops, or changes the chip's stream state.
+
+use super::engine::{ChipTiming, Issue};
+use super::params::Pre;
+use crate::exec::{self, Env, Stop};
+use crate::hart::Hart;
+use crate::machine::run_traced;
+use machrt_isa::encoding::Inst;
+use std::sync::Arc;
+
+/// Why [`ChipTiming::run_slice`] returned.
+#[derive(Debug)]
+pub enum Slice {
+    /// The thread reached the slice's end cycle: put it back on the heap.
+    Requeue,
+    /// The instruction budget ran out (the thread goes back on the heap).
+    Budget,
+    /// Waiting for DRAM (off the heap until answered).
+    MemWait,
+    /// Waiting in rt.fetch / rt.sync.
+    StreamWait,
+    /// The chip's stream state changed: wake the waiting threads, then go on with this one.
+    Changed,
+    /// The thread stopped (exit, park, tohost, fault).
+    Stop(Stop),
+}
+
+/// The engine watching one thread's slice inside the interpreter loop.
+struct Timed<'a> {
+    t: &'a mut ChipTiming,
+    local: usize,
+    slice_end: u64,
+    version: u64,
+    end: Option<Slice>,
+    /// The facts of the instruction in flight (for the stream instructions timed after).
+    current: Pre,
+    slow: bool,
+}
+
+impl exec::Observer for Timed<'_> {
+    #[inline(always)]
+    fn before(&mut self, h: &Hart, idx: usize, inst: &Inst) -> bool {
+        let t = &mut *self.t;
+        if t.next_cycle(self.local) > self.slice_end {
+            self.end = Some(Slice::Requeue);
+            return false;
+        }
+        let pre = match t.pre.get(idx) {
+            Some(p) if Arc::ptr_eq(&h.code, &t.code) => *p,
+            _ => t.p.pre(inst),
+        };
+        self.current = pre;
+        if !pre.waits && t.issue(self.local, h, Some(*inst), &pre) == Issue::Wait {
+            self.end = Some(Slice::MemWait);
+            return false;
+        }
+        true
+    }
+
+    #[inline(always)]
+    fn after(&mut self, env: &Env, pc: u32) -> bool {
+        if self.current.waits {
+            let pre = self.current;
+            self.t.issue_stream(self.local, pc, &pre);
+        }
+        if env.stream.version != self.version {
+            self.end = Some(Slice::Changed);
+            return false;
+        }
+        true
+    }
+
+    fn undecoded(&mut self) {
+        self.slow = true;
+    }
+}
+
+impl ChipTiming {
+    /// Runs thread `local` until its next issue cycle passes `slice_end`, it waits, stops,
+    /// changes the chip's stream state, or has run `budget` instructions.
+    pub fn run_slice(
+        &mut self,
+        local: usize,
+        h: &mut Hart,
+        env: &mut Env,
+        slice_end: u64,
+        budget: u64,
+        traced: bool,
+    ) -> (u64, Slice) {
+        let mut executed = 0;
+        let version = env.stream.version;
+        loop {
+            if executed >= budget {
+                return (executed, Slice::Budget);
+            }
+            if !traced {
+                let mut obs = Timed { t: self, local, slice_end, version, end: None, current: Pre::NONE, slow: false };
+                let (n, stop) = exec::run_with(h, env, budget - executed, &mut obs);
+                let (end, slow) = (obs.end.take(), obs.slow);
+                executed += n;
+                if let Some(stop) = stop {
+                    if stop == Stop::Blocked {
+                        self.wait_stream(local);
+                        return (executed, Slice::StreamWait);
+                    }
+                    return (executed, Slice::Stop(stop));
+                }
+                if let Some(end) = end {
+                    return (executed, end);
+                }
+                if !slow {
+                    // The budget, or a fence.i: go round again.
+                    continue;
+                }
+            }
+            // One instruction the slow way: traced, or not predecoded.
+            if self.next_cycle(local) > slice_end {
+                return (executed, Slice::Requeue);
+            }
+            let idx = (h.pc.wrapping_sub(h.code.base) >> 2) as usize;
+            let inst = match h.code.insts.get(idx) {
+                Some(Some(i)) => Some(*i),
+                _ => None,
+            };
+            let pre = inst.map_or(Pre::NONE, |i| self.p.pre(&i));
+            if !pre.waits && self.issue(local, h, inst, &pre) == Issue::Wait {
+                return (executed, Slice::MemWait);
+            }
+            let pc = h.pc;
+            let (n, stop) = if traced { run_traced(h, env, 1) } else { exec::run_one(h, env, inst) };
+            executed += n;
+            if pre.waits {
+                if stop == Some(Stop::Blocked) {
+                    self.wait_stream(local);
+                    return (executed, Slice::StreamWait);
+                }
+                self.issue_stream(local, pc, &pre);
+            }
+            if let Some(s) = stop {
+                return (executed, Slice::Stop(s));
+            }
+            if env.stream.version != version {
+                return (executed, Slice::Changed);
+            }
+        }
+    }
+}
