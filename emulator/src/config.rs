@@ -180,9 +180,6 @@ impl BoardConfig {
         if t.lookahead_cycles > 4096 {
             return Err(format!("timing.lookahead_cycles = {}: at most 4096", t.lookahead_cycles));
         }
-        if t.latency_lookahead_cycles > 1 << 20 {
-            return Err(format!("timing.latency_lookahead_cycles = {}: at most 1048576", t.latency_lookahead_cycles));
-        }
         if self.icache.banks != 0 && !self.icache.banks.is_power_of_two() {
             return Err(format!("icache.banks = {}: must be a power of two (or 0)", self.icache.banks));
         }

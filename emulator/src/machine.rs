@@ -457,9 +457,18 @@ impl<'r> RoundCtx<'r> {
     }
 
     fn run_chip(&self, chip: &mut Chip) -> (u64, Option<Outcome>) {
-        if chip.timing.is_some() {
+        if chip.timing.as_ref().is_some_and(|t| t.fidelity == Fidelity::Contention) {
             return self.run_chip_timed(chip);
         }
+        // Functional, or latency fidelity: with nothing shared but cache tags, threads take
+        // turns of `quantum` instructions as in functional runs, each timed on its own clock.
+        let mut timing = chip.timing.take();
+        let r = self.run_chip_in_turns(chip, timing.as_deref_mut());
+        chip.timing = timing;
+        r
+    }
+
+    fn run_chip_in_turns(&self, chip: &mut Chip, mut timing: Option<&mut ChipTiming>) -> (u64, Option<Outcome>) {
         let mut executed = 0;
         for local in 0..chip.harts.len() {
             match chip.harts[local].state {
@@ -470,12 +479,28 @@ impl<'r> RoundCtx<'r> {
                 _ => continue,
             }
             let (h, mut env) = self.thread(chip, local);
-            let (n, stop) = if self.trace.contains(&h.ids.tid) {
-                run_traced(h, &mut env, self.quantum)
-            } else {
-                exec::run(h, &mut env, self.quantum)
+            let traced = !self.trace.is_empty() && self.trace.contains(&h.ids.tid);
+            let (n, stop) = match timing.as_deref_mut() {
+                Some(t) => t.run_turn(local, h, &mut env, self.quantum, traced),
+                None if traced => run_traced(h, &mut env, self.quantum),
+                None => exec::run(h, &mut env, self.quantum),
             };
             executed += n;
+            let ended = matches!(stop, Some(Stop::Exit(_) | Stop::Parked));
+            if let Some(t) = timing.as_deref_mut() {
+                if ended {
+                    t.finish(local);
+                }
+                if stop == Some(Stop::Blocked) {
+                    t.wait_stream(local);
+                }
+                if ended {
+                    // The exit changes the stream state below (the barrier counts live threads).
+                    let at = t.next_cycle(local);
+                    t.stream_changed(at);
+                }
+            }
+            let h = &mut chip.harts[local];
             let Some(stop) = stop else { continue };
             match stop {
                 Stop::Blocked => h.state = HartState::Blocked,

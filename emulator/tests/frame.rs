@@ -347,19 +347,24 @@ fn timed_runs_give_the_same_image_rays_and_hits() {
 fn timed_runs_do_not_depend_on_host_workers() {
     use machrt::timing::Fidelity;
     let p = bumpy(24, 24);
-    for arch in [Arch::MachRt, Arch::Conventional] {
+    for (arch, fidelity) in [
+        (Arch::MachRt, Fidelity::Contention),
+        (Arch::Conventional, Fidelity::Contention),
+        (Arch::MachRt, Fidelity::Latency),
+        (Arch::Conventional, Fidelity::Latency),
+    ] {
         let run = |hosts: u32| {
             let mut o = options(arch, 4);
             o.board.board.tms_per_chip = 2;
-            o.board.run.fidelity = Fidelity::Contention;
+            o.board.run.fidelity = fidelity;
             o.board.run.host_threads = hosts;
             simulate(&p, &o).unwrap()
         };
         let (a, b) = (run(1), run(2));
         let (ta, tb) = (a.timing.unwrap(), b.timing.unwrap());
-        assert_eq!(ta.cycles, tb.cycles, "{arch:?}");
-        assert_eq!(ta.stats.values, tb.stats.values, "{arch:?}");
-        assert_eq!(ta.summary, tb.summary, "{arch:?}");
-        assert_eq!(a.stats.per_thread, b.stats.per_thread, "{arch:?}");
+        assert_eq!(ta.cycles, tb.cycles, "{arch:?} {fidelity:?}");
+        assert_eq!(ta.stats.values, tb.stats.values, "{arch:?} {fidelity:?}");
+        assert_eq!(ta.summary, tb.summary, "{arch:?} {fidelity:?}");
+        assert_eq!(a.stats.per_thread, b.stats.per_thread, "{arch:?} {fidelity:?}");
     }
 }

@@ -48,6 +48,16 @@ impl TextSource for Disk {
     }
 }
 
+/// The first line (1-based) of an MTL text whose `Ka`/`Kd`/`Ks`/`Ke` has fewer than three values.
+fn short_colour(mtl: &str) -> Option<usize> {
+    mtl.lines()
+        .position(|l| {
+            let mut w = l.split_whitespace();
+            matches!(w.next(), Some("Ka" | "Kd" | "Ks" | "Ke")) && w.count() < 3
+        })
+        .map(|i| i + 1)
+}
+
 /// Loads an OBJ and the MTL files it names (relative to the OBJ's folder).
 pub fn load_obj(path: &Path, src: &dyn TextSource) -> Result<Mesh, MeshError> {
     let text = src.read(path).map_err(|e| bad(path, format!("cannot read: {e}")))?;
@@ -57,7 +67,14 @@ pub fn load_obj(path: &Path, src: &dyn TextSource) -> Result<Mesh, MeshError> {
     let (models, materials) = tobj::load_obj_buf(&mut text.as_bytes(), &opts, |p| {
         let full = dir.join(p);
         match src.read(&full) {
-            Ok(t) => tobj::load_mtl_buf(&mut t.as_bytes()),
+            Ok(t) => match short_colour(&t) {
+                // tobj panics on a colour with fewer than three numbers: say where instead.
+                Some(line) => {
+                    *mtl_error.borrow_mut() = Some(bad(&full, format!("line {line}: a colour needs three numbers")));
+                    Err(tobj::LoadError::MaterialParseError)
+                }
+                None => tobj::load_mtl_buf(&mut t.as_bytes()),
+            },
             Err(e) => {
                 *mtl_error.borrow_mut() =
                     Some(bad(&full, format!("cannot read material library named by {}: {e}", path.display())));

@@ -56,6 +56,9 @@ fn bad_meshes_are_errors() {
     assert!(e.contains("has no triangles"), "{e}");
     let e = scene_with("mtl", TOML, &CUBE_OBJ.replace("m.mtl", "gone.mtl"), MTL).unwrap_err();
     assert!(e.contains("gone.mtl"), "{e}");
+    // A colour with two numbers (which the OBJ library would panic on) is an error with its line.
+    let e = scene_with("short", TOML, CUBE_OBJ, "newmtl white\nKd 0.5 0.5\n").unwrap_err();
+    assert!(e.contains("m.mtl") && e.contains("line 2") && e.contains("three numbers"), "{e}");
 }
 
 fn check_bvh(tris: &[[[f32; 3]; 3]], leaf: u32) {

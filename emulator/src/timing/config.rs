@@ -43,14 +43,13 @@ impl Fidelity {
 pub struct Timing {
     /// Core clock (GHz). Mach-RT Table 1: 2.0.
     pub clock_ghz: f64,
-    /// How far (cycles) a thread may run ahead of the earliest thread of its chip before the
-    /// engine switches to another. Shared units and banks are reserved by cycle, so requests
+    /// Contention fidelity: how far (cycles) a thread may run ahead of the earliest thread of
+    /// its chip before the engine switches to another. (Latency fidelity shares no unit, bank or
+    /// queue between threads, so they take turns of `run.quantum` instructions instead, each
+    /// on its own clock.) Shared units and banks are reserved by cycle, so requests
     /// that arrive out of order within this window still see each other; only cache tag
     /// order can differ. Smaller is closer to strict time order and slower to simulate.
     pub lookahead_cycles: u64,
-    /// The same at latency fidelity (cycles), where threads share no unit, bank or queue, so
-    /// only the order of cache-tag updates depends on it.
-    pub latency_lookahead_cycles: u64,
     /// Width of one bucket of the issue-rate timelines in the report (cycles).
     pub sample_cycles: u64,
     /// Record the per-PC profile (executions, stalls, blame). `machrt profile` turns it on;
@@ -69,7 +68,6 @@ impl Default for Timing {
         Timing {
             clock_ghz: 2.0,
             lookahead_cycles: 64,
-            latency_lookahead_cycles: 1000,
             sample_cycles: 20_000,
             profile: false,
             stack_in_local_store: true,

@@ -226,9 +226,12 @@ impl ChipTiming {
             .collect();
         let mut mem = MemSys::new(tms, &p.l1, &p.l2, &p.dram, p.clock_ghz, fidelity);
         mem.dram.bucket_cycles = p.sample_cycles;
+        // Contention runs pick threads by cycle; latency runs take turns (no heap).
         let mut heap = BinaryHeap::with_capacity(threads);
-        for t in 0..threads as u32 {
-            heap.push(Reverse((0, t)));
+        if fidelity == Fidelity::Contention {
+            for t in 0..threads as u32 {
+                heap.push(Reverse((0, t)));
+            }
         }
         ChipTiming {
             fidelity,
@@ -291,8 +294,7 @@ impl ChipTiming {
                 self.forget(self.forgotten_before);
             }
             let second = self.heap.peek().map_or(t, |Reverse((s, _))| *s);
-            let ahead = if self.fidelity == Fidelity::Latency { self.p.latency_lookahead } else { self.p.lookahead };
-            let end = second.max(t).saturating_add(ahead).min(until);
+            let end = second.max(t).saturating_add(self.p.lookahead).min(until);
             return Some((local as usize, end));
         }
     }
@@ -357,7 +359,9 @@ impl ChipTiming {
             if tp.done_at.is_none() {
                 // The wait is booked when the instruction finally issues.
                 tp.stream_wake = tp.stream_wake.max(t);
-                self.heap.push(Reverse((tp.next.max(t), l)));
+                if self.fidelity == Fidelity::Contention {
+                    self.heap.push(Reverse((tp.next.max(t), l)));
+                }
             }
         }
         woken

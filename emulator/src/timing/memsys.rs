@@ -248,6 +248,14 @@ impl MemSys {
         Answer::Data { ready, level }
     }
 
+    /// When a hit's data is there: at contention fidelity a line still being filled makes the
+    /// hit wait for the fill; at latency fidelity a hit takes the level's fixed latency (threads
+    /// run on their own clocks there, so another thread's fill time means nothing here).
+    #[inline]
+    fn hit_time(&self, at: u64, ready: u64) -> u64 {
+        if self.contention { merge(at, ready) } else { at }
+    }
+
     fn l2_line(&self, l1_line: u32) -> u32 {
         (l1_line << self.l1_line_shift) >> self.l2_line_shift
     }
@@ -272,7 +280,7 @@ impl MemSys {
                 if ready > at {
                     self.l1[tm].note_in_flight();
                 }
-                (merge(at, ready), Level::L1)
+                (self.hit_time(at, ready), Level::L1)
             }
             Lookup::Miss { .. } => {
                 self.counts.l1_l2_lines += 1;
@@ -303,7 +311,7 @@ impl MemSys {
                 if ready > at {
                     self.l2.note_in_flight();
                 }
-                (merge(at, ready), Level::L2)
+                (self.hit_time(at, ready), Level::L2)
             }
             Lookup::Miss { evicted, .. } => {
                 self.write_back(evicted, at);
@@ -392,7 +400,7 @@ impl MemSys {
         let s2 = self.l2_bank(l2_line, at);
         let at2 = s2 + self.l2_hit;
         match self.l2.access(l2_line, true, PENDING) {
-            Lookup::Hit { ready } => (merge(at2, ready), Level::L2),
+            Lookup::Hit { ready } => (self.hit_time(at2, ready), Level::L2),
             Lookup::Miss { evicted, .. } => {
                 self.write_back(evicted, at2);
                 (self.dram_read(l2_line, at2), Level::Dram)

@@ -166,7 +166,6 @@ pub struct Params {
     pub energy: Energy,
     pub clock_ghz: f64,
     pub lookahead: u64,
-    pub latency_lookahead: u64,
     pub sample_cycles: u64,
     pub profile: bool,
     /// Stack region served by the TP's local store (None: through the caches), and its latency.
@@ -245,7 +244,6 @@ impl Params {
             energy: c.energy.clone(),
             clock_ghz: c.timing.clock_ghz,
             lookahead: c.timing.lookahead_cycles,
-            latency_lookahead: c.timing.latency_lookahead_cycles,
             profile: c.timing.profile,
             sample_cycles: c.timing.sample_cycles.max(1),
             local_store: c.timing.stack_in_local_store.then_some(u64::from(c.timing.local_store_cycles)),

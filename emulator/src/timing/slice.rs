@@ -148,3 +148,104 @@ impl ChipTiming {
         }
     }
 }
+
+/// The engine watching a thread's turn at latency fidelity: every instruction is timed on the
+/// thread's own clock; nothing stops the turn early.
+struct Turn<'a> {
+    t: &'a mut ChipTiming,
+    local: usize,
+    version: u64,
+    current: Pre,
+    slow: bool,
+}
+
+impl exec::Observer for Turn<'_> {
+    #[inline(always)]
+    fn before(&mut self, h: &Hart, idx: usize, inst: &Inst) -> bool {
+        let t = &mut *self.t;
+        let pre = match t.pre.get(idx) {
+            Some(p) if Arc::ptr_eq(&h.code, &t.code) => *p,
+            _ => t.p.pre(inst),
+        };
+        self.current = pre;
+        // Without MSHR limits or DRAM queues nothing waits: `issue` always goes.
+        if !pre.waits {
+            t.issue(self.local, h, Some(*inst), &pre);
+        }
+        true
+    }
+
+    #[inline(always)]
+    fn after(&mut self, env: &Env, pc: u32) -> bool {
+        if self.current.waits {
+            let pre = self.current;
+            self.t.issue_stream(self.local, pc, &pre);
+        }
+        if env.stream.version != self.version {
+            // Threads waiting on the stream hardware go on from this thread's cycle.
+            self.version = env.stream.version;
+            let at = self.t.next_cycle(self.local);
+            self.t.stream_changed(at);
+        }
+        true
+    }
+
+    fn undecoded(&mut self) {
+        self.slow = true;
+    }
+}
+
+impl ChipTiming {
+    /// Latency fidelity: runs up to `budget` instructions of thread `local` (a turn, as in
+    /// functional runs), timing each on the thread's clock.
+    pub fn run_turn(
+        &mut self,
+        local: usize,
+        h: &mut Hart,
+        env: &mut Env,
+        budget: u64,
+        traced: bool,
+    ) -> (u64, Option<Stop>) {
+        let mut executed = 0;
+        while executed < budget {
+            if !traced {
+                let version = env.stream.version;
+                let mut obs = Turn { t: self, local, version, current: Pre::NONE, slow: false };
+                let (n, stop) = exec::run_with(h, env, budget - executed, &mut obs);
+                let slow = obs.slow;
+                executed += n;
+                if stop.is_some() {
+                    return (executed, stop);
+                }
+                if !slow {
+                    continue;
+                }
+            }
+            // One instruction the slow way: traced, or not predecoded.
+            let idx = (h.pc.wrapping_sub(h.code.base) >> 2) as usize;
+            let inst = match h.code.insts.get(idx) {
+                Some(Some(i)) => Some(*i),
+                _ => None,
+            };
+            let pre = inst.map_or(Pre::NONE, |i| self.p.pre(&i));
+            if !pre.waits {
+                self.issue(local, h, inst, &pre);
+            }
+            let pc = h.pc;
+            let version = env.stream.version;
+            let (n, stop) = if traced { run_traced(h, env, 1) } else { exec::run_one(h, env, inst) };
+            executed += n;
+            if pre.waits && stop != Some(Stop::Blocked) {
+                self.issue_stream(local, pc, &pre);
+            }
+            if env.stream.version != version {
+                let at = self.next_cycle(local);
+                self.stream_changed(at);
+            }
+            if stop.is_some() {
+                return (executed, stop);
+            }
+        }
+        (executed, None)
+    }
+}
