@@ -112,7 +112,7 @@ pub fn run(args: RunArgs) -> ExitCode {
 fn run_inner(args: &RunArgs) -> Result<ExitCode, String> {
     let config = build(args)?;
     if args.print_config {
-        print!("{}", toml::to_string(&config).map_err(|e| e.to_string())?);
+        print!("{}", machrt::config::annotated_toml(&config)?);
         return Ok(ExitCode::SUCCESS);
     }
     let program = load_program(&args.program, &args.include)?;

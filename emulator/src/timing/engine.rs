@@ -444,21 +444,26 @@ impl ChipTiming {
                 t = s_u;
             };
             let counts = &mut self.tm_counts[tm];
+            let mut slot_wait = None;
             if s > t0 {
                 if banked && bank.earliest(t0, 1) > t0 {
                     counts.icache_wait += s - t0;
-                    reason = Some(Reason::ICache);
+                    slot_wait = Some(Reason::ICache);
                 } else {
                     counts.unit_wait[unit as usize] += s - t0;
-                    reason = Some(Reason::Unit);
+                    slot_wait = Some(Reason::Unit);
                 }
-                blame = None;
             }
             if banked {
                 bank.take(s, 1);
             }
             if let Some(lane) = lane {
                 pool.lanes[lane].take(s, interval);
+            }
+            if let Some(w) = slot_wait {
+                // The wait for operands goes to its own reason; the rest to the slot's.
+                self.book_stall(local, h.pc, t0, reason, blame);
+                (reason, blame) = (Some(w), None);
             }
             t = s;
         }
@@ -467,6 +472,7 @@ impl ChipTiming {
             counts.unit_ops[unit as usize] += 1;
             counts.unit_busy[unit as usize] += u64::from(interval);
         }
+        let p = &*self.p;
         // The result.
         let (result, why) = match pre.mem {
             MemOp::None => (t + u64::from(pre.lat), Reason::Data),
@@ -547,6 +553,30 @@ impl ChipTiming {
             tp.producer[slot(d)] = pc;
         }
         self.retire_at(local, pc, t, reason);
+    }
+
+    /// Books the stall cycles from the TP's next free cycle up to `upto` (not an issue).
+    fn book_stall(&mut self, local: usize, pc: u32, upto: u64, reason: Option<Reason>, blame: Option<u32>) {
+        let tp = &mut self.tps[local];
+        let lost = upto.saturating_sub(tp.next);
+        if lost == 0 {
+            return;
+        }
+        let why = reason.unwrap_or(Reason::Data);
+        tp.stalls[why as usize] += lost;
+        tp.next = upto;
+        if self.p.profile {
+            let base = self.code_base;
+            if let Some(s) = self.profile.get_mut((pc.wrapping_sub(base) >> 2) as usize) {
+                s.stalls[why as usize] += lost;
+            }
+            if matches!(why, Reason::Data | Reason::MemL1 | Reason::MemL2 | Reason::MemDram)
+                && let Some(src) = blame
+                && let Some(s) = self.profile.get_mut((src.wrapping_sub(base) >> 2) as usize)
+            {
+                s.blamed += lost;
+            }
+        }
     }
 
     /// Books an issue at cycle `t`: stall cycles since the TP could last issue, profile,
