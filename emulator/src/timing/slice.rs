@@ -155,7 +155,8 @@ struct Turn<'a> {
     t: &'a mut ChipTiming,
     local: usize,
     version: u64,
-    current: Pre,
+    /// The stream instruction in flight (timed after it runs), if any.
+    waiting: Option<Pre>,
     slow: bool,
 }
 
@@ -163,22 +164,27 @@ impl exec::Observer for Turn<'_> {
     #[inline(always)]
     fn before(&mut self, h: &Hart, idx: usize, inst: &Inst) -> bool {
         let t = &mut *self.t;
+        let own;
         let pre = match t.pre.get(idx) {
-            Some(p) if Arc::ptr_eq(&h.code, &t.code) => *p,
-            _ => t.p.pre(inst),
+            Some(p) if Arc::ptr_eq(&h.code, &t.code) => p,
+            _ => {
+                own = t.p.pre(inst);
+                &own
+            }
         };
-        self.current = pre;
-        // Without MSHR limits or DRAM queues nothing waits: `issue` always goes.
-        if !pre.waits {
-            t.issue(self.local, h, Some(*inst), &pre);
+        // Without MSHR limits or DRAM queues nothing waits.
+        if pre.waits {
+            self.waiting = Some(*pre);
+        } else {
+            let pre = *pre;
+            t.issue_latency(self.local, h, inst, &pre);
         }
         true
     }
 
     #[inline(always)]
     fn after(&mut self, env: &Env, pc: u32) -> bool {
-        if self.current.waits {
-            let pre = self.current;
+        if let Some(pre) = self.waiting.take() {
             self.t.issue_stream(self.local, pc, &pre);
         }
         if env.stream.version != self.version {
@@ -210,7 +216,7 @@ impl ChipTiming {
         while executed < budget {
             if !traced {
                 let version = env.stream.version;
-                let mut obs = Turn { t: self, local, version, current: Pre::NONE, slow: false };
+                let mut obs = Turn { t: self, local, version, waiting: None, slow: false };
                 let (n, stop) = exec::run_with(h, env, budget - executed, &mut obs);
                 let slow = obs.slow;
                 executed += n;
