@@ -405,7 +405,8 @@ impl ChipTiming {
             rd[slot(slots[4])],
             rd[slot(slots[5])],
         ];
-        let latest = ready[0].max(ready[1]).max(ready[2]).max(ready[3]).max(ready[4]).max(ready[5]);
+        // A tree, not a chain: three steps instead of five.
+        let latest = ready[0].max(ready[1]).max(ready[2].max(ready[3])).max(ready[4].max(ready[5]));
         if latest >= PENDING {
             let id = (latest & !PENDING) as u32;
             tp.waiting = Some((tp.next, Reason::MemDram));
@@ -539,7 +540,8 @@ impl ChipTiming {
         let rd = &tp.ready;
         let s = [pre.srcs[0], pre.srcs[1], pre.srcs[2], pre.srcs[3], pre.waw[0], pre.waw[1]];
         let ready = [rd[slot(s[0])], rd[slot(s[1])], rd[slot(s[2])], rd[slot(s[3])], rd[slot(s[4])], rd[slot(s[5])]];
-        let latest = ready[0].max(ready[1]).max(ready[2]).max(ready[3]).max(ready[4]).max(ready[5]);
+        // A tree, not a chain: three steps instead of five.
+        let latest = ready[0].max(ready[1]).max(ready[2].max(ready[3])).max(ready[4].max(ready[5]));
         let next = tp.next;
         let t = (latest >> REASON_BITS).max(next);
         let tm = tp.tm;
