@@ -427,6 +427,43 @@ impl ChipTiming {
         {
             reason = Some(why);
         }
+        // A memory access: where, and (contention) whether its misses find MSHRs, which an
+        // in-order TP needs before it can issue the load.
+        let access = match pre.mem {
+            MemOp::None => None,
+            op => {
+                let offset = match op {
+                    MemOp::Atomic | MemOp::Record(_) => 0,
+                    _ => inst.imm as u32,
+                };
+                let addr = h.x[(inst.rs1 & 31) as usize].wrapping_add(offset);
+                let (bytes, kind) = match op {
+                    MemOp::Load(b) | MemOp::Record(b) => (b, Kind::Load),
+                    MemOp::Store(b) => (b, Kind::Store),
+                    MemOp::Atomic | MemOp::None => (4, Kind::Atomic),
+                };
+                let stack = (machrt_isa::memmap::STACK_BASE..machrt_isa::memmap::STACK_END).contains(&addr);
+                Some((addr, bytes, kind, stack && p.local_store.is_some()))
+            }
+        };
+        if let Some((addr, bytes, kind, false)) = access
+            && self.fidelity == Fidelity::Contention
+        {
+            match self.mem.admit(tm, addr, bytes, kind, t) {
+                Ok(s) if s > t => {
+                    self.book_stall(local, h.pc, t, reason, blame);
+                    (t, reason, blame) = (s, Some(Reason::MemDram), None);
+                }
+                Ok(_) => {}
+                Err(id) => {
+                    let tp = &mut self.tps[local];
+                    tp.waiting = Some((tp.next, Reason::MemDram));
+                    self.mem.wait(id, Waiter::Wake { local: local as u32 });
+                    return Issue::Wait;
+                }
+            }
+        }
+        let p = &*self.p;
         let unit = pre.unit;
         let interval = p.unit_interval[unit as usize];
         if self.fidelity == Fidelity::Contention {
@@ -475,39 +512,17 @@ impl ChipTiming {
         }
         let p = &*self.p;
         // The result.
-        let (result, why) = match pre.mem {
-            MemOp::None => (t + u64::from(pre.lat), Reason::Data),
-            op => {
-                let offset = match op {
-                    MemOp::Atomic | MemOp::Record(_) => 0,
-                    _ => inst.imm as u32,
-                };
-                let addr = h.x[(inst.rs1 & 31) as usize].wrapping_add(offset);
-                let (bytes, kind) = match op {
-                    MemOp::Load(b) | MemOp::Record(b) => (b, Kind::Load),
-                    MemOp::Store(b) => (b, Kind::Store),
-                    MemOp::Atomic | MemOp::None => (4, Kind::Atomic),
-                };
-                let stack = (machrt_isa::memmap::STACK_BASE..machrt_isa::memmap::STACK_END).contains(&addr);
-                match p.local_store {
-                    Some(lat) if stack => {
-                        counts.local_store += 1;
-                        (t + lat + u64::from(pre.lat), Reason::MemL1)
-                    }
-                    _ => match self.mem.access(tm, addr, bytes, kind, t) {
-                        // Records (rt.box, rt.tri) go on through their unit's pipeline.
-                        Answer::Data { ready, level } => {
-                            let r = if ready >= PENDING { ready } else { ready + u64::from(pre.lat) };
-                            (r, Reason::of_level(level))
-                        }
-                        Answer::Blocked(id) => {
-                            let tp = &mut self.tps[local];
-                            tp.waiting = Some((tp.next, Reason::MemDram));
-                            self.mem.wait(id, Waiter::Wake { local: local as u32 });
-                            return Issue::Wait;
-                        }
-                    },
-                }
+        let (result, why) = match access {
+            None => (t + u64::from(pre.lat), Reason::Data),
+            Some((_, _, _, true)) => {
+                counts.local_store += 1;
+                (t + p.local_store.unwrap_or(1) + u64::from(pre.lat), Reason::MemL1)
+            }
+            Some((addr, bytes, kind, false)) => {
+                // Records (rt.box, rt.tri) go on through their unit's pipeline.
+                let Answer { ready, level } = self.mem.access(tm, addr, bytes, kind, t);
+                let r = if ready >= PENDING { ready } else { ready + u64::from(pre.lat) };
+                (r, Reason::of_level(level))
             }
         };
         let tp = &mut self.tps[local];
@@ -596,8 +611,7 @@ impl ChipTiming {
             return (t + ls + u64::from(lat), Reason::MemL1);
         }
         match self.mem.access(tm, addr, bytes, kind, t) {
-            Answer::Data { ready, level } => (ready + u64::from(lat), Reason::of_level(level)),
-            Answer::Blocked(_) => unreachable!("latency fidelity has no MSHR limit"),
+            Answer { ready, level } => (ready + u64::from(lat), Reason::of_level(level)),
         }
     }
 

@@ -38,13 +38,12 @@ pub enum Kind {
     Atomic,
 }
 
-/// The answer to an access.
+/// The answer to an access: data at `ready` (which may be `PENDING | request`), served by
+/// `level`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Answer {
-    /// Data at `ready` (which may be `PENDING | request`), served by `level`.
-    Data { ready: u64, level: Level },
-    /// Every MSHR waits on DRAM: retry once this request is answered.
-    Blocked(ReqId),
+pub struct Answer {
+    pub ready: u64,
+    pub level: Level,
 }
 
 /// Someone to tell when a DRAM read returns.
@@ -203,13 +202,18 @@ impl MemSys {
         s
     }
 
-    /// An access of `bytes` at `addr` from TM `tm`, issued at cycle `t`. Stores answer when
-    /// the L1 has taken them (the thread does not wait for them).
-    pub fn access(&mut self, tm: usize, addr: u32, bytes: u32, kind: Kind, t: u64) -> Answer {
+    /// The lines an access touches (one, or two when it crosses a line).
+    fn lines(&self, addr: u32, bytes: u32) -> (u32, u32) {
         let first = addr >> self.l1_line_shift;
         let last = (addr.wrapping_add(bytes.max(1) - 1)) >> self.l1_line_shift;
-        let last = if last < first { first } else { last.min(first + 1) };
-        // MSHR admission first, so that a blocked access changes nothing.
+        (first, if last < first { first } else { last.min(first + 1) })
+    }
+
+    /// Contention fidelity: the cycle at or after `t` at which a load's misses find free MSHRs
+    /// (the TP cannot issue it before), or the DRAM request to wait for when every one waits on
+    /// DRAM. Call before [`MemSys::access`]; it only retires MSHR entries that have finished.
+    pub fn admit(&mut self, tm: usize, addr: u32, bytes: u32, kind: Kind, t: u64) -> Result<u64, ReqId> {
+        let (first, last) = self.lines(addr, bytes);
         let mut t = t;
         if self.contention && kind == Kind::Load {
             for line in first..=last {
@@ -219,7 +223,7 @@ impl MemSys {
                             self.counts.l1_mshr_wait[tm] += s - t;
                             t = s;
                         }
-                        Err(r) => return Answer::Blocked(r),
+                        Err(r) => return Err(r),
                     }
                     let l2_line = self.l2_line(line);
                     if !self.l2.contains(l2_line) {
@@ -228,12 +232,20 @@ impl MemSys {
                                 self.counts.l2_mshr_wait += s - t;
                                 t = s;
                             }
-                            Err(r) => return Answer::Blocked(r),
+                            Err(r) => return Err(r),
                         }
                     }
                 }
             }
         }
+        Ok(t)
+    }
+
+    /// An access of `bytes` at `addr` from TM `tm`, issued at cycle `t` (after [`MemSys::admit`]
+    /// at contention fidelity). Stores answer when the L1 has taken them (the thread does not
+    /// wait for them).
+    pub fn access(&mut self, tm: usize, addr: u32, bytes: u32, kind: Kind, t: u64) -> Answer {
+        let (first, last) = self.lines(addr, bytes);
         let mut ready = 0u64;
         let mut level = Level::L1;
         for line in first..=last {
@@ -245,7 +257,7 @@ impl MemSys {
             level = level.max(l);
             ready = merge(ready, r);
         }
-        Answer::Data { ready, level }
+        Answer { ready, level }
     }
 
     /// When a hit's data is there: at contention fidelity a line still being filled makes the
