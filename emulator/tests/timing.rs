@@ -235,3 +235,18 @@ fn a_thread_waiting_in_rt_sync_books_stream_stalls() {
     assert_eq!(s[Reason::Stream as usize], 102, "{s:?}");
     assert_eq!(r.stall("sync"), 102);
 }
+
+#[test]
+fn a_load_waits_for_a_free_mshr_before_it_issues() {
+    // With one L1 MSHR, the second of two independent misses cannot issue until the first
+    // line's fill (DRAM, bank precharged: issued at t, data at t + 64) frees the MSHR: it
+    // could issue at t + 1, so it waits 63 cycles; with 16 MSHRs it does not wait.
+    let src = format!(
+        "    .globl _start\n_start:\n    lui t0, 0xa0000\n    nop\n    nop\n    nop\n    lw t1, 0(t0)\nprobe:\n    lw t2, 64(t0){}",
+        exit()
+    );
+    let r = run(&src, 1, Fidelity::Contention, |c| c.l1.mshrs = 1);
+    assert_eq!(r.stalls("probe")[Reason::MemDram as usize], 63);
+    assert_eq!(r.stall("probe"), 63);
+    assert_eq!(run(&src, 1, Fidelity::Contention, |_| {}).stall("probe"), 0);
+}

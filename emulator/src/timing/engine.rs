@@ -610,9 +610,8 @@ impl ChipTiming {
             self.tm_counts[tm].local_store += 1;
             return (t + ls + u64::from(lat), Reason::MemL1);
         }
-        match self.mem.access(tm, addr, bytes, kind, t) {
-            Answer { ready, level } => (ready + u64::from(lat), Reason::of_level(level)),
-        }
+        let Answer { ready, level } = self.mem.access(tm, addr, bytes, kind, t);
+        (ready + u64::from(lat), Reason::of_level(level))
     }
 
     /// Times a stream instruction that has just executed (rt.fetch / rt.sync did not wait).
