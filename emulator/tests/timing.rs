@@ -250,3 +250,52 @@ fn a_load_waits_for_a_free_mshr_before_it_issues() {
     assert_eq!(r.stall("probe"), 63);
     assert_eq!(run(&src, 1, Fidelity::Contention, |_| {}).stall("probe"), 0);
 }
+
+mod never_panic {
+    use super::*;
+    use machrt::elf::{Program, Segment};
+    use proptest::prelude::*;
+
+    /// A program of random instructions (random fields of random table rows) behind a prefix
+    /// that points mtvec at the program's start, so traps restart it instead of ending the run.
+    fn program(rows: &[(usize, u32)]) -> Program {
+        // csrrw zero, mtvec, t0 with t0 = 0x80000000 (lui t0, 0x80000).
+        let mut words = vec![0x8000_02b7u32, 0x3052_9073];
+        for &(row, bits) in rows {
+            let e = machrt_isa::INSTRUCTIONS[row].opcode.encoding();
+            words.push((bits & !e.mask) | e.bits);
+        }
+        let data: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+        Program {
+            entry: 0x8000_0000,
+            flags: 0,
+            segments: vec![Segment { vaddr: 0x8000_0000, memsz: data.len() as u32, data, exec: true }],
+            tohost: None,
+            symbols: Vec::new(),
+            lines: Vec::new(),
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// Arbitrary code at both timed levels runs to an outcome (exit, fault, deadlock or the
+        /// instruction limit), never a panic, and its cycles are at least its instructions / TPs.
+        #[test]
+        fn timed_runs_of_arbitrary_code_end_cleanly(
+            rows in proptest::collection::vec((0..machrt_isa::INSTRUCTIONS.len(), any::<u32>()), 1..48),
+            contention in any::<bool>(),
+        ) {
+            let p = program(&rows);
+            let mut config = BoardConfig::default().with_threads(8).unwrap();
+            config.run.fidelity = if contention { Fidelity::Contention } else { Fidelity::Latency };
+            config.run.max_instructions = 4000;
+            config.run.epoch_cycles = 500;
+            config.l1.mshrs = 1;
+            let mut m = Machine::new(config, &p).unwrap();
+            let _ = m.run(&mut std::io::sink());
+            let t = machrt::timing::summary::summarize(&mut m).unwrap();
+            let executed = m.stats().instructions;
+            prop_assert!(t.cycles * 8 >= executed, "{} cycles for {executed} instructions", t.cycles);
+        }
+    }
+}
