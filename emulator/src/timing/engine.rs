@@ -11,6 +11,11 @@ use super::memsys::{Answer, Kind, Level, MemSys, Waiter};
 use super::params::{MemOp, Params, Pre, SINK, SLOTS, Unit};
 use super::report::{Groups, fill, register};
 use super::stats::Registry;
+
+#[path = "books.rs"]
+mod books;
+#[path = "latency.rs"]
+mod latency;
 use crate::code::Code;
 use crate::hart::Hart;
 use machrt_isa::encoding::Inst;
@@ -256,21 +261,6 @@ impl ChipTiming {
         }
     }
 
-    /// Reservations granted beyond a calendar's horizon.
-    pub fn calendar_overflows(&self) -> u64 {
-        let units: u64 = self.units.iter().flat_map(|u| u.iter()).map(|p| p.beyond_horizon()).sum();
-        let ic: u64 = self.icache.iter().flatten().map(|c| c.beyond_horizon).sum();
-        units + ic
-    }
-
-    /// Fills the registered statistics (at the end of a run).
-    pub fn fill_stats(&mut self, op_counts: &[u64], board_cycles: u64) {
-        let mut reg = std::mem::take(&mut self.stats);
-        let g = self.groups.clone();
-        fill(&mut reg, &g, self, op_counts, board_cycles);
-        self.stats = reg;
-    }
-
     /// The next thread to run and the cycle its slice ends (`None`: no thread can run before
     /// `until`). DRAM decisions due before the earliest thread are made first.
     pub fn next_thread(&mut self, until: u64) -> Option<(usize, u64)> {
@@ -429,23 +419,8 @@ impl ChipTiming {
         }
         // A memory access: where, and (contention) whether its misses find MSHRs, which an
         // in-order TP needs before it can issue the load.
-        let access = match pre.mem {
-            MemOp::None => None,
-            op => {
-                let offset = match op {
-                    MemOp::Atomic | MemOp::Record(_) => 0,
-                    _ => inst.imm as u32,
-                };
-                let addr = h.x[(inst.rs1 & 31) as usize].wrapping_add(offset);
-                let (bytes, kind) = match op {
-                    MemOp::Load(b) | MemOp::Record(b) => (b, Kind::Load),
-                    MemOp::Store(b) => (b, Kind::Store),
-                    MemOp::Atomic | MemOp::None => (4, Kind::Atomic),
-                };
-                let stack = (machrt_isa::memmap::STACK_BASE..machrt_isa::memmap::STACK_END).contains(&addr);
-                Some((addr, bytes, kind, stack && p.local_store.is_some()))
-            }
-        };
+        let access = request(pre.mem, &inst, h)
+            .map(|(addr, bytes, kind, stack)| (addr, bytes, kind, stack && p.local_store.is_some()));
         if let Some((addr, bytes, kind, false)) = access
             && self.fidelity == Fidelity::Contention
         {
@@ -546,74 +521,6 @@ impl ChipTiming {
         Issue::Go
     }
 
-    /// [`ChipTiming::issue`] at latency fidelity, where nothing is shared or queued: the
-    /// operands' ready times, a fixed latency per class or memory level, and the bookkeeping.
-    #[inline(always)]
-    pub fn issue_latency(&mut self, local: usize, h: &Hart, inst: &Inst, pre: &Pre) {
-        let profile = self.p.profile;
-        let tp = &mut self.tps[local];
-        let rd = &tp.ready;
-        let s = [pre.srcs[0], pre.srcs[1], pre.srcs[2], pre.srcs[3], pre.waw[0], pre.waw[1]];
-        let ready = [rd[slot(s[0])], rd[slot(s[1])], rd[slot(s[2])], rd[slot(s[3])], rd[slot(s[4])], rd[slot(s[5])]];
-        // A tree, not a chain: three steps instead of five.
-        let latest = ready[0].max(ready[1]).max(ready[2].max(ready[3])).max(ready[4].max(ready[5]));
-        let next = tp.next;
-        let t = (latest >> REASON_BITS).max(next);
-        let tm = tp.tm;
-        if pre.unit != Unit::Local {
-            let c = &mut self.tm_counts[tm];
-            c.unit_ops[pre.unit as usize] += 1;
-            c.unit_busy[pre.unit as usize] += u64::from(self.p.unit_interval[pre.unit as usize]);
-        }
-        let (result, why) = match pre.mem {
-            MemOp::None => (t + u64::from(pre.lat), Reason::Data),
-            op => self.access_latency(tm, h, inst, op, t, pre.lat),
-        };
-        let tp = &mut self.tps[local];
-        let value = stamp(result, why);
-        tp.ready[slot(pre.dsts[0])] = value;
-        tp.ready[slot(pre.dsts[1])] = value;
-        if t > next || profile || t >= tp.bucket_end {
-            // Rare: a stall, a profile, a new timeline bucket.
-            let blame = if profile {
-                tp.producer[slot(pre.dsts[0])] = h.pc;
-                tp.producer[slot(pre.dsts[1])] = h.pc;
-                let k = ready.iter().position(|&r| r == latest).unwrap_or(0);
-                Some(tp.producer[slot(s[k])])
-            } else {
-                None
-            };
-            let reason = (t > next).then(|| Reason::from_bits(latest));
-            self.retire_at(local, h.pc, t, reason.map(|r| (r, blame)));
-        } else {
-            tp.issued += 1;
-            tp.next = t + 1;
-        }
-    }
-
-    /// A memory access at latency fidelity: the local store, or the level the tags find.
-    #[inline]
-    fn access_latency(&mut self, tm: usize, h: &Hart, inst: &Inst, op: MemOp, t: u64, lat: u16) -> (u64, Reason) {
-        let offset = match op {
-            MemOp::Atomic | MemOp::Record(_) => 0,
-            _ => inst.imm as u32,
-        };
-        let addr = h.x[(inst.rs1 & 31) as usize].wrapping_add(offset);
-        let (bytes, kind) = match op {
-            MemOp::Load(b) | MemOp::Record(b) => (b, Kind::Load),
-            MemOp::Store(b) => (b, Kind::Store),
-            MemOp::Atomic | MemOp::None => (4, Kind::Atomic),
-        };
-        if let Some(ls) = self.p.local_store
-            && (machrt_isa::memmap::STACK_BASE..machrt_isa::memmap::STACK_END).contains(&addr)
-        {
-            self.tm_counts[tm].local_store += 1;
-            return (t + ls + u64::from(lat), Reason::MemL1);
-        }
-        let Answer { ready, level } = self.mem.access(tm, addr, bytes, kind, t);
-        (ready + u64::from(lat), Reason::of_level(level))
-    }
-
     /// Times a stream instruction that has just executed (rt.fetch / rt.sync did not wait).
     pub fn issue_stream(&mut self, local: usize, pc: u32, pre: &Pre) {
         let tp = &mut self.tps[local];
@@ -638,104 +545,21 @@ impl ChipTiming {
         }
         self.retire_at(local, pc, t, reason);
     }
+}
 
-    /// Books the stall cycles from the TP's next free cycle up to `upto` (not an issue).
-    fn book_stall(&mut self, local: usize, pc: u32, upto: u64, reason: Option<Reason>, blame: Option<u32>) {
-        let tp = &mut self.tps[local];
-        let lost = upto.saturating_sub(tp.next);
-        if lost == 0 {
-            return;
-        }
-        let why = reason.unwrap_or(Reason::Data);
-        tp.stalls[why as usize] += lost;
-        tp.next = upto;
-        if self.p.profile {
-            let base = self.code_base;
-            if let Some(s) = self.profile.get_mut((pc.wrapping_sub(base) >> 2) as usize) {
-                s.stalls[why as usize] += lost;
-            }
-            if matches!(why, Reason::Data | Reason::MemL1 | Reason::MemL2 | Reason::MemDram)
-                && let Some(src) = blame
-                && let Some(s) = self.profile.get_mut((src.wrapping_sub(base) >> 2) as usize)
-            {
-                s.blamed += lost;
-            }
-        }
-    }
-
-    /// Books an issue at cycle `t`: stall cycles since the TP could last issue, profile,
-    /// timelines.
-    #[inline(always)]
-    fn retire_at(&mut self, local: usize, pc: u32, t: u64, stall: Option<(Reason, Option<u32>)>) {
-        let tp = &mut self.tps[local];
-        let lost = t - tp.next;
-        let why = stall.map_or(Reason::Data, |s| s.0);
-        if lost > 0 {
-            tp.stalls[why as usize] += lost;
-        }
-        tp.issued += 1;
-        tp.next = t + 1;
-        if t >= tp.bucket_end {
-            self.new_bucket(local, t, 1);
-        }
-        if !self.p.profile {
-            return;
-        }
-        let base = self.code_base;
-        let idx = (pc.wrapping_sub(base) >> 2) as usize;
-        if let Some(s) = self.profile.get_mut(idx) {
-            s.executions += 1;
-            if lost > 0 {
-                s.stalls[why as usize] += lost;
-            }
-        }
-        if lost > 0
-            && let Some((Reason::Data | Reason::MemL1 | Reason::MemL2 | Reason::MemDram, Some(src))) = stall
-            && let Some(s) = self.profile.get_mut((src.wrapping_sub(base) >> 2) as usize)
-        {
-            s.blamed += lost;
-        }
-    }
-
-    /// Books the issues of a thread's finished timeline bucket and starts the one holding `t`;
-    /// the last `carried` issues belong to the new one.
-    #[cold]
-    fn new_bucket(&mut self, local: usize, t: u64, carried: u64) {
-        let tp = &mut self.tps[local];
-        let n = tp.issued - carried - tp.bucket_start_issued;
-        let (old, tm) = (tp.bucket, tp.tm);
-        let sample = self.p.sample_cycles;
-        tp.bucket = (t / sample) as usize;
-        tp.bucket_end = (t / sample + 1) * sample;
-        tp.bucket_start_issued = tp.issued - carried;
-        if n > 0 {
-            add_at(&mut self.tm_timeline[tm], old, n as u32);
-            let line = &mut self.thread_timeline[local];
-            if line.len() <= old {
-                line.resize(old + 1, 0);
-            }
-            line[old] = line[old].saturating_add(n.min(u64::from(u16::MAX)) as u16);
-        }
-    }
-
-    /// Books every thread's current timeline bucket (before reading the timelines).
-    pub fn flush_timelines(&mut self) {
-        for l in 0..self.tps.len() {
-            let t = self.tps[l].bucket_end;
-            self.new_bucket(l, t, 0);
-        }
-    }
-
-    /// Per-thread totals: (issued, stalls by reason, finish cycle).
-    pub fn thread_totals(&self) -> Vec<(u64, [u64; 7], u64)> {
-        self.tps.iter().map(|t| (t.issued, t.stalls, t.done_at.unwrap_or(t.next))).collect()
-    }
-
-    /// The cycle this chip finished: its last issue or memory answer.
-    pub fn finish_cycle(&self) -> u64 {
-        let last_issue = self.tps.iter().map(|t| t.done_at.unwrap_or(t.next)).max().unwrap_or(0);
-        last_issue.max(self.last_cycle).max(self.mem.dram.counts.last_data)
-    }
+/// A memory instruction's request: address, bytes, kind, and whether it is in the stack region.
+#[inline(always)]
+fn request(op: MemOp, inst: &Inst, h: &Hart) -> Option<(u32, u32, Kind, bool)> {
+    let (offset, bytes, kind) = match op {
+        MemOp::None => return None,
+        MemOp::Load(b) => (inst.imm as u32, b, Kind::Load),
+        MemOp::Record(b) => (0, b, Kind::Load),
+        MemOp::Store(b) => (inst.imm as u32, b, Kind::Store),
+        MemOp::Atomic => (0, 4, Kind::Atomic),
+    };
+    let addr = h.x[(inst.rs1 & 31) as usize].wrapping_add(offset);
+    let stack = (machrt_isa::memmap::STACK_BASE..machrt_isa::memmap::STACK_END).contains(&addr);
+    Some((addr, bytes, kind, stack))
 }
 
 fn add_at(line: &mut Vec<u32>, i: usize, n: u32) {

@@ -1,0 +1,119 @@
+//! What the engine books: stall cycles by reason, issues, the per-PC profile, the issue-rate
+//! timelines, and the totals the reports read.
+
+use super::*;
+
+impl ChipTiming {
+    /// Books the stall cycles from the TP's next free cycle up to `upto` (not an issue).
+    pub(super) fn book_stall(&mut self, local: usize, pc: u32, upto: u64, reason: Option<Reason>, blame: Option<u32>) {
+        let tp = &mut self.tps[local];
+        let lost = upto.saturating_sub(tp.next);
+        if lost == 0 {
+            return;
+        }
+        let why = reason.unwrap_or(Reason::Data);
+        tp.stalls[why as usize] += lost;
+        tp.next = upto;
+        if self.p.profile {
+            let base = self.code_base;
+            if let Some(s) = self.profile.get_mut((pc.wrapping_sub(base) >> 2) as usize) {
+                s.stalls[why as usize] += lost;
+            }
+            if matches!(why, Reason::Data | Reason::MemL1 | Reason::MemL2 | Reason::MemDram)
+                && let Some(src) = blame
+                && let Some(s) = self.profile.get_mut((src.wrapping_sub(base) >> 2) as usize)
+            {
+                s.blamed += lost;
+            }
+        }
+    }
+
+    /// Books an issue at cycle `t`: stall cycles since the TP could last issue, profile,
+    /// timelines.
+    #[inline(always)]
+    pub(super) fn retire_at(&mut self, local: usize, pc: u32, t: u64, stall: Option<(Reason, Option<u32>)>) {
+        let tp = &mut self.tps[local];
+        let lost = t - tp.next;
+        let why = stall.map_or(Reason::Data, |s| s.0);
+        if lost > 0 {
+            tp.stalls[why as usize] += lost;
+        }
+        tp.issued += 1;
+        tp.next = t + 1;
+        if t >= tp.bucket_end {
+            self.new_bucket(local, t, 1);
+        }
+        if !self.p.profile {
+            return;
+        }
+        let base = self.code_base;
+        let idx = (pc.wrapping_sub(base) >> 2) as usize;
+        if let Some(s) = self.profile.get_mut(idx) {
+            s.executions += 1;
+            if lost > 0 {
+                s.stalls[why as usize] += lost;
+            }
+        }
+        if lost > 0
+            && let Some((Reason::Data | Reason::MemL1 | Reason::MemL2 | Reason::MemDram, Some(src))) = stall
+            && let Some(s) = self.profile.get_mut((src.wrapping_sub(base) >> 2) as usize)
+        {
+            s.blamed += lost;
+        }
+    }
+
+    /// Books the issues of a thread's finished timeline bucket and starts the one holding `t`;
+    /// the last `carried` issues belong to the new one.
+    #[cold]
+    pub(super) fn new_bucket(&mut self, local: usize, t: u64, carried: u64) {
+        let tp = &mut self.tps[local];
+        let n = tp.issued - carried - tp.bucket_start_issued;
+        let (old, tm) = (tp.bucket, tp.tm);
+        let sample = self.p.sample_cycles;
+        tp.bucket = (t / sample) as usize;
+        tp.bucket_end = (t / sample + 1) * sample;
+        tp.bucket_start_issued = tp.issued - carried;
+        if n > 0 {
+            add_at(&mut self.tm_timeline[tm], old, n as u32);
+            let line = &mut self.thread_timeline[local];
+            if line.len() <= old {
+                line.resize(old + 1, 0);
+            }
+            line[old] = line[old].saturating_add(n.min(u64::from(u16::MAX)) as u16);
+        }
+    }
+
+    /// Books every thread's current timeline bucket (before reading the timelines).
+    pub fn flush_timelines(&mut self) {
+        for l in 0..self.tps.len() {
+            let t = self.tps[l].bucket_end;
+            self.new_bucket(l, t, 0);
+        }
+    }
+
+    /// Per-thread totals: (issued, stalls by reason, finish cycle).
+    pub fn thread_totals(&self) -> Vec<(u64, [u64; 7], u64)> {
+        self.tps.iter().map(|t| (t.issued, t.stalls, t.done_at.unwrap_or(t.next))).collect()
+    }
+
+    /// The cycle this chip finished: its last issue or memory answer.
+    pub fn finish_cycle(&self) -> u64 {
+        let last_issue = self.tps.iter().map(|t| t.done_at.unwrap_or(t.next)).max().unwrap_or(0);
+        last_issue.max(self.last_cycle).max(self.mem.dram.counts.last_data)
+    }
+
+    /// Reservations granted beyond a calendar's horizon.
+    pub fn calendar_overflows(&self) -> u64 {
+        let units: u64 = self.units.iter().flat_map(|u| u.iter()).map(|p| p.beyond_horizon()).sum();
+        let ic: u64 = self.icache.iter().flatten().map(|c| c.beyond_horizon).sum();
+        units + ic
+    }
+
+    /// Fills the registered statistics (at the end of a run).
+    pub fn fill_stats(&mut self, op_counts: &[u64], board_cycles: u64) {
+        let mut reg = std::mem::take(&mut self.stats);
+        let g = self.groups.clone();
+        fill(&mut reg, &g, self, op_counts, board_cycles);
+        self.stats = reg;
+    }
+}

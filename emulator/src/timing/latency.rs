@@ -1,0 +1,65 @@
+//! The issue path at latency fidelity, where nothing is shared or queued: operands' ready
+//! times, a fixed latency per class or memory level, and the bookkeeping, with the rare cases
+//! (a stall, a profile, a new timeline bucket) off the common path.
+
+use super::*;
+
+impl ChipTiming {
+    /// [`ChipTiming::issue`] at latency fidelity.
+    #[inline(always)]
+    pub fn issue_latency(&mut self, local: usize, h: &Hart, inst: &Inst, pre: &Pre) {
+        let profile = self.p.profile;
+        let tp = &mut self.tps[local];
+        let rd = &tp.ready;
+        let s = [pre.srcs[0], pre.srcs[1], pre.srcs[2], pre.srcs[3], pre.waw[0], pre.waw[1]];
+        let ready = [rd[slot(s[0])], rd[slot(s[1])], rd[slot(s[2])], rd[slot(s[3])], rd[slot(s[4])], rd[slot(s[5])]];
+        // A tree, not a chain: three steps instead of five.
+        let latest = ready[0].max(ready[1]).max(ready[2].max(ready[3])).max(ready[4].max(ready[5]));
+        let next = tp.next;
+        let t = (latest >> REASON_BITS).max(next);
+        let tm = tp.tm;
+        if pre.unit != Unit::Local {
+            let c = &mut self.tm_counts[tm];
+            c.unit_ops[pre.unit as usize] += 1;
+            c.unit_busy[pre.unit as usize] += u64::from(self.p.unit_interval[pre.unit as usize]);
+        }
+        let (result, why) = match pre.mem {
+            MemOp::None => (t + u64::from(pre.lat), Reason::Data),
+            op => self.access_latency(tm, h, inst, op, t, pre.lat),
+        };
+        let tp = &mut self.tps[local];
+        let value = stamp(result, why);
+        tp.ready[slot(pre.dsts[0])] = value;
+        tp.ready[slot(pre.dsts[1])] = value;
+        if t > next || profile || t >= tp.bucket_end {
+            // Rare: a stall, a profile, a new timeline bucket.
+            let blame = if profile {
+                tp.producer[slot(pre.dsts[0])] = h.pc;
+                tp.producer[slot(pre.dsts[1])] = h.pc;
+                let k = ready.iter().position(|&r| r == latest).unwrap_or(0);
+                Some(tp.producer[slot(s[k])])
+            } else {
+                None
+            };
+            let reason = (t > next).then(|| Reason::from_bits(latest));
+            self.retire_at(local, h.pc, t, reason.map(|r| (r, blame)));
+        } else {
+            tp.issued += 1;
+            tp.next = t + 1;
+        }
+    }
+
+    /// A memory access at latency fidelity: the local store, or the level the tags find.
+    #[inline]
+    fn access_latency(&mut self, tm: usize, h: &Hart, inst: &Inst, op: MemOp, t: u64, lat: u16) -> (u64, Reason) {
+        let Some((addr, bytes, kind, stack)) = request(op, inst, h) else { return (t + u64::from(lat), Reason::Data) };
+        if let Some(ls) = self.p.local_store
+            && stack
+        {
+            self.tm_counts[tm].local_store += 1;
+            return (t + ls + u64::from(lat), Reason::MemL1);
+        }
+        let Answer { ready, level } = self.mem.access(tm, addr, bytes, kind, t);
+        (ready + u64::from(lat), Reason::of_level(level))
+    }
+}
