@@ -136,6 +136,8 @@ pub struct Pre {
     pub mem: MemOp,
     /// rt.fetch / rt.sync: may wait for the stream hardware.
     pub waits: bool,
+    /// A stream instruction: may change the chip's stream state.
+    pub stream: bool,
 }
 
 impl Pre {
@@ -148,6 +150,7 @@ impl Pre {
         unit: Unit::Local,
         mem: MemOp::None,
         waits: false,
+        stream: false,
     };
 }
 
@@ -194,6 +197,7 @@ impl Params {
             unit: u.unit,
             mem: u.mem,
             waits: matches!(i.op, O::RtFetch | O::RtSync),
+            stream: u.class == TimingClass::Stream,
         }
     }
 

@@ -155,8 +155,13 @@ struct Turn<'a> {
     t: &'a mut ChipTiming,
     local: usize,
     version: u64,
+    /// The thread runs the program's code (not a copy of its own after fence.i), so the
+    /// predecoded facts apply; fixed for one call of the interpreter loop.
+    shared_code: bool,
     /// The stream instruction in flight (timed after it runs), if any.
     waiting: Option<Pre>,
+    /// The instruction in flight is a stream instruction (it may change the stream state).
+    stream: bool,
     slow: bool,
 }
 
@@ -166,12 +171,13 @@ impl exec::Observer for Turn<'_> {
         let t = &mut *self.t;
         let own;
         let pre = match t.pre.get(idx) {
-            Some(p) if Arc::ptr_eq(&h.code, &t.code) => p,
+            Some(p) if self.shared_code => p,
             _ => {
                 own = t.p.pre(inst);
                 &own
             }
         };
+        self.stream = pre.stream;
         // Without MSHR limits or DRAM queues nothing waits.
         if pre.waits {
             self.waiting = Some(*pre);
@@ -184,6 +190,9 @@ impl exec::Observer for Turn<'_> {
 
     #[inline(always)]
     fn after(&mut self, env: &Env, pc: u32) -> bool {
+        if !self.stream {
+            return true;
+        }
         if let Some(pre) = self.waiting.take() {
             self.t.issue_stream(self.local, pc, &pre);
         }
@@ -216,7 +225,8 @@ impl ChipTiming {
         while executed < budget {
             if !traced {
                 let version = env.stream.version;
-                let mut obs = Turn { t: self, local, version, waiting: None, slow: false };
+                let shared_code = Arc::ptr_eq(&h.code, &self.code);
+                let mut obs = Turn { t: self, local, version, shared_code, waiting: None, stream: false, slow: false };
                 let (n, stop) = exec::run_with(h, env, budget - executed, &mut obs);
                 let slow = obs.slow;
                 executed += n;
