@@ -219,7 +219,7 @@ impl Machine {
                         b.tms_per_chip as usize,
                         b.tps_per_tm as usize,
                         Arc::clone(&code),
-                        Arc::clone(&pre),
+                        if chip == 0 { Arc::clone(&pre) } else { Arc::new(pre.as_ref().clone()) },
                     ))
                 }),
             });

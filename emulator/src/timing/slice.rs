@@ -158,6 +158,8 @@ struct Turn<'a> {
     /// The thread runs the program's code (not a copy of its own after fence.i), so the
     /// predecoded facts apply; fixed for one call of the interpreter loop.
     shared_code: bool,
+    /// Those facts (a handle of their own, so that reading them needs no copy).
+    pre: Arc<Vec<Pre>>,
     /// The stream instruction in flight (timed after it runs), if any.
     waiting: Option<Pre>,
     /// The instruction in flight is a stream instruction (it may change the stream state).
@@ -170,7 +172,7 @@ impl exec::Observer for Turn<'_> {
     fn before(&mut self, h: &Hart, idx: usize, inst: &Inst) -> bool {
         let t = &mut *self.t;
         let own;
-        let pre = match t.pre.get(idx) {
+        let pre = match self.pre.get(idx) {
             Some(p) if self.shared_code => p,
             _ => {
                 own = t.p.pre(inst);
@@ -182,8 +184,7 @@ impl exec::Observer for Turn<'_> {
         if pre.waits {
             self.waiting = Some(*pre);
         } else {
-            let pre = *pre;
-            t.issue_latency(self.local, h, inst, &pre);
+            t.issue_latency(self.local, h, inst, pre);
         }
         true
     }
@@ -226,7 +227,9 @@ impl ChipTiming {
             if !traced {
                 let version = env.stream.version;
                 let shared_code = Arc::ptr_eq(&h.code, &self.code);
-                let mut obs = Turn { t: self, local, version, shared_code, waiting: None, stream: false, slow: false };
+                let pre = Arc::clone(&self.pre);
+                let mut obs =
+                    Turn { t: self, local, version, shared_code, pre, waiting: None, stream: false, slow: false };
                 let (n, stop) = exec::run_with(h, env, budget - executed, &mut obs);
                 let slow = obs.slow;
                 executed += n;
