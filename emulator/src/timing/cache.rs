@@ -97,11 +97,16 @@ impl Cache {
                 self.counts.store_hits += 1;
                 return Lookup::Hit { ready };
             }
-            let tag = slots[w];
-            slots.copy_within(0..w, 1);
-            slots[0] = tag;
-            self.ready.copy_within(set..set + w, set + 1);
-            self.ready[set] = ready;
+            if w > 0 {
+                // Most hits are on the most recent line: only the others move.
+                let tag = slots[w];
+                for k in (0..w).rev() {
+                    slots[k + 1] = slots[k];
+                    self.ready[set + k + 1] = self.ready[set + k];
+                }
+                slots[0] = tag;
+                self.ready[set] = ready;
+            }
             self.counts.load_hits += 1;
             return Lookup::Hit { ready };
         }
@@ -119,9 +124,11 @@ impl Cache {
             self.counts.evictions += 1;
             self.counts.writebacks += u64::from(dirty);
         }
-        slots.copy_within(0..self.ways - 1, 1);
+        for k in (0..self.ways - 1).rev() {
+            slots[k + 1] = slots[k];
+            self.ready[set + k + 1] = self.ready[set + k];
+        }
         slots[0] = key | u32::from(store);
-        self.ready.copy_within(set..set + self.ways - 1, set + 1);
         self.ready[set] = fill_ready;
         Lookup::Miss { allocated: true, evicted }
     }

@@ -18,6 +18,13 @@ impl ChipTiming {
         let next = tp.next;
         let t = (latest >> REASON_BITS).max(next);
         let tm = tp.tm;
+        // Profiles only: the instruction the wait is blamed on (read before the results land).
+        let blame = if profile && t > next {
+            let k = ready.iter().position(|&r| r == latest).unwrap_or(0);
+            Some(tp.producer[slot(s[k])])
+        } else {
+            None
+        };
         if pre.unit != Unit::Local {
             let c = &mut self.tm_counts[tm];
             c.unit_ops[pre.unit as usize] += 1;
@@ -33,14 +40,10 @@ impl ChipTiming {
         tp.ready[slot(pre.dsts[1])] = value;
         if t > next || profile || t >= tp.bucket_end {
             // Rare: a stall, a profile, a new timeline bucket.
-            let blame = if profile {
+            if profile {
                 tp.producer[slot(pre.dsts[0])] = h.pc;
                 tp.producer[slot(pre.dsts[1])] = h.pc;
-                let k = ready.iter().position(|&r| r == latest).unwrap_or(0);
-                Some(tp.producer[slot(s[k])])
-            } else {
-                None
-            };
+            }
             let reason = (t > next).then(|| Reason::from_bits(latest));
             self.retire_at(local, h.pc, t, reason.map(|r| (r, blame)));
         } else {
