@@ -552,9 +552,9 @@ impl ChipTiming {
 fn request(op: MemOp, inst: &Inst, h: &Hart) -> Option<(u32, u32, Kind, bool)> {
     let (offset, bytes, kind) = match op {
         MemOp::None => return None,
-        MemOp::Load(b) => (inst.imm as u32, b, Kind::Load),
-        MemOp::Record(b) => (0, b, Kind::Load),
-        MemOp::Store(b) => (inst.imm as u32, b, Kind::Store),
+        MemOp::Load(b) => (inst.imm as u32, u32::from(b), Kind::Load),
+        MemOp::Record(b) => (0, u32::from(b), Kind::Load),
+        MemOp::Store(b) => (inst.imm as u32, u32::from(b), Kind::Store),
         MemOp::Atomic => (0, 4, Kind::Atomic),
     };
     let addr = h.x[(inst.rs1 & 31) as usize].wrapping_add(offset);

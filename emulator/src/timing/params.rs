@@ -29,12 +29,12 @@ pub const UNIT_NAMES: [&str; 4] = ["ray_box", "ray_tri", "fp_div_sqrt", "int_mul
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MemOp {
     None,
-    Load(u32),
-    Store(u32),
+    Load(u8),
+    Store(u8),
     /// AMOs, LR and SC: performed at the L2.
     Atomic,
     /// rt.box / rt.tri / rt.tria: a record read at x[rs1], then the unit's pipeline.
-    Record(u32),
+    Record(u8),
 }
 
 /// Register use of one opcode. Registers are numbered x0-31 = 0-31, f0-31 = 32-63, ray = 64.
@@ -123,6 +123,7 @@ pub const SLOTS: usize = 67;
 
 /// One instruction's timing facts, resolved to scoreboard slots once (per code word).
 #[derive(Clone, Copy, Debug)]
+#[repr(align(16))]
 pub struct Pre {
     /// Slots read (`ZERO` when unused).
     pub srcs: [u8; 4],
@@ -254,6 +255,8 @@ impl Params {
         }
     }
 }
+
+const _: () = assert!(std::mem::size_of::<Pre>() == 16, "one predecoded word per 16 bytes");
 
 #[cfg(test)]
 mod tests {
