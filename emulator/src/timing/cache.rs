@@ -133,6 +133,13 @@ impl Cache {
         Lookup::Miss { allocated: true, evicted }
     }
 
+    /// Whether `line` is its set's most recent line (a hit that changes no recency).
+    #[inline]
+    pub fn contains_mru(&self, line: u32) -> bool {
+        let set = (line & self.set_mask) as usize * self.ways;
+        self.tags[set] & !1 == (line + 1) << 1
+    }
+
     /// Whether `line` is present (no change to recency or counts).
     pub fn contains(&self, line: u32) -> bool {
         let set = (line & self.set_mask) as usize * self.ways;

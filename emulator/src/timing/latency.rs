@@ -62,7 +62,7 @@ impl ChipTiming {
             self.tm_counts[tm].local_store += 1;
             return (t + ls + u64::from(lat), Reason::MemL1);
         }
-        let Answer { ready, level } = self.mem.access(tm, addr, bytes, kind, t);
+        let Answer { ready, level } = self.mem.access_latency(tm, addr, bytes, kind, t);
         (ready + u64::from(lat), Reason::of_level(level))
     }
 }

@@ -241,6 +241,18 @@ impl MemSys {
         Ok(t)
     }
 
+    /// [`MemSys::access`] at latency fidelity, with a short way for the common case: a load
+    /// within one line that hits the L1 (unless a trace is being recorded).
+    #[inline]
+    pub fn access_latency(&mut self, tm: usize, addr: u32, bytes: u32, kind: Kind, t: u64) -> Answer {
+        let (first, last) = self.lines(addr, bytes);
+        if kind == Kind::Load && first == last && self.trace.is_none() && self.l1[tm].contains_mru(first) {
+            self.l1[tm].counts.load_hits += 1;
+            return Answer { ready: t + self.l1_hit, level: Level::L1 };
+        }
+        self.access(tm, addr, bytes, kind, t)
+    }
+
     /// An access of `bytes` at `addr` from TM `tm`, issued at cycle `t` (after [`MemSys::admit`]
     /// at contention fidelity). Stores answer when the L1 has taken them (the thread does not
     /// wait for them).
