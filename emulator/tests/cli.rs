@@ -312,6 +312,17 @@ fn timed_runs_profiles_configs_and_dram_traces_from_the_command_line() {
     let fadd = j["profile"]["pcs"].as_array().unwrap().iter().find(|r| r["line"] == 6).unwrap();
     assert_eq!(fadd["executions"], 1600);
     assert!(fadd["stall_cycles"]["data"].as_u64().unwrap() >= 1600 * 15, "{fadd:#}");
+    // --top keeps the worst few; shares stay shares of all stall cycles.
+    let o = machrt(&["profile", "--program", p, "--threads", "16", "--top", "1"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let listed: Vec<&str> = o
+        .stdout
+        .split(|&b| b == b'\n')
+        .filter_map(|l| std::str::from_utf8(l).ok())
+        .filter(|l| l.starts_with("  "))
+        .collect();
+    assert_eq!(listed.len(), 1, "{listed:?}");
+    assert!(listed[0].contains("fadd.s") && !listed[0].contains("100.00%"), "{listed:?}");
     // profile and config refuse what they cannot do.
     let o = machrt(&["profile", "--program", p, "--fidelity", "functional"]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));

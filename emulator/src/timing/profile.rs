@@ -30,6 +30,9 @@ impl PcEntry {
 
 pub struct Profile {
     pub entries: Vec<PcEntry>,
+    /// Stall cycles before all executed instructions (shares are of this, also when
+    /// `entries` has been cut to the top few).
+    pub total_stall_cycles: u64,
     pub cycles: u64,
     pub threads: u32,
     pub instructions: u64,
@@ -70,12 +73,13 @@ impl Profile {
             entries.push(PcEntry { pc, text, source, stat: *s });
         }
         let instructions = entries.iter().map(|e| e.stat.executions).sum();
-        Some(Profile { entries, cycles, threads: m.config.threads(), instructions })
+        let total_stall_cycles = entries.iter().map(PcEntry::stall_cycles).sum();
+        Some(Profile { entries, total_stall_cycles, cycles, threads: m.config.threads(), instructions })
     }
 
     /// The annotated listing: one line per executed instruction in address order.
     pub fn listing(&self) -> String {
-        let total_stall: u64 = self.entries.iter().map(PcEntry::stall_cycles).sum::<u64>().max(1);
+        let total_stall = self.total_stall_cycles.max(1);
         let mut s = format!(
             "# {} instructions on {} threads in {} cycles\n# {:<24} {:>10}  {:<36} {:>12} {:>6} {:>7} {:>12}  stalls before it: {}\n",
             self.instructions,
