@@ -500,33 +500,35 @@ impl<'r> RoundCtx<'r> {
                     t.stream_changed(at);
                 }
             }
-            let h = &mut chip.harts[local];
             let Some(stop) = stop else { continue };
-            match stop {
-                Stop::Blocked => h.state = HartState::Blocked,
-                Stop::Exit(code) => {
-                    h.state = HartState::Exited(code);
-                    chip.live -= 1;
-                    chip.stream.version += 1;
-                }
-                Stop::Parked => {
-                    h.state = HartState::Parked;
-                    chip.live -= 1;
-                    chip.stream.version += 1;
-                }
-                Stop::Tohost(v) => return (executed, Some(Outcome::Tohost(v))),
-                Stop::Fault(message) => {
-                    let report = ThreadReport {
-                        tid: h.ids.tid,
-                        pc: h.pc,
-                        instruction: instruction_text(self.mem, h.pc),
-                        message,
-                    };
-                    return (executed, Some(Outcome::Fault(report)));
-                }
+            if let Some(o) = self.settle(chip, local, stop) {
+                return (executed, Some(o));
             }
         }
         (executed, None)
+    }
+
+    /// Applies a thread's stop to its chip: the thread's state, and for an exit or a park one
+    /// live thread fewer and a stream-state change (the barrier counts live threads). Returns
+    /// the outcome that ends the run (tohost, an unhandled fault), if any.
+    fn settle(&self, chip: &mut Chip, local: usize, stop: Stop) -> Option<Outcome> {
+        let h = &mut chip.harts[local];
+        match stop {
+            Stop::Blocked => h.state = HartState::Blocked,
+            Stop::Exit(code) => h.state = HartState::Exited(code),
+            Stop::Parked => h.state = HartState::Parked,
+            Stop::Tohost(v) => return Some(Outcome::Tohost(v)),
+            Stop::Fault(message) => {
+                let report =
+                    ThreadReport { tid: h.ids.tid, pc: h.pc, instruction: instruction_text(self.mem, h.pc), message };
+                return Some(Outcome::Fault(report));
+            }
+        }
+        if matches!(h.state, HartState::Exited(_) | HartState::Parked) {
+            chip.live -= 1;
+            chip.stream.version += 1;
+        }
+        None
     }
 }
 

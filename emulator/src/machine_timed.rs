@@ -28,38 +28,19 @@ impl RoundCtx<'_> {
                 let budget = self.budget - executed;
                 let (n, end) = timing.run_slice(local, h, &mut env, slice_end, budget, traced);
                 executed += n;
-                let mut ended = false;
                 let mut more = false;
                 match end {
-                    Slice::Requeue => timing.requeue(local),
-                    Slice::Budget => timing.requeue(local),
+                    Slice::Requeue | Slice::Budget => timing.requeue(local),
                     Slice::MemWait => {}
-                    Slice::StreamWait => h.state = HartState::Blocked,
+                    Slice::StreamWait => stop_run = self.settle(chip, local, Stop::Blocked),
                     Slice::Changed => more = true,
-                    Slice::Stop(Stop::Blocked) => unreachable!("stream waits end as StreamWait"),
-                    Slice::Stop(Stop::Exit(code)) => {
-                        h.state = HartState::Exited(code);
-                        ended = true;
+                    Slice::Stop(stop) => {
+                        let ended = matches!(stop, Stop::Exit(_) | Stop::Parked);
+                        stop_run = self.settle(chip, local, stop);
+                        if ended {
+                            timing.finish(local);
+                        }
                     }
-                    Slice::Stop(Stop::Parked) => {
-                        h.state = HartState::Parked;
-                        ended = true;
-                    }
-                    Slice::Stop(Stop::Tohost(v)) => stop_run = Some(Outcome::Tohost(v)),
-                    Slice::Stop(Stop::Fault(message)) => {
-                        let report = ThreadReport {
-                            tid: h.ids.tid,
-                            pc: h.pc,
-                            instruction: instruction_text(self.mem, h.pc),
-                            message,
-                        };
-                        stop_run = Some(Outcome::Fault(report));
-                    }
-                }
-                if ended {
-                    chip.live -= 1;
-                    chip.stream.version += 1;
-                    timing.finish(local);
                 }
                 if chip.stream.version != version {
                     self.wake(chip, &mut timing, local);

@@ -148,18 +148,11 @@ impl Pool {
 
     /// Takes `len` cycles at the earliest start at or after `t`; returns the start.
     pub fn reserve(&mut self, t: u64, len: u32) -> u64 {
-        let mut best = (u64::MAX, 0);
-        for (i, l) in self.lanes.iter().enumerate() {
-            let s = l.earliest(t, len);
-            if s < best.0 {
-                best = (s, i);
-            }
-            if s == t {
-                break;
-            }
+        let (s, lane) = self.earliest(t, len);
+        if let Some(l) = lane {
+            self.lanes[l].take(s, len);
         }
-        self.lanes[best.1].take(best.0, len);
-        best.0
+        s
     }
 
     pub fn beyond_horizon(&self) -> u64 {

@@ -190,11 +190,6 @@ impl Dram {
         }
     }
 
-    /// Cycles one line occupies a channel's data bus.
-    pub fn burst_cycles(&self) -> u64 {
-        self.t.burst
-    }
-
     /// (channel, bank, row) of an address.
     pub fn map(&self, addr: u32) -> (usize, u32, u32) {
         let line = addr >> self.line_shift;

@@ -73,7 +73,7 @@ impl Reason {
 
     fn of_level(l: Level) -> Reason {
         match l {
-            Level::Local | Level::L1 => Reason::MemL1,
+            Level::L1 => Reason::MemL1,
             Level::L2 => Reason::MemL2,
             Level::Dram => Reason::MemDram,
         }
@@ -119,8 +119,8 @@ struct Tp {
     ready: [u64; SLOT_ROOM],
     /// The instruction that writes it (profiles only).
     producer: [u32; SLOT_ROOM],
-    /// Since when, and why, the thread has been waiting off the heap.
-    waiting: Option<(u64, Reason)>,
+    /// Why the thread waits off the heap (DRAM or the stream hardware), if it does.
+    waiting: Option<Reason>,
     issued: u64,
     stalls: [u64; 7],
     done_at: Option<u64>,
@@ -336,7 +336,7 @@ impl ChipTiming {
     /// A thread waits in rt.fetch or rt.sync from its next cycle.
     pub fn wait_stream(&mut self, local: usize) {
         let tp = &mut self.tps[local];
-        tp.waiting = Some((tp.next, Reason::Stream));
+        tp.waiting = Some(Reason::Stream);
         self.stream_waiting.push(local as u32);
     }
 
@@ -399,7 +399,7 @@ impl ChipTiming {
         let latest = ready[0].max(ready[1]).max(ready[2].max(ready[3])).max(ready[4].max(ready[5]));
         if latest >= PENDING {
             let id = (latest & !PENDING) as u32;
-            tp.waiting = Some((tp.next, Reason::MemDram));
+            tp.waiting = Some(Reason::MemDram);
             self.mem.wait(id, Waiter::Wake { local: local as u32 });
             return Issue::Wait;
         }
@@ -412,7 +412,7 @@ impl ChipTiming {
             }
         }
         // A thread back from a wait for an MSHR blames that wait.
-        if let Some((_, why)) = tp.waiting.take()
+        if let Some(why) = tp.waiting.take()
             && reason.is_none()
         {
             reason = Some(why);
@@ -432,7 +432,7 @@ impl ChipTiming {
                 Ok(_) => {}
                 Err(id) => {
                     let tp = &mut self.tps[local];
-                    tp.waiting = Some((tp.next, Reason::MemDram));
+                    tp.waiting = Some(Reason::MemDram);
                     self.mem.wait(id, Waiter::Wake { local: local as u32 });
                     return Issue::Wait;
                 }

@@ -11,22 +11,9 @@ use std::collections::HashMap;
 /// Which level answered an access.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Level {
-    /// The TP's own local store (the stack).
-    Local,
     L1,
     L2,
     Dram,
-}
-
-impl Level {
-    pub fn name(self) -> &'static str {
-        match self {
-            Level::Local => "local",
-            Level::L1 => "l1",
-            Level::L2 => "l2",
-            Level::Dram => "dram",
-        }
-    }
 }
 
 /// What kind of access.

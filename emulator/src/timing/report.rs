@@ -4,7 +4,7 @@
 
 use super::cache::CacheCounts;
 use super::engine::{ChipTiming, REASONS};
-use super::params::{UNIT_NAMES, Unit};
+use super::params::UNIT_NAMES;
 use super::stats::{
     CACHE_STATS, CHIP_STATS, DRAM_STATS, ENERGY_STATS, Group, ICACHE_STATS, Registry, TP_STATS, UNIT_STATS,
 };
@@ -187,9 +187,4 @@ fn peak_bandwidth(t: &ChipTiming) -> f64 {
     let bucket_s = t.p.sample_cycles as f64 / (t.p.clock_ghz * 1e9);
     let line = f64::from(t.p.l2.line_bytes);
     t.mem.dram.timeline.iter().map(|&n| f64::from(n) * line / bucket_s / 1e9).fold(0.0, f64::max)
-}
-
-/// Names of the shared units, for reports.
-pub fn unit_name(u: Unit) -> &'static str {
-    UNIT_NAMES.get(u as usize).copied().unwrap_or("local")
 }

@@ -120,12 +120,7 @@ impl ChipTiming {
             if self.next_cycle(local) > slice_end {
                 return (executed, Slice::Requeue);
             }
-            let idx = (h.pc.wrapping_sub(h.code.base) >> 2) as usize;
-            let inst = match h.code.insts.get(idx) {
-                Some(Some(i)) => Some(*i),
-                _ => None,
-            };
-            let pre = inst.map_or(Pre::NONE, |i| self.p.pre(&i));
+            let (inst, pre) = self.current(h);
             if !pre.waits && self.issue(local, h, inst, &pre) == Issue::Wait {
                 return (executed, Slice::MemWait);
             }
@@ -241,12 +236,7 @@ impl ChipTiming {
                 }
             }
             // One instruction the slow way: traced, or not predecoded.
-            let idx = (h.pc.wrapping_sub(h.code.base) >> 2) as usize;
-            let inst = match h.code.insts.get(idx) {
-                Some(Some(i)) => Some(*i),
-                _ => None,
-            };
-            let pre = inst.map_or(Pre::NONE, |i| self.p.pre(&i));
+            let (inst, pre) = self.current(h);
             if !pre.waits {
                 self.issue(local, h, inst, &pre);
             }
@@ -266,5 +256,15 @@ impl ChipTiming {
             }
         }
         (executed, None)
+    }
+
+    /// The instruction at the thread's PC (`None`: not an instruction, or outside the decoded
+    /// code) and its timing facts, for the one-at-a-time paths.
+    fn current(&self, h: &Hart) -> (Option<Inst>, Pre) {
+        let inst = match h.code.get(h.pc) {
+            Some(Some(i)) => Some(*i),
+            _ => None,
+        };
+        (inst, inst.map_or(Pre::NONE, |i| self.p.pre(&i)))
     }
 }

@@ -107,15 +107,10 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
     // TP cycles neither issuing nor stalled: before a thread's first issue or after it ended.
     let idle = (tp_cycles - issued as f64 - stalls.iter().sum::<u64>() as f64).max(0.0);
     stall_json.insert("idle".into(), json!({ "cycles": idle, "fraction": idle / tp_cycles }));
+    let unit_counts = m.chips.iter().find_map(|c| c.timing.as_ref()).map_or([1; 4], |t| t.p.unit_counts);
     let mut units = serde_json::Map::new();
     for (k, name) in UNIT_NAMES.iter().enumerate() {
-        let lanes = f64::from(match k {
-            0 => m.config.units.ray_box.count,
-            1 => m.config.units.ray_tri.count,
-            2 => m.config.units.fp_div_sqrt.count,
-            _ => m.config.units.int_mul_div.count,
-        })
-        .max(1.0);
+        let lanes = f64::from(unit_counts[k].max(1));
         units.insert(
             (*name).into(),
             json!({ "ops": unit_ops[k], "utilisation": unit_busy[k] as f64 / (cycles as f64 * lanes * tms_total as f64) }),
