@@ -109,11 +109,13 @@ impl ChipTiming {
         units + ic
     }
 
-    /// Fills the registered statistics (at the end of a run).
-    pub fn fill_stats(&mut self, op_counts: &[u64], board_cycles: u64) {
+    /// Fills the registered statistics (at the end of a run); returns the chip's energy by
+    /// component.
+    pub fn fill_stats(&mut self, op_counts: &[u64], board_cycles: u64) -> [f64; 10] {
         let mut reg = std::mem::take(&mut self.stats);
         let g = self.groups.clone();
-        fill(&mut reg, &g, self, op_counts, board_cycles);
+        let e = fill(&mut reg, &g, self, op_counts, board_cycles);
         self.stats = reg;
+        e
     }
 }

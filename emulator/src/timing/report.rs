@@ -105,8 +105,9 @@ pub fn energy(t: &ChipTiming, op_counts: &[u64], cycles: u64) -> [f64; 10] {
     [compute, icache, l1, l2, stream, d[0], d[1], d[2], d[3], total]
 }
 
-/// Fills a chip's registered statistics at the end of a run.
-pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64], board_cycles: u64) {
+/// Fills a chip's registered statistics at the end of a run; returns its energy by component
+/// (`ENERGY_STATS` order).
+pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64], board_cycles: u64) -> [f64; 10] {
     let cycles = t.finish_cycle().max(1);
     let threads = t.thread_totals();
     let instructions: u64 = threads.iter().map(|x| x.0).sum();
@@ -178,7 +179,9 @@ pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64], b
             d.busy_cycles as f64,
         ],
     );
-    reg.set(g.energy, &energy(t, op_counts, board_cycles.max(cycles)));
+    let e = energy(t, op_counts, board_cycles.max(cycles));
+    reg.set(g.energy, &e);
+    e
 }
 
 /// The highest DRAM bandwidth over one timeline bucket (GB/s), from the lines moved per

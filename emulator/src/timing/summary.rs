@@ -4,7 +4,6 @@
 
 use super::engine::REASONS;
 use super::params::UNIT_NAMES;
-use super::report::energy;
 use super::stats::Registry;
 use crate::machine::Machine;
 use serde_json::{Value, json};
@@ -51,7 +50,7 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
     for c in &mut m.chips {
         let Some(t) = c.timing.as_mut() else { continue };
         t.flush_timelines();
-        t.fill_stats(&c.op_counts, cycles);
+        let chip_energy = t.fill_stats(&c.op_counts, cycles);
         stats.extend(&t.stats);
         for (i, s, _) in t.thread_totals() {
             issued += i;
@@ -70,7 +69,7 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
         dram += t.mem.dram.counts;
         lines.0 += t.mem.counts.l1_l2_lines;
         lines.1 += t.mem.counts.l2_dram_lines;
-        for (k, v) in energy(t, &c.op_counts, cycles).iter().enumerate() {
+        for (k, v) in chip_energy.iter().enumerate() {
             e[k] += v;
         }
         for (i, &n) in t.mem.dram.timeline.iter().enumerate() {
