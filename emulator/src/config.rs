@@ -4,7 +4,7 @@
 
 use crate::stream::Order;
 use crate::timing::config::{
-    CacheConfig, DramConfig, Energy, Fidelity, ICache, Latencies, Timing, Units, default_l1, default_l2,
+    CacheConfig, DramConfig, Energy, Fidelity, ICache, L3, Latencies, Link, Timing, Units, default_l1, default_l2,
 };
 use serde::{Deserialize, Serialize};
 
@@ -23,6 +23,9 @@ pub struct BoardConfig {
     pub l1: CacheConfig,
     /// Per chip.
     pub l2: CacheConfig,
+    pub link: Link,
+    pub l3: L3,
+    /// The board's one DRAM, behind the L3.
     pub dram: DramConfig,
     pub energy: Energy,
 }
@@ -39,6 +42,8 @@ impl Default for BoardConfig {
             icache: ICache::default(),
             l1: default_l1(),
             l2: default_l2(),
+            link: Link::default(),
+            l3: L3::default(),
             dram: DramConfig::default(),
             energy: Energy::default(),
         }
@@ -75,7 +80,9 @@ pub struct RunLimits {
     /// How much is timed: `functional`, `latency` or `contention` (DESIGN.md 7).
     pub fidelity: Fidelity,
     /// Cycles each chip runs per round in timed runs before the chips meet (cycles): the
-    /// granularity of progress, instruction limits and cross-chip memory ordering.
+    /// granularity of progress and instruction limits. At contention fidelity a round lasts
+    /// at most twice `link.latency_cycles`, so that the board's L3 and DRAM answer every
+    /// request before a chip needs the answer.
     pub epoch_cycles: u64,
 }
 
@@ -198,6 +205,8 @@ impl BoardConfig {
         if self.l1.line_bytes > self.l2.line_bytes {
             return Err("l1.line_bytes must not exceed l2.line_bytes".into());
         }
+        self.link.validate()?;
+        self.l3.validate(self.l2.line_bytes)?;
         self.dram.validate(self.l2.line_bytes)?;
         Ok(())
     }
@@ -278,6 +287,8 @@ fn section_struct(section: &str) -> &'static str {
         "units" => "Units",
         "icache" => "ICache",
         "l1" | "l2" => "CacheConfig",
+        "link" => "Link",
+        "l3" => "L3",
         "dram" => "DramConfig",
         "energy" => "Energy",
         _ => "",
@@ -328,6 +339,28 @@ pub fn annotated_toml(c: &BoardConfig) -> Result<String, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_section_and_field_is_documented() {
+        let text = toml::to_string(&BoardConfig::default()).unwrap();
+        let docs = field_docs();
+        let mut section = String::new();
+        for line in text.lines() {
+            if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+                section = name.to_string();
+                let top = section.split('.').next().unwrap();
+                assert!(!section_struct(top).is_empty() || top == "units", "section [{section}] has no struct");
+            } else if let Some((key, _)) = line.split_once(" = ") {
+                let s = section_struct(&section);
+                // Latencies, DRAM timings and currents and the energy table are documented as
+                // tables in their struct's comment.
+                if matches!(s, "Latencies" | "DramConfig" | "Energy" | "") {
+                    continue;
+                }
+                assert!(docs.contains_key(&(s.to_string(), key.to_string())), "[{section}] {key} has no doc comment");
+            }
+        }
+    }
 
     #[test]
     fn defaults_unknown_keys_and_thread_shapes() {

@@ -11,6 +11,7 @@ use crate::hart::{Hart, HartState, ThreadIds};
 use crate::memory::Memory;
 use crate::stream::{StreamStats, StreamUnit};
 use crate::timing::Fidelity;
+use crate::timing::board::BoardMem;
 use crate::timing::engine::ChipTiming;
 use crate::timing::params::Params;
 use crate::timing::slice::Slice;
@@ -137,6 +138,8 @@ pub struct Machine {
     total: u64,
     /// Timed runs: the cycle the chips have all reached.
     epoch_end: u64,
+    /// Timed runs: the board's L3 and DRAM, shared by the chips.
+    pub board: Option<BoardMem>,
     /// The program's line table (address, file, line), for profiles.
     pub lines: Vec<(u32, String, u32)>,
 }
@@ -224,6 +227,25 @@ impl Machine {
                 }),
             });
         }
+        let board = (fidelity != Fidelity::Functional).then(|| {
+            let mut board = BoardMem::new(
+                b.chips as usize,
+                &config.l3,
+                &config.link,
+                &config.dram,
+                config.l2.line_bytes,
+                config.timing.clock_ghz,
+                fidelity,
+            );
+            board.dram.bucket_cycles = config.timing.sample_cycles;
+            board
+        });
+        if let Some(b) = &board {
+            let expected = b.expected_miss_cycles();
+            for t in chips.iter_mut().filter_map(|c| c.timing.as_mut()) {
+                t.mem.link.expected = expected;
+            }
+        }
         Ok(Machine {
             config,
             mem,
@@ -234,6 +256,7 @@ impl Machine {
             trace: BTreeSet::new(),
             total: 0,
             epoch_end: 0,
+            board,
             lines: program.lines.clone(),
         })
     }
@@ -255,12 +278,19 @@ impl Machine {
         let quantum = self.config.run.quantum;
         let limit = self.config.run.max_instructions;
         let timed = self.config.run.fidelity != Fidelity::Functional;
+        let round_cycles = match &self.board {
+            Some(b) if self.config.run.fidelity == Fidelity::Contention => {
+                self.config.run.epoch_cycles.min(b.max_round())
+            }
+            _ => self.config.run.epoch_cycles,
+        };
         loop {
             let versions: Vec<u64> = self.chips.iter().map(|c| c.stream.version).collect();
             if timed {
-                self.epoch_end += self.config.run.epoch_cycles;
+                self.epoch_end += round_cycles;
             }
             let results = self.round(workers, quantum);
+            self.exchange_with_board();
             let mut executed = 0;
             let mut end: Option<Outcome> = None;
             for (chip, (n, stop)) in self.chips.iter_mut().zip(results) {
@@ -293,9 +323,45 @@ impl Machine {
                 return Outcome::Exited(code);
             }
             let changed = self.chips.iter().zip(&versions).any(|(c, v)| c.stream.version != *v);
-            let waiting_for_time = self.chips.iter().any(|c| c.timing.as_ref().is_some_and(|t| t.has_future()));
+            let waiting_for_time = self.chips.iter().any(|c| c.timing.as_ref().is_some_and(|t| t.has_future()))
+                || self.board.as_ref().is_some_and(|b| b.busy());
             if executed == 0 && !changed && !waiting_for_time {
                 return Outcome::Deadlock(self.blocked_threads());
+            }
+        }
+    }
+
+    /// After a timed round: the board takes the requests every chip sent, in chip order, and
+    /// (contention) answers those it can before any chip needs them, or (latency) replays
+    /// them through the L3 and sets next round's fixed miss time.
+    fn exchange_with_board(&mut self) {
+        let Some(board) = self.board.as_mut() else { return };
+        let contention = self.config.run.fidelity == Fidelity::Contention;
+        for (c, chip) in self.chips.iter_mut().enumerate() {
+            let Some(t) = chip.timing.as_mut() else { continue };
+            let out = std::mem::take(&mut t.mem.link.out);
+            if contention {
+                board.accept(c as u32, out);
+            } else {
+                board.replay(&out);
+            }
+        }
+        if contention {
+            let up = u64::from(self.config.link.latency_cycles)
+                + u64::from(self.config.l2.line_bytes.div_ceil(self.config.link.bytes_per_cycle));
+            let answers = board.run_until(self.epoch_end + up);
+            for (chip, a) in self.chips.iter_mut().zip(answers) {
+                if let Some(t) = chip.timing.as_mut() {
+                    // Taken in by the chip's own worker at the start of its next round.
+                    t.inbox = a;
+                }
+            }
+        } else {
+            let expected = board.expected_miss_cycles();
+            for chip in &mut self.chips {
+                if let Some(t) = chip.timing.as_mut() {
+                    t.mem.link.expected = expected;
+                }
             }
         }
     }
@@ -366,23 +432,21 @@ impl Machine {
         if workers <= 1 {
             return self.chips.iter_mut().map(|c| ctx.run_chip(c)).collect();
         }
-        // Chips are dealt one at a time to whichever worker is free, so uneven chips balance;
-        // within the round each chip is run by exactly one worker, so results do not depend
-        // on the dealing.
+        // Each worker runs the same chips every round (chip i on worker i % workers): rounds
+        // are short at contention fidelity, and a chip whose state moved between host cores
+        // every round would pay for it in cache misses. Within the round each chip is run by
+        // exactly one worker, so results do not depend on the dealing.
         let n = self.chips.len();
-        let slots: Vec<Mutex<Option<&mut Chip>>> = self.chips.iter_mut().map(|c| Mutex::new(Some(c))).collect();
+        let mut sets: Vec<Vec<(usize, &mut Chip)>> = (0..workers).map(|_| Vec::new()).collect();
+        for (i, c) in self.chips.iter_mut().enumerate() {
+            sets[i % workers].push((i, c));
+        }
         let results: Vec<Mutex<Option<ChipResult>>> = (0..n).map(|_| Mutex::new(None)).collect();
-        let next = std::sync::atomic::AtomicUsize::new(0);
         std::thread::scope(|s| {
-            for _ in 0..workers {
-                let (ctx, slots, results, next) = (&ctx, &slots, &results, &next);
+            for set in sets {
+                let (ctx, results) = (&ctx, &results);
                 s.spawn(move || {
-                    loop {
-                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        if i >= n {
-                            break;
-                        }
-                        let chip = slots[i].lock().expect("chip slot").take().expect("each chip is dealt once");
+                    for (i, chip) in set {
                         let r = ctx.run_chip(chip);
                         *results[i].lock().expect("result slot") = Some(r);
                     }

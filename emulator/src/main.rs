@@ -178,7 +178,7 @@ enum Command {
         text, executions, issue rate (executions / (executions + stall cycles before it)), its \
         share of all stall cycles, the stall cycles later instructions spent waiting on its \
         result (blamed), and its stall cycles by reason (data / unit / icache / mem_l1 / mem_l2 / \
-        mem_dram / stream). The run's timing summary goes to standard error; -o writes both as JSON.\n\n\
+        mem_board / stream). The run's timing summary goes to standard error; -o writes both as JSON.\n\n\
         Examples:\n  machrt profile kernels/scenes/bunny.toml --arch conventional --res 64x64 --top 20\n  \
         machrt profile --program examples/asm/hello_threads.s --threads 16 -o prof.json")]
     Profile(profile_cmd::ProfileArgs),

@@ -19,7 +19,7 @@ impl ChipTiming {
             if let Some(s) = self.profile.get_mut((pc.wrapping_sub(base) >> 2) as usize) {
                 s.stalls[why as usize] += lost;
             }
-            if matches!(why, Reason::Data | Reason::MemL1 | Reason::MemL2 | Reason::MemDram)
+            if matches!(why, Reason::Data | Reason::MemL1 | Reason::MemL2 | Reason::MemBoard)
                 && let Some(src) = blame
                 && let Some(s) = self.profile.get_mut((src.wrapping_sub(base) >> 2) as usize)
             {
@@ -55,7 +55,7 @@ impl ChipTiming {
             }
         }
         if lost > 0
-            && let Some((Reason::Data | Reason::MemL1 | Reason::MemL2 | Reason::MemDram, Some(src))) = stall
+            && let Some((Reason::Data | Reason::MemL1 | Reason::MemL2 | Reason::MemBoard, Some(src))) = stall
             && let Some(s) = self.profile.get_mut((src.wrapping_sub(base) >> 2) as usize)
         {
             s.blamed += lost;
@@ -99,7 +99,7 @@ impl ChipTiming {
     /// The cycle this chip finished: its last issue or memory answer.
     pub fn finish_cycle(&self) -> u64 {
         let last_issue = self.tps.iter().map(|t| t.done_at.unwrap_or(t.next)).max().unwrap_or(0);
-        last_issue.max(self.last_cycle).max(self.mem.dram.counts.last_data)
+        last_issue.max(self.last_cycle)
     }
 
     /// Reservations granted beyond a calendar's horizon.
@@ -111,10 +111,10 @@ impl ChipTiming {
 
     /// Fills the registered statistics (at the end of a run); returns the chip's energy by
     /// component.
-    pub fn fill_stats(&mut self, op_counts: &[u64], board_cycles: u64) -> [f64; 10] {
+    pub fn fill_stats(&mut self, op_counts: &[u64]) -> [f64; 6] {
         let mut reg = std::mem::take(&mut self.stats);
         let g = self.groups.clone();
-        let e = fill(&mut reg, &g, self, op_counts, board_cycles);
+        let e = fill(&mut reg, &g, self, op_counts);
         self.stats = reg;
         e
     }

@@ -212,6 +212,8 @@ pub struct CacheConfig {
     /// Outstanding misses (count); a miss that finds them all busy waits for the first to
     /// finish.
     pub mshrs: u32,
+    /// `write-through` (every store goes on down; a store miss does not allocate) or
+    /// `write-back` (a store miss allocates; dirty lines go down when evicted).
     pub write_policy: WritePolicy,
 }
 
@@ -241,6 +243,8 @@ pub enum AddressMapping {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct DramConfig {
+    /// `gddr5` (channels, banks, rows, FR-FCFS, refresh) or `simple` (fixed latency plus
+    /// bandwidth).
     pub model: DramModel,
     /// DRAM command clock (GHz).
     pub clock_ghz: f64,
@@ -253,6 +257,8 @@ pub struct DramConfig {
     /// Bytes a channel moves per DRAM clock (bytes): 32-bit GDDR5 at 4 transfers per clock = 16,
     /// so 16 channels x 16 B x 2 GHz = 512 GB/s.
     pub bytes_per_clock: u32,
+    /// Address to channel, bank, row and column: `row-bank-column-channel` (consecutive lines
+    /// on consecutive channels) or `row-column-bank-channel`.
     pub mapping: AddressMapping,
     /// Pending reads per channel before new ones wait (count).
     pub read_queue: u32,
@@ -358,6 +364,9 @@ pub struct Energy {
     pub icache_access: f64,
     pub l1_access: f64,
     pub l2_access: f64,
+    /// One L3 access: an estimate for a 64 MB SRAM (CACTI-style scaling of the 512 KB L2's
+    /// 0.560 nJ by its wider array and off-chip drivers).
+    pub l3_access: f64,
     /// One access to a TP's local store (stack): an estimate for a few-KB SRAM.
     pub local_store_access: f64,
     /// One access to the stream hardware's on-chip buffers (ray storage, queues, hit records):
@@ -383,9 +392,91 @@ impl Default for Energy {
             icache_access: 0.033,
             l1_access: 0.165,
             l2_access: 0.560,
+            l3_access: 2.0,
             local_store_access: 0.01,
             stream_buffer_access: 0.12,
         }
+    }
+}
+
+/// The off-chip L3 shared by every chip of the board, in front of the one DRAM (Mach-RT
+/// Table 1: 64 MB, direct-mapped SRAM). Tags only; write-back, and a dirty line from an L2
+/// is written whole (no fetch). Its lines are the L2's.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct L3 {
+    /// Capacity (bytes; 0 = no L3: the links go straight to DRAM).
+    pub size_bytes: u32,
+    /// Associativity (ways; 1 = direct-mapped).
+    pub ways: u32,
+    /// Banks (count, power of two), interleaved by line; each takes one request per cycle.
+    pub banks: u32,
+    /// Cycles from a request's arrival at its bank to data for a hit (cycles; an estimate for
+    /// a large off-chip SRAM, about 10 ns).
+    pub hit_cycles: u32,
+}
+
+impl Default for L3 {
+    fn default() -> Self {
+        L3 { size_bytes: 64 << 20, ways: 1, banks: 16, hit_cycles: 20 }
+    }
+}
+
+/// Each chip's link to the board's L3 (one each way). Rounds of a timed run last at most
+/// twice `latency_cycles`, so that a chip never needs an answer the board has not computed.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Link {
+    /// One-way latency between a chip and the L3 (cycles, at least 8; an estimate for a
+    /// board-level link, 16 ns).
+    pub latency_cycles: u32,
+    /// Bytes the link carries per cycle in each direction (bytes/cycle; 32 = 64 GB/s at
+    /// 2 GHz, so 8 chips together can ask for the DRAM's 512 GB/s).
+    pub bytes_per_cycle: u32,
+}
+
+impl Default for Link {
+    fn default() -> Self {
+        Link { latency_cycles: 32, bytes_per_cycle: 32 }
+    }
+}
+
+impl L3 {
+    /// The L3 as a tag cache of `line_bytes` lines.
+    pub fn cache(&self, line_bytes: u32) -> CacheConfig {
+        CacheConfig {
+            size_bytes: self.size_bytes,
+            line_bytes,
+            ways: self.ways,
+            banks: self.banks,
+            hit_cycles: self.hit_cycles,
+            mshrs: 1,
+            write_policy: WritePolicy::WriteBack,
+        }
+    }
+
+    pub fn validate(&self, line_bytes: u32) -> Result<(), String> {
+        if self.size_bytes != 0 {
+            self.cache(line_bytes).validate("l3")?;
+        } else if self.banks == 0 || !self.banks.is_power_of_two() {
+            return Err(format!("l3.banks = {}: must be a power of two", self.banks));
+        }
+        Ok(())
+    }
+}
+
+impl Link {
+    pub fn validate(&self) -> Result<(), String> {
+        if self.latency_cycles < 8 || self.latency_cycles > 4096 {
+            return Err(format!(
+                "link.latency_cycles = {}: must be 8 to 4096 (rounds last twice the link latency)",
+                self.latency_cycles
+            ));
+        }
+        if self.bytes_per_cycle == 0 {
+            return Err("link.bytes_per_cycle must be at least 1".into());
+        }
+        Ok(())
     }
 }
 

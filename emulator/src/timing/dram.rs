@@ -183,6 +183,14 @@ impl Dram {
     }
 
     /// Zero-load latency of a read to a precharged bank (core cycles).
+    /// The least time from a read's scheduling decision to its data (core cycles).
+    pub fn min_read_cycles(&self) -> u64 {
+        match self.cfg.model {
+            DramModel::Gddr5 => self.t.cas + self.t.burst,
+            DramModel::Simple => self.t.burst,
+        }
+    }
+
     pub fn closed_row_latency(&self) -> u64 {
         match self.cfg.model {
             DramModel::Gddr5 => self.t.rcd + self.t.cas + self.t.burst,

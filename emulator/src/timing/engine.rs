@@ -37,13 +37,13 @@ pub enum Reason {
     /// MSHR of that level.
     MemL1 = 3,
     MemL2 = 4,
-    MemDram = 5,
+    MemBoard = 5,
     /// Waiting in rt.fetch or rt.sync for the stream hardware.
     Stream = 6,
 }
 
 pub const REASONS: [Reason; 7] =
-    [Reason::Data, Reason::Unit, Reason::ICache, Reason::MemL1, Reason::MemL2, Reason::MemDram, Reason::Stream];
+    [Reason::Data, Reason::Unit, Reason::ICache, Reason::MemL1, Reason::MemL2, Reason::MemBoard, Reason::Stream];
 
 impl Reason {
     #[inline(always)]
@@ -54,7 +54,7 @@ impl Reason {
             2 => Reason::ICache,
             3 => Reason::MemL1,
             4 => Reason::MemL2,
-            5 => Reason::MemDram,
+            5 => Reason::MemBoard,
             _ => Reason::Stream,
         }
     }
@@ -66,7 +66,7 @@ impl Reason {
             Reason::ICache => "icache",
             Reason::MemL1 => "mem_l1",
             Reason::MemL2 => "mem_l2",
-            Reason::MemDram => "mem_dram",
+            Reason::MemBoard => "mem_board",
             Reason::Stream => "stream",
         }
     }
@@ -75,7 +75,7 @@ impl Reason {
         match l {
             Level::L1 => Reason::MemL1,
             Level::L2 => Reason::MemL2,
-            Level::Dram => Reason::MemDram,
+            Level::Board => Reason::MemBoard,
         }
     }
 }
@@ -202,6 +202,8 @@ pub struct ChipTiming {
     /// This chip's statistics, registered at construction.
     pub stats: Registry,
     pub groups: Groups,
+    /// The board's answers to deliver at the start of the next round: (id, cycle).
+    pub inbox: Vec<(u32, u64)>,
 }
 
 /// How far behind the earliest thread the reservation calendars keep their past (cycles): a
@@ -229,8 +231,7 @@ impl ChipTiming {
                 if fidelity == Fidelity::Contention { vec![Calendar::default(); p.icache_banks.max(1)] } else { vec![] }
             })
             .collect();
-        let mut mem = MemSys::new(tms, &p.l1, &p.l2, &p.dram, p.clock_ghz, fidelity);
-        mem.dram.bucket_cycles = p.sample_cycles;
+        let mem = MemSys::new(tms, &p.l1, &p.l2, &p.link, fidelity);
         // Contention runs pick threads by cycle; latency runs take turns (no heap).
         let mut heap = BinaryHeap::with_capacity(threads);
         if fidelity == Fidelity::Contention {
@@ -258,34 +259,31 @@ impl ChipTiming {
             last_cycle: 0,
             stats,
             groups,
+            inbox: Vec::new(),
         }
     }
 
     /// The next thread to run and the cycle its slice ends (`None`: no thread can run before
-    /// `until`). DRAM decisions due before the earliest thread are made first.
+    /// `until`).
     pub fn next_thread(&mut self, until: u64) -> Option<(usize, u64)> {
-        loop {
-            let tmin = self.heap.peek().map_or(u64::MAX, |Reverse((t, _))| *t);
-            if let Some(td) = self.mem.dram.next_event()
-                && td <= tmin
-                && td < until
-            {
-                if let Some((id, d)) = self.mem.dram.step() {
-                    self.dram_answered(id, d);
-                }
-                continue;
-            }
-            if tmin >= until {
-                return None;
-            }
-            let Reverse((t, local)) = self.heap.pop().expect("peeked");
-            if t >= self.forgotten_before + 2 * KEEP_PAST {
-                self.forgotten_before = t - KEEP_PAST;
-                self.forget(self.forgotten_before);
-            }
-            let second = self.heap.peek().map_or(t, |Reverse((s, _))| *s);
-            let end = second.max(t).saturating_add(self.p.lookahead).min(until);
-            return Some((local as usize, end));
+        let tmin = self.heap.peek().map_or(u64::MAX, |Reverse((t, _))| *t);
+        if tmin >= until {
+            return None;
+        }
+        let Reverse((t, local)) = self.heap.pop().expect("peeked");
+        if t >= self.forgotten_before + 2 * KEEP_PAST {
+            self.forgotten_before = t - KEEP_PAST;
+            self.forget(self.forgotten_before);
+        }
+        let second = self.heap.peek().map_or(t, |Reverse((s, _))| *s);
+        let end = second.max(t).saturating_add(self.p.lookahead).min(until);
+        Some((local as usize, end))
+    }
+
+    /// The board's answers to this chip's reads: (id, cycle the line arrives).
+    pub fn deliver(&mut self, answers: &[(u32, u64)]) {
+        for &(id, d) in answers {
+            self.board_answered(id, d);
         }
     }
 
@@ -303,14 +301,14 @@ impl ChipTiming {
         self.mem.advance(before);
     }
 
-    fn dram_answered(&mut self, id: u32, d: u64) {
+    fn board_answered(&mut self, id: u32, d: u64) {
         self.last_cycle = self.last_cycle.max(d);
         for w in self.mem.resolve(id, d) {
             match w {
                 Waiter::Reg { local, reg, at_least } => {
                     let tp = &mut self.tps[local as usize];
                     if tp.ready[slot(reg)] == PENDING | u64::from(id) {
-                        tp.ready[slot(reg)] = stamp(d.max(at_least), Reason::MemDram);
+                        tp.ready[slot(reg)] = stamp(d.max(at_least), Reason::MemBoard);
                     }
                 }
                 Waiter::Wake { local } => {
@@ -364,9 +362,9 @@ impl ChipTiming {
         self.last_cycle = self.last_cycle.max(tp.next);
     }
 
-    /// Whether any thread can still run (now or after `until`), or DRAM has work.
+    /// Whether any thread can still run (now or after `until`), or waits for the board.
     pub fn has_future(&self) -> bool {
-        !self.heap.is_empty() || self.mem.dram.busy()
+        !self.heap.is_empty() || self.mem.outstanding() || !self.inbox.is_empty()
     }
 
     /// Times the instruction at `h.pc` (not yet executed; its operands are in `h`), reserving
@@ -399,7 +397,7 @@ impl ChipTiming {
         let latest = ready[0].max(ready[1]).max(ready[2].max(ready[3])).max(ready[4].max(ready[5]));
         if latest >= PENDING {
             let id = (latest & !PENDING) as u32;
-            tp.waiting = Some(Reason::MemDram);
+            tp.waiting = Some(Reason::MemBoard);
             self.mem.wait(id, Waiter::Wake { local: local as u32 });
             return Issue::Wait;
         }
@@ -427,12 +425,12 @@ impl ChipTiming {
             match self.mem.admit(tm, addr, bytes, kind, t) {
                 Ok(s) if s > t => {
                     self.book_stall(local, h.pc, t, reason, blame);
-                    (t, reason, blame) = (s, Some(Reason::MemDram), None);
+                    (t, reason, blame) = (s, Some(Reason::MemBoard), None);
                 }
                 Ok(_) => {}
                 Err(id) => {
                     let tp = &mut self.tps[local];
-                    tp.waiting = Some(Reason::MemDram);
+                    tp.waiting = Some(Reason::MemBoard);
                     self.mem.wait(id, Waiter::Wake { local: local as u32 });
                     return Issue::Wait;
                 }

@@ -1,11 +1,13 @@
 //! One chip's memory hierarchy in time: an L1 per TM (banks, MSHRs), the chip's L2 (banks,
-//! MSHRs) and DRAM. An access returns the cycle its data is ready, or a DRAM request it waits
-//! on; when DRAM answers, the lines and registers that waited learn their time.
+//! MSHRs) and its link to the board's L3 and DRAM (`board.rs`). An access returns the cycle
+//! its data is ready, or a board request it waits on; when the board answers, the lines and
+//! registers that waited learn their time.
 
+use super::board::Uplink;
 use super::cache::{Cache, CacheCounts, Lookup, PENDING};
 use super::calendar::Calendar;
-use super::config::{CacheConfig, DramConfig, Fidelity, WritePolicy};
-use super::dram::{Dram, ReqId};
+use super::config::{CacheConfig, Fidelity, Link, WritePolicy};
+use super::dram::ReqId;
 use std::collections::HashMap;
 
 /// Which level answered an access.
@@ -13,7 +15,8 @@ use std::collections::HashMap;
 pub enum Level {
     L1,
     L2,
-    Dram,
+    /// Beyond the chip: the board's L3 or DRAM.
+    Board,
 }
 
 /// What kind of access.
@@ -90,9 +93,9 @@ pub struct MemCounts {
     /// Cycles misses waited for a free MSHR (L1: per TM).
     pub l1_mshr_wait: Vec<u64>,
     pub l2_mshr_wait: u64,
-    /// Lines moved between L1s and L2, and between L2 and DRAM.
+    /// Lines moved between L1s and L2, and between the L2 and the board (its L3).
     pub l1_l2_lines: u64,
-    pub l2_dram_lines: u64,
+    pub l2_l3_lines: u64,
     pub atomics: u64,
 }
 
@@ -116,7 +119,8 @@ pub struct MemSys {
     pub l2: Cache,
     l2_banks: Vec<Calendar>,
     l2_mshrs: Mshrs,
-    pub dram: Dram,
+    /// The chip's link to the board's L3 and DRAM.
+    pub link: Uplink,
     requests: HashMap<ReqId, Request>,
     pub counts: MemCounts,
     /// Line accesses reaching TM 0's L1 and the L2, when recording.
@@ -124,14 +128,7 @@ pub struct MemSys {
 }
 
 impl MemSys {
-    pub fn new(
-        tms: usize,
-        l1: &CacheConfig,
-        l2: &CacheConfig,
-        dram: &DramConfig,
-        core_ghz: f64,
-        fidelity: Fidelity,
-    ) -> MemSys {
+    pub fn new(tms: usize, l1: &CacheConfig, l2: &CacheConfig, link: &Link, fidelity: Fidelity) -> MemSys {
         let contention = fidelity == Fidelity::Contention;
         MemSys {
             contention,
@@ -146,7 +143,7 @@ impl MemSys {
             l2: Cache::new(l2),
             l2_banks: vec![Calendar::default(); l2.banks as usize],
             l2_mshrs: Mshrs { cap: l2.mshrs as usize, busy: Vec::new() },
-            dram: Dram::new(dram, core_ghz, l2.line_bytes, !contention),
+            link: Uplink::new(link, l2.line_bytes, fidelity),
             requests: HashMap::new(),
             counts: MemCounts { l1_bank_wait: vec![0; tms], l1_mshr_wait: vec![0; tms], ..MemCounts::default() },
             trace: None,
@@ -166,6 +163,7 @@ impl MemSys {
         for b in &mut self.l2_banks {
             b.advance(now);
         }
+        self.link.advance(now);
     }
 
     fn l1_bank(&mut self, tm: usize, line: u32, t: u64) -> u64 {
@@ -326,33 +324,32 @@ impl MemSys {
             }
             Lookup::Miss { evicted, .. } => {
                 self.write_back(evicted, at);
-                let ready = self.dram_read(line, at);
-                (ready, Level::Dram)
+                let ready = self.board_read(line, at);
+                (ready, Level::Board)
             }
         }
     }
 
-    fn dram_read(&mut self, line: u32, at: u64) -> u64 {
-        self.counts.l2_dram_lines += 1;
-        if let Some(done) = self.dram.answer_now(line << self.l2_line_shift, at) {
-            // Fixed latency: the answer is known now, nobody needs to wait for an event.
-            self.l2.resolve(line, PENDING, done);
-            return done;
+    fn board_read(&mut self, line: u32, at: u64) -> u64 {
+        self.counts.l2_l3_lines += 1;
+        let ready = self.link.read(line << self.l2_line_shift, at);
+        self.l2.resolve(line, PENDING, ready);
+        if ready < PENDING {
+            // Latency fidelity: the answer is known now, nobody needs to wait for an event.
+            return ready;
         }
-        let id = self.dram.enqueue(line << self.l2_line_shift, false, at).expect("reads have ids");
-        let pending = PENDING | u64::from(id);
-        self.l2.resolve(line, PENDING, pending);
+        let id = (ready & !PENDING) as ReqId;
         self.requests.insert(id, Request { l2_line: line, l1s: Vec::new(), waiters: Vec::new() });
         if self.contention {
-            self.l2_mshrs.busy.push(pending);
+            self.l2_mshrs.busy.push(ready);
         }
-        pending
+        ready
     }
 
     fn write_back(&mut self, evicted: Option<(u32, bool)>, at: u64) {
         if let Some((victim, true)) = evicted {
-            self.counts.l2_dram_lines += 1;
-            self.dram.enqueue(victim << self.l2_line_shift, true, at);
+            self.counts.l2_l3_lines += 1;
+            self.link.write(victim << self.l2_line_shift, at);
         }
     }
 
@@ -392,10 +389,10 @@ impl MemSys {
         if let Lookup::Miss { allocated, evicted } = self.l2.access(line, true, PENDING) {
             if allocated {
                 self.write_back(evicted, at);
-                self.dram_read(line, at);
+                self.board_read(line, at);
             } else {
-                self.counts.l2_dram_lines += 1;
-                self.dram.enqueue(line << self.l2_line_shift, true, at);
+                self.counts.l2_l3_lines += 1;
+                self.link.write(line << self.l2_line_shift, at);
             }
         }
     }
@@ -414,7 +411,7 @@ impl MemSys {
             Lookup::Hit { ready } => (self.hit_time(at2, ready), Level::L2),
             Lookup::Miss { evicted, .. } => {
                 self.write_back(evicted, at2);
-                (self.dram_read(l2_line, at2), Level::Dram)
+                (self.board_read(l2_line, at2), Level::Board)
             }
         }
     }
@@ -426,9 +423,16 @@ impl MemSys {
         }
     }
 
-    /// DRAM answered request `id` at cycle `d`: fills the lines and returns who waited.
+    /// Whether reads are still out on the board.
+    pub fn outstanding(&self) -> bool {
+        !self.requests.is_empty()
+    }
+
+    /// The board answered request `id`: its line is here at cycle `d`. Fills the lines and
+    /// returns who waited.
     pub fn resolve(&mut self, id: ReqId, d: u64) -> Vec<Waiter> {
         let Some(r) = self.requests.remove(&id) else { return Vec::new() };
+        self.link.lines_down += 1;
         let pending = PENDING | u64::from(id);
         self.l2.resolve(r.l2_line, pending, d);
         self.l2_mshrs.resolve(pending, d);

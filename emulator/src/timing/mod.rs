@@ -3,6 +3,7 @@
 //! statistics, energy and profile they report. Functional code never sees time: the engine
 //! asks the core to execute and only decides when.
 
+pub mod board;
 pub mod cache;
 pub mod calendar;
 pub mod config;

@@ -1,7 +1,7 @@
 //! The timing parameters in the form the engine uses: per opcode, which registers it reads and
 //! writes (from the instruction table's operands), its latency, shared unit and memory access.
 
-use super::config::{CacheConfig, DramConfig, Energy};
+use super::config::{CacheConfig, Energy, Link};
 use crate::config::BoardConfig;
 use machrt_isa::encoding::Inst;
 use machrt_isa::table::{Opcode as O, Operand};
@@ -166,7 +166,7 @@ pub struct Params {
     pub icache_banks: usize,
     pub l1: CacheConfig,
     pub l2: CacheConfig,
-    pub dram: DramConfig,
+    pub link: Link,
     pub energy: Energy,
     pub clock_ghz: f64,
     pub lookahead: u64,
@@ -245,7 +245,7 @@ impl Params {
             icache_banks: c.icache.banks as usize,
             l1: c.l1.clone(),
             l2: c.l2.clone(),
-            dram: c.dram.clone(),
+            link: c.link.clone(),
             energy: c.energy.clone(),
             clock_ghz: c.timing.clock_ghz,
             lookahead: c.timing.lookahead_cycles,

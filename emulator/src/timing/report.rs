@@ -1,12 +1,13 @@
-//! What a timed run reports: each chip's registered statistics filled from its models, the
-//! energy by component, and the board's summary (cycles, frame time, issue rate, stall
-//! breakdown, unit utilisation, hit rates, DRAM row-hit rate and bandwidth, energy, EDP).
+//! What a timed run reports: each chip's and the board's registered statistics filled from
+//! their models, and the energy by component.
 
+use super::board::BoardMem;
 use super::cache::CacheCounts;
 use super::engine::{ChipTiming, REASONS};
 use super::params::UNIT_NAMES;
 use super::stats::{
-    CACHE_STATS, CHIP_STATS, DRAM_STATS, ENERGY_STATS, Group, ICACHE_STATS, Registry, TP_STATS, UNIT_STATS,
+    BOARD_ENERGY_STATS, CACHE_STATS, CHIP_STATS, DRAM_STATS, ENERGY_STATS, Group, ICACHE_STATS, L3_STATS, LINK_STATS,
+    Registry, TP_STATS, UNIT_STATS,
 };
 use machrt_isa::{INSTRUCTIONS, TimingClass};
 
@@ -16,7 +17,6 @@ pub struct Groups {
     chip: Group,
     tms: Vec<(Group, [Group; 4], Group, Group)>,
     l2: Group,
-    dram: Group,
     energy: Group,
 }
 
@@ -38,7 +38,6 @@ pub fn register(reg: &mut Registry, chip: u32, tms: usize) -> Groups {
         chip: chip_g,
         tms,
         l2: reg.group(&format!("{p}.l2"), CACHE_STATS),
-        dram: reg.group(&format!("{p}.dram"), DRAM_STATS),
         energy: reg.group(&format!("{p}.energy"), ENERGY_STATS),
     }
 }
@@ -65,7 +64,7 @@ fn cache_values(c: &CacheCounts, bank_wait: u64, mshr_wait: u64) -> Vec<f64> {
 }
 
 /// Energy of one chip by component (nJ), in `ENERGY_STATS` order.
-pub fn energy(t: &ChipTiming, op_counts: &[u64], cycles: u64) -> [f64; 10] {
+pub fn energy(t: &ChipTiming, op_counts: &[u64]) -> [f64; 6] {
     let e = &t.p.energy;
     let mut compute = 0.0;
     let mut regs = 0u64;
@@ -96,18 +95,17 @@ pub fn energy(t: &ChipTiming, op_counts: &[u64], cycles: u64) -> [f64; 10] {
     let fetches: u64 = t.thread_totals().iter().map(|x| x.0).sum();
     let l1 = accesses(&t.mem.l1_counts()) as f64 * e.l1_access;
     let l2 = accesses(&t.mem.l2.counts) as f64 * e.l2_access;
-    let d = t.mem.dram.energy_nj(cycles, t.p.clock_ghz);
     let icache = fetches as f64 * e.icache_access;
     let stream = stream_ops as f64 * e.stream_buffer_access;
     let local: u64 = t.tm_counts.iter().map(|c| c.local_store).sum();
     let l1 = l1 + local as f64 * e.local_store_access;
-    let total = compute + icache + l1 + l2 + stream + d.iter().sum::<f64>();
-    [compute, icache, l1, l2, stream, d[0], d[1], d[2], d[3], total]
+    let total = compute + icache + l1 + l2 + stream;
+    [compute, icache, l1, l2, stream, total]
 }
 
 /// Fills a chip's registered statistics at the end of a run; returns its energy by component
 /// (`ENERGY_STATS` order).
-pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64], board_cycles: u64) -> [f64; 10] {
+pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64]) -> [f64; 6] {
     let cycles = t.finish_cycle().max(1);
     let threads = t.thread_totals();
     let instructions: u64 = threads.iter().map(|x| x.0).sum();
@@ -122,7 +120,7 @@ pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64], b
             instructions as f64,
             instructions as f64 / cycles as f64 / tps,
             m.l1_l2_lines as f64,
-            m.l2_dram_lines as f64,
+            m.l2_l3_lines as f64,
             overflows as f64,
         ],
     );
@@ -152,13 +150,37 @@ pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64], b
         reg.set(*l1_g, &cache_values(&t.mem.l1[tm].counts, m.l1_bank_wait[tm], m.l1_mshr_wait[tm]));
     }
     reg.set(g.l2, &cache_values(&t.mem.l2.counts, m.l2_bank_wait, m.l2_mshr_wait));
-    let d = &t.mem.dram.counts;
+    let e = energy(t, op_counts);
+    reg.set(g.energy, &e);
+    e
+}
+
+/// Fills the board's statistics (L3, DRAM, links, energy) over a frame of `cycles`; returns
+/// its energy by component (`BOARD_ENERGY_STATS` order).
+pub fn fill_board(
+    reg: &mut Registry,
+    b: &BoardMem,
+    links: &[&super::board::Uplink],
+    energy: &super::config::Energy,
+    clock_ghz: f64,
+    line_bytes: u32,
+    cycles: u64,
+) -> [f64; 6] {
+    let cycles = cycles.max(1);
+    if let Some(l3) = &b.l3 {
+        let g = reg.group("board.l3", L3_STATS);
+        reg.set(g, &cache_values(&l3.counts, b.counts.l3_bank_wait, 0)[..9]);
+    }
+    let d = &b.dram.counts;
     let dram_acc = d.reads + d.writes;
-    let bytes = dram_acc * u64::from(t.p.l2.line_bytes);
-    let seconds = cycles as f64 / (t.p.clock_ghz * 1e9);
-    let peak = peak_bandwidth(t);
+    let bytes = dram_acc * u64::from(line_bytes);
+    let seconds = cycles as f64 / (clock_ghz * 1e9);
+    let bucket_s = b.dram.bucket_cycles.max(1) as f64 / (clock_ghz * 1e9);
+    let peak =
+        b.dram.timeline.iter().map(|&n| f64::from(n) * f64::from(line_bytes) / bucket_s / 1e9).fold(0.0, f64::max);
+    let g = reg.group("board.dram", DRAM_STATS);
     reg.set(
-        g.dram,
+        g,
         &[
             d.reads as f64,
             d.writes as f64,
@@ -179,15 +201,15 @@ pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64], b
             d.busy_cycles as f64,
         ],
     );
-    let e = energy(t, op_counts, board_cycles.max(cycles));
-    reg.set(g.energy, &e);
+    for (c, l) in links.iter().enumerate() {
+        let g = reg.group(&format!("board.link.chip{c}"), LINK_STATS);
+        let down_wait = b.counts.link_down_wait.get(c).copied().unwrap_or(0);
+        reg.set(g, &[l.lines_up as f64, l.lines_down as f64, l.wait as f64, down_wait as f64]);
+    }
+    let l3 = b.l3.as_ref().map_or(0, |l3| accesses(&l3.counts)) as f64 * energy.l3_access;
+    let de = b.dram.energy_nj(cycles, clock_ghz);
+    let e = [l3, de[0], de[1], de[2], de[3], l3 + de.iter().sum::<f64>()];
+    let g = reg.group("board.energy", BOARD_ENERGY_STATS);
+    reg.set(g, &e);
     e
-}
-
-/// The highest DRAM bandwidth over one timeline bucket (GB/s), from the lines moved per
-/// bucket.
-fn peak_bandwidth(t: &ChipTiming) -> f64 {
-    let bucket_s = t.p.sample_cycles as f64 / (t.p.clock_ghz * 1e9);
-    let line = f64::from(t.p.l2.line_bytes);
-    t.mem.dram.timeline.iter().map(|&n| f64::from(n) * line / bucket_s / 1e9).fold(0.0, f64::max)
 }

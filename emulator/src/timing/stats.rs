@@ -82,7 +82,7 @@ pub const TP_STATS: Table = &[
     ("stall.icache", "cycles", "TP cycles lost to instruction-cache bank conflicts"),
     ("stall.mem_l1", "cycles", "TP cycles waiting for data from the L1"),
     ("stall.mem_l2", "cycles", "TP cycles waiting for data from the L2"),
-    ("stall.mem_dram", "cycles", "TP cycles waiting for data from DRAM or for an MSHR"),
+    ("stall.mem_board", "cycles", "TP cycles waiting for data from the board (L3 or DRAM) or for an MSHR"),
     ("stall.stream", "cycles", "TP cycles waiting in rt.fetch / rt.sync"),
     ("issue_rate", "instr/cycle", "instructions per cycle per TP, over the chip's cycles"),
 ];
@@ -123,7 +123,7 @@ pub const DRAM_STATS: Table = &[
     ("refreshes", "commands", "all-bank refreshes scheduled"),
     ("avg_read_latency", "cycles", "mean cycles from a read's arrival to its data"),
     ("bytes", "bytes", "bytes read and written"),
-    ("avg_bandwidth", "GB/s", "bytes over the chip's run time"),
+    ("avg_bandwidth", "GB/s", "bytes over the frame time"),
     ("peak_bandwidth", "GB/s", "highest bandwidth over one timeline bucket"),
     ("busy_cycles", "cycles", "data-bus cycles carrying data, summed over channels"),
 ];
@@ -134,6 +134,11 @@ pub const ENERGY_STATS: Table = &[
     ("l1", "nJ", "L1 and local-store (stack) accesses"),
     ("l2", "nJ", "L2 accesses"),
     ("stream_buffers", "nJ", "stream hardware buffer accesses"),
+    ("total", "nJ", "everything above"),
+];
+
+pub const BOARD_ENERGY_STATS: Table = &[
+    ("l3", "nJ", "L3 accesses"),
     ("dram_background", "nJ", "DRAM background power (IDD3N)"),
     ("dram_activate", "nJ", "DRAM activate/precharge"),
     ("dram_read_write", "nJ", "DRAM read and write bursts"),
@@ -141,11 +146,30 @@ pub const ENERGY_STATS: Table = &[
     ("total", "nJ", "everything above"),
 ];
 
+pub const LINK_STATS: Table = &[
+    ("lines_up", "lines", "lines the chip sent to the L3 (reads and write-backs)"),
+    ("lines_down", "lines", "lines the L3 sent to the chip"),
+    ("up_wait_cycles", "cycles", "cycles requests waited for the link to the L3"),
+    ("down_wait_cycles", "cycles", "cycles answers waited for the link to the chip"),
+];
+
+pub const L3_STATS: Table = &[
+    ("load_hits", "accesses", "line reads that hit"),
+    ("load_misses", "accesses", "line reads that missed"),
+    ("store_hits", "accesses", "line write-backs that hit"),
+    ("store_misses", "accesses", "line write-backs that missed (allocated without a fetch)"),
+    ("hits_in_flight", "accesses", "hits on a line whose fill was still on its way"),
+    ("evictions", "lines", "valid lines replaced"),
+    ("writebacks", "lines", "dirty lines written to DRAM"),
+    ("hit_rate", "ratio", "hits / accesses"),
+    ("bank_wait_cycles", "cycles", "cycles requests waited for a busy bank"),
+];
+
 pub const CHIP_STATS: Table = &[
     ("cycles", "cycles", "cycles until the chip's last instruction or memory answer"),
     ("instructions", "instr", "instructions executed"),
     ("issue_rate", "instr/cycle", "instructions per cycle per TP"),
     ("l1_l2_lines", "lines", "lines moved between the L1s and the L2"),
-    ("l2_dram_lines", "lines", "lines moved between the L2 and DRAM"),
+    ("l2_l3_lines", "lines", "lines moved between the L2 and the board's L3"),
     ("calendar_overflows", "requests", "reservations beyond the calendars' horizon (granted unrecorded)"),
 ];

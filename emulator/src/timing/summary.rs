@@ -29,6 +29,7 @@ fn rebin(series: &[u16], buckets: usize, bins: usize) -> Vec<u32> {
 /// Fills and summarises the timing of a finished run (`None` for a functional run).
 pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
     let cycles = m.chips.iter().filter_map(|c| c.timing.as_ref()).map(|t| t.finish_cycle()).max()?.max(1);
+    let board = m.board.as_ref()?;
     let clock = m.config.timing.clock_ghz;
     let seconds = cycles as f64 / (clock * 1e9);
     let mut stats = Registry::default();
@@ -38,19 +39,17 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
     let mut unit_busy = [0u64; 4];
     let mut l1 = super::cache::CacheCounts::default();
     let mut l2 = super::cache::CacheCounts::default();
-    let mut dram = super::dram::DramCounts::default();
     let mut lines = (0u64, 0u64);
-    let mut e = [0.0f64; 10];
+    let mut e = [0.0f64; 6];
     let mut tm_lines = Vec::new();
     let mut thread_lines = Vec::new();
     let bucket = m.config.timing.sample_cycles.max(1);
     let buckets = cycles.div_ceil(bucket) as usize;
-    let mut peak_lines = vec![0u64; buckets + 1];
     let tms_total: usize = m.config.board.tms_per_chip as usize * m.chips.len();
     for c in &mut m.chips {
         let Some(t) = c.timing.as_mut() else { continue };
         t.flush_timelines();
-        let chip_energy = t.fill_stats(&c.op_counts, cycles);
+        let chip_energy = t.fill_stats(&c.op_counts);
         stats.extend(&t.stats);
         for (i, s, _) in t.thread_totals() {
             issued += i;
@@ -66,16 +65,10 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
         }
         l1 += t.mem.l1_counts();
         l2 += t.mem.l2.counts;
-        dram += t.mem.dram.counts;
         lines.0 += t.mem.counts.l1_l2_lines;
-        lines.1 += t.mem.counts.l2_dram_lines;
+        lines.1 += t.mem.counts.l2_l3_lines;
         for (k, v) in chip_energy.iter().enumerate() {
             e[k] += v;
-        }
-        for (i, &n) in t.mem.dram.timeline.iter().enumerate() {
-            if i < peak_lines.len() {
-                peak_lines[i] += u64::from(n);
-            }
         }
         for line in &t.tm_timeline {
             let per_tp = f64::from(m.config.board.tps_per_tm) * bucket as f64;
@@ -88,12 +81,16 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
                 .push(binned.iter().map(|&n| (f64::from(n) / width * 1000.0).round() / 1000.0).collect::<Vec<_>>());
         }
     }
+    let links: Vec<_> = m.chips.iter().filter_map(|c| c.timing.as_ref()).map(|t| &t.mem.link).collect();
+    let be =
+        super::report::fill_board(&mut stats, board, &links, &m.config.energy, clock, m.config.l2.line_bytes, cycles);
+    let dram = board.dram.counts;
+    let l3 = board.l3.as_ref().map(|c| c.counts).unwrap_or_default();
     let threads = m.config.threads() as f64;
     let tp_cycles = cycles as f64 * threads;
     let line = f64::from(m.config.l2.line_bytes);
     let dram_bytes = (dram.reads + dram.writes) as f64 * line;
-    let bucket_s = bucket as f64 / (clock * 1e9);
-    let peak = peak_lines.iter().map(|&n| n as f64 * line / bucket_s / 1e9).fold(0.0, f64::max);
+    let peak = stats.get("board.dram.peak_bandwidth").unwrap_or(0.0);
     let ratio = |a: u64, b: u64| if b == 0 { 0.0 } else { a as f64 / b as f64 };
     let acc = |c: &super::cache::CacheCounts| c.load_hits + c.load_misses + c.store_hits + c.store_misses;
     let mut stall_json = serde_json::Map::new();
@@ -117,8 +114,9 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
     }
     let compute = e[0];
     let on_chip = e[1] + e[2] + e[3] + e[4];
-    let dram_e = e[5] + e[6] + e[7] + e[8];
-    let total = e[9];
+    let l3_e = be[0];
+    let dram_e = be[1] + be[2] + be[3] + be[4];
+    let total = e[5] + be[5];
     let summary = json!({
         "fidelity": m.config.run.fidelity.name(),
         "clock_ghz": clock,
@@ -130,6 +128,7 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
         "units": units,
         "l1": { "accesses": acc(&l1), "hit_rate": ratio(l1.load_hits + l1.store_hits, acc(&l1)), "load_hit_rate": ratio(l1.load_hits, l1.load_hits + l1.load_misses) },
         "l2": { "accesses": acc(&l2), "hit_rate": ratio(l2.load_hits + l2.store_hits, acc(&l2)), "load_hit_rate": ratio(l2.load_hits, l2.load_hits + l2.load_misses), "writebacks": l2.writebacks },
+        "l3": { "accesses": acc(&l3), "hit_rate": ratio(l3.load_hits + l3.store_hits, acc(&l3)), "load_hit_rate": ratio(l3.load_hits, l3.load_hits + l3.load_misses), "writebacks": l3.writebacks },
         "dram": {
             "reads": dram.reads,
             "writes": dram.writes,
@@ -140,14 +139,15 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
             "peak_bandwidth_gbs": peak,
             "refreshes": dram.refreshes,
         },
-        "lines": { "l1_l2": lines.0, "l2_dram": lines.1 },
+        "lines": { "l1_l2": lines.0, "l2_l3": lines.1, "l3_dram": board.counts.l3_dram_lines },
         "energy_nj": {
             "compute": compute,
             "on_chip_memory": on_chip,
+            "l3": l3_e,
             "dram": dram_e,
             "total": total,
             "icache": e[1], "l1": e[2], "l2": e[3], "stream_buffers": e[4],
-            "dram_background": e[5], "dram_activate": e[6], "dram_read_write": e[7], "dram_refresh": e[8],
+            "dram_background": be[1], "dram_activate": be[2], "dram_read_write": be[3], "dram_refresh": be[4],
         },
         "edp_joule_seconds": total * 1e-9 * seconds,
         "timeline": {
@@ -183,11 +183,13 @@ pub fn text(s: &Value) -> String {
         UNIT_NAMES.iter().map(|u| format!("{u} {:.1}%", 100.0 * f(&s["units"][*u]["utilisation"]))).collect();
     out += &format!("  unit utilisation: {}\n", units.join(", "));
     out += &format!(
-        "  L1 hit rate {:.2}% of {} accesses; L2 {:.2}% of {}\n",
+        "  L1 hit rate {:.2}% of {} accesses; L2 {:.2}% of {}; L3 {:.2}% of {}\n",
         100.0 * f(&s["l1"]["hit_rate"]),
         s["l1"]["accesses"],
         100.0 * f(&s["l2"]["hit_rate"]),
-        s["l2"]["accesses"]
+        s["l2"]["accesses"],
+        100.0 * f(&s["l3"]["hit_rate"]),
+        s["l3"]["accesses"]
     );
     let d = &s["dram"];
     out += &format!(
@@ -201,10 +203,11 @@ pub fn text(s: &Value) -> String {
     );
     let e = &s["energy_nj"];
     out += &format!(
-        "  energy: {:.3} mJ (compute {:.3}, on-chip memory {:.3}, DRAM {:.3}); EDP {:.3e} J s\n",
+        "  energy: {:.3} mJ (compute {:.3}, on-chip memory {:.3}, L3 {:.3}, DRAM {:.3}); EDP {:.3e} J s\n",
         f(&e["total"]) * 1e-6,
         f(&e["compute"]) * 1e-6,
         f(&e["on_chip_memory"]) * 1e-6,
+        f(&e["l3"]) * 1e-6,
         f(&e["dram"]) * 1e-6,
         f(&s["edp_joule_seconds"])
     );

@@ -1,0 +1,351 @@
+//! The board's shared memory in time (DESIGN.md 2, 6.3): the links from the chips to the
+//! off-chip L3, the L3 (tags only, banks, lines in flight) and the one DRAM behind it.
+//!
+//! Chips run in parallel on host workers, so the board is a separate simulation that the
+//! chips meet once a round. A request takes at least `up` cycles to reach the board (the
+//! link's latency and one line's time on it), an answer at least `down` to come back, and the
+//! L3 (or DRAM) at least `h` in between. At contention fidelity a round lasts at most `up + h + down`
+//! cycles. After the round ending at `E` the board has every request sent before `E`, so it
+//! simulates up to `E + up`, before which nothing sent later can arrive; an answer it has not
+//! computed yet comes from a request that reaches it at or after `E + up` and so reaches its
+//! chip at or after `E + up + h + down`, past the next round. So the board is exact, and the
+//! same whatever the number of host workers: requests are taken in (arrival, chip, sending
+//! order).
+//!
+//! At latency fidelity rounds are turns, not cycles: an L2 miss takes a fixed time (both link
+//! crossings, the L3, and DRAM weighted by the L3 miss rate so far), and the board replays the
+//! round's misses through the L3 tags in chip order at the round's end, so its counts of L3
+//! hits and DRAM traffic are those of the whole board.
+
+use super::cache::{Cache, Lookup, PENDING};
+use super::calendar::Calendar;
+use super::config::{DramConfig, Fidelity, L3, Link};
+use super::dram::{Dram, ReqId};
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap};
+
+/// A line request a chip sends to the board.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Outgoing {
+    /// The cycle it reaches the board.
+    pub arrive: u64,
+    pub addr: u32,
+    pub write: bool,
+    /// The chip's id for a read (answered with it); unused for a write.
+    pub id: u32,
+}
+
+/// A chip's side of its link: requests leave in order of their cycle, one line per
+/// `line_cycles`, and arrive `latency` later.
+#[derive(Clone, Debug)]
+pub struct Uplink {
+    latency: u64,
+    line_cycles: u32,
+    contention: bool,
+    wire: Calendar,
+    next_id: u32,
+    /// Requests sent this round, for the board.
+    pub out: Vec<Outgoing>,
+    /// Latency fidelity: the time from an L2 miss to its data (set by the board each round).
+    pub expected: u64,
+    /// Lines sent up (reads and writes) and received.
+    pub lines_up: u64,
+    pub lines_down: u64,
+    /// Cycles requests waited for the link to be free.
+    pub wait: u64,
+}
+
+impl Uplink {
+    pub fn new(link: &Link, line_bytes: u32, fidelity: Fidelity) -> Uplink {
+        let line_cycles = line_bytes.div_ceil(link.bytes_per_cycle.max(1));
+        Uplink {
+            latency: u64::from(link.latency_cycles),
+            line_cycles,
+            contention: fidelity == Fidelity::Contention,
+            wire: Calendar::default(),
+            next_id: 0,
+            out: Vec::new(),
+            expected: 2 * (u64::from(link.latency_cycles) + u64::from(line_cycles)),
+            lines_up: 0,
+            lines_down: 0,
+            wait: 0,
+        }
+    }
+
+    fn send(&mut self, addr: u32, write: bool, at: u64) -> u32 {
+        let s = if self.contention {
+            let s = self.wire.reserve(at, self.line_cycles);
+            self.wait += s - at;
+            s
+        } else {
+            at
+        };
+        let id = self.next_id;
+        self.next_id = self.next_id.wrapping_add(1);
+        self.lines_up += 1;
+        self.out.push(Outgoing { arrive: s + u64::from(self.line_cycles) + self.latency, addr, write, id });
+        id
+    }
+
+    /// A line read sent at `at`: its data time at latency fidelity, else `PENDING | id` (the
+    /// board answers with the id).
+    pub fn read(&mut self, addr: u32, at: u64) -> u64 {
+        let id = self.send(addr, false, at);
+        if self.contention {
+            PENDING | u64::from(id)
+        } else {
+            self.lines_down += 1;
+            at + self.expected
+        }
+    }
+
+    /// A dirty line written back at `at` (nobody waits for it).
+    pub fn write(&mut self, addr: u32, at: u64) {
+        self.send(addr, true, at);
+    }
+
+    /// Forgets link reservations before `now`.
+    pub fn advance(&mut self, now: u64) {
+        self.wire.advance(now);
+    }
+}
+
+/// Counts of the board beyond the L3's and the DRAM's own.
+#[derive(Clone, Debug, Default)]
+pub struct BoardCounts {
+    /// Cycles requests waited for a busy L3 bank.
+    pub l3_bank_wait: u64,
+    /// Lines moved between the L3 and DRAM.
+    pub l3_dram_lines: u64,
+    /// Per chip: cycles answers waited for the link down.
+    pub link_down_wait: Vec<u64>,
+    /// Latest cycle an answer reached a chip.
+    pub last_answer: u64,
+}
+
+/// A request waiting to reach the board: (arrival, chip, order of acceptance, address,
+/// write, id), so that the heap takes them in arrival order, then chip, then sending order.
+type Arrival = (u64, u32, u64, u32, bool, u32);
+
+pub struct BoardMem {
+    pub l3: Option<Cache>,
+    l3_banks: Vec<Calendar>,
+    l3_hit: u64,
+    line_shift: u32,
+    pub dram: Dram,
+    link_latency: u64,
+    line_cycles: u32,
+    down: Vec<Calendar>,
+    arrivals: BinaryHeap<Reverse<Arrival>>,
+    seq: u64,
+    /// DRAM reads in flight: the line, and the (chip, id) requests waiting for it.
+    reads: HashMap<ReqId, (u32, Vec<(u32, u32)>)>,
+    answers: Vec<Vec<(u32, u64)>>,
+    pub counts: BoardCounts,
+}
+
+impl BoardMem {
+    pub fn new(
+        chips: usize,
+        l3: &L3,
+        link: &Link,
+        dram: &DramConfig,
+        line_bytes: u32,
+        core_ghz: f64,
+        fidelity: Fidelity,
+    ) -> BoardMem {
+        let contention = fidelity == Fidelity::Contention;
+        BoardMem {
+            l3: (l3.size_bytes != 0).then(|| Cache::new(&l3.cache(line_bytes))),
+            l3_banks: vec![Calendar::default(); l3.banks.max(1) as usize],
+            l3_hit: if l3.size_bytes != 0 { u64::from(l3.hit_cycles) } else { 0 },
+            line_shift: line_bytes.trailing_zeros(),
+            dram: Dram::new(dram, core_ghz, line_bytes, !contention),
+            link_latency: u64::from(link.latency_cycles),
+            line_cycles: line_bytes.div_ceil(link.bytes_per_cycle.max(1)),
+            down: vec![Calendar::default(); chips],
+            arrivals: BinaryHeap::new(),
+            seq: 0,
+            reads: HashMap::new(),
+            answers: vec![Vec::new(); chips],
+            counts: BoardCounts { link_down_wait: vec![0; chips], ..BoardCounts::default() },
+        }
+    }
+
+    /// The longest a round may last at contention fidelity (cycles): the shortest time from a
+    /// request leaving a chip to its answer coming back: both link crossings, and the L3's hit
+    /// time or DRAM's shortest read, whichever is less.
+    pub fn max_round(&self) -> u64 {
+        let dram = self.dram.min_read_cycles();
+        let inside = if self.l3.is_some() { self.l3_hit.min(dram) } else { dram };
+        2 * (self.link_latency + u64::from(self.line_cycles)) + inside
+    }
+
+    /// Whether anything is still on its way.
+    pub fn busy(&self) -> bool {
+        !self.arrivals.is_empty() || !self.reads.is_empty() || self.answers.iter().any(|a| !a.is_empty())
+    }
+
+    /// Contention: takes the requests chip `chip` sent this round.
+    pub fn accept(&mut self, chip: u32, out: Vec<Outgoing>) {
+        for o in out {
+            self.seq += 1;
+            self.arrivals.push(Reverse((o.arrive, chip, self.seq, o.addr, o.write, o.id)));
+        }
+    }
+
+    /// Contention: simulates the board up to (not including) cycle `until`; returns, per chip,
+    /// the reads answered: (id, cycle the data reaches the chip).
+    pub fn run_until(&mut self, until: u64) -> Vec<Vec<(u32, u64)>> {
+        loop {
+            let ta = self.arrivals.peek().map_or(u64::MAX, |Reverse(a)| a.0);
+            let td = self.dram.next_event().unwrap_or(u64::MAX);
+            if ta.min(td) >= until {
+                break;
+            }
+            if td <= ta {
+                if let Some((id, d)) = self.dram.step() {
+                    self.dram_answered(id, d);
+                }
+                continue;
+            }
+            let Reverse((at, chip, _, addr, write, id)) = self.arrivals.pop().expect("peeked");
+            for b in &mut self.l3_banks {
+                b.advance(at);
+            }
+            for l in &mut self.down {
+                l.advance(at);
+            }
+            if write {
+                self.write(addr, at);
+            } else {
+                self.read(chip, id, addr, at);
+            }
+        }
+        let n = self.answers.len();
+        std::mem::replace(&mut self.answers, vec![Vec::new(); n])
+    }
+
+    fn bank(&mut self, line: u32, at: u64) -> u64 {
+        let n = self.l3_banks.len() as u32;
+        let s = self.l3_banks[(line % n) as usize].reserve(at, 1);
+        self.counts.l3_bank_wait += s - at;
+        s + self.l3_hit
+    }
+
+    fn read(&mut self, chip: u32, id: u32, addr: u32, at: u64) {
+        let line = addr >> self.line_shift;
+        let Some(l3) = self.l3.as_mut() else {
+            self.dram_read(line, at, Some((chip, id)));
+            return;
+        };
+        let lookup = l3.access(line, false, PENDING);
+        let at = self.bank(line, at);
+        match lookup {
+            Lookup::Hit { ready } if ready >= PENDING => {
+                if let Some(r) = self.reads.get_mut(&((ready & !PENDING) as ReqId)) {
+                    r.1.push((chip, id));
+                }
+            }
+            Lookup::Hit { ready } => self.answer(chip, id, at.max(ready)),
+            Lookup::Miss { evicted, .. } => {
+                self.write_back(evicted, at);
+                self.dram_read(line, at, Some((chip, id)));
+            }
+        }
+    }
+
+    fn write(&mut self, addr: u32, at: u64) {
+        let line = addr >> self.line_shift;
+        let Some(l3) = self.l3.as_mut() else {
+            self.counts.l3_dram_lines += 1;
+            self.dram.enqueue(line << self.line_shift, true, at);
+            return;
+        };
+        // A whole line: a miss allocates it without fetching.
+        let lookup = l3.access(line, true, at);
+        let at = self.bank(line, at);
+        if let Lookup::Miss { evicted, .. } = lookup {
+            self.write_back(evicted, at);
+        }
+    }
+
+    fn write_back(&mut self, evicted: Option<(u32, bool)>, at: u64) {
+        if let Some((victim, true)) = evicted {
+            self.counts.l3_dram_lines += 1;
+            self.dram.enqueue(victim << self.line_shift, true, at);
+        }
+    }
+
+    fn dram_read(&mut self, line: u32, at: u64, who: Option<(u32, u32)>) {
+        self.counts.l3_dram_lines += 1;
+        let id = self.dram.enqueue(line << self.line_shift, false, at).expect("reads have ids");
+        if let Some(l3) = self.l3.as_mut() {
+            l3.resolve(line, PENDING, PENDING | u64::from(id));
+        }
+        self.reads.insert(id, (line, who.into_iter().collect()));
+    }
+
+    fn dram_answered(&mut self, id: ReqId, d: u64) {
+        let Some((line, waiting)) = self.reads.remove(&id) else { return };
+        if let Some(l3) = self.l3.as_mut() {
+            l3.resolve(line, PENDING | u64::from(id), d);
+        }
+        for (chip, rid) in waiting {
+            self.answer(chip, rid, d);
+        }
+    }
+
+    /// Sends read `id`'s line down to `chip`, ready at the board at `t`.
+    fn answer(&mut self, chip: u32, id: u32, t: u64) {
+        let c = chip as usize;
+        let s = self.down[c].reserve(t, self.line_cycles);
+        self.counts.link_down_wait[c] += s - t;
+        let at = s + u64::from(self.line_cycles) + self.link_latency;
+        self.counts.last_answer = self.counts.last_answer.max(at);
+        self.answers[c].push((id, at));
+    }
+
+    /// Latency fidelity: replays a round's requests of one chip through the L3 tags and
+    /// counts DRAM traffic at its fixed latency.
+    pub fn replay(&mut self, out: &[Outgoing]) {
+        for o in out {
+            let line = o.addr >> self.line_shift;
+            let Some(l3) = self.l3.as_mut() else {
+                self.counts.l3_dram_lines += 1;
+                if o.write {
+                    self.dram.enqueue(o.addr, true, o.arrive);
+                } else {
+                    self.dram.answer_now(o.addr, o.arrive);
+                }
+                continue;
+            };
+            match l3.access(line, o.write, 0) {
+                Lookup::Hit { .. } => {}
+                Lookup::Miss { evicted, .. } => {
+                    self.write_back(evicted, o.arrive);
+                    if !o.write {
+                        self.counts.l3_dram_lines += 1;
+                        self.dram.answer_now(o.addr, o.arrive);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Latency fidelity: the fixed time of an L2 miss for the next round: both link
+    /// crossings, the L3, and the DRAM latency weighted by the L3's miss rate so far.
+    pub fn expected_miss_cycles(&self) -> u64 {
+        let links = 2 * (self.link_latency + u64::from(self.line_cycles));
+        let dram = self.dram.closed_row_latency() as f64;
+        let miss_rate = match &self.l3 {
+            None => 1.0,
+            Some(l3) => {
+                let c = l3.counts;
+                let reads = c.load_hits + c.load_misses;
+                if reads == 0 { 1.0 } else { c.load_misses as f64 / reads as f64 }
+            }
+        };
+        links + self.l3_hit + (miss_rate * dram).round() as u64
+    }
+}
