@@ -4,7 +4,8 @@
 
 use crate::stream::Order;
 use crate::timing::config::{
-    CacheConfig, DramConfig, Energy, Fidelity, ICache, L3, Latencies, Link, Timing, Units, default_l1, default_l2,
+    CacheConfig, DramConfig, Energy, Fidelity, ICache, L3, Latencies, Link, RayHome, StreamHw, Timing, Units,
+    default_l1, default_l2,
 };
 use serde::{Deserialize, Serialize};
 
@@ -15,6 +16,7 @@ pub struct BoardConfig {
     pub board: Board,
     pub run: RunLimits,
     pub stream: StreamConfig,
+    pub stream_hw: StreamHw,
     pub timing: Timing,
     pub latency: Latencies,
     pub units: Units,
@@ -36,6 +38,7 @@ impl Default for BoardConfig {
             board: Board::default(),
             run: RunLimits::default(),
             stream: StreamConfig::default(),
+            stream_hw: StreamHw::default(),
             timing: Timing::default(),
             latency: Latencies::default(),
             units: Units::default(),
@@ -90,8 +93,8 @@ pub struct RunLimits {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct StreamConfig {
-    /// Treelets resident in the scene buffer at once: scene buffer / treelet size
-    /// (count; default 4 MB / 64 KB = 64, Mach-RT Table 1).
+    /// Treelets resident in the scene buffer at once (count; 0 = `stream_hw.scene_buffer_bytes`
+    /// over the scene's largest treelet: 4 MB / 64 KB = 64 in Mach-RT Table 1).
     pub working_set: u32,
     /// Order in which eligible treelets enter the working set.
     pub order: Order,
@@ -120,7 +123,7 @@ impl Default for RunLimits {
 
 impl Default for StreamConfig {
     fn default() -> Self {
-        StreamConfig { working_set: 64, order: Order::BreadthFirst, max_rays: 1 << 22 }
+        StreamConfig { working_set: 0, order: Order::BreadthFirst, max_rays: 1 << 22 }
     }
 }
 
@@ -137,6 +140,9 @@ impl BoardConfig {
             "dual-streaming" | "conventional" => 1,
             other => return Err(format!("unknown preset `{other}`: expected {}", PRESETS.join(", "))),
         };
+        if name == "dual-streaming" {
+            c.stream_hw.rays = RayHome::Dram;
+        }
         Ok(c)
     }
 
@@ -174,8 +180,8 @@ impl BoardConfig {
         if self.run.quantum == 0 {
             return Err("run.quantum must be at least 1".into());
         }
-        if self.stream.working_set == 0 || self.stream.max_rays == 0 {
-            return Err("stream.working_set and stream.max_rays must be at least 1".into());
+        if self.stream.max_rays == 0 {
+            return Err("stream.max_rays must be at least 1".into());
         }
         if self.run.epoch_cycles == 0 {
             return Err("run.epoch_cycles must be at least 1".into());
@@ -205,6 +211,7 @@ impl BoardConfig {
         if self.l1.line_bytes > self.l2.line_bytes {
             return Err("l1.line_bytes must not exceed l2.line_bytes".into());
         }
+        self.stream_hw.validate()?;
         self.link.validate()?;
         self.l3.validate(self.l2.line_bytes)?;
         self.dram.validate(self.l2.line_bytes)?;
@@ -282,6 +289,7 @@ fn section_struct(section: &str) -> &'static str {
         "board" => "Board",
         "run" => "RunLimits",
         "stream" => "StreamConfig",
+        "stream_hw" => "StreamHw",
         "timing" => "Timing",
         "latency" => "Latencies",
         "units" => "Units",

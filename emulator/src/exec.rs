@@ -471,7 +471,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             };
             wx!(v);
         }
-        O::RtFetch => match env.stream.fetch(&mut h.ray, mem) {
+        O::RtFetch => match env.stream.fetch_by(&mut h.ray, mem, h.ids.tm as usize) {
             Fetch::Ray(t) => wx!(t),
             Fetch::Shade => wx!(FETCH_SHADE as u32),
             Fetch::Done => wx!(FETCH_DONE as u32),
@@ -536,7 +536,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
 pub trait Observer {
     /// `idx` is the instruction's index in `h.code`.
     fn before(&mut self, h: &Hart, idx: usize, inst: &Inst) -> bool;
-    fn after(&mut self, env: &Env, pc: u32) -> bool;
+    fn after(&mut self, h: &Hart, env: &Env, pc: u32) -> bool;
     /// The run stopped at a word outside the predecoded code or not an instruction.
     fn undecoded(&mut self);
 }
@@ -561,7 +561,7 @@ pub fn run_with<W: Observer>(h: &mut Hart, env: &mut Env, budget: u64, obs: &mut
             Flow::Next => {
                 n += 1;
                 h.instret += 1;
-                if !obs.after(env, pc) || inst.op == O::FenceI {
+                if !obs.after(h, env, pc) || inst.op == O::FenceI {
                     return (n, None);
                 }
             }
@@ -569,7 +569,7 @@ pub fn run_with<W: Observer>(h: &mut Hart, env: &mut Env, budget: u64, obs: &mut
             Flow::Stop(s) => {
                 n += 1;
                 h.instret += 1;
-                obs.after(env, pc);
+                obs.after(h, env, pc);
                 return (n, Some(s));
             }
         }

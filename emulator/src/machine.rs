@@ -205,7 +205,8 @@ impl Machine {
                 harts.push(Hart::new(ids, program.entry, sp, Arc::clone(&code)));
             }
             let s = &config.stream;
-            let stream = StreamUnit::new(chip, b.chips, per_chip, s.working_set as usize, s.order, s.max_rays as usize);
+            let stream = StreamUnit::new(chip, b.chips, per_chip, s.working_set as usize, s.order, s.max_rays as usize)
+                .with_scene_buffer(config.stream_hw.scene_buffer_bytes);
             chips.push(Chip {
                 harts,
                 stream,

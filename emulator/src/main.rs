@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 mod bench_cmd;
+mod compare_cmd;
 mod dram_cmd;
 mod profile_cmd;
 mod render_cmd;
@@ -170,6 +171,17 @@ enum Command {
         machrt render kernels/scenes/bunny.toml --arch conventional --res 256x256 -o bunny\n  \
         machrt render kernels/scenes/bunny.toml --chips 8 --res 1024x1024 --reference -o bunny")]
     Render(render_cmd::RenderArgs),
+    /// Compare architectures and chip counts on one scene: the paper's Table 2 rows.
+    #[command(long_about = "Render one scene, timed, on each architecture of --archs (and each \
+        chip count of --chips; dual-streaming is always one chip) and print a table with the rows \
+        of the Mach-RT paper's Table 2 for each run: frame time, rays/s, compute / on-chip memory \
+        / L3 / DRAM / total energy, average DRAM bandwidth, cache lines moved between L1 and L2, \
+        L2 and L3, L3 and DRAM, DRAM bytes per ray, and issue rate. OUTDIR gets the table as \
+        compare.json, compare.csv and compare.md, and each run's full report. Every run's image is \
+        checked bit for bit against the host reference (exit status 125 if one differs).\n\n\
+        Examples:\n  machrt compare kernels/scenes/bunny.toml --res 256x256 -o cmp\n  \
+        machrt compare kernels/scenes/bunny.toml --archs mach-rt --chips 1,2,4,8,16 -o scaling")]
+    Compare(compare_cmd::CompareArgs),
     /// Profile a timed run per instruction: source line, executions, issue rate, stalls.
     #[command(long_about = "Run a frame (as `machrt render`: SCENE, --arch, --chips, --res, --spp, \
         --config) or a program (--program, as `machrt run`: --threads, --config) with timing \
@@ -299,7 +311,7 @@ fn run(command: Command) -> Result<(), String> {
             print!("{}", machrt::config::annotated_toml(&c)?);
             Ok(())
         }
-        Command::Run(_) | Command::Render(_) | Command::Profile(_) => {
+        Command::Run(_) | Command::Render(_) | Command::Profile(_) | Command::Compare(_) => {
             unreachable!("main runs `machrt run` and `machrt render` itself: they have their own exit statuses")
         }
         Command::Bench { scene, threads } => bench_cmd::bench(scene, threads),
@@ -402,6 +414,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run_cmd::run(args),
         Command::Render(args) => render_cmd::render(args),
         Command::Profile(args) => profile_cmd::profile(args),
+        Command::Compare(args) => compare_cmd::compare(args),
         command => match run(command) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => fail(e),

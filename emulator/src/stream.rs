@@ -91,8 +91,19 @@ struct HitRecord {
 
 #[derive(Clone, Copy, Debug)]
 struct TreeletInfo {
+    addr: u32,
     size: u32,
     parent: u32,
+}
+
+/// A change to the scene buffer, for the timing models: they read the log from where they
+/// left off.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Event {
+    /// The treelet entered the working set: its block (address, bytes) is streamed in.
+    Admitted { treelet: u32, addr: u32, size: u32 },
+    /// The treelet drained and left the working set.
+    Evicted { treelet: u32 },
 }
 
 /// Per-wavefront and whole-run counts.
@@ -120,6 +131,12 @@ pub struct StreamUnit {
     pub chip: u32,
     nchips: u32,
     working_set_limit: usize,
+    /// Scene buffer bytes, for a working set derived from the scene's largest treelet.
+    scene_buffer_bytes: u32,
+    /// Per TM: the treelet it last took a ray from (it keeps to it while it has rays).
+    last_treelet: Vec<u32>,
+    /// Admissions and evictions in order (never cleared: a few per treelet load).
+    pub log: Vec<Event>,
     order: Order,
     max_rays: usize,
     treelets: Option<Vec<TreeletInfo>>,
@@ -148,6 +165,7 @@ pub struct StreamUnit {
 }
 
 impl StreamUnit {
+    /// `working_set` 0: the scene buffer's bytes over the scene's largest treelet.
     pub fn new(
         chip: u32,
         nchips: u32,
@@ -159,7 +177,10 @@ impl StreamUnit {
         StreamUnit {
             chip,
             nchips,
-            working_set_limit: working_set.max(1),
+            working_set_limit: working_set,
+            scene_buffer_bytes: 4 << 20,
+            last_treelet: Vec::new(),
+            log: Vec::new(),
             order,
             max_rays,
             treelets: None,
@@ -184,22 +205,41 @@ impl StreamUnit {
         }
     }
 
+    /// Sets the scene buffer's capacity (bytes) that a derived working set divides.
+    pub fn with_scene_buffer(mut self, bytes: u32) -> StreamUnit {
+        self.scene_buffer_bytes = bytes;
+        self
+    }
+
+    /// Treelets the working set holds (once the table is read).
+    pub fn working_set(&self) -> usize {
+        self.working_set_limit
+    }
+
     /// The treelet table, read once from the address the launch block names. With no
     /// table (a program without a scene), one treelet of size 0 stands for the whole scene.
+    /// A working set of 0 becomes the scene buffer over the largest treelet (at least 1).
     fn treelets(&mut self, mem: &Memory) -> &[TreeletInfo] {
-        self.treelets.get_or_insert_with(|| {
+        if self.treelets.is_none() {
             let table = mem.peek_word(LAUNCH_BLOCK + launch::TREELET_TABLE);
             let count = mem.peek_word(LAUNCH_BLOCK + launch::TREELET_COUNT).min(1 << 24);
-            if count == 0 || table == 0 {
-                return vec![TreeletInfo { size: 0, parent: u32::MAX }];
+            let list: Vec<TreeletInfo> = if count == 0 || table == 0 {
+                vec![TreeletInfo { addr: 0, size: 0, parent: u32::MAX }]
+            } else {
+                (0..count)
+                    .map(|i| {
+                        let e = table + i * launch::TREELET_ENTRY_BYTES;
+                        TreeletInfo { addr: mem.peek_word(e), size: mem.peek_word(e + 4), parent: mem.peek_word(e + 8) }
+                    })
+                    .collect()
+            };
+            if self.working_set_limit == 0 {
+                let largest = list.iter().map(|t| t.size).max().unwrap_or(0).max(1);
+                self.working_set_limit = (self.scene_buffer_bytes / largest).max(1) as usize;
             }
-            (0..count)
-                .map(|i| {
-                    let e = table + i * launch::TREELET_ENTRY_BYTES;
-                    TreeletInfo { size: mem.peek_word(e + 4), parent: mem.peek_word(e + 8) }
-                })
-                .collect()
-        })
+            self.treelets = Some(list);
+        }
+        self.treelets.as_deref().unwrap_or(&[])
     }
 
     fn place(&self, t: u32) -> Place {
@@ -252,7 +292,8 @@ impl StreamUnit {
                 Order::DepthFirst => self.eligible.pop_back(),
             };
             let Some(t) = next else { break };
-            let size = self.treelets(mem).get(t as usize).map_or(0, |i| i.size);
+            let (addr, size) = self.treelets(mem).get(t as usize).map_or((0, 0), |i| (i.addr, i.size));
+            self.log.push(Event::Admitted { treelet: t, addr, size });
             self.working.push((t, 0));
             self.set_place(t, Place::Working);
             self.stats.treelet_loads += 1;
@@ -269,6 +310,7 @@ impl StreamUnit {
             self.working[i].1 -= 1;
             if self.working[i].1 == 0 && !self.has_rays(treelet) {
                 self.working.remove(i);
+                self.log.push(Event::Evicted { treelet });
                 self.set_place(treelet, Place::Idle);
                 // Its children may now go.
                 let waiting = std::mem::take(&mut self.waiting);
@@ -283,8 +325,15 @@ impl StreamUnit {
         }
     }
 
-    /// `rt.fetch`.
+    /// `rt.fetch` by a thread of TM 0.
     pub fn fetch(&mut self, ray: &mut RayState, mem: &Memory) -> Fetch {
+        self.fetch_by(ray, mem, 0)
+    }
+
+    /// `rt.fetch` by a thread of TM `tm`: a ray of the treelet the TM last worked on while it
+    /// has rays (its nodes are in the TM's L1 and its rays in the staging buffer), else of the
+    /// first treelet of the working set that has rays.
+    pub fn fetch_by(&mut self, ray: &mut RayState, mem: &Memory, tm: usize) -> Fetch {
         if !self.shading && ray.ray_id >= 0 && ray.treelet >= 0 && ray.wave == self.generation {
             let t = ray.treelet as u32;
             ray.treelet = -1;
@@ -292,9 +341,18 @@ impl StreamUnit {
         }
         if !self.shading {
             self.admit(mem);
-            let pick = self.working.iter().position(|&(w, _)| self.has_rays(w));
+            let last = self.last_treelet.get(tm).copied().unwrap_or(u32::MAX);
+            let pick = self
+                .working
+                .iter()
+                .position(|&(w, _)| w == last && self.has_rays(w))
+                .or_else(|| self.working.iter().position(|&(w, _)| self.has_rays(w)));
             if let Some(i) = pick {
                 let t = self.working[i].0;
+                if self.last_treelet.len() <= tm {
+                    self.last_treelet.resize(tm + 1, u32::MAX);
+                }
+                self.last_treelet[tm] = t;
                 let id = self.queues.get_mut(&t).and_then(|q| q.pop_front()).unwrap_or(0);
                 self.working[i].1 += 1;
                 self.load(ray, id, false);
@@ -309,6 +367,7 @@ impl StreamUnit {
             }
             for &(t, _) in &self.working {
                 self.place[t as usize] = Place::Idle;
+                self.log.push(Event::Evicted { treelet: t });
             }
             self.working.clear();
             self.shading = true;

@@ -141,14 +141,14 @@ fn instruction_cache_banks_serialise_tps_fetching_one_word() {
 fn memory_latency_by_level_and_dram_row_state() {
     // A line at 0xA0000000 is DRAM channel 0, bank 0. A load issued at t reads its L1 bank
     // at t; on a miss the L2 is asked at t + 1 and answers at t + 4, or sends the miss to the
-    // board then: 2 cycles to put the line request on the link (64 B at 32 B/cycle) and 32 to
+    // board then: 1 cycle to put the line request on the link (64 B at 64 B/cycle) and 32 to
     // cross it, 20 in the L3, which misses and asks DRAM; the line comes back over the link
-    // in 2 + 32. So a miss beyond the L2 costs 88 cycles besides DRAM's own. The dependent
+    // in 1 + 32. So a miss beyond the L2 costs 86 cycles besides DRAM's own. The dependent
     // instruction could issue at t + 1, so it waits:
     //   L1 hit: 0; L2 hit: 3;
-    //   DRAM, bank precharged: 3 + 88 + tRCD + tCAS + burst = 3 + 88 + 28 + 28 + 4 = 151;
-    //   DRAM, row open (same channel and bank, +1024 B): 3 + 88 + tCAS + burst = 123;
-    //   DRAM, another row open (+2 MiB): 3 + 88 + tRP + tRCD + tCAS + burst = 179.
+    //   DRAM, bank precharged: 3 + 86 + tRCD + tCAS + burst = 3 + 86 + 28 + 28 + 4 = 149;
+    //   DRAM, row open (same channel and bank, +1024 B): 3 + 86 + tCAS + burst = 121;
+    //   DRAM, another row open (+2 MiB): 3 + 86 + tRP + tRCD + tCAS + burst = 177.
     // The L2 hit comes from the first line after three more lines 8 KB apart pushed it out
     // of its 4-way L1 set (the +2 MiB line shares that set too).
     let src = format!(
@@ -164,10 +164,10 @@ fn memory_latency_by_level_and_dram_row_state() {
     );
     let r = run(&src, 1, Fidelity::Contention, |_| {});
     for (label, want, reason) in [
-        ("dram_closed", 151, Reason::MemBoard),
+        ("dram_closed", 149, Reason::MemBoard),
         ("l1_hit", 0, Reason::MemL1),
-        ("dram_row_hit", 123, Reason::MemBoard),
-        ("dram_conflict", 179, Reason::MemBoard),
+        ("dram_row_hit", 121, Reason::MemBoard),
+        ("dram_conflict", 177, Reason::MemBoard),
         ("l2_hit", 3, Reason::MemL2),
     ] {
         let s = r.stalls(label);
@@ -175,17 +175,17 @@ fn memory_latency_by_level_and_dram_row_state() {
         assert_eq!(r.stall(label), want, "{label}: {s:?}");
     }
     // Latency fidelity: a miss beyond the L2 takes the links, the L3 and the closed-row DRAM
-    // time weighted by the L3's miss rate so far (1 in the first round): 3 + 88 + 60.
+    // time weighted by the L3's miss rate so far (1 in the first round): 3 + 86 + 60.
     let r = run(&src, 1, Fidelity::Latency, |_| {});
-    assert_eq!((r.stall("dram_row_hit"), r.stall("dram_conflict"), r.stall("l2_hit")), (151, 151, 3));
+    assert_eq!((r.stall("dram_row_hit"), r.stall("dram_conflict"), r.stall("l2_hit")), (149, 149, 3));
 }
 
 #[test]
 fn the_l3_is_shared_by_the_chips_of_the_board() {
     // Two chips of one thread each load the same line. Chip 0 loads it first (DRAM, bank
-    // precharged: 151 stall cycles, as above); chip 1 spins 100 times round a 2-cycle loop,
-    // then misses its own L1 and L2 and finds the line in the board's L3: 3 + 2 + 32 + 20 +
-    // 2 + 32 = 91. One DRAM read in all.
+    // precharged: 149 stall cycles, as above); chip 1 spins 100 times round a 2-cycle loop,
+    // then misses its own L1 and L2 and finds the line in the board's L3: 3 + 1 + 32 + 20 +
+    // 1 + 32 = 89. One DRAM read in all.
     let src = format!(
         "    .globl _start\n_start:\n    lui t0, 0xa0000\n    csrr t5, mhartid\n    beqz t5, 2f\n    li t1, 100\n\
          1:\n    addi t1, t1, -1\n    bnez t1, 1b\n2:\n    lw t1, 0(t0)\nprobe:\n    addi t2, t1, 1{}",
@@ -197,7 +197,7 @@ fn the_l3_is_shared_by_the_chips_of_the_board() {
         c.board.tps_per_tm = 1;
     };
     let r = run(&src, 1, Fidelity::Contention, two_chips);
-    assert_eq!(r.stall("probe"), 151 + 91);
+    assert_eq!(r.stall("probe"), 149 + 89);
     let board = r.m.board.as_ref().unwrap();
     let l3 = board.l3.as_ref().unwrap().counts;
     assert_eq!((l3.load_misses, l3.load_hits, board.dram.counts.reads), (1, 1, 1));
@@ -245,12 +245,12 @@ fn the_stack_is_served_by_the_local_store() {
     assert_eq!(c.mem.l1_counts().load_hits + c.mem.l1_counts().load_misses, 0);
     // Through the caches instead: the store (cycle 1) passes the write-through L1 without
     // allocating, reaches the L2 at 2 and misses at 5; the write-back L2 allocates the line and
-    // fetches it from the board (at the L3 at 5 + 2 + 32 = 39, which misses at 59: ACT 59, data
-    // 115..119, back over the link at 119 + 2 + 32 = 153). The load (cycle 2) misses the L1,
-    // finds the line in flight in the L2 and waits for the fill: ready at 153 instead of 3, 150
+    // fetches it from the board (at the L3 at 5 + 1 + 32 = 38, which misses at 58: ACT 58, data
+    // 114..118, back over the link at 118 + 1 + 32 = 151). The load (cycle 2) misses the L1,
+    // finds the line in flight in the L2 and waits for the fill: ready at 151 instead of 3, 148
     // stall cycles.
     let r = run(&src, 1, Fidelity::Contention, |c| c.timing.stack_in_local_store = false);
-    assert_eq!(r.stall("probe"), 150);
+    assert_eq!(r.stall("probe"), 148);
     assert_eq!(r.m.chips[0].timing.as_ref().unwrap().mem.l2.counts.hits_in_flight, 1);
 }
 
@@ -273,16 +273,16 @@ fn a_thread_waiting_in_rt_sync_books_stream_stalls() {
 #[test]
 fn a_load_waits_for_a_free_mshr_before_it_issues() {
     // With one L1 MSHR, the second of two independent misses cannot issue until the first
-    // line's fill (DRAM, bank precharged: issued at t, data at t + 64 + 88 for the links and
-    // the L3) frees the MSHR: it could issue at t + 1, so it waits 151 cycles; with 16 MSHRs
+    // line's fill (DRAM, bank precharged: issued at t, data at t + 64 + 86 for the links and
+    // the L3) frees the MSHR: it could issue at t + 1, so it waits 149 cycles; with 16 MSHRs
     // it does not wait.
     let src = format!(
         "    .globl _start\n_start:\n    lui t0, 0xa0000\n    nop\n    nop\n    nop\n    lw t1, 0(t0)\nprobe:\n    lw t2, 64(t0){}",
         exit()
     );
     let r = run(&src, 1, Fidelity::Contention, |c| c.l1.mshrs = 1);
-    assert_eq!(r.stalls("probe")[Reason::MemBoard as usize], 151);
-    assert_eq!(r.stall("probe"), 151);
+    assert_eq!(r.stalls("probe")[Reason::MemBoard as usize], 149);
+    assert_eq!(r.stall("probe"), 149);
     assert_eq!(run(&src, 1, Fidelity::Contention, |_| {}).stall("probe"), 0);
 }
 

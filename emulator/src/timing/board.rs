@@ -33,6 +33,8 @@ pub struct Outgoing {
     pub write: bool,
     /// The chip's id for a read (answered with it); unused for a write.
     pub id: u32,
+    /// Straight to DRAM, past the L3 (the Dual Streaming ray stream).
+    pub bypass_l3: bool,
 }
 
 /// A chip's side of its link: requests leave in order of their cycle, one line per
@@ -72,7 +74,14 @@ impl Uplink {
         }
     }
 
-    fn send(&mut self, addr: u32, write: bool, at: u64) -> u32 {
+    /// A fresh id that no request uses (for a group of requests).
+    pub fn new_id(&mut self) -> u32 {
+        let id = self.next_id;
+        self.next_id = self.next_id.wrapping_add(1);
+        id
+    }
+
+    fn send(&mut self, addr: u32, write: bool, at: u64, bypass_l3: bool) -> u32 {
         let s = if self.contention {
             let s = self.wire.reserve(at, self.line_cycles);
             self.wait += s - at;
@@ -80,17 +89,22 @@ impl Uplink {
         } else {
             at
         };
-        let id = self.next_id;
-        self.next_id = self.next_id.wrapping_add(1);
+        let id = self.new_id();
         self.lines_up += 1;
-        self.out.push(Outgoing { arrive: s + u64::from(self.line_cycles) + self.latency, addr, write, id });
+        let arrive = s + u64::from(self.line_cycles) + self.latency;
+        self.out.push(Outgoing { arrive, addr, write, id, bypass_l3 });
         id
     }
 
     /// A line read sent at `at`: its data time at latency fidelity, else `PENDING | id` (the
     /// board answers with the id).
     pub fn read(&mut self, addr: u32, at: u64) -> u64 {
-        let id = self.send(addr, false, at);
+        self.read_via(addr, at, false)
+    }
+
+    /// [`Uplink::read`], maybe past the L3.
+    pub fn read_via(&mut self, addr: u32, at: u64, bypass_l3: bool) -> u64 {
+        let id = self.send(addr, false, at, bypass_l3);
         if self.contention {
             PENDING | u64::from(id)
         } else {
@@ -101,7 +115,12 @@ impl Uplink {
 
     /// A dirty line written back at `at` (nobody waits for it).
     pub fn write(&mut self, addr: u32, at: u64) {
-        self.send(addr, true, at);
+        self.send(addr, true, at, false);
+    }
+
+    /// [`Uplink::write`], maybe past the L3.
+    pub fn write_via(&mut self, addr: u32, at: u64, bypass_l3: bool) {
+        self.send(addr, true, at, bypass_l3);
     }
 
     /// Forgets link reservations before `now`.
@@ -125,7 +144,7 @@ pub struct BoardCounts {
 
 /// A request waiting to reach the board: (arrival, chip, order of acceptance, address,
 /// write, id), so that the heap takes them in arrival order, then chip, then sending order.
-type Arrival = (u64, u32, u64, u32, bool, u32);
+type Arrival = (u64, u32, u64, u32, bool, u32, bool);
 
 pub struct BoardMem {
     pub l3: Option<Cache>,
@@ -190,7 +209,7 @@ impl BoardMem {
     pub fn accept(&mut self, chip: u32, out: Vec<Outgoing>) {
         for o in out {
             self.seq += 1;
-            self.arrivals.push(Reverse((o.arrive, chip, self.seq, o.addr, o.write, o.id)));
+            self.arrivals.push(Reverse((o.arrive, chip, self.seq, o.addr, o.write, o.id, o.bypass_l3)));
         }
     }
 
@@ -209,17 +228,21 @@ impl BoardMem {
                 }
                 continue;
             }
-            let Reverse((at, chip, _, addr, write, id)) = self.arrivals.pop().expect("peeked");
+            let Reverse((at, chip, _, addr, write, id, bypass)) = self.arrivals.pop().expect("peeked");
             for b in &mut self.l3_banks {
                 b.advance(at);
             }
             for l in &mut self.down {
                 l.advance(at);
             }
-            if write {
-                self.write(addr, at);
-            } else {
-                self.read(chip, id, addr, at);
+            match (write, bypass) {
+                (true, false) => self.write(addr, at),
+                (false, false) => self.read(chip, id, addr, at),
+                (true, true) => {
+                    self.counts.l3_dram_lines += 1;
+                    self.dram.enqueue(addr, true, at);
+                }
+                (false, true) => self.dram_read_past_l3(addr, at, (chip, id)),
             }
         }
         let n = self.answers.len();
@@ -286,9 +309,18 @@ impl BoardMem {
         self.reads.insert(id, (line, who.into_iter().collect()));
     }
 
+    /// A read straight from DRAM (the L3 neither looked at nor filled).
+    fn dram_read_past_l3(&mut self, addr: u32, at: u64, who: (u32, u32)) {
+        self.counts.l3_dram_lines += 1;
+        let id = self.dram.enqueue(addr, false, at).expect("reads have ids");
+        self.reads.insert(id, (u32::MAX, vec![who]));
+    }
+
     fn dram_answered(&mut self, id: ReqId, d: u64) {
         let Some((line, waiting)) = self.reads.remove(&id) else { return };
-        if let Some(l3) = self.l3.as_mut() {
+        if let Some(l3) = self.l3.as_mut()
+            && line != u32::MAX
+        {
             l3.resolve(line, PENDING | u64::from(id), d);
         }
         for (chip, rid) in waiting {
@@ -311,7 +343,8 @@ impl BoardMem {
     pub fn replay(&mut self, out: &[Outgoing]) {
         for o in out {
             let line = o.addr >> self.line_shift;
-            let Some(l3) = self.l3.as_mut() else {
+            let l3 = if o.bypass_l3 { None } else { self.l3.as_mut() };
+            let Some(l3) = l3 else {
                 self.counts.l3_dram_lines += 1;
                 if o.write {
                     self.dram.enqueue(o.addr, true, o.arrive);

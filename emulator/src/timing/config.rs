@@ -369,9 +369,12 @@ pub struct Energy {
     pub l3_access: f64,
     /// One access to a TP's local store (stack): an estimate for a few-KB SRAM.
     pub local_store_access: f64,
-    /// One access to the stream hardware's on-chip buffers (ray storage, queues, hit records):
-    /// an estimate between the L1's and the L2's until issue 7 models the buffers.
+    /// One access to the stream hardware's large buffers (scene buffer, wide vector buffer,
+    /// frame buffer: a few MB each, banked): an estimate, the 512 KB L2's figure, as each bank
+    /// is of that order.
     pub stream_buffer_access: f64,
+    /// One access to a TM's ray staging buffer (2 KB halves): an estimate for a small SRAM.
+    pub staging_access: f64,
 }
 
 impl Default for Energy {
@@ -394,8 +397,112 @@ impl Default for Energy {
             l2_access: 0.560,
             l3_access: 2.0,
             local_store_access: 0.01,
-            stream_buffer_access: 0.12,
+            stream_buffer_access: 0.56,
+            staging_access: 0.01,
         }
+    }
+}
+
+/// Where a chip's ray stream lives.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RayHome {
+    /// Mach-RT: rays in the wide vector buffer, queues of 4-byte indices, hit records in the
+    /// frame buffer, all on chip (rays beyond the buffers' capacity spill to DRAM).
+    OnChip,
+    /// Dual Streaming: ray queues hold ray copies in DRAM buckets, hit records live in DRAM;
+    /// the ray stream is memory traffic (straight to DRAM, past the L3).
+    Dram,
+}
+
+/// The stream hardware's timing (DESIGN.md 2, 6.2; Mach-RT Table 1): the scene buffer that
+/// holds the working set's treelets, streamed in from memory when a treelet enters it; each
+/// TM's ray staging buffer; the wide vector buffer (ray storage) and the frame buffer (hit
+/// records, pixels). The stream scheduler answers in `latency.stream` cycles.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct StreamHw {
+    /// `on-chip` (Mach-RT) or `dram` (Dual Streaming).
+    pub rays: RayHome,
+    /// Scene buffer capacity (bytes; Mach-RT Table 1: 4 MB).
+    pub scene_buffer_bytes: u32,
+    /// Cycles from an L1 miss on resident treelet data to its data from the scene buffer
+    /// (cycles; an estimate, the L2's). TPs read treelets through their TM's L1; the scene
+    /// buffer takes the L2's place for them.
+    pub scene_buffer_cycles: u32,
+    /// Scene buffer banks (count, power of two), interleaved by 64-byte line; one access each
+    /// per cycle.
+    pub scene_buffer_banks: u32,
+    /// Treelets being streamed into the scene buffer at once (count); the rest wait their turn.
+    pub prefetches: u32,
+    /// Each TM's ray staging buffer: bytes of each of its two halves (bytes; Mach-RT: 2 x 2 KB).
+    /// A TM takes rays of one treelet a half at a time from the wide vector buffer.
+    pub staging_bytes: u32,
+    /// Cycles to hand a staged ray to a TP (cycles).
+    pub staging_cycles: u32,
+    /// Wide vector buffer capacity (bytes; an estimate): rays beyond it spill to DRAM.
+    pub vector_buffer_bytes: u32,
+    /// Cycles to fill a staging half from the wide vector buffer (cycles; an estimate).
+    pub vector_buffer_cycles: u32,
+    /// Bytes of one unique ray in the wide vector buffer (bytes; DESIGN.md 2: 28).
+    pub ray_bytes: u32,
+    /// Bytes of one ray copy in a Dual Streaming queue bucket (bytes; 2 KB buckets of 56 rays).
+    pub ray_copy_bytes: u32,
+    /// Frame buffer capacity for hit records (bytes; Mach-RT Table 1: 6.5 MB, which also holds
+    /// the pixels, not counted here): records beyond it spill to DRAM.
+    pub frame_buffer_bytes: u32,
+    /// Cycles for one frame buffer access (cycles; an estimate).
+    pub frame_buffer_cycles: u32,
+    /// Bytes of one hit record (bytes: t, u, v, primitive).
+    pub hit_record_bytes: u32,
+}
+
+impl Default for StreamHw {
+    fn default() -> Self {
+        StreamHw {
+            rays: RayHome::OnChip,
+            scene_buffer_bytes: 4 << 20,
+            scene_buffer_cycles: 3,
+            scene_buffer_banks: 32,
+            prefetches: 4,
+            staging_bytes: 2048,
+            staging_cycles: 1,
+            vector_buffer_bytes: 8 << 20,
+            vector_buffer_cycles: 4,
+            ray_bytes: 28,
+            ray_copy_bytes: 36,
+            frame_buffer_bytes: 6656 << 10,
+            frame_buffer_cycles: 2,
+            hit_record_bytes: 16,
+        }
+    }
+}
+
+impl StreamHw {
+    pub fn validate(&self) -> Result<(), String> {
+        if self.scene_buffer_banks == 0 || !self.scene_buffer_banks.is_power_of_two() {
+            return Err(format!("stream_hw.scene_buffer_banks = {}: must be a power of two", self.scene_buffer_banks));
+        }
+        if self.prefetches == 0 {
+            return Err("stream_hw.prefetches must be at least 1".into());
+        }
+        for (name, v) in [
+            ("ray_bytes", self.ray_bytes),
+            ("ray_copy_bytes", self.ray_copy_bytes),
+            ("hit_record_bytes", self.hit_record_bytes),
+            ("scene_buffer_bytes", self.scene_buffer_bytes),
+        ] {
+            if v == 0 {
+                return Err(format!("stream_hw.{name} must be at least 1"));
+            }
+        }
+        if self.staging_bytes < self.ray_bytes {
+            return Err(format!(
+                "stream_hw.staging_bytes = {}: must hold at least one ray ({} bytes)",
+                self.staging_bytes, self.ray_bytes
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -430,14 +537,14 @@ pub struct Link {
     /// One-way latency between a chip and the L3 (cycles, at least 8; an estimate for a
     /// board-level link, 16 ns).
     pub latency_cycles: u32,
-    /// Bytes the link carries per cycle in each direction (bytes/cycle; 32 = 64 GB/s at
-    /// 2 GHz, so 8 chips together can ask for the DRAM's 512 GB/s).
+    /// Bytes the link carries per cycle in each direction (bytes/cycle; an estimate: 64 = one
+    /// line a cycle, 128 GB/s at 2 GHz, a quarter of the DRAM's 512 GB/s per chip).
     pub bytes_per_cycle: u32,
 }
 
 impl Default for Link {
     fn default() -> Self {
-        Link { latency_cycles: 32, bytes_per_cycle: 32 }
+        Link { latency_cycles: 32, bytes_per_cycle: 64 }
     }
 }
 

@@ -7,10 +7,11 @@
 use super::cache::PENDING;
 use super::calendar::{Calendar, Pool};
 use super::config::Fidelity;
-use super::memsys::{Answer, Kind, Level, MemSys, Waiter};
+use super::memsys::{Answer, Kind, Level, MemSys, Waiter, merge};
 use super::params::{MemOp, Params, Pre, SINK, SLOTS, Unit};
 use super::report::{Groups, fill, register};
 use super::stats::Registry;
+use super::streamhw::StreamHwTiming;
 
 #[path = "books.rs"]
 mod books;
@@ -18,7 +19,9 @@ mod books;
 mod latency;
 use crate::code::Code;
 use crate::hart::Hart;
+use crate::stream::Event;
 use machrt_isa::encoding::Inst;
+use machrt_isa::table::Opcode as O;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::sync::Arc;
@@ -187,6 +190,8 @@ pub struct ChipTiming {
     units: Vec<[Pool; 5]>,
     icache: Vec<Vec<Calendar>>,
     pub mem: MemSys,
+    /// The stream hardware: scene buffer, staging, ray and hit-record buffers.
+    pub shw: StreamHwTiming,
     heap: BinaryHeap<Reverse<(u64, u32)>>,
     stream_waiting: Vec<u32>,
     pub tm_counts: Vec<TmCounts>,
@@ -232,6 +237,7 @@ impl ChipTiming {
             })
             .collect();
         let mem = MemSys::new(tms, &p.l1, &p.l2, &p.link, fidelity);
+        let shw = StreamHwTiming::new(&p.stream_hw, chip, tms, p.l2.line_bytes, fidelity == Fidelity::Contention);
         // Contention runs pick threads by cycle; latency runs take turns (no heap).
         let mut heap = BinaryHeap::with_capacity(threads);
         if fidelity == Fidelity::Contention {
@@ -247,6 +253,7 @@ impl ChipTiming {
             units,
             icache,
             mem,
+            shw,
             heap,
             stream_waiting: Vec::new(),
             tm_counts: vec![TmCounts::default(); tms],
@@ -299,16 +306,19 @@ impl ChipTiming {
             }
         }
         self.mem.advance(before);
+        self.shw.advance(before);
     }
 
     fn board_answered(&mut self, id: u32, d: u64) {
         self.last_cycle = self.last_cycle.max(d);
-        for w in self.mem.resolve(id, d) {
+        for (pending, d, w) in self.mem.resolve(id, d) {
+            self.last_cycle = self.last_cycle.max(d);
             match w {
-                Waiter::Reg { local, reg, at_least } => {
+                Waiter::Reg { local, reg, at_least, stream } => {
                     let tp = &mut self.tps[local as usize];
-                    if tp.ready[slot(reg)] == PENDING | u64::from(id) {
-                        tp.ready[slot(reg)] = stamp(d.max(at_least), Reason::MemBoard);
+                    if tp.ready[slot(reg)] == pending {
+                        let why = if stream { Reason::Stream } else { Reason::MemBoard };
+                        tp.ready[slot(reg)] = stamp(d.max(at_least), why);
                     }
                 }
                 Waiter::Wake { local } => {
@@ -318,6 +328,9 @@ impl ChipTiming {
                     }
                 }
             }
+        }
+        for (group, ready) in std::mem::take(&mut self.mem.groups_done) {
+            self.shw.prefetch_done(group, ready, &mut self.mem);
         }
     }
 
@@ -421,6 +434,7 @@ impl ChipTiming {
             .map(|(addr, bytes, kind, stack)| (addr, bytes, kind, stack && p.local_store.is_some()));
         if let Some((addr, bytes, kind, false)) = access
             && self.fidelity == Fidelity::Contention
+            && !self.shw.in_scene_buffer(addr)
         {
             match self.mem.admit(tm, addr, bytes, kind, t) {
                 Ok(s) if s > t => {
@@ -483,13 +497,18 @@ impl ChipTiming {
             counts.unit_ops[unit as usize] += 1;
             counts.unit_busy[unit as usize] += u64::from(interval);
         }
-        let p = &*self.p;
+        let (local_store, profile, l1_hit) = (self.p.local_store, self.p.profile, u64::from(self.p.l1.hit_cycles));
         // The result.
         let (result, why) = match access {
+            None if pre.stream => self.stream_op(tm, &inst, h, t, pre.lat),
             None => (t + u64::from(pre.lat), Reason::Data),
+            Some((addr, bytes, Kind::Load, false)) if self.shw.in_scene_buffer(addr) => {
+                let Answer { ready, level } = self.mem.scene_load(tm, addr, bytes, t, &mut self.shw);
+                (ready + u64::from(pre.lat), Reason::of_level(level))
+            }
             Some((_, _, _, true)) => {
-                counts.local_store += 1;
-                (t + p.local_store.unwrap_or(1) + u64::from(pre.lat), Reason::MemL1)
+                self.tm_counts[tm].local_store += 1;
+                (t + local_store.unwrap_or(1) + u64::from(pre.lat), Reason::MemL1)
             }
             Some((addr, bytes, kind, false)) => {
                 // Records (rt.box, rt.tri) go on through their unit's pipeline.
@@ -503,15 +522,16 @@ impl ChipTiming {
         for d in pre.dsts {
             let d = slot(d);
             tp.ready[d] = value;
-            if p.profile {
+            if profile {
                 tp.producer[d] = h.pc;
             }
         }
         if result >= PENDING {
-            let at_least = t + u64::from(p.l1.hit_cycles);
+            let at_least = t + l1_hit;
             for d in pre.dsts {
                 if d as usize != SINK {
-                    self.mem.wait((result & !PENDING) as u32, Waiter::Reg { local: local as u32, reg: d, at_least });
+                    let w = Waiter::Reg { local: local as u32, reg: d, at_least, stream: why == Reason::Stream };
+                    self.mem.wait((result & !PENDING) as u32, w);
                 }
             }
         }
@@ -519,8 +539,43 @@ impl ChipTiming {
         Issue::Go
     }
 
-    /// Times a stream instruction that has just executed (rt.fetch / rt.sync did not wait).
-    pub fn issue_stream(&mut self, local: usize, pc: u32, pre: &Pre) {
+    /// What the stream hardware adds to a stream instruction other than rt.fetch / rt.sync
+    /// (timed before it runs, from its operands): its result cycle, maybe `PENDING | id`.
+    #[inline(never)]
+    pub(super) fn stream_op(&mut self, tm: usize, inst: &Inst, h: &Hart, t: u64, lat: u16) -> (u64, Reason) {
+        let _ = tm;
+        let done = t + u64::from(lat);
+        let id = h.ray.ray_id;
+        if id < 0 {
+            // No ray: the instruction faults.
+            return (done, Reason::Stream);
+        }
+        let id = id as u32;
+        let mem = &mut self.mem;
+        let ready = match inst.op {
+            O::RtEnq => {
+                self.shw.enqueue(h.x[(inst.rs1 & 31) as usize], t, mem);
+                done
+            }
+            O::RtCommit => merge(done, self.shw.hit_record(id, true, t, mem)),
+            O::RtLdhit => merge(done, self.shw.hit_record(id, false, t, mem)),
+            O::RtEmit => {
+                self.shw.emit(h.ray.wave, t, mem);
+                done
+            }
+            O::RtAccum => {
+                self.shw.accumulate();
+                done
+            }
+            _ => done,
+        };
+        (ready, Reason::Stream)
+    }
+
+    /// Times a stream instruction that has just executed (rt.fetch / rt.sync did not wait):
+    /// the scheduler's answer, and for a ray handed out, the staging buffer, the ray's storage
+    /// and its treelet's arrival in the scene buffer.
+    pub fn issue_stream(&mut self, local: usize, pc: u32, pre: &Pre, h: &Hart, log: &[Event]) {
         let tp = &mut self.tps[local];
         let mut t = tp.next;
         let mut reason = None;
@@ -537,9 +592,33 @@ impl ChipTiming {
             reason = Some((Reason::Stream, None));
         }
         tp.waiting = None;
+        let tm = tp.tm;
+        let mut ready = t + u64::from(pre.lat);
+        let idx = (pc.wrapping_sub(self.code_base) >> 2) as usize;
+        if let Some(Some(inst)) = self.code.insts.get(idx)
+            && inst.op == O::RtFetch
+        {
+            self.shw.sync_log(log, &mut self.mem, t);
+            let (treelet, id) = (h.ray.treelet, h.ray.ray_id);
+            if id >= 0 && treelet >= 0 {
+                ready = self.shw.fetch_ray(tm, treelet as u32, id as u32, ready, &mut self.mem);
+            } else if id >= 0 {
+                ready = self.shw.fetch_for_shading(id as u32, ready, &mut self.mem);
+            }
+        }
+        let value = if ready >= PENDING { ready } else { stamp(ready, Reason::Stream) };
+        let tp = &mut self.tps[local];
         for d in pre.dsts {
-            tp.ready[slot(d)] = stamp(t + u64::from(pre.lat), Reason::Data);
+            tp.ready[slot(d)] = value;
             tp.producer[slot(d)] = pc;
+        }
+        if ready >= PENDING {
+            for d in pre.dsts {
+                if d as usize != SINK {
+                    let w = Waiter::Reg { local: local as u32, reg: d, at_least: t + 1, stream: true };
+                    self.mem.wait((ready & !PENDING) as u32, w);
+                }
+            }
         }
         self.retire_at(local, pc, t, reason);
     }

@@ -31,6 +31,7 @@ impl ChipTiming {
             c.unit_busy[pre.unit as usize] += u64::from(self.p.unit_interval[pre.unit as usize]);
         }
         let (result, why) = match pre.mem {
+            MemOp::None if pre.stream => self.stream_op(tm, inst, h, t, pre.lat),
             MemOp::None => (t + u64::from(pre.lat), Reason::Data),
             op => self.access_latency(tm, h, inst, op, t, pre.lat),
         };
@@ -61,6 +62,10 @@ impl ChipTiming {
         {
             self.tm_counts[tm].local_store += 1;
             return (t + ls + u64::from(lat), Reason::MemL1);
+        }
+        if kind == Kind::Load && self.shw.in_scene_buffer(addr) {
+            let Answer { ready, level } = self.mem.scene_load(tm, addr, bytes, t, &mut self.shw);
+            return (ready + u64::from(lat), Reason::of_level(level));
         }
         let Answer { ready, level } = self.mem.access_latency(tm, addr, bytes, kind, t);
         (ready + u64::from(lat), Reason::of_level(level))

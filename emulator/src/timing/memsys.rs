@@ -39,8 +39,9 @@ pub struct Answer {
 /// Someone to tell when a DRAM read returns.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Waiter {
-    /// A thread's register: ready at max(DRAM time, `at_least`).
-    Reg { local: u32, reg: u8, at_least: u64 },
+    /// A thread's register: ready at max(DRAM time, `at_least`); `stream` books a wait for it
+    /// to the stream hardware rather than to memory.
+    Reg { local: u32, reg: u8, at_least: u64, stream: bool },
     /// A blocked thread to run again.
     Wake { local: u32 },
 }
@@ -77,10 +78,24 @@ impl Mshrs {
     }
 }
 
+/// A line request's line in the L2 when the stream hardware made it (it fills no cache).
+const NO_LINE: u32 = u32::MAX;
+
 struct Request {
     l2_line: u32,
+    /// The group it belongs to (a treelet's prefetch), if any.
+    group: Option<ReqId>,
     /// TMs whose L1 holds the line waiting on this request.
     l1s: Vec<(u16, u32)>,
+    waiters: Vec<Waiter>,
+}
+
+/// Requests answered together (a treelet streamed into the scene buffer): ready when the last
+/// one is.
+#[derive(Default)]
+struct Group {
+    left: u32,
+    ready: u64,
     waiters: Vec<Waiter>,
 }
 
@@ -122,6 +137,9 @@ pub struct MemSys {
     /// The chip's link to the board's L3 and DRAM.
     pub link: Uplink,
     requests: HashMap<ReqId, Request>,
+    groups: HashMap<ReqId, Group>,
+    /// Groups whose last request was answered: (group, ready cycle).
+    pub groups_done: Vec<(ReqId, u64)>,
     pub counts: MemCounts,
     /// Line accesses reaching TM 0's L1 and the L2, when recording.
     pub trace: Option<(Vec<LineAccess>, Vec<LineAccess>)>,
@@ -145,6 +163,8 @@ impl MemSys {
             l2_mshrs: Mshrs { cap: l2.mshrs as usize, busy: Vec::new() },
             link: Uplink::new(link, l2.line_bytes, fidelity),
             requests: HashMap::new(),
+            groups: HashMap::new(),
+            groups_done: Vec::new(),
             counts: MemCounts { l1_bank_wait: vec![0; tms], l1_mshr_wait: vec![0; tms], ..MemCounts::default() },
             trace: None,
         }
@@ -257,6 +277,36 @@ impl MemSys {
         Answer { ready, level }
     }
 
+    /// A load of treelet data in the scene buffer: through the TM's L1 like any load, but an
+    /// L1 miss is answered by the scene buffer instead of the L2 (no MSHR: its time is known).
+    pub fn scene_load(
+        &mut self,
+        tm: usize,
+        addr: u32,
+        bytes: u32,
+        t: u64,
+        scene: &mut super::streamhw::StreamHwTiming,
+    ) -> Answer {
+        let (first, last) = self.lines(addr, bytes);
+        let mut ready = 0u64;
+        let mut level = Level::L1;
+        for line in first..=last {
+            let s = self.l1_bank(tm, line, t);
+            let at = s + self.l1_hit;
+            let r = match self.l1[tm].access(line, false, PENDING) {
+                Lookup::Hit { ready } => self.hit_time(at, ready),
+                Lookup::Miss { .. } => {
+                    let r = scene.scene_access(line << self.l1_line_shift, at);
+                    self.l1[tm].resolve(line, PENDING, r);
+                    level = Level::L2;
+                    r
+                }
+            };
+            ready = merge(ready, r);
+        }
+        Answer { ready, level }
+    }
+
     /// When a hit's data is there: at contention fidelity a line still being filled makes the
     /// hit wait for the fill; at latency fidelity a hit takes the level's fixed latency (threads
     /// run on their own clocks there, so another thread's fill time means nothing here).
@@ -339,7 +389,7 @@ impl MemSys {
             return ready;
         }
         let id = (ready & !PENDING) as ReqId;
-        self.requests.insert(id, Request { l2_line: line, l1s: Vec::new(), waiters: Vec::new() });
+        self.requests.insert(id, Request { l2_line: line, group: None, l1s: Vec::new(), waiters: Vec::new() });
         if self.contention {
             self.l2_mshrs.busy.push(ready);
         }
@@ -416,10 +466,56 @@ impl MemSys {
         }
     }
 
-    /// Registers a thread's interest in a pending request.
+    /// Registers a thread's interest in a pending request or group.
     pub fn wait(&mut self, id: ReqId, w: Waiter) {
         if let Some(r) = self.requests.get_mut(&id) {
             r.waiters.push(w);
+        } else if let Some(g) = self.groups.get_mut(&id) {
+            g.waiters.push(w);
+        }
+    }
+
+    /// The stream hardware reads a line from the board at `at` (no cache is filled), maybe
+    /// as part of `group`: its data time, or `PENDING | id`.
+    pub fn stream_read(&mut self, addr: u32, at: u64, group: Option<ReqId>, bypass_l3: bool) -> u64 {
+        let ready = self.link.read_via(addr, at, bypass_l3);
+        if ready < PENDING {
+            if let Some(g) = group.and_then(|g| self.groups.get_mut(&g)) {
+                g.ready = g.ready.max(ready);
+            }
+            return ready;
+        }
+        let id = (ready & !PENDING) as ReqId;
+        self.requests.insert(id, Request { l2_line: NO_LINE, group, l1s: Vec::new(), waiters: Vec::new() });
+        if let Some(g) = group.and_then(|g| self.groups.get_mut(&g)) {
+            g.left += 1;
+        }
+        ready
+    }
+
+    /// The stream hardware writes a line to the board at `at`.
+    pub fn stream_write(&mut self, addr: u32, at: u64, bypass_l3: bool) {
+        self.link.write_via(addr, at, bypass_l3);
+    }
+
+    /// A new group of requests, ready from `at` at the earliest.
+    pub fn open_group(&mut self, at: u64) -> ReqId {
+        let id = self.link.new_id();
+        self.groups.insert(id, Group { left: 0, ready: at, waiters: Vec::new() });
+        id
+    }
+
+    /// Every request of the group is sent: its ready cycle if all are answered, else
+    /// `PENDING | group`.
+    pub fn close_group(&mut self, id: ReqId) -> u64 {
+        match self.groups.get(&id) {
+            Some(g) if g.left == 0 => {
+                let ready = g.ready;
+                self.groups.remove(&id);
+                ready
+            }
+            Some(_) => PENDING | u64::from(id),
+            None => 0,
         }
     }
 
@@ -429,18 +525,34 @@ impl MemSys {
     }
 
     /// The board answered request `id`: its line is here at cycle `d`. Fills the lines and
-    /// returns who waited.
-    pub fn resolve(&mut self, id: ReqId, d: u64) -> Vec<Waiter> {
+    /// returns who waited, each with the pending value it waited on and the cycle it may go
+    /// on (a group's waiters when its last request is answered).
+    pub fn resolve(&mut self, id: ReqId, d: u64) -> Vec<(u64, u64, Waiter)> {
         let Some(r) = self.requests.remove(&id) else { return Vec::new() };
         self.link.lines_down += 1;
         let pending = PENDING | u64::from(id);
-        self.l2.resolve(r.l2_line, pending, d);
-        self.l2_mshrs.resolve(pending, d);
+        if r.l2_line != NO_LINE {
+            self.l2.resolve(r.l2_line, pending, d);
+            self.l2_mshrs.resolve(pending, d);
+        }
         for (tm, line) in r.l1s {
             self.l1[tm as usize].resolve(line, pending, d);
             self.l1_mshrs[tm as usize].resolve(pending, d);
         }
-        r.waiters
+        let mut out: Vec<_> = r.waiters.into_iter().map(|w| (pending, d, w)).collect();
+        if let Some(gid) = r.group
+            && let Some(g) = self.groups.get_mut(&gid)
+        {
+            g.left -= 1;
+            g.ready = g.ready.max(d);
+            if g.left == 0 {
+                let g = self.groups.remove(&gid).expect("present");
+                let gp = PENDING | u64::from(gid);
+                out.extend(g.waiters.into_iter().map(|w| (gp, g.ready, w)));
+                self.groups_done.push((gid, g.ready));
+            }
+        }
+        out
     }
 
     pub fn l1_counts(&self) -> CacheCounts {

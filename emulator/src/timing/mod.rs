@@ -15,6 +15,7 @@ pub mod profile;
 pub mod report;
 pub mod slice;
 pub mod stats;
+pub mod streamhw;
 pub mod summary;
 
 pub use config::Fidelity;

@@ -1,7 +1,7 @@
 //! The timing parameters in the form the engine uses: per opcode, which registers it reads and
 //! writes (from the instruction table's operands), its latency, shared unit and memory access.
 
-use super::config::{CacheConfig, Energy, Link};
+use super::config::{CacheConfig, Energy, Link, StreamHw};
 use crate::config::BoardConfig;
 use machrt_isa::encoding::Inst;
 use machrt_isa::table::{Opcode as O, Operand};
@@ -167,6 +167,7 @@ pub struct Params {
     pub l1: CacheConfig,
     pub l2: CacheConfig,
     pub link: Link,
+    pub stream_hw: StreamHw,
     pub energy: Energy,
     pub clock_ghz: f64,
     pub lookahead: u64,
@@ -246,6 +247,7 @@ impl Params {
             l1: c.l1.clone(),
             l2: c.l2.clone(),
             link: c.link.clone(),
+            stream_hw: c.stream_hw.clone(),
             energy: c.energy.clone(),
             clock_ghz: c.timing.clock_ghz,
             lookahead: c.timing.lookahead_cycles,

@@ -7,7 +7,7 @@ use super::engine::{ChipTiming, REASONS};
 use super::params::UNIT_NAMES;
 use super::stats::{
     BOARD_ENERGY_STATS, CACHE_STATS, CHIP_STATS, DRAM_STATS, ENERGY_STATS, Group, ICACHE_STATS, L3_STATS, LINK_STATS,
-    Registry, TP_STATS, UNIT_STATS,
+    Registry, STREAM_HW_STATS, TP_STATS, UNIT_STATS,
 };
 use machrt_isa::{INSTRUCTIONS, TimingClass};
 
@@ -17,6 +17,7 @@ pub struct Groups {
     chip: Group,
     tms: Vec<(Group, [Group; 4], Group, Group)>,
     l2: Group,
+    stream: Group,
     energy: Group,
 }
 
@@ -38,6 +39,7 @@ pub fn register(reg: &mut Registry, chip: u32, tms: usize) -> Groups {
         chip: chip_g,
         tms,
         l2: reg.group(&format!("{p}.l2"), CACHE_STATS),
+        stream: reg.group(&format!("{p}.stream_hw"), STREAM_HW_STATS),
         energy: reg.group(&format!("{p}.energy"), ENERGY_STATS),
     }
 }
@@ -96,7 +98,10 @@ pub fn energy(t: &ChipTiming, op_counts: &[u64]) -> [f64; 6] {
     let l1 = accesses(&t.mem.l1_counts()) as f64 * e.l1_access;
     let l2 = accesses(&t.mem.l2.counts) as f64 * e.l2_access;
     let icache = fetches as f64 * e.icache_access;
-    let stream = stream_ops as f64 * e.stream_buffer_access;
+    let c = &t.shw.counts;
+    let _ = stream_ops;
+    let big = c.scene_buffer_accesses + c.vector_buffer_accesses + c.frame_buffer_accesses;
+    let stream = big as f64 * e.stream_buffer_access + (c.staging_hits + c.staging_fills) as f64 * e.staging_access;
     let local: u64 = t.tm_counts.iter().map(|c| c.local_store).sum();
     let l1 = l1 + local as f64 * e.local_store_access;
     let total = compute + icache + l1 + l2 + stream;
@@ -150,6 +155,28 @@ pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64]) -
         reg.set(*l1_g, &cache_values(&t.mem.l1[tm].counts, m.l1_bank_wait[tm], m.l1_mshr_wait[tm]));
     }
     reg.set(g.l2, &cache_values(&t.mem.l2.counts, m.l2_bank_wait, m.l2_mshr_wait));
+    let c = &t.shw.counts;
+    reg.set(
+        g.stream,
+        &[
+            c.treelet_prefetches,
+            c.prefetch_lines,
+            c.prefetches_queued,
+            c.fetches_waiting_for_treelet,
+            c.treelet_wait_cycles,
+            c.scene_buffer_accesses,
+            c.scene_buffer_bank_wait,
+            c.staging_hits,
+            c.staging_fills,
+            c.vector_buffer_accesses,
+            c.frame_buffer_accesses,
+            c.ray_lines_read,
+            c.ray_lines_written,
+            c.rays_spilled,
+            c.hits_spilled,
+        ]
+        .map(|v| v as f64),
+    );
     let e = energy(t, op_counts);
     reg.set(g.energy, &e);
     e

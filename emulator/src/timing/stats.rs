@@ -173,3 +173,25 @@ pub const CHIP_STATS: Table = &[
     ("l2_l3_lines", "lines", "lines moved between the L2 and the board's L3"),
     ("calendar_overflows", "requests", "reservations beyond the calendars' horizon (granted unrecorded)"),
 ];
+
+pub const STREAM_HW_STATS: Table = &[
+    ("treelet_prefetches", "treelets", "treelets streamed into the scene buffer"),
+    ("prefetch_lines", "lines", "lines read to fill the scene buffer"),
+    ("prefetches_queued", "treelets", "treelets that waited for a free prefetch slot"),
+    ("fetches_waiting_for_treelet", "fetches", "rays handed out before their treelet had arrived"),
+    (
+        "treelet_wait_cycles",
+        "cycles",
+        "cycles those fetches waited (latency fidelity; at contention the wait is booked as a stream stall)",
+    ),
+    ("scene_buffer_accesses", "accesses", "L1 misses on treelet data served by the scene buffer"),
+    ("scene_buffer_bank_wait", "cycles", "cycles those misses waited for a busy bank"),
+    ("staging_hits", "rays", "rays handed to a TP from its TM's staging buffer"),
+    ("staging_fills", "fills", "staging-buffer halves filled from the ray storage"),
+    ("vector_buffer_accesses", "accesses", "wide vector buffer (ray storage and queue) accesses"),
+    ("frame_buffer_accesses", "accesses", "frame buffer (hit record, pixel) accesses"),
+    ("ray_lines_read", "lines", "lines of rays, queues and hit records read from DRAM"),
+    ("ray_lines_written", "lines", "lines of rays, queues and hit records written to DRAM"),
+    ("rays_spilled", "rays", "ray reads and writes beyond the wide vector buffer (to DRAM)"),
+    ("hits_spilled", "records", "hit-record accesses beyond the frame buffer (to DRAM)"),
+];
