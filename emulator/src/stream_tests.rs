@@ -86,3 +86,55 @@ fn a_child_waits_for_its_parent_to_drain() {
     assert_eq!(unit.fetch(&mut a, &mem), Fetch::Shade);
     assert_eq!(unit.fetch(&mut a, &mem), Fetch::Done);
 }
+
+#[test]
+fn a_derived_working_set_is_the_scene_buffer_over_the_largest_treelet() {
+    // 7 treelets of 1000 bytes in a 2500-byte scene buffer: 2 slots.
+    let mem = tree();
+    let mut unit = StreamUnit::new(0, 1, 1, 0, Order::BreadthFirst, 64).with_scene_buffer(2500);
+    let ray = RayState::default();
+    unit.emit(&ray, 0, 0).unwrap();
+    unit.sync(0, 1, &mem);
+    assert_eq!(unit.working_set(), 2);
+}
+
+#[test]
+fn the_log_records_admissions_and_evictions_and_a_tm_keeps_to_its_treelet() {
+    let mem = tree();
+    let mut unit = StreamUnit::new(0, 1, 2, 4, Order::BreadthFirst, 64);
+    let (mut a, mut b) = (RayState::default(), RayState::default());
+    for _ in 0..4 {
+        unit.emit(&a, 0, 0).unwrap();
+    }
+    unit.sync(0, 2, &mem);
+    unit.sync(1, 2, &mem);
+    // Two rays into treelet 1, two into treelet 2.
+    for k in 0..4 {
+        assert_eq!(unit.fetch_by(&mut a, &mem, 0), Fetch::Ray(0));
+        unit.enqueue(&a, 1 + (k & 1), &mem).unwrap();
+    }
+    // Treelet 0 drains when a lets its last ray go; 1 and 2 enter. TM 0 takes the first
+    // treelet with rays (1), TM 1 too, which empties 1; TM 0 then moves on to 2.
+    assert_eq!(unit.fetch_by(&mut a, &mem, 0), Fetch::Ray(1));
+    assert_eq!(unit.fetch_by(&mut b, &mem, 1), Fetch::Ray(1));
+    assert_eq!(unit.fetch_by(&mut a, &mem, 0), Fetch::Ray(2));
+    unit.enqueue(&a, 1, &mem).unwrap();
+    unit.enqueue(&a, 1, &mem).unwrap();
+    // Both treelets have rays again: each TM keeps to the one it last worked on, though
+    // treelet 1 comes first in the working set.
+    assert_eq!(unit.fetch_by(&mut a, &mem, 0), Fetch::Ray(2));
+    assert_eq!(unit.fetch_by(&mut b, &mem, 1), Fetch::Ray(1));
+    let admitted: Vec<u32> = unit
+        .log
+        .iter()
+        .filter_map(|e| match e {
+            Event::Admitted { treelet, size, .. } => {
+                assert_eq!(*size, 1000);
+                Some(*treelet)
+            }
+            Event::Evicted { .. } => None,
+        })
+        .collect();
+    assert_eq!(admitted, [0, 1, 2]);
+    assert_eq!(unit.log.iter().filter(|e| matches!(e, Event::Evicted { treelet: 0 })).count(), 1);
+}

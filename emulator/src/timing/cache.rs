@@ -77,6 +77,11 @@ impl Cache {
         addr >> self.line_shift
     }
 
+    /// Whether a store miss allocates the line (write-back).
+    pub fn allocates_stores(&self) -> bool {
+        self.policy == WritePolicy::WriteBack
+    }
+
     pub fn line_bytes(&self) -> u32 {
         1 << self.line_shift
     }

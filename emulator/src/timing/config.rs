@@ -284,6 +284,10 @@ pub struct DramConfig {
     pub t_refi: u32,
     /// `simple` model: cycles from request to data (DRAM cycles).
     pub simple_latency: u32,
+    /// A read or write that has waited this long (core cycles) goes before younger row hits:
+    /// FR-FCFS with a cap, so that a stream of row hits cannot starve a row conflict (0 = pure
+    /// FR-FCFS). An estimate: about 2 us.
+    pub starvation_cycles: u32,
     /// Supply voltage (V) and currents (mA) for the IDD power model (Micron TN-41-01 method).
     pub vdd: f64,
     pub idd0: f64,
@@ -325,6 +329,7 @@ impl Default for DramConfig {
             t_rfc: 220,
             t_refi: 15600,
             simple_latency: 100,
+            starvation_cycles: 4000,
             vdd: 1.5,
             idd0: 120.0,
             idd2n: 70.0,
@@ -435,6 +440,9 @@ pub struct StreamHw {
     pub scene_buffer_banks: u32,
     /// Treelets being streamed into the scene buffer at once (count); the rest wait their turn.
     pub prefetches: u32,
+    /// Cycles between one prefetch's line requests (cycles): a treelet streams in at most one
+    /// line per this many cycles, leaving link slots to the chip's cache misses.
+    pub prefetch_interval_cycles: u32,
     /// Each TM's ray staging buffer: bytes of each of its two halves (bytes; Mach-RT: 2 x 2 KB).
     /// A TM takes rays of one treelet a half at a time from the wide vector buffer.
     pub staging_bytes: u32,
@@ -465,6 +473,7 @@ impl Default for StreamHw {
             scene_buffer_cycles: 3,
             scene_buffer_banks: 32,
             prefetches: 4,
+            prefetch_interval_cycles: 2,
             staging_bytes: 2048,
             staging_cycles: 1,
             vector_buffer_bytes: 8 << 20,

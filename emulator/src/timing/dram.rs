@@ -347,7 +347,8 @@ impl Dram {
                 soonest = soonest.min(first);
                 continue;
             }
-            let key = (!hit, r.seq, i);
+            let starved = self.cfg.starvation_cycles != 0 && now - r.arrival > u64::from(self.cfg.starvation_cycles);
+            let key = (!(hit || starved), r.seq, i);
             if best.is_none_or(|(h, s, _)| key < (h, s, 0)) {
                 best = Some(key);
             }

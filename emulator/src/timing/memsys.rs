@@ -220,6 +220,22 @@ impl MemSys {
     pub fn admit(&mut self, tm: usize, addr: u32, bytes: u32, kind: Kind, t: u64) -> Result<u64, ReqId> {
         let (first, last) = self.lines(addr, bytes);
         let mut t = t;
+        if self.contention && kind == Kind::Store && self.l1_through && self.l2.allocates_stores() {
+            // A store passes the write-through L1; a miss in the write-back L2 fetches the line,
+            // which takes an L2 MSHR like a load's miss.
+            for line in first..=last {
+                let l2_line = self.l2_line(line);
+                if !self.l2.contains(l2_line) {
+                    match self.l2_mshrs.admit(t) {
+                        Ok(s) => {
+                            self.counts.l2_mshr_wait += s - t;
+                            t = s;
+                        }
+                        Err(r) => return Err(r),
+                    }
+                }
+            }
+        }
         if self.contention && kind == Kind::Load {
             for line in first..=last {
                 if !self.l1[tm].contains(line) {
@@ -439,6 +455,7 @@ impl MemSys {
         if let Lookup::Miss { allocated, evicted } = self.l2.access(line, true, PENDING) {
             if allocated {
                 self.write_back(evicted, at);
+                // (board_read takes the MSHR that `admit` found free.)
                 self.board_read(line, at);
             } else {
                 self.counts.l2_l3_lines += 1;

@@ -156,8 +156,9 @@ impl StreamHwTiming {
         let first = addr / line;
         let last = (addr + size - 1) / line;
         let group = mem.open_group(t);
-        for l in first..=last {
-            mem.stream_read(l * line, t, Some(group), false);
+        let pace = u64::from(self.cfg.prefetch_interval_cycles);
+        for (k, l) in (first..=last).enumerate() {
+            mem.stream_read(l * line, t + k as u64 * pace, Some(group), false);
         }
         self.counts.prefetch_lines += u64::from(last - first + 1);
         let ready = mem.close_group(group);
@@ -385,3 +386,7 @@ impl StreamHwTiming {
         self.counts.frame_buffer_accesses += 2;
     }
 }
+
+#[cfg(test)]
+#[path = "streamhw_tests.rs"]
+mod tests;
