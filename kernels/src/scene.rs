@@ -28,6 +28,24 @@ struct SceneFile {
     lights: Vec<LightFile>,
     #[serde(default)]
     materials: BTreeMap<String, MaterialOverride>,
+    /// More OBJs placed in the scene (the dragon in the Cornell box or in Sponza).
+    #[serde(default, rename = "object")]
+    objects: Vec<ObjectFile>,
+}
+
+/// An OBJ added to the scene, scaled then moved.
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+struct ObjectFile {
+    obj: String,
+    #[serde(default = "unit_scale")]
+    scale: f32,
+    #[serde(default)]
+    translate: [f32; 3],
+}
+
+fn unit_scale() -> f32 {
+    1.0
 }
 
 #[derive(Deserialize, Debug, Clone)]
@@ -248,6 +266,19 @@ impl Scene {
         }
         let obj_path: PathBuf = dir.join(&file.obj);
         let mut mesh = load_obj(&obj_path, src).map_err(|e| err(at("obj"), e.to_string()))?;
+        for (i, o) in file.objects.iter().enumerate() {
+            let here = || format!("{} (object {})", at("object"), i + 1);
+            if !(o.scale.is_finite() && o.scale > 0.0) || o.translate.iter().any(|v| !v.is_finite()) {
+                return Err(err(here(), "an object's scale must be a positive number and its translate finite"));
+            }
+            let more = load_obj(&dir.join(&o.obj), src).map_err(|e| err(here(), e.to_string()))?;
+            let base = mesh.materials.len() as u32;
+            mesh.materials.extend(more.materials);
+            for (tri, m) in more.triangles.iter().zip(&more.material) {
+                mesh.triangles.push(tri.map(|v| [0, 1, 2].map(|k| v[k] * o.scale + o.translate[k])));
+                mesh.material.push(base + m);
+            }
+        }
         for (mname, o) in &file.materials {
             let key = format!("materials.{mname}");
             let Some(m) = mesh.materials.iter_mut().find(|m| m.name == *mname) else {

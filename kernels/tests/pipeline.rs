@@ -228,3 +228,19 @@ fn an_emitting_box_seen_from_inside_is_exactly_one() {
     let f = machrt_kernels::render::render(&p.image, 3, 2, &Default::default(), None);
     assert!(f.rgb.iter().all(|v| *v == 1.0), "{:?}", &f.rgb[..12]);
 }
+
+#[test]
+fn objects_are_added_scaled_then_moved() {
+    let with = |extra: &str| scene_with("objects", &format!("{TOML}{extra}"), CUBE_OBJ, MTL);
+    let s = with("[[object]]\nobj = \"m.obj\"\nscale = 2.0\ntranslate = [10.0, 0.0, -1.0]\n").unwrap();
+    assert_eq!(s.mesh.triangles.len(), 4);
+    // The second copy's vertex (1, 1, 0) is at (12, 2, -1), with its own copy of the material.
+    assert_eq!(s.mesh.triangles[2][2], [12.0, 2.0, -1.0]);
+    assert_eq!((s.mesh.materials.len(), s.mesh.material[3]), (2, 1));
+    let e = with("[[object]]\nobj = \"m.obj\"\nscale = 0.0\n").unwrap_err();
+    assert!(e.contains("(object 1)") && e.contains("scale"), "{e}");
+    let e = with("[[object]]\nobj = \"gone.obj\"\n").unwrap_err();
+    assert!(e.contains("(object 1)") && e.contains("gone.obj: cannot read"), "{e}");
+    let e = with("[[object]]\nobj = \"m.obj\"\nrotate = 1.0\n").unwrap_err();
+    assert!(e.contains("unknown field `rotate`"), "{e}");
+}

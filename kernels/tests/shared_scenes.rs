@@ -33,3 +33,20 @@ fn sponza() {
 fn dragon() {
     check("dragon.toml", 871_414);
 }
+
+#[test]
+fn dragon_in_sponza() {
+    check("dragon-sponza.toml", 66_454 + 871_414);
+}
+
+#[test]
+fn dragon_in_the_cornell_box() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/dragon-box.toml");
+    if !Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/scenes").is_dir() {
+        eprintln!("dragon-box.toml: skipped, ../shared/scenes is absent");
+        return;
+    }
+    let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let boxed = Scene::default_scene();
+    assert_eq!(scene.mesh.triangles.len(), boxed.mesh.triangles.len() + 871_414);
+}
