@@ -131,8 +131,9 @@ impl Default for StreamConfig {
 pub const PRESETS: [&str; 3] = ["mach-rt", "dual-streaming", "conventional"];
 
 impl BoardConfig {
-    /// An architecture's board: `mach-rt` 8 chips, `dual-streaming` and `conventional` one
-    /// chip; the same TM, cache, DRAM and energy defaults (Mach-RT Table 1).
+    /// An architecture's board: `mach-rt` 8 chips with the shared 64 MB L3; `dual-streaming`
+    /// (ray stream in DRAM) and `conventional` one chip and no L3; the same TM, cache, DRAM
+    /// and energy defaults (Mach-RT Table 1).
     pub fn preset(name: &str) -> Result<BoardConfig, String> {
         let mut c = BoardConfig::default();
         c.board.chips = match name {
@@ -142,6 +143,12 @@ impl BoardConfig {
         };
         if name == "dual-streaming" {
             c.stream_hw.rays = RayHome::Dram;
+        }
+        if name != "mach-rt" {
+            // The shared L3 is Mach-RT's: Dual Streaming and the conventional architecture
+            // go from the L2 (and the stream hardware) straight to DRAM, as in the papers
+            // Mach-RT compares against.
+            c.l3.size_bytes = 0;
         }
         Ok(c)
     }

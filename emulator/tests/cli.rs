@@ -88,7 +88,21 @@ fn errors_exit_non_zero_with_a_located_message() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for sub in ["asm", "link", "objdump", "isa", "render", "run", "reference", "scene", "bench"] {
+    for sub in [
+        "asm",
+        "link",
+        "objdump",
+        "isa",
+        "render",
+        "run",
+        "reference",
+        "scene",
+        "bench",
+        "profile",
+        "config",
+        "dram",
+        "compare",
+    ] {
         let o = machrt(&[sub, "--help"]);
         assert!(o.status.success(), "{sub} --help");
         assert!(String::from_utf8_lossy(&o.stdout).contains("Usage: machrt"), "{sub}");
@@ -358,4 +372,54 @@ fn timed_runs_profiles_configs_and_dram_traces_from_the_command_line() {
     let o = machrt(&["dram", trace.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o).contains("t.trace:2: `FETCH`"), "{}", text(&o));
+}
+
+#[test]
+fn compare_writes_the_table_for_each_architecture_and_chip_count() {
+    let d = scratch("compare");
+    let out = d.join("cmp");
+    let o = machrt(&[
+        "compare",
+        "--res",
+        "16x16",
+        "--archs",
+        "mach-rt,dual-streaming,conventional",
+        "--chips",
+        "1,2",
+        "--host-threads",
+        "2",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let j: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("compare.json")).unwrap()).unwrap();
+    let rows = j["rows"].as_array().unwrap();
+    // mach-rt and conventional at 1 and 2 chips; dual-streaming once, on one chip.
+    let runs: Vec<(String, u64)> =
+        rows.iter().map(|r| (r["arch"].as_str().unwrap().to_string(), r["chips"].as_u64().unwrap())).collect();
+    let want = [("mach-rt", 1), ("mach-rt", 2), ("dual-streaming", 1), ("conventional", 1), ("conventional", 2)];
+    assert_eq!(runs, want.map(|(a, n)| (a.to_string(), n)));
+    for r in rows {
+        assert_eq!(r["image_identical"], true, "{r}");
+        assert!(r["frame_time_ms"].as_f64().unwrap() > 0.0 && r["energy_total_mj"].as_f64().unwrap() > 0.0, "{r}");
+    }
+    // The ray stream in DRAM: Dual Streaming moves more DRAM bytes per ray than Mach-RT.
+    let bpr = |i: usize| rows[i]["dram_bytes_per_ray"].as_f64().unwrap();
+    assert!(bpr(2) > 5.0 * bpr(0), "{} vs {}", bpr(2), bpr(0));
+    let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 6);
+    assert!(csv.starts_with("arch,chips,frame_time_ms,"), "{csv}");
+    let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    assert!(md.contains("| dual-streaming | 1 |"), "{md}");
+    assert!(out.join("conventional-2chips/report.json").is_file());
+    // Refusals.
+    let o = machrt(&["compare", "--archs", "gpu", "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("--archs"), "{}", text(&o));
+    let o = machrt(&["compare", "--fidelity", "functional", "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("needs timing"), "{}", text(&o));
+    let o = machrt(&["compare", "--chips", "1,x", "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("--chips: `x`"), "{}", text(&o));
 }
