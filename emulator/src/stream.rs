@@ -104,6 +104,9 @@ pub enum Event {
     Admitted { treelet: u32, addr: u32, size: u32 },
     /// The treelet drained and left the working set.
     Evicted { treelet: u32 },
+    /// The treelet got rays but waits for its parent to drain: the scene buffer may stream it
+    /// in ahead of its admission, where it has room.
+    Waiting { treelet: u32, addr: u32, size: u32 },
 }
 
 /// Per-wavefront and whole-run counts.
@@ -280,6 +283,8 @@ impl StreamUnit {
             self.eligible.push_back(t);
             self.set_place(t, Place::Eligible);
         } else if here != Place::Waiting {
+            let (addr, size) = self.treelets(mem).get(t as usize).map_or((0, 0), |i| (i.addr, i.size));
+            self.log.push(Event::Waiting { treelet: t, addr, size });
             self.waiting.push(t);
             self.set_place(t, Place::Waiting);
         }

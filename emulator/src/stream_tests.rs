@@ -132,7 +132,7 @@ fn the_log_records_admissions_and_evictions_and_a_tm_keeps_to_its_treelet() {
                 assert_eq!(*size, 1000);
                 Some(*treelet)
             }
-            Event::Evicted { .. } => None,
+            Event::Evicted { .. } | Event::Waiting { .. } => None,
         })
         .collect();
     assert_eq!(admitted, [0, 1, 2]);

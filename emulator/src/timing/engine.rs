@@ -19,7 +19,7 @@ mod books;
 mod latency;
 use crate::code::Code;
 use crate::hart::Hart;
-use crate::stream::Event;
+use crate::stream::StreamUnit;
 use machrt_isa::encoding::Inst;
 use machrt_isa::table::Opcode as O;
 use std::cmp::Reverse;
@@ -575,7 +575,7 @@ impl ChipTiming {
     /// Times a stream instruction that has just executed (rt.fetch / rt.sync did not wait):
     /// the scheduler's answer, and for a ray handed out, the staging buffer, the ray's storage
     /// and its treelet's arrival in the scene buffer.
-    pub fn issue_stream(&mut self, local: usize, pc: u32, pre: &Pre, h: &Hart, log: &[Event]) {
+    pub fn issue_stream(&mut self, local: usize, pc: u32, pre: &Pre, h: &Hart, stream: &StreamUnit) {
         let tp = &mut self.tps[local];
         let mut t = tp.next;
         let mut reason = None;
@@ -598,7 +598,7 @@ impl ChipTiming {
         if let Some(Some(inst)) = self.code.insts.get(idx)
             && inst.op == O::RtFetch
         {
-            self.shw.sync_log(log, &mut self.mem, t);
+            self.shw.sync_log(&stream.log, stream.working_set(), &mut self.mem, t);
             let (treelet, id) = (h.ray.treelet, h.ray.ray_id);
             if id >= 0 && treelet >= 0 {
                 ready = self.shw.fetch_ray(tm, treelet as u32, id as u32, ready, &mut self.mem);

@@ -160,6 +160,7 @@ pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64]) -
         g.stream,
         &[
             c.treelet_prefetches,
+            c.early_prefetches,
             c.prefetch_lines,
             c.prefetches_queued,
             c.fetches_waiting_for_treelet,

@@ -64,7 +64,7 @@ impl exec::Observer for Timed<'_> {
     fn after(&mut self, h: &Hart, env: &Env, pc: u32) -> bool {
         if self.current.waits {
             let pre = self.current;
-            self.t.issue_stream(self.local, pc, &pre, h, &env.stream.log);
+            self.t.issue_stream(self.local, pc, &pre, h, env.stream);
         }
         if env.stream.version != self.version {
             self.end = Some(Slice::Changed);
@@ -132,7 +132,7 @@ impl ChipTiming {
                     self.wait_stream(local);
                     return (executed, Slice::StreamWait);
                 }
-                self.issue_stream(local, pc, &pre, h, &env.stream.log);
+                self.issue_stream(local, pc, &pre, h, env.stream);
             }
             if let Some(s) = stop {
                 return (executed, Slice::Stop(s));
@@ -190,7 +190,7 @@ impl exec::Observer for Turn<'_> {
             return true;
         }
         if let Some(pre) = self.waiting.take() {
-            self.t.issue_stream(self.local, pc, &pre, h, &env.stream.log);
+            self.t.issue_stream(self.local, pc, &pre, h, env.stream);
         }
         if env.stream.version != self.version {
             // Threads waiting on the stream hardware go on from this thread's cycle.
@@ -245,7 +245,7 @@ impl ChipTiming {
             let (n, stop) = if traced { run_traced(h, env, 1) } else { exec::run_one(h, env, inst) };
             executed += n;
             if pre.waits && stop != Some(Stop::Blocked) {
-                self.issue_stream(local, pc, &pre, h, &env.stream.log);
+                self.issue_stream(local, pc, &pre, h, env.stream);
             }
             if env.stream.version != version {
                 let at = self.next_cycle(local);

@@ -176,6 +176,7 @@ pub const CHIP_STATS: Table = &[
 
 pub const STREAM_HW_STATS: Table = &[
     ("treelet_prefetches", "treelets", "treelets streamed into the scene buffer"),
+    ("early_prefetches", "treelets", "of those, streamed in while still waiting for their parent"),
     ("prefetch_lines", "lines", "lines read to fill the scene buffer"),
     ("prefetches_queued", "treelets", "treelets that waited for a free prefetch slot"),
     ("fetches_waiting_for_treelet", "fetches", "rays handed out before their treelet had arrived"),

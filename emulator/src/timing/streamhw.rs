@@ -20,6 +20,8 @@ const RAY_STREAM_BYTES: u32 = 8 << 20;
 #[derive(Clone, Debug, Default)]
 pub struct StreamHwCounts {
     pub treelet_prefetches: u64,
+    /// Of those, treelets streamed in while they still waited for their parent.
+    pub early_prefetches: u64,
     pub prefetch_lines: u64,
     /// Treelets that waited for a free prefetch slot.
     pub prefetches_queued: u64,
@@ -110,22 +112,36 @@ impl StreamHwTiming {
         offset / u64::from(self.line_bytes)
     }
 
-    /// Catches up with the stream unit's scene buffer log at cycle `t`: admitted treelets are
-    /// streamed in (or wait for a prefetch slot), evicted ones leave.
-    pub fn sync_log(&mut self, log: &[Event], mem: &mut MemSys, t: u64) {
+    /// Catches up with the stream unit's scene buffer log at cycle `t`: an admitted treelet is
+    /// streamed in (or waits for a prefetch slot) unless it already was; a treelet waiting for
+    /// its parent is streamed in ahead while the scene buffer has a free slot of its
+    /// `working_set`; an evicted one leaves.
+    pub fn sync_log(&mut self, log: &[Event], working_set: usize, mem: &mut MemSys, t: u64) {
         while self.log_seen < log.len() {
             match log[self.log_seen] {
                 Event::Admitted { treelet, addr, size } => {
-                    let end = addr.saturating_add(size.max(1));
-                    let at = self.resident.partition_point(|r| r.start < addr);
-                    self.resident.insert(at, Resident { start: addr, end, treelet, ready: t });
-                    if size > 0 {
-                        self.prefetch_or_queue(treelet, addr, size, t, mem);
+                    if !self.resident.iter().any(|r| r.treelet == treelet) {
+                        self.bring_in(treelet, addr, size, t, mem);
+                    }
+                }
+                Event::Waiting { treelet, addr, size } => {
+                    if self.resident.len() < working_set && !self.resident.iter().any(|r| r.treelet == treelet) {
+                        self.counts.early_prefetches += 1;
+                        self.bring_in(treelet, addr, size, t, mem);
                     }
                 }
                 Event::Evicted { treelet } => self.resident.retain(|r| r.treelet != treelet),
             }
             self.log_seen += 1;
+        }
+    }
+
+    fn bring_in(&mut self, treelet: u32, addr: u32, size: u32, t: u64, mem: &mut MemSys) {
+        let end = addr.saturating_add(size.max(1));
+        let at = self.resident.partition_point(|r| r.start < addr);
+        self.resident.insert(at, Resident { start: addr, end, treelet, ready: t });
+        if size > 0 {
+            self.prefetch_or_queue(treelet, addr, size, t, mem);
         }
     }
 

@@ -24,7 +24,7 @@ fn a_ray_waits_for_its_treelet_then_comes_from_the_staging_buffer() {
     let (mut s, mut mem) = latency(|_| {});
     // Treelet 0 (4 KB, 64 lines, one line every 2 cycles) enters at cycle 10: its last line
     // is asked for at 10 + 63 x 2 = 136 and is there at 236.
-    s.sync_log(&[admit(0, 0x9000_0000, 4096)], &mut mem, 10);
+    s.sync_log(&[admit(0, 0x9000_0000, 4096)], 64, &mut mem, 10);
     assert_eq!((s.counts.treelet_prefetches, s.counts.prefetch_lines), (1, 64));
     // A fetch answered at 20 would be ready at 20 + 4 (staging half filled from the wide
     // vector buffer) + 1 (staging) = 25, but waits for the treelet: 236.
@@ -36,7 +36,7 @@ fn a_ray_waits_for_its_treelet_then_comes_from_the_staging_buffer() {
     assert!(s.in_scene_buffer(0x9000_0000) && s.in_scene_buffer(0x9000_0fff));
     assert!(!s.in_scene_buffer(0x9000_1000) && !s.in_scene_buffer(0x8fff_ffff));
     // Once evicted it is gone.
-    s.sync_log(&[admit(0, 0x9000_0000, 4096), Event::Evicted { treelet: 0 }], &mut mem, 300);
+    s.sync_log(&[admit(0, 0x9000_0000, 4096), Event::Evicted { treelet: 0 }], 64, &mut mem, 300);
     assert!(!s.in_scene_buffer(0x9000_0000));
 }
 
@@ -47,14 +47,14 @@ fn prefetches_in_flight_are_bounded() {
     // 500, starts at once: 600.
     let (mut s, mut mem) = latency(|h| h.prefetches = 2);
     let log = [admit(0, 0x9000_0000, 64), admit(1, 0x9000_1000, 64), admit(2, 0x9000_2000, 64)];
-    s.sync_log(&log, &mut mem, 0);
+    s.sync_log(&log, 64, &mut mem, 0);
     assert_eq!(s.counts.prefetches_queued, 1);
     assert_eq!(s.fetch_ray(0, 0, 0, 0, &mut mem), 100);
     assert_eq!(s.fetch_ray(0, 1, 1, 0, &mut mem), 100);
     assert_eq!(s.fetch_ray(0, 2, 2, 0, &mut mem), 200);
     let mut log = log.to_vec();
     log.push(admit(3, 0x9000_3000, 64));
-    s.sync_log(&log, &mut mem, 500);
+    s.sync_log(&log, 64, &mut mem, 500);
     assert_eq!(s.fetch_ray(0, 3, 3, 500, &mut mem), 600);
 }
 
@@ -65,7 +65,7 @@ fn rays_and_hit_records_beyond_the_buffers_spill_to_dram() {
         h.vector_buffer_bytes = 2 * h.ray_bytes;
         h.frame_buffer_bytes = h.hit_record_bytes;
     });
-    s.sync_log(&[admit(0, 0x9000_0000, 64)], &mut mem, 0);
+    s.sync_log(&[admit(0, 0x9000_0000, 64)], 64, &mut mem, 0);
     // Ray 1 is on chip: 1000 + 4 + 1; ray 2 is not: a DRAM read, 1000 + 100.
     assert_eq!(s.fetch_ray(0, 0, 1, 1000, &mut mem), 1005);
     assert_eq!(s.fetch_ray(0, 0, 2, 2000, &mut mem), 2100);
@@ -79,7 +79,7 @@ fn rays_and_hit_records_beyond_the_buffers_spill_to_dram() {
 #[test]
 fn dual_streaming_queues_are_dram_traffic() {
     let (mut s, mut mem) = latency(|h| h.rays = RayHome::Dram);
-    s.sync_log(&[admit(0, 0x9000_0000, 64)], &mut mem, 0);
+    s.sync_log(&[admit(0, 0x9000_0000, 64)], 64, &mut mem, 0);
     // Four ray copies of 36 bytes into treelet 0's bucket: bytes 0..144 fill lines 0 and 1
     // (the third line is still open), so two line writes.
     for _ in 0..4 {
@@ -107,7 +107,7 @@ fn a_treelet_streamed_through_the_board_at_contention_fidelity() {
     let mut mem = MemSys::new(1, &c.l1, &c.l2, &c.link, Fidelity::Contention);
     let mut board = BoardMem::new(1, &c.l3, &c.link, &c.dram, 64, c.timing.clock_ghz, Fidelity::Contention);
     let mut s = StreamHwTiming::new(&c.stream_hw, 0, 1, 64, true);
-    s.sync_log(&[admit(0, 0xA000_0000, 256)], &mut mem, 0);
+    s.sync_log(&[admit(0, 0xA000_0000, 256)], 64, &mut mem, 0);
     let pending = s.fetch_ray(0, 0, 0, 5, &mut mem);
     assert!(pending >= PENDING, "the treelet is still on its way");
     board.accept(0, std::mem::take(&mut mem.link.out));
@@ -121,4 +121,22 @@ fn a_treelet_streamed_through_the_board_at_contention_fidelity() {
     assert_eq!(s.fetch_ray(0, 0, 1, 5, &mut mem), 152);
     // Two accesses to one scene-buffer bank in a cycle: the second waits one.
     assert_eq!((s.scene_access(0xA000_0000, 200), s.scene_access(0xA000_0000 + 64 * 32, 200)), (203, 204));
+}
+
+#[test]
+fn a_waiting_treelet_is_streamed_in_ahead_where_the_scene_buffer_has_room() {
+    let (mut s, mut mem) = latency(|_| {});
+    let waiting = |treelet, addr| Event::Waiting { treelet, addr, size: 64 };
+    // Working set of 2: treelet 0 is admitted at 0; its child 1 gets rays at 50 and is
+    // streamed in then (there at 150); child 2 finds no free slot and waits for admission.
+    let mut log = vec![admit(0, 0x9000_0000, 64), waiting(1, 0x9000_1000), waiting(2, 0x9000_2000)];
+    s.sync_log(&log[..1], 2, &mut mem, 0);
+    s.sync_log(&log, 2, &mut mem, 50);
+    assert_eq!((s.counts.treelet_prefetches, s.counts.early_prefetches), (2, 1));
+    // Treelet 0 drains at 500; 1 and 2 are admitted: 1 is already there, 2 starts now.
+    log.extend([Event::Evicted { treelet: 0 }, admit(1, 0x9000_1000, 64), admit(2, 0x9000_2000, 64)]);
+    s.sync_log(&log, 2, &mut mem, 500);
+    assert_eq!(s.counts.treelet_prefetches, 3);
+    assert_eq!(s.fetch_ray(0, 1, 0, 500, &mut mem), 505);
+    assert_eq!(s.fetch_ray(0, 2, 1, 500, &mut mem), 600);
 }
