@@ -140,6 +140,7 @@ pub struct StreamUnit {
     last_treelet: Vec<u32>,
     /// Admissions and evictions in order (never cleared: a few per treelet load).
     pub log: Vec<Event>,
+    path_area: Option<(u32, u32)>,
     order: Order,
     max_rays: usize,
     treelets: Option<Vec<TreeletInfo>>,
@@ -184,6 +185,7 @@ impl StreamUnit {
             scene_buffer_bytes: 4 << 20,
             last_treelet: Vec::new(),
             log: Vec::new(),
+            path_area: None,
             order,
             max_rays,
             treelets: None,
@@ -214,6 +216,17 @@ impl StreamUnit {
         self
     }
 
+    /// The path states' area (start, end) named by the launch block, read with the treelet
+    /// table (`None` before, or when the kernel keeps none).
+    pub fn path_area(&self) -> Option<(u32, u32)> {
+        self.path_area
+    }
+
+    /// Chips the pixels are dealt to.
+    pub fn chips(&self) -> u32 {
+        self.nchips
+    }
+
     /// Treelets the working set holds (once the table is read).
     pub fn working_set(&self) -> usize {
         self.working_set_limit
@@ -236,6 +249,11 @@ impl StreamUnit {
                     })
                     .collect()
             };
+            let start = mem.peek_word(LAUNCH_BLOCK + launch::PATH_STATE);
+            let (w, h) = (mem.peek_word(LAUNCH_BLOCK + launch::WIDTH), mem.peek_word(LAUNCH_BLOCK + launch::HEIGHT));
+            let bytes = u64::from(w) * u64::from(h) * u64::from(launch::PATH_STATE_BYTES);
+            self.path_area =
+                (start != 0 && bytes != 0).then(|| (start, (u64::from(start) + bytes).min(u64::from(u32::MAX)) as u32));
             if self.working_set_limit == 0 {
                 let largest = list.iter().map(|t| t.size).max().unwrap_or(0).max(1);
                 self.working_set_limit = (self.scene_buffer_bytes / largest).max(1) as usize;

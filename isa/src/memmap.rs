@@ -61,6 +61,12 @@ pub mod launch {
     pub const FRAMEBUFFER: u32 = 0x8c;
     /// Bytes per treelet table entry: u32 address, u32 size in bytes, u32 parent id, ...
     pub const TREELET_ENTRY_BYTES: u32 = 32;
+    /// u32: address of the per-pixel path states (`PATH_STATE_BYTES` each, pixel order) that
+    /// stream kernels keep between wavefronts; the frame buffer holds them next to the pixels'
+    /// colours (0: none).
+    pub const PATH_STATE: u32 = 0x98;
+    /// Bytes of one pixel's path state.
+    pub const PATH_STATE_BYTES: u32 = 80;
 }
 
 /// Pixels are dealt to chips in blocks of this many consecutive pixels (row-major order).

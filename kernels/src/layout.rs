@@ -95,7 +95,7 @@ pub const MATERIAL_BYTES: u32 = 32;
 pub const LIGHT_BYTES: u32 = 64;
 pub const META_CROSS: u32 = 0x8000_0000;
 pub const META_EMPTY: u32 = 0x4000_0000;
-pub const PATH_BYTES: u32 = 80;
+pub const PATH_BYTES: u32 = machrt_isa::memmap::launch::PATH_STATE_BYTES;
 pub const RAY_COUNTER_BYTES: u32 = 16;
 pub const HIT_LOG_BYTES: u32 = 8;
 
@@ -126,7 +126,7 @@ pub mod lb {
     pub const FRAMEBUFFER: u32 = 0x8c;
     pub const TREELET_CAPACITY: u32 = 0x90;
     pub const PRIMITIVES: u32 = 0x94;
-    pub const PATHS: u32 = 0x98;
+    pub const PATHS: u32 = machrt_isa::memmap::launch::PATH_STATE;
     pub const WORK_COUNTERS: u32 = 0x9c;
     pub const RAY_COUNTERS: u32 = 0xa0;
     pub const HIT_LOG: u32 = 0xa4;

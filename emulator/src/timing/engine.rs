@@ -435,6 +435,7 @@ impl ChipTiming {
         if let Some((addr, bytes, kind, false)) = access
             && self.fidelity == Fidelity::Contention
             && !self.shw.in_scene_buffer(addr)
+            && !self.shw.in_frame_buffer(addr)
         {
             match self.mem.admit(tm, addr, bytes, kind, t) {
                 Ok(s) if s > t => {
@@ -502,6 +503,9 @@ impl ChipTiming {
         let (result, why) = match access {
             None if pre.stream => self.stream_op(tm, &inst, h, t, pre.lat),
             None => (t + u64::from(pre.lat), Reason::Data),
+            Some((addr, _, _, false)) if self.shw.in_frame_buffer(addr) => {
+                (self.shw.frame_buffer_access(t) + u64::from(pre.lat), Reason::MemL1)
+            }
             Some((addr, bytes, Kind::Load, false)) if self.shw.in_scene_buffer(addr) => {
                 let Answer { ready, level } = self.mem.scene_load(tm, addr, bytes, t, &mut self.shw);
                 (ready + u64::from(pre.lat), Reason::of_level(level))
@@ -598,6 +602,7 @@ impl ChipTiming {
         if let Some(Some(inst)) = self.code.insts.get(idx)
             && inst.op == O::RtFetch
         {
+            self.shw.learn_paths(stream.path_area(), stream.chips());
             self.shw.sync_log(&stream.log, stream.working_set(), &mut self.mem, t);
             let (treelet, id) = (h.ray.treelet, h.ray.ray_id);
             if id >= 0 && treelet >= 0 {

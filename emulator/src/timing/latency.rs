@@ -63,6 +63,9 @@ impl ChipTiming {
             self.tm_counts[tm].local_store += 1;
             return (t + ls + u64::from(lat), Reason::MemL1);
         }
+        if self.shw.in_frame_buffer(addr) {
+            return (self.shw.frame_buffer_access(t) + u64::from(lat), Reason::MemL1);
+        }
         if kind == Kind::Load && self.shw.in_scene_buffer(addr) {
             let Answer { ready, level } = self.mem.scene_load(tm, addr, bytes, t, &mut self.shw);
             return (ready + u64::from(lat), Reason::of_level(level));

@@ -75,6 +75,11 @@ pub struct StreamHwTiming {
     /// Rays and hit records the on-chip buffers hold.
     ray_capacity: u32,
     hit_capacity: u32,
+    /// The path states' area, once known, and the chips its pixels are dealt to; the first
+    /// `path_capacity` of this chip's pixels have theirs in the frame buffer.
+    paths: Option<(u32, u32)>,
+    chips: u32,
+    path_capacity: u32,
     pub counts: StreamHwCounts,
 }
 
@@ -95,8 +100,52 @@ impl StreamHwTiming {
             emitted: (u64::MAX, 0),
             ray_capacity: cfg.vector_buffer_bytes / cfg.ray_bytes.max(1),
             hit_capacity: cfg.frame_buffer_bytes / cfg.hit_record_bytes.max(1),
+            paths: None,
+            chips: 1,
+            path_capacity: 0,
             counts: StreamHwCounts::default(),
         }
+    }
+
+    /// Learns where the path states are (once): Mach-RT's frame buffer holds each of the
+    /// chip's pixels' colour (12 bytes) and path state, as many as fit; hit records take the
+    /// rest. Dual Streaming keeps them in memory.
+    pub fn learn_paths(&mut self, area: Option<(u32, u32)>, chips: u32) {
+        if self.paths.is_some() || area.is_none() {
+            return;
+        }
+        self.paths = area;
+        self.chips = chips.max(1);
+        if self.in_dram() {
+            return;
+        }
+        let (start, end) = area.unwrap_or((0, 0));
+        let per = machrt_isa::memmap::launch::PATH_STATE_BYTES;
+        let pixels = (end - start) / per;
+        let mine = pixels.div_ceil(self.chips);
+        self.path_capacity = (self.cfg.frame_buffer_bytes / (per + 12)).min(mine);
+        let used = self.path_capacity * (per + 12);
+        self.hit_capacity = (self.cfg.frame_buffer_bytes - used) / self.cfg.hit_record_bytes.max(1);
+    }
+
+    /// Whether an access at `addr` is to a path state the frame buffer holds.
+    #[inline]
+    pub fn in_frame_buffer(&self, addr: u32) -> bool {
+        let Some((start, end)) = self.paths else { return false };
+        if addr < start || addr >= end || self.path_capacity == 0 {
+            return false;
+        }
+        let pixel = (addr - start) / machrt_isa::memmap::launch::PATH_STATE_BYTES;
+        let block = machrt_isa::memmap::PIXEL_BLOCK;
+        // The pixel's place among this chip's pixels (blocks dealt round-robin).
+        let local = pixel / block / self.chips * block + pixel % block;
+        local < self.path_capacity
+    }
+
+    /// A TP's access to a path state in the frame buffer at `t`: its data cycle.
+    pub fn frame_buffer_access(&mut self, t: u64) -> u64 {
+        self.counts.frame_buffer_accesses += 1;
+        t + u64::from(self.cfg.frame_buffer_cycles)
     }
 
     fn in_dram(&self) -> bool {
