@@ -107,9 +107,9 @@ impl StreamHwTiming {
         }
     }
 
-    /// Learns where the path states are (once): Mach-RT's frame buffer holds each of the
-    /// chip's pixels' colour (12 bytes) and path state, as many as fit; hit records take the
-    /// rest. Dual Streaming keeps them in memory.
+    /// Learns where the path states are (once): Mach-RT's frame buffer holds hit records for
+    /// two rays of each of the chip's pixels, then as many of its pixels' colours (12 bytes)
+    /// and path states as fit. Dual Streaming keeps both in memory.
     pub fn learn_paths(&mut self, area: Option<(u32, u32)>, chips: u32) {
         if self.paths.is_some() || area.is_none() {
             return;
@@ -123,9 +123,12 @@ impl StreamHwTiming {
         let per = machrt_isa::memmap::launch::PATH_STATE_BYTES;
         let pixels = (end - start) / per;
         let mine = pixels.div_ceil(self.chips);
-        self.path_capacity = (self.cfg.frame_buffer_bytes / (per + 12)).min(mine);
-        let used = self.path_capacity * (per + 12);
-        self.hit_capacity = (self.cfg.frame_buffer_bytes - used) / self.cfg.hit_record_bytes.max(1);
+        // Hit records first, for two rays a pixel (a path ray and a shadow ray); then path
+        // states with their pixel's colour.
+        let fb = self.cfg.frame_buffer_bytes;
+        let record = self.cfg.hit_record_bytes.max(1);
+        self.hit_capacity = (fb / record).min(mine.saturating_mul(2));
+        self.path_capacity = ((fb - self.hit_capacity * record) / (per + 12)).min(mine);
     }
 
     /// Whether an access at `addr` is to a path state the frame buffer holds.
@@ -280,19 +283,22 @@ impl StreamHwTiming {
         }
     }
 
-    /// A DRAM line read of the ray stream at `offset`, sent at `t`.
+    /// A line read of the ray stream at `offset`, sent at `t`: Dual Streaming's goes straight
+    /// to DRAM; Mach-RT's spills go through the L3.
     fn dram_read(&mut self, offset: u64, t: u64, mem: &mut MemSys) -> u64 {
         self.counts.ray_lines_read += 1;
         let line = self.line_bytes;
         let a = self.addr(offset) / line * line;
-        mem.stream_read(a, t, None, true)
+        let past_l3 = self.in_dram();
+        mem.stream_read(a, t, None, past_l3)
     }
 
     fn dram_write(&mut self, offset: u64, t: u64, mem: &mut MemSys) {
         self.counts.ray_lines_written += 1;
         let line = self.line_bytes;
         let a = self.addr(offset) / line * line;
-        mem.stream_write(a, t, true);
+        let past_l3 = self.in_dram();
+        mem.stream_write(a, t, past_l3);
     }
 
     /// Writes `bytes` appended at `*written` in a stream, a line each time one fills.
