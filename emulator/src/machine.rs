@@ -279,6 +279,13 @@ impl Machine {
         let quantum = self.config.run.quantum;
         let limit = self.config.run.max_instructions;
         let timed = self.config.run.fidelity != Fidelity::Functional;
+        // The frame buffer holds path states from the start (the camera rays' are written
+        // before the first rt.fetch).
+        let paths = crate::stream::path_area_in(&self.mem);
+        let nchips = self.config.board.chips;
+        for t in self.chips.iter_mut().filter_map(|c| c.timing.as_mut()) {
+            t.shw.learn_paths(paths, nchips);
+        }
         let round_cycles = match &self.board {
             Some(b) if self.config.run.fidelity == Fidelity::Contention => {
                 self.config.run.epoch_cycles.min(b.max_round())

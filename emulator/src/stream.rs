@@ -14,6 +14,14 @@ use machrt_isa::intersect::Ray;
 use machrt_isa::memmap::{LAUNCH_BLOCK, launch, pixel_owner};
 use std::collections::{BTreeMap, VecDeque};
 
+/// The path states' area (start, end) the launch block names, if any.
+pub fn path_area_in(mem: &Memory) -> Option<(u32, u32)> {
+    let start = mem.peek_word(LAUNCH_BLOCK + launch::PATH_STATE);
+    let (w, h) = (mem.peek_word(LAUNCH_BLOCK + launch::WIDTH), mem.peek_word(LAUNCH_BLOCK + launch::HEIGHT));
+    let bytes = u64::from(w) * u64::from(h) * u64::from(launch::PATH_STATE_BYTES);
+    (start != 0 && bytes != 0).then(|| (start, (u64::from(start) + bytes).min(u64::from(u32::MAX)) as u32))
+}
+
 /// The order in which eligible treelets enter the working set.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -249,11 +257,7 @@ impl StreamUnit {
                     })
                     .collect()
             };
-            let start = mem.peek_word(LAUNCH_BLOCK + launch::PATH_STATE);
-            let (w, h) = (mem.peek_word(LAUNCH_BLOCK + launch::WIDTH), mem.peek_word(LAUNCH_BLOCK + launch::HEIGHT));
-            let bytes = u64::from(w) * u64::from(h) * u64::from(launch::PATH_STATE_BYTES);
-            self.path_area =
-                (start != 0 && bytes != 0).then(|| (start, (u64::from(start) + bytes).min(u64::from(u32::MAX)) as u32));
+            self.path_area = path_area_in(mem);
             if self.working_set_limit == 0 {
                 let largest = list.iter().map(|t| t.size).max().unwrap_or(0).max(1);
                 self.working_set_limit = (self.scene_buffer_bytes / largest).max(1) as usize;
