@@ -224,16 +224,7 @@ impl MemSys {
             // A store passes the write-through L1; a miss in the write-back L2 fetches the line,
             // which takes an L2 MSHR like a load's miss.
             for line in first..=last {
-                let l2_line = self.l2_line(line);
-                if !self.l2.contains(l2_line) {
-                    match self.l2_mshrs.admit(t) {
-                        Ok(s) => {
-                            self.counts.l2_mshr_wait += s - t;
-                            t = s;
-                        }
-                        Err(r) => return Err(r),
-                    }
-                }
+                t = self.l2_mshr(line, t)?;
             }
         }
         if self.contention && kind == Kind::Load {
@@ -246,20 +237,21 @@ impl MemSys {
                         }
                         Err(r) => return Err(r),
                     }
-                    let l2_line = self.l2_line(line);
-                    if !self.l2.contains(l2_line) {
-                        match self.l2_mshrs.admit(t) {
-                            Ok(s) => {
-                                self.counts.l2_mshr_wait += s - t;
-                                t = s;
-                            }
-                            Err(r) => return Err(r),
-                        }
-                    }
+                    t = self.l2_mshr(line, t)?;
                 }
             }
         }
         Ok(t)
+    }
+
+    /// When a miss of L1 line `line` may take an L2 MSHR (at once if the L2 holds the line).
+    fn l2_mshr(&mut self, line: u32, t: u64) -> Result<u64, ReqId> {
+        if self.l2.contains(self.l2_line(line)) {
+            return Ok(t);
+        }
+        let s = self.l2_mshrs.admit(t)?;
+        self.counts.l2_mshr_wait += s - t;
+        Ok(s)
     }
 
     /// [`MemSys::access`] at latency fidelity, with a short way for the common case: a load
