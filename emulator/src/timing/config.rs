@@ -452,6 +452,9 @@ pub struct StreamHw {
     pub vector_buffer_bytes: u32,
     /// Cycles to fill a staging half from the wide vector buffer (cycles; an estimate).
     pub vector_buffer_cycles: u32,
+    /// Wide vector buffer banks (count, power of two), interleaved by 64 bytes of rays; one
+    /// access each per cycle.
+    pub vector_buffer_banks: u32,
     /// Bytes of one unique ray in the wide vector buffer (bytes; DESIGN.md 2: 28).
     pub ray_bytes: u32,
     /// Bytes of one ray copy in a Dual Streaming queue bucket (bytes; 2 KB buckets of 56 rays).
@@ -461,6 +464,9 @@ pub struct StreamHw {
     pub frame_buffer_bytes: u32,
     /// Cycles for one frame buffer access (cycles; an estimate).
     pub frame_buffer_cycles: u32,
+    /// Frame buffer banks (count, power of two), interleaved by 64 bytes; one access each per
+    /// cycle.
+    pub frame_buffer_banks: u32,
     /// Bytes of one hit record (bytes: t, u, v, primitive).
     pub hit_record_bytes: u32,
 }
@@ -478,10 +484,12 @@ impl Default for StreamHw {
             staging_cycles: 1,
             vector_buffer_bytes: 8 << 20,
             vector_buffer_cycles: 4,
+            vector_buffer_banks: 32,
             ray_bytes: 28,
             ray_copy_bytes: 36,
             frame_buffer_bytes: 6656 << 10,
             frame_buffer_cycles: 2,
+            frame_buffer_banks: 32,
             hit_record_bytes: 16,
         }
     }
@@ -489,8 +497,14 @@ impl Default for StreamHw {
 
 impl StreamHw {
     pub fn validate(&self) -> Result<(), String> {
-        if self.scene_buffer_banks == 0 || !self.scene_buffer_banks.is_power_of_two() {
-            return Err(format!("stream_hw.scene_buffer_banks = {}: must be a power of two", self.scene_buffer_banks));
+        for (name, v) in [
+            ("scene_buffer_banks", self.scene_buffer_banks),
+            ("vector_buffer_banks", self.vector_buffer_banks),
+            ("frame_buffer_banks", self.frame_buffer_banks),
+        ] {
+            if v == 0 || !v.is_power_of_two() {
+                return Err(format!("stream_hw.{name} = {v}: must be a power of two"));
+            }
         }
         if self.prefetches == 0 {
             return Err("stream_hw.prefetches must be at least 1".into());

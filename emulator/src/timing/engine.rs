@@ -504,7 +504,7 @@ impl ChipTiming {
             None if pre.stream => self.stream_op(tm, &inst, h, t, pre.lat),
             None => (t + u64::from(pre.lat), Reason::Data),
             Some((addr, _, _, false)) if self.shw.in_frame_buffer(addr) => {
-                (self.shw.frame_buffer_access(t) + u64::from(pre.lat), Reason::MemL1)
+                (self.shw.frame_buffer_access(addr, t) + u64::from(pre.lat), Reason::MemL1)
             }
             Some((addr, bytes, Kind::Load, false)) if self.shw.in_scene_buffer(addr) => {
                 let Answer { ready, level } = self.mem.scene_load(tm, addr, bytes, t, &mut self.shw);
@@ -568,7 +568,7 @@ impl ChipTiming {
                 done
             }
             O::RtAccum => {
-                self.shw.accumulate();
+                self.shw.accumulate(id, t);
                 done
             }
             _ => done,

@@ -64,7 +64,7 @@ impl ChipTiming {
             return (t + ls + u64::from(lat), Reason::MemL1);
         }
         if self.shw.in_frame_buffer(addr) {
-            return (self.shw.frame_buffer_access(t) + u64::from(lat), Reason::MemL1);
+            return (self.shw.frame_buffer_access(addr, t) + u64::from(lat), Reason::MemL1);
         }
         if kind == Kind::Load && self.shw.in_scene_buffer(addr) {
             let Answer { ready, level } = self.mem.scene_load(tm, addr, bytes, t, &mut self.shw);

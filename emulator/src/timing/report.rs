@@ -167,6 +167,7 @@ pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64]) -
             c.treelet_wait_cycles,
             c.scene_buffer_accesses,
             c.scene_buffer_bank_wait,
+            c.buffer_bank_wait,
             c.staging_hits,
             c.staging_fills,
             c.vector_buffer_accesses,

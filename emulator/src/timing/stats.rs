@@ -187,6 +187,7 @@ pub const STREAM_HW_STATS: Table = &[
     ),
     ("scene_buffer_accesses", "accesses", "L1 misses on treelet data served by the scene buffer"),
     ("scene_buffer_bank_wait", "cycles", "cycles those misses waited for a busy bank"),
+    ("buffer_bank_wait", "cycles", "cycles wide vector buffer and frame buffer accesses waited for a busy bank"),
     ("staging_hits", "rays", "rays handed to a TP from its TM's staging buffer"),
     ("staging_fills", "fills", "staging-buffer halves filled from the ray storage"),
     ("vector_buffer_accesses", "accesses", "wide vector buffer (ray storage and queue) accesses"),

@@ -30,6 +30,8 @@ pub struct StreamHwCounts {
     pub treelet_wait_cycles: u64,
     pub scene_buffer_accesses: u64,
     pub scene_buffer_bank_wait: u64,
+    /// Cycles wide vector buffer and frame buffer accesses waited for a busy bank.
+    pub buffer_bank_wait: u64,
     pub staging_hits: u64,
     pub staging_fills: u64,
     pub vector_buffer_accesses: u64,
@@ -67,6 +69,9 @@ pub struct StreamHwTiming {
     /// Per TM: the treelet staged and the rays left in the staged half.
     staging: Vec<(u32, u32)>,
     banks: Vec<Calendar>,
+    /// The wide vector buffer's and the frame buffer's banks.
+    vb_banks: Vec<Calendar>,
+    fb_banks: Vec<Calendar>,
     /// Dual Streaming queues in DRAM, per treelet: bytes written, bytes read, last line read.
     queues: HashMap<u32, (u32, u32, u32)>,
     /// Bytes of emitted rays (the next wavefront's array) written this wavefront, and the
@@ -96,6 +101,8 @@ impl StreamHwTiming {
             in_flight: Vec::new(),
             staging: vec![(u32::MAX, 0); tms],
             banks: vec![Calendar::default(); cfg.scene_buffer_banks.max(1) as usize],
+            vb_banks: vec![Calendar::default(); cfg.vector_buffer_banks.max(1) as usize],
+            fb_banks: vec![Calendar::default(); cfg.frame_buffer_banks.max(1) as usize],
             queues: HashMap::new(),
             emitted: (u64::MAX, 0),
             ray_capacity: cfg.vector_buffer_bytes / cfg.ray_bytes.max(1),
@@ -145,10 +152,38 @@ impl StreamHwTiming {
         local < self.path_capacity
     }
 
-    /// A TP's access to a path state in the frame buffer at `t`: its data cycle.
-    pub fn frame_buffer_access(&mut self, t: u64) -> u64 {
+    /// A frame buffer access at `t` to the 64 bytes numbered `chunk`: its data cycle.
+    fn fb(&mut self, chunk: u32, t: u64) -> u64 {
         self.counts.frame_buffer_accesses += 1;
-        t + u64::from(self.cfg.frame_buffer_cycles)
+        let s = if self.contention {
+            let n = self.fb_banks.len() as u32;
+            let s = self.fb_banks[(chunk % n) as usize].reserve(t, 1);
+            self.counts.buffer_bank_wait += s - t;
+            s
+        } else {
+            t
+        };
+        s + u64::from(self.cfg.frame_buffer_cycles)
+    }
+
+    /// A wide vector buffer access at `t` to ray `id`'s 64 bytes: its data cycle.
+    fn vb(&mut self, id: u32, t: u64) -> u64 {
+        self.counts.vector_buffer_accesses += 1;
+        let s = if self.contention {
+            let n = self.vb_banks.len() as u32;
+            let chunk = (u64::from(id) * u64::from(self.cfg.ray_bytes) / 64) as u32;
+            let s = self.vb_banks[(chunk % n) as usize].reserve(t, 1);
+            self.counts.buffer_bank_wait += s - t;
+            s
+        } else {
+            t
+        };
+        s + u64::from(self.cfg.vector_buffer_cycles)
+    }
+
+    /// A TP's access at `addr` to a path state in the frame buffer at `t`: its data cycle.
+    pub fn frame_buffer_access(&mut self, addr: u32, t: u64) -> u64 {
+        self.fb(addr / 64, t)
     }
 
     fn in_dram(&self) -> bool {
@@ -278,7 +313,7 @@ impl StreamHwTiming {
 
     /// Forgets bank reservations before `now`.
     pub fn advance(&mut self, now: u64) {
-        for b in &mut self.banks {
+        for b in self.banks.iter_mut().chain(&mut self.vb_banks).chain(&mut self.fb_banks) {
             b.advance(now);
         }
     }
@@ -345,10 +380,9 @@ impl StreamHwTiming {
         } else {
             *staged = (treelet, (c.staging_bytes / c.ray_bytes).saturating_sub(1));
             self.counts.staging_fills += 1;
-            self.counts.vector_buffer_accesses += 1;
-            ready += u64::from(c.vector_buffer_cycles);
+            ready = self.vb(id, ready);
         }
-        ready += u64::from(c.staging_cycles);
+        ready += u64::from(self.cfg.staging_cycles);
         if self.in_dram() {
             // The ray copy is read from the treelet's queue bucket in DRAM, a line at a time.
             let copy = self.cfg.ray_copy_bytes;
@@ -392,15 +426,14 @@ impl StreamHwTiming {
             let r = self.dram_read(self.ray_offset(id), t, mem);
             ready = merge(ready, r);
         } else {
-            self.counts.vector_buffer_accesses += 1;
-            ready += u64::from(self.cfg.vector_buffer_cycles);
+            ready = self.vb(id, ready);
         }
         if self.hit_in_dram(id) {
             let r = self.dram_read(self.hit_offset(id), t, mem);
             ready = merge(ready, r);
         } else {
-            self.counts.frame_buffer_accesses += 1;
-            ready = merge(ready, t + u64::from(self.cfg.frame_buffer_cycles));
+            let r = self.fb(self.hit_chunk(id), t);
+            ready = merge(ready, r);
         }
         ready
     }
@@ -414,8 +447,14 @@ impl StreamHwTiming {
             q.0 = q.0.wrapping_add(copy);
             self.append(Self::queue_offset(treelet), written, copy, t, mem);
         } else {
-            self.counts.vector_buffer_accesses += 1;
+            // A 4-byte index appended to the treelet's queue.
+            let _ = self.vb(treelet.wrapping_mul(16), t);
         }
+    }
+
+    /// The frame buffer's 64 bytes holding ray `id`'s hit record.
+    fn hit_chunk(&self, id: u32) -> u32 {
+        (u64::from(id) * u64::from(self.cfg.hit_record_bytes) / 64) as u32
     }
 
     /// rt.commit (read, compare, write) or rt.ldhit (read) of ray `id`'s hit record at `t`:
@@ -428,8 +467,13 @@ impl StreamHwTiming {
             }
             return r;
         }
-        self.counts.frame_buffer_accesses += 1 + u64::from(write);
-        t + u64::from(self.cfg.frame_buffer_cycles)
+        let chunk = self.hit_chunk(id);
+        let ready = self.fb(chunk, t);
+        if write {
+            // The write follows the compare.
+            self.fb(chunk, ready);
+        }
+        ready
     }
 
     /// rt.emit at `t` of a ray into the next wavefront (whose rays are those of wave `wave`
@@ -448,13 +492,15 @@ impl StreamHwTiming {
             // The next wavefront's array follows this one's in the region.
             self.append(1 << 20, written, self.cfg.ray_bytes, t, mem);
         } else {
-            self.counts.vector_buffer_accesses += 1;
+            let _ = self.vb(index, t);
         }
     }
 
-    /// rt.accum: one read-modify-write of a pixel in the frame buffer.
-    pub fn accumulate(&mut self) {
-        self.counts.frame_buffer_accesses += 2;
+    /// rt.accum at `t` of ray `id`: a pixel contribution, one read-modify-write in the frame
+    /// buffer (where it is applied at the wavefront's end).
+    pub fn accumulate(&mut self, id: u32, t: u64) {
+        let at = self.fb(id, t);
+        self.fb(id, at);
     }
 }
 
