@@ -101,7 +101,7 @@ pub struct Latencies {
     pub ray_box: u32,
     pub ray_tri: u32,
     /// Stream instructions (rt.fetch, rt.enq, rt.commit, ...): the stream scheduler's answer
-    /// time; issue 7 models the scheduler itself.
+    /// time; the buffers behind it (`[stream_hw]`) add theirs.
     pub stream: u32,
 }
 
