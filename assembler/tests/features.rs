@@ -179,3 +179,12 @@ fn xrt_instructions_assemble() {
     assert_eq!(w[1], 0x0080650b); // rt.getf fa0, 8
     assert_eq!(w[3], 0x0000052b); // rt.fetch a0: custom-1
 }
+
+#[test]
+fn a_huge_zero_fill_is_an_error_not_an_allocation() {
+    let e = err("\t.data\n\t.zero 0x7fffffffffffffff\n");
+    assert!(e.contains(":2:") && e.contains("at most 268435456 bytes"), "{e}");
+    // Sections without contents may span the address space, not more.
+    let e = err("\t.bss\n\t.zero 0x100000000\n\t.zero 1\n");
+    assert!(e.contains(":3:") && e.contains("`.bss`"), "{e}");
+}

@@ -260,6 +260,10 @@ fn sect_dot(cur: usize, sects: &[Sect]) -> (usize, u64) {
 }
 
 /// Assembles parsed statements into an object.
+/// The most bytes of contents one section may hold (256 MiB); sections without contents may
+/// span the 32-bit address space.
+const MAX_CONTENTS: u64 = 256 << 20;
+
 pub fn assemble_stmts(stmts: &[Stmt], names: &[String]) -> Result<Assembled, Vec<Diagnostic>> {
     let mut a = Asm {
         sections: Vec::new(),
@@ -472,6 +476,18 @@ pub fn assemble_stmts(stmts: &[Stmt], names: &[String]) -> Result<Assembled, Vec
                         None => 0,
                     };
                     let s = &mut a.sections[cur];
+                    // The address space is 32-bit; contents are held in memory while assembling.
+                    let limit = if s.spec.nobits { 1 << 32 } else { MAX_CONTENTS };
+                    if s.size + n > limit {
+                        return Err(Diagnostic::error(
+                            &st.span,
+                            format!(
+                                "`{}` would grow to {} bytes; at most {limit} bytes fit in this section",
+                                s.spec.name,
+                                s.size + n
+                            ),
+                        ));
+                    }
                     s.size += n;
                     if !s.spec.nobits {
                         s.data.resize(s.size as usize, f as u8);
