@@ -242,10 +242,7 @@ impl Machine {
             board
         });
         if let Some(b) = &board {
-            let expected = b.expected_miss_cycles();
-            for t in chips.iter_mut().filter_map(|c| c.timing.as_mut()) {
-                t.mem.link.expected = expected;
-            }
+            set_expected_miss(&mut chips, b);
         }
         Ok(Machine {
             config,
@@ -355,9 +352,7 @@ impl Machine {
             }
         }
         if contention {
-            let up = u64::from(self.config.link.latency_cycles)
-                + u64::from(self.config.l2.line_bytes.div_ceil(self.config.link.bytes_per_cycle));
-            let answers = board.run_until(self.epoch_end + up);
+            let answers = board.run_round(self.epoch_end);
             for (chip, a) in self.chips.iter_mut().zip(answers) {
                 if let Some(t) = chip.timing.as_mut() {
                     // Taken in by the chip's own worker at the start of its next round.
@@ -365,12 +360,7 @@ impl Machine {
                 }
             }
         } else {
-            let expected = board.expected_miss_cycles();
-            for chip in &mut self.chips {
-                if let Some(t) = chip.timing.as_mut() {
-                    t.mem.link.expected = expected;
-                }
-            }
+            set_expected_miss(&mut self.chips, board);
         }
     }
 
@@ -440,21 +430,23 @@ impl Machine {
         if workers <= 1 {
             return self.chips.iter_mut().map(|c| ctx.run_chip(c)).collect();
         }
-        // Each worker runs the same chips every round (chip i on worker i % workers): rounds
-        // are short at contention fidelity, and a chip whose state moved between host cores
-        // every round would pay for it in cache misses. Within the round each chip is run by
-        // exactly one worker, so results do not depend on the dealing.
+        // Chips are dealt one at a time to whichever worker is free, so uneven chips balance;
+        // within the round each chip is run by exactly one worker, so results do not depend
+        // on the dealing.
         let n = self.chips.len();
-        let mut sets: Vec<Vec<(usize, &mut Chip)>> = (0..workers).map(|_| Vec::new()).collect();
-        for (i, c) in self.chips.iter_mut().enumerate() {
-            sets[i % workers].push((i, c));
-        }
+        let slots: Vec<Mutex<Option<&mut Chip>>> = self.chips.iter_mut().map(|c| Mutex::new(Some(c))).collect();
         let results: Vec<Mutex<Option<ChipResult>>> = (0..n).map(|_| Mutex::new(None)).collect();
+        let next = std::sync::atomic::AtomicUsize::new(0);
         std::thread::scope(|s| {
-            for set in sets {
-                let (ctx, results) = (&ctx, &results);
+            for _ in 0..workers {
+                let (ctx, slots, results, next) = (&ctx, &slots, &results, &next);
                 s.spawn(move || {
-                    for (i, chip) in set {
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        if i >= n {
+                            break;
+                        }
+                        let chip = slots[i].lock().expect("chip slot").take().expect("each chip is dealt once");
                         let r = ctx.run_chip(chip);
                         *results[i].lock().expect("result slot") = Some(r);
                     }
@@ -490,6 +482,14 @@ impl Machine {
     pub fn hart(&self, tid: u32) -> Option<&Hart> {
         let per_chip = self.chips.first()?.harts.len() as u32;
         self.chips.get((tid / per_chip) as usize)?.harts.get((tid % per_chip) as usize)
+    }
+}
+
+/// Latency fidelity: every chip's fixed time for a miss beyond its L2, from the board.
+fn set_expected_miss(chips: &mut [Chip], board: &BoardMem) {
+    let expected = board.expected_miss_cycles();
+    for t in chips.iter_mut().filter_map(|c| c.timing.as_mut()) {
+        t.mem.link.expected = expected;
     }
 }
 

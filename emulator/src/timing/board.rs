@@ -146,6 +146,9 @@ pub struct BoardCounts {
 /// write, id), so that the heap takes them in arrival order, then chip, then sending order.
 type Arrival = (u64, u32, u64, u32, bool, u32, bool);
 
+/// A DRAM read whose line fills no L3 line.
+const NO_FILL: u32 = u32::MAX;
+
 pub struct BoardMem {
     pub l3: Option<Cache>,
     l3_banks: Vec<Calendar>,
@@ -157,7 +160,8 @@ pub struct BoardMem {
     down: Vec<Calendar>,
     arrivals: BinaryHeap<Reverse<Arrival>>,
     seq: u64,
-    /// DRAM reads in flight: the line, and the (chip, id) requests waiting for it.
+    /// DRAM reads in flight: the L3 line they fill (or `NO_FILL`), and the (chip, id) requests
+    /// waiting for it.
     reads: HashMap<ReqId, (u32, Vec<(u32, u32)>)>,
     answers: Vec<Vec<(u32, u64)>>,
     pub counts: BoardCounts,
@@ -197,7 +201,19 @@ impl BoardMem {
     pub fn max_round(&self) -> u64 {
         let dram = self.dram.min_read_cycles();
         let inside = if self.l3.is_some() { self.l3_hit.min(dram) } else { dram };
-        2 * (self.link_latency + u64::from(self.line_cycles)) + inside
+        2 * self.one_way() + inside
+    }
+
+    /// The least time a line takes over a link, either way (cycles).
+    fn one_way(&self) -> u64 {
+        self.link_latency + u64::from(self.line_cycles)
+    }
+
+    /// Contention: after the round that ended at `round_end`, simulates the board as far as
+    /// the requests of that round allow (nothing sent later arrives before `round_end` plus
+    /// a link crossing); returns, per chip, the reads answered.
+    pub fn run_round(&mut self, round_end: u64) -> Vec<Vec<(u32, u64)>> {
+        self.run_until(round_end + self.one_way())
     }
 
     /// Whether anything is still on its way.
@@ -242,7 +258,7 @@ impl BoardMem {
                     self.counts.l3_dram_lines += 1;
                     self.dram.enqueue(addr, true, at);
                 }
-                (false, true) => self.dram_read_past_l3(addr, at, (chip, id)),
+                (false, true) => self.dram_read(addr >> self.line_shift, at, (chip, id), false),
             }
         }
         let n = self.answers.len();
@@ -259,7 +275,7 @@ impl BoardMem {
     fn read(&mut self, chip: u32, id: u32, addr: u32, at: u64) {
         let line = addr >> self.line_shift;
         let Some(l3) = self.l3.as_mut() else {
-            self.dram_read(line, at, Some((chip, id)));
+            self.dram_read(line, at, (chip, id), false);
             return;
         };
         let lookup = l3.access(line, false, PENDING);
@@ -273,7 +289,7 @@ impl BoardMem {
             Lookup::Hit { ready } => self.answer(chip, id, at.max(ready)),
             Lookup::Miss { evicted, .. } => {
                 self.write_back(evicted, at);
-                self.dram_read(line, at, Some((chip, id)));
+                self.dram_read(line, at, (chip, id), true);
             }
         }
     }
@@ -300,26 +316,21 @@ impl BoardMem {
         }
     }
 
-    fn dram_read(&mut self, line: u32, at: u64, who: Option<(u32, u32)>) {
+    /// A line read from DRAM for (chip, id); `fills_l3`: the line was allocated in the L3 and
+    /// is filled when DRAM answers (else the L3 is neither looked at nor filled).
+    fn dram_read(&mut self, line: u32, at: u64, who: (u32, u32), fills_l3: bool) {
         self.counts.l3_dram_lines += 1;
         let id = self.dram.enqueue(line << self.line_shift, false, at).expect("reads have ids");
-        if let Some(l3) = self.l3.as_mut() {
+        if fills_l3 && let Some(l3) = self.l3.as_mut() {
             l3.resolve(line, PENDING, PENDING | u64::from(id));
         }
-        self.reads.insert(id, (line, who.into_iter().collect()));
-    }
-
-    /// A read straight from DRAM (the L3 neither looked at nor filled).
-    fn dram_read_past_l3(&mut self, addr: u32, at: u64, who: (u32, u32)) {
-        self.counts.l3_dram_lines += 1;
-        let id = self.dram.enqueue(addr, false, at).expect("reads have ids");
-        self.reads.insert(id, (u32::MAX, vec![who]));
+        self.reads.insert(id, (if fills_l3 { line } else { NO_FILL }, vec![who]));
     }
 
     fn dram_answered(&mut self, id: ReqId, d: u64) {
         let Some((line, waiting)) = self.reads.remove(&id) else { return };
         if let Some(l3) = self.l3.as_mut()
-            && line != u32::MAX
+            && line != NO_FILL
         {
             l3.resolve(line, PENDING | u64::from(id), d);
         }

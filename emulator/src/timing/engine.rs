@@ -501,7 +501,7 @@ impl ChipTiming {
         let (local_store, profile, l1_hit) = (self.p.local_store, self.p.profile, u64::from(self.p.l1.hit_cycles));
         // The result.
         let (result, why) = match access {
-            None if pre.stream => self.stream_op(tm, &inst, h, t, pre.lat),
+            None if pre.stream => self.stream_op(&inst, h, t, pre.lat),
             None => (t + u64::from(pre.lat), Reason::Data),
             Some((addr, _, _, false)) if self.shw.in_frame_buffer(addr) => {
                 (self.shw.frame_buffer_access(addr, t) + u64::from(pre.lat), Reason::MemL1)
@@ -546,8 +546,7 @@ impl ChipTiming {
     /// What the stream hardware adds to a stream instruction other than rt.fetch / rt.sync
     /// (timed before it runs, from its operands): its result cycle, maybe `PENDING | id`.
     #[inline(never)]
-    pub(super) fn stream_op(&mut self, tm: usize, inst: &Inst, h: &Hart, t: u64, lat: u16) -> (u64, Reason) {
-        let _ = tm;
+    pub(super) fn stream_op(&mut self, inst: &Inst, h: &Hart, t: u64, lat: u16) -> (u64, Reason) {
         let done = t + u64::from(lat);
         let id = h.ray.ray_id;
         if id < 0 {

@@ -31,7 +31,7 @@ impl ChipTiming {
             c.unit_busy[pre.unit as usize] += u64::from(self.p.unit_interval[pre.unit as usize]);
         }
         let (result, why) = match pre.mem {
-            MemOp::None if pre.stream => self.stream_op(tm, inst, h, t, pre.lat),
+            MemOp::None if pre.stream => self.stream_op(inst, h, t, pre.lat),
             MemOp::None => (t + u64::from(pre.lat), Reason::Data),
             op => self.access_latency(tm, h, inst, op, t, pre.lat),
         };

@@ -70,7 +70,6 @@ pub fn energy(t: &ChipTiming, op_counts: &[u64]) -> [f64; 6] {
     let e = &t.p.energy;
     let mut compute = 0.0;
     let mut regs = 0u64;
-    let mut stream_ops = 0u64;
     for (row, &n) in INSTRUCTIONS.iter().zip(op_counts) {
         let per = match row.class {
             TimingClass::IntAlu => e.int_alu,
@@ -89,9 +88,6 @@ pub fn energy(t: &ChipTiming, op_counts: &[u64]) -> [f64; 6] {
         regs +=
             n * row.operands.iter().filter(|o| o.fields().first().is_some_and(|f| f.name().starts_with("r"))).count()
                 as u64;
-        if row.class == TimingClass::Stream {
-            stream_ops += n;
-        }
     }
     compute += regs as f64 * e.register_access;
     let fetches: u64 = t.thread_totals().iter().map(|x| x.0).sum();
@@ -99,7 +95,6 @@ pub fn energy(t: &ChipTiming, op_counts: &[u64]) -> [f64; 6] {
     let l2 = accesses(&t.mem.l2.counts) as f64 * e.l2_access;
     let icache = fetches as f64 * e.icache_access;
     let c = &t.shw.counts;
-    let _ = stream_ops;
     let big = c.scene_buffer_accesses + c.vector_buffer_accesses + c.frame_buffer_accesses;
     let stream = big as f64 * e.stream_buffer_access + (c.staging_hits + c.staging_fills) as f64 * e.staging_access;
     let local: u64 = t.tm_counts.iter().map(|c| c.local_store).sum();

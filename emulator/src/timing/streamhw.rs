@@ -367,9 +367,8 @@ impl StreamHwTiming {
         spilled
     }
 
-    /// rt.fetch by a TP of TM `tm` at cycle `t` handed out a ray of `treelet` with index `id`:
-    /// when its ray state is ready (maybe `PENDING | request`), and whether the wait is the
-    /// treelet's.
+    /// rt.fetch by a TP of TM `tm` answered at cycle `t` with a ray of `treelet` with index
+    /// `id`: when its ray state is ready (maybe `PENDING | request or group`).
     pub fn fetch_ray(&mut self, tm: usize, treelet: u32, id: u32, t: u64, mem: &mut MemSys) -> u64 {
         let c = &self.cfg;
         let mut ready = t;
