@@ -546,6 +546,21 @@ pub trait Observer {
 #[inline(always)]
 pub fn run_with<W: Observer>(h: &mut Hart, env: &mut Env, budget: u64, obs: &mut W) -> (u64, Option<Stop>) {
     let code = Arc::clone(&h.code);
+    run_with_code(h, env, &code, budget, obs)
+}
+
+/// [`run_with`] for a caller that holds the thread's code (`h.code`) already: no handle is
+/// taken per call (two atomic operations that cost the timed engine about 2% of its time,
+/// once per slice).
+#[inline(always)]
+pub fn run_with_code<W: Observer>(
+    h: &mut Hart,
+    env: &mut Env,
+    code: &Code,
+    budget: u64,
+    obs: &mut W,
+) -> (u64, Option<Stop>) {
+    debug_assert!(std::ptr::eq(code, &*h.code), "run_with_code runs the thread's own code");
     let mut n = 0;
     while n < budget {
         let pc = h.pc;

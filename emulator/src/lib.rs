@@ -4,6 +4,7 @@
 
 pub mod code;
 pub mod config;
+pub mod crew;
 pub mod elf;
 pub mod exec;
 pub mod fpu;

@@ -5,6 +5,7 @@
 
 use crate::code::Code;
 use crate::config::BoardConfig;
+use crate::crew::{Crew, StopGuard};
 use crate::elf::Program;
 use crate::exec::{self, Env, Stop};
 use crate::hart::{Hart, HartState, ThreadIds};
@@ -289,79 +290,74 @@ impl Machine {
             }
             _ => self.config.run.epoch_cycles,
         };
-        loop {
-            let versions: Vec<u64> = self.chips.iter().map(|c| c.stream.version).collect();
-            if timed {
-                self.epoch_end += round_cycles;
+        let every_round = RoundCtx {
+            mem: &self.mem,
+            tohost: self.tohost,
+            code_range: self.code_range,
+            latest_code: &self.latest_code,
+            trace: &self.trace,
+            quantum,
+            until: 0,
+            budget: 0,
+        };
+        let work = |job: &mut ChipJob| {
+            let ctx = RoundCtx { until: job.until, budget: job.budget, ..every_round };
+            job.result = ctx.run_chip(&mut job.chip);
+        };
+        let crew: Crew<ChipJob> = Crew::default();
+        std::thread::scope(|s| {
+            let _stop = StopGuard(&crew);
+            for _ in 1..workers {
+                s.spawn(|| crew.serve(&work));
             }
-            let results = self.round(workers, quantum);
-            self.exchange_with_board();
-            let mut executed = 0;
-            let mut end: Option<Outcome> = None;
-            for (chip, (n, stop)) in self.chips.iter_mut().zip(results) {
-                executed += n;
-                let _ = out.write_all(&chip.out);
-                chip.out.clear();
-                if end.is_none() {
-                    end = stop;
+            let crew = (workers > 1).then_some(&crew);
+            loop {
+                let versions: Vec<u64> = self.chips.iter().map(|c| c.stream.version).collect();
+                if timed {
+                    self.epoch_end += round_cycles;
+                }
+                let budget = if limit == 0 { u64::MAX } else { limit.saturating_sub(self.total) };
+                let results = run_round(&mut self.chips, crew, &work, self.epoch_end, budget);
+                exchange_with_board(&mut self.board, &mut self.chips, self.epoch_end, self.config.run.fidelity);
+                let mut executed = 0;
+                let mut end: Option<Outcome> = None;
+                for (chip, (n, stop)) in self.chips.iter_mut().zip(results) {
+                    executed += n;
+                    let _ = out.write_all(&chip.out);
+                    chip.out.clear();
+                    if end.is_none() {
+                        end = stop;
+                    }
+                }
+                let _ = out.flush();
+                self.total += executed;
+                observe(self.total);
+                if let Some(o) = end {
+                    return o;
+                }
+                if limit != 0 && self.total >= limit {
+                    return Outcome::InstructionLimit(self.total);
+                }
+                if self.chips.iter().all(|c| c.live == 0) {
+                    let code = self
+                        .chips
+                        .iter()
+                        .flat_map(|c| &c.harts)
+                        .find_map(|h| match h.state {
+                            HartState::Exited(c) if c != 0 => Some(c),
+                            _ => None,
+                        })
+                        .unwrap_or(0);
+                    return Outcome::Exited(code);
+                }
+                let changed = self.chips.iter().zip(&versions).any(|(c, v)| c.stream.version != *v);
+                let waiting_for_time = self.chips.iter().any(|c| c.timing.as_ref().is_some_and(|t| t.has_future()))
+                    || self.board.as_ref().is_some_and(|b| b.busy());
+                if executed == 0 && !changed && !waiting_for_time {
+                    return Outcome::Deadlock(blocked_threads(&self.chips, &self.mem));
                 }
             }
-            let _ = out.flush();
-            self.total += executed;
-            observe(self.total);
-            if let Some(o) = end {
-                return o;
-            }
-            if limit != 0 && self.total >= limit {
-                return Outcome::InstructionLimit(self.total);
-            }
-            if self.chips.iter().all(|c| c.live == 0) {
-                let code = self
-                    .chips
-                    .iter()
-                    .flat_map(|c| &c.harts)
-                    .find_map(|h| match h.state {
-                        HartState::Exited(c) if c != 0 => Some(c),
-                        _ => None,
-                    })
-                    .unwrap_or(0);
-                return Outcome::Exited(code);
-            }
-            let changed = self.chips.iter().zip(&versions).any(|(c, v)| c.stream.version != *v);
-            let waiting_for_time = self.chips.iter().any(|c| c.timing.as_ref().is_some_and(|t| t.has_future()))
-                || self.board.as_ref().is_some_and(|b| b.busy());
-            if executed == 0 && !changed && !waiting_for_time {
-                return Outcome::Deadlock(self.blocked_threads());
-            }
-        }
-    }
-
-    /// After a timed round: the board takes the requests every chip sent, in chip order, and
-    /// (contention) answers those it can before any chip needs them, or (latency) replays
-    /// them through the L3 and sets next round's fixed miss time.
-    fn exchange_with_board(&mut self) {
-        let Some(board) = self.board.as_mut() else { return };
-        let contention = self.config.run.fidelity == Fidelity::Contention;
-        for (c, chip) in self.chips.iter_mut().enumerate() {
-            let Some(t) = chip.timing.as_mut() else { continue };
-            let out = std::mem::take(&mut t.mem.link.out);
-            if contention {
-                board.accept(c as u32, out);
-            } else {
-                board.replay(&out);
-            }
-        }
-        if contention {
-            let answers = board.run_round(self.epoch_end);
-            for (chip, a) in self.chips.iter_mut().zip(answers) {
-                if let Some(t) = chip.timing.as_mut() {
-                    // Taken in by the chip's own worker at the start of its next round.
-                    t.inbox = a;
-                }
-            }
-        } else {
-            set_expected_miss(&mut self.chips, board);
-        }
+        })
     }
 
     /// Threads still running or waiting, with where they are (for a run stopped at the
@@ -384,76 +380,6 @@ impl Machine {
             }
         }
         v
-    }
-
-    fn blocked_threads(&self) -> Vec<ThreadReport> {
-        let mut v = Vec::new();
-        for c in &self.chips {
-            for h in &c.harts {
-                if h.state == HartState::Blocked {
-                    let what = if h.sync_gen.is_some() {
-                        "waiting in rt.sync for the chip's other threads".to_string()
-                    } else {
-                        format!(
-                            "waiting in rt.fetch ({} rays queued on chip {})",
-                            c.stream.queued_rays(),
-                            c.stream.chip
-                        )
-                    };
-                    v.push(ThreadReport {
-                        tid: h.ids.tid,
-                        pc: h.pc,
-                        instruction: instruction_text(&self.mem, h.pc),
-                        message: what,
-                    });
-                }
-            }
-        }
-        v
-    }
-
-    /// One round: every runnable thread runs one quantum. Returns per chip the instructions
-    /// executed and the stop that ends the run, if any.
-    fn round(&mut self, workers: usize, quantum: u64) -> Vec<(u64, Option<Outcome>)> {
-        let mem = &self.mem;
-        let limit = self.config.run.max_instructions;
-        let ctx = RoundCtx {
-            mem,
-            tohost: self.tohost,
-            code_range: self.code_range,
-            latest_code: &self.latest_code,
-            trace: &self.trace,
-            quantum,
-            until: self.epoch_end,
-            budget: if limit == 0 { u64::MAX } else { limit.saturating_sub(self.total) },
-        };
-        if workers <= 1 {
-            return self.chips.iter_mut().map(|c| ctx.run_chip(c)).collect();
-        }
-        // Chips are dealt one at a time to whichever worker is free, so uneven chips balance;
-        // within the round each chip is run by exactly one worker, so results do not depend
-        // on the dealing.
-        let n = self.chips.len();
-        let slots: Vec<Mutex<Option<&mut Chip>>> = self.chips.iter_mut().map(|c| Mutex::new(Some(c))).collect();
-        let results: Vec<Mutex<Option<ChipResult>>> = (0..n).map(|_| Mutex::new(None)).collect();
-        let next = std::sync::atomic::AtomicUsize::new(0);
-        std::thread::scope(|s| {
-            for _ in 0..workers {
-                let (ctx, slots, results, next) = (&ctx, &slots, &results, &next);
-                s.spawn(move || {
-                    loop {
-                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        if i >= n {
-                            break;
-                        }
-                        let chip = slots[i].lock().expect("chip slot").take().expect("each chip is dealt once");
-                        let r = ctx.run_chip(chip);
-                        *results[i].lock().expect("result slot") = Some(r);
-                    }
-                });
-            }
-        });
-        results.into_iter().map(|r| r.into_inner().ok().flatten().unwrap_or((0, None))).collect()
     }
 
     /// Totals so far.
@@ -485,6 +411,93 @@ impl Machine {
     }
 }
 
+fn blocked_threads(chips: &[Chip], mem: &Memory) -> Vec<ThreadReport> {
+    let mut v = Vec::new();
+    for c in chips {
+        for h in &c.harts {
+            if h.state == HartState::Blocked {
+                let what = if h.sync_gen.is_some() {
+                    "waiting in rt.sync for the chip's other threads".to_string()
+                } else {
+                    format!("waiting in rt.fetch ({} rays queued on chip {})", c.stream.queued_rays(), c.stream.chip)
+                };
+                v.push(ThreadReport {
+                    tid: h.ids.tid,
+                    pc: h.pc,
+                    instruction: instruction_text(mem, h.pc),
+                    message: what,
+                });
+            }
+        }
+    }
+    v
+}
+
+/// After a timed round: the board takes the requests every chip sent, in chip order, and
+/// (contention) answers those it can before any chip needs them, or (latency) replays them
+/// through the L3 and sets next round's fixed miss time.
+fn exchange_with_board(board: &mut Option<BoardMem>, chips: &mut [Chip], epoch_end: u64, fidelity: Fidelity) {
+    let Some(board) = board.as_mut() else { return };
+    let contention = fidelity == Fidelity::Contention;
+    for (c, chip) in chips.iter_mut().enumerate() {
+        let Some(t) = chip.timing.as_mut() else { continue };
+        let out = std::mem::take(&mut t.mem.link.out);
+        if contention {
+            board.accept(c as u32, out);
+        } else {
+            board.replay(&out);
+        }
+    }
+    if contention {
+        let answers = board.run_round(epoch_end);
+        for (chip, a) in chips.iter_mut().zip(answers) {
+            if let Some(t) = chip.timing.as_mut() {
+                // Taken in by the chip's own worker at the start of its next round.
+                t.inbox = a;
+            }
+        }
+    } else {
+        set_expected_miss(chips, board);
+    }
+}
+
+/// One round: every runnable thread runs one quantum (or, timed, up to `until`), chip by chip
+/// on the caller's thread or dealt to the crew. Returns per chip the instructions executed and
+/// the stop that ends the run, if any.
+fn run_round(
+    chips: &mut Vec<Chip>,
+    crew: Option<&Crew<ChipJob>>,
+    work: &(dyn Fn(&mut ChipJob) + Sync),
+    until: u64,
+    budget: u64,
+) -> Vec<ChipResult> {
+    let jobs: Vec<ChipJob> = chips.drain(..).map(|chip| ChipJob { chip, until, budget, result: (0, None) }).collect();
+    // Within the round each chip is run by exactly one thread, so results do not depend on
+    // which.
+    let jobs = match crew {
+        Some(crew) => crew.round(jobs, work),
+        None => {
+            let mut jobs = jobs;
+            jobs.iter_mut().for_each(work);
+            jobs
+        }
+    };
+    let mut results = Vec::with_capacity(jobs.len());
+    for job in jobs {
+        chips.push(job.chip);
+        results.push(job.result);
+    }
+    results
+}
+
+/// A chip's work for one round, as a job for the crew.
+struct ChipJob {
+    chip: Chip,
+    until: u64,
+    budget: u64,
+    result: ChipResult,
+}
+
 /// Latency fidelity: every chip's fixed time for a miss beyond its L2, from the board.
 fn set_expected_miss(chips: &mut [Chip], board: &BoardMem) {
     let expected = board.expected_miss_cycles();
@@ -493,6 +506,8 @@ fn set_expected_miss(chips: &mut [Chip], board: &BoardMem) {
     }
 }
 
+/// What a chip's round sees: the memory, the code, the run's settings and the round's end.
+#[derive(Clone, Copy)]
 struct RoundCtx<'a> {
     mem: &'a Memory,
     tohost: u32,
@@ -542,6 +557,7 @@ impl<'r> RoundCtx<'r> {
 
     fn run_chip_in_turns(&self, chip: &mut Chip, mut timing: Option<&mut ChipTiming>) -> (u64, Option<Outcome>) {
         let mut executed = 0;
+        let prog = timing.as_deref().map(ChipTiming::predecoded);
         for local in 0..chip.harts.len() {
             match chip.harts[local].state {
                 HartState::Running => {}
@@ -553,7 +569,7 @@ impl<'r> RoundCtx<'r> {
             let (h, mut env) = self.thread(chip, local);
             let traced = !self.trace.is_empty() && self.trace.contains(&h.ids.tid);
             let (n, stop) = match timing.as_deref_mut() {
-                Some(t) => t.run_turn(local, h, &mut env, self.quantum, traced),
+                Some(t) => t.run_turn(prog.as_ref().expect("timed"), local, h, &mut env, self.quantum, traced),
                 None if traced => run_traced(h, &mut env, self.quantum),
                 None => exec::run(h, &mut env, self.quantum),
             };

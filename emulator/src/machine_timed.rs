@@ -12,6 +12,7 @@ impl RoundCtx<'_> {
         let mut timing = chip.timing.take().expect("a timed chip");
         let inbox = std::mem::take(&mut timing.inbox);
         timing.deliver(&inbox);
+        let prog = timing.predecoded();
         let result = loop {
             if executed >= self.budget {
                 break None;
@@ -28,7 +29,7 @@ impl RoundCtx<'_> {
                 let version = chip.stream.version;
                 let (h, mut env) = self.thread(chip, local);
                 let budget = self.budget - executed;
-                let (n, end) = timing.run_slice(local, h, &mut env, slice_end, budget, traced);
+                let (n, end) = timing.run_slice(&prog, local, h, &mut env, slice_end, budget, traced);
                 executed += n;
                 let mut more = false;
                 match end {

@@ -104,9 +104,7 @@ impl ChipTiming {
 
     /// Reservations granted beyond a calendar's horizon.
     pub fn calendar_overflows(&self) -> u64 {
-        let units: u64 = self.units.iter().flat_map(|u| u.iter()).map(|p| p.beyond_horizon()).sum();
-        let ic: u64 = self.icache.iter().flatten().map(|c| c.beyond_horizon).sum();
-        units + ic
+        self.slots.iter().map(|s| s.beyond_horizon).sum()
     }
 
     /// Fills the registered statistics (at the end of a run); returns the chip's energy by

@@ -8,27 +8,39 @@
 const HORIZON: u64 = 1 << 14;
 const WORDS: usize = (HORIZON / 64) as usize;
 
-/// One resource that serves one request per cycle.
-#[derive(Clone, Debug)]
-pub struct Calendar {
+/// Several resources that each serve one request per cycle (a TM's instruction-cache banks
+/// and unit pipelines, an L1's banks), their calendars interleaved: the words of every
+/// resource for the same 64 cycles lie side by side, so the few cycles around "now" that the
+/// engine touches are one or two host cache lines for all of them, not a line each.
+#[derive(Clone, Debug, Default)]
+pub struct CalendarSet {
     /// Every cycle before `base` is in the past and free to forget.
     base: u64,
-    bits: Box<[u64; WORDS]>,
+    /// Resources in the set.
+    n: usize,
+    /// Word `w` of resource `k` at `w * n + k`.
+    bits: Box<[u64]>,
     /// Requests beyond the horizon (granted unrecorded).
     pub beyond_horizon: u64,
 }
 
-impl Default for Calendar {
-    fn default() -> Self {
-        Calendar { base: 0, bits: Box::new([0; WORDS]), beyond_horizon: 0 }
+impl CalendarSet {
+    pub fn new(n: usize) -> CalendarSet {
+        CalendarSet { base: 0, n, bits: vec![0; WORDS * n].into_boxed_slice(), beyond_horizon: 0 }
     }
-}
 
-impl Calendar {
-    #[inline]
-    fn set(&mut self, c: u64) {
-        let i = (c % HORIZON) as usize;
-        self.bits[i / 64] |= 1 << (i % 64);
+    /// Resources in the set.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    #[inline(always)]
+    fn word(&self, k: usize, w: usize) -> u64 {
+        self.bits[w * self.n + k]
     }
 
     /// Forgets cycles before `now` (monotone).
@@ -39,124 +51,170 @@ impl Calendar {
         if now - self.base >= HORIZON {
             self.bits.fill(0);
         } else {
+            let n = self.n;
             let mut c = self.base;
             while c < now {
                 let i = (c % HORIZON) as usize;
+                let w = i / 64;
                 if i.is_multiple_of(64) && now - c >= 64 {
-                    self.bits[i / 64] = 0;
+                    self.bits[w * n..(w + 1) * n].fill(0);
                     c += 64;
                 } else {
-                    self.bits[i / 64] &= !(1 << (i % 64));
-                    c += 1;
+                    // The rest of this word up to `now` (at most 63 cycles).
+                    let upto = (64 - i % 64).min((now - c) as usize);
+                    let mask = if upto == 64 { !0 } else { ((1u64 << upto) - 1) << (i % 64) };
+                    for v in &mut self.bits[w * n..(w + 1) * n] {
+                        *v &= !mask;
+                    }
+                    c += upto as u64;
                 }
             }
         }
         self.base = now;
     }
 
-    /// Bits of cycles `c..c+n` (n <= 64), bit k for cycle c + k.
-    #[inline]
-    fn window(&self, c: u64, n: u32) -> u64 {
+    /// Bits of cycles `c..c+n` (n <= 64) of resource `k`, bit j for cycle c + j.
+    #[inline(always)]
+    fn window(&self, k: usize, c: u64, n: u32) -> u64 {
         let i = (c % HORIZON) as usize;
         let (w, b) = (i / 64, i % 64);
-        let lo = self.bits[w] >> b;
-        let hi = if b == 0 { 0 } else { self.bits[(w + 1) % WORDS] << (64 - b) };
+        let lo = self.word(k, w) >> b;
+        let hi = if b == 0 { 0 } else { self.word(k, (w + 1) % WORDS) << (64 - b) };
         let v = lo | hi;
         if n >= 64 { v } else { v & ((1u64 << n) - 1) }
     }
 
-    /// The earliest cycle `s >= t` with cycles `s..s+len` all free, without taking it.
-    #[inline]
-    pub fn earliest(&self, t: u64, len: u32) -> u64 {
-        let mut s = t.max(self.base);
+    /// The earliest cycle `s >= t` at which resource `k` has cycles `s..s+len` all free,
+    /// without taking it.
+    #[inline(always)]
+    pub fn earliest(&self, k: usize, t: u64, len: u32) -> u64 {
+        let s = t.max(self.base);
+        // The common case, one cycle that is free: one word, one bit.
+        if len == 1 && s < self.base + HORIZON {
+            let i = (s % HORIZON) as usize;
+            if self.word(k, i / 64) >> (i % 64) & 1 == 0 {
+                return s;
+            }
+        }
+        self.search(k, s, len)
+    }
+
+    #[inline(never)]
+    fn search(&self, k: usize, t: u64, len: u32) -> u64 {
+        let mut s = t;
         'search: loop {
             if s + u64::from(len) > self.base + HORIZON {
                 return s;
             }
-            let head = self.window(s, 64);
+            let head = self.window(k, s, 64);
             if head & 1 != 0 {
                 s += u64::from((!head).trailing_zeros());
                 continue;
             }
-            let mut k = 0;
-            while k < len {
-                let n = (len - k).min(64);
-                let busy = self.window(s + u64::from(k), n);
+            // The common case: the request fits in the first word's view.
+            if len <= 64 && head & mask(len) == 0 {
+                return s;
+            }
+            let mut j = 0;
+            while j < len {
+                let n = (len - j).min(64);
+                let busy = self.window(k, s + u64::from(j), n);
                 if busy != 0 {
                     // Restart just past the last taken cycle of this chunk.
-                    s += u64::from(k) + u64::from(64 - busy.leading_zeros());
+                    s += u64::from(j) + u64::from(64 - busy.leading_zeros());
                     continue 'search;
                 }
-                k += n;
+                j += n;
             }
             return s;
         }
     }
 
-    /// Takes cycles `s..s+len` (found free by [`Calendar::earliest`]).
-    pub fn take(&mut self, s: u64, len: u32) {
+    /// Takes cycles `s..s+len` of resource `k` (found free by [`CalendarSet::earliest`]).
+    #[inline]
+    pub fn take(&mut self, k: usize, s: u64, len: u32) {
         if s + u64::from(len) > self.base + HORIZON {
             self.beyond_horizon += 1;
             return;
         }
-        for k in 0..u64::from(len) {
-            self.set(s + k);
+        let n = self.n;
+        let (mut c, end) = (s, s + u64::from(len));
+        while c < end {
+            let i = (c % HORIZON) as usize;
+            let b = i % 64;
+            let m = (64 - b).min((end - c) as usize);
+            self.bits[(i / 64) * n + k] |= mask(m as u32) << b;
+            c += m as u64;
         }
     }
 
-    /// Takes the earliest `len` free cycles at or after `t`; returns the first.
-    pub fn reserve(&mut self, t: u64, len: u32) -> u64 {
-        let s = self.earliest(t, len);
-        self.take(s, len);
+    /// Takes the earliest `len` free cycles of resource `k` at or after `t`; returns the first.
+    #[inline]
+    pub fn reserve(&mut self, k: usize, t: u64, len: u32) -> u64 {
+        let s = self.earliest(k, t, len);
+        self.take(k, s, len);
         s
     }
-}
 
-/// `count` identical pipelines: a request goes to whichever can take it first (the
-/// lowest-numbered on a tie).
-#[derive(Clone, Debug, Default)]
-pub struct Pool {
-    pub lanes: Vec<Calendar>,
-}
-
-impl Pool {
-    pub fn new(count: u32) -> Pool {
-        Pool { lanes: (0..count).map(|_| Calendar::default()).collect() }
-    }
-
-    pub fn advance(&mut self, now: u64) {
-        for l in &mut self.lanes {
-            l.advance(now);
-        }
-    }
-
-    /// The earliest start at or after `t` with `len` free cycles, and the lane that has it
-    /// (`None` for an empty pool: a private unit, always free).
-    pub fn earliest(&self, t: u64, len: u32) -> (u64, Option<usize>) {
-        let mut best = (u64::MAX, None);
-        for (i, l) in self.lanes.iter().enumerate() {
-            let s = l.earliest(t, len);
-            if s < best.0 {
-                best = (s, Some(i));
+    /// Identical pipelines `lanes` of the set: the earliest start at or after `t` with `len`
+    /// free cycles, and the lane that has it (the lowest-numbered on a tie; `None` for no
+    /// lanes: a private unit, always free).
+    #[inline]
+    pub fn earliest_lane(&self, lanes: std::ops::Range<usize>, t: u64, len: u32) -> (u64, Option<usize>) {
+        let mut best = (t, None);
+        for k in lanes {
+            let s = self.earliest(k, t, len);
+            if best.1.is_none() || s < best.0 {
+                best = (s, Some(k));
             }
             if s == t {
                 break;
             }
         }
-        if best.1.is_none() { (t, None) } else { best }
+        best
+    }
+}
+
+#[inline(always)]
+fn mask(len: u32) -> u64 {
+    if len >= 64 { !0 } else { (1u64 << len) - 1 }
+}
+
+/// One resource that serves one request per cycle.
+#[derive(Clone, Debug)]
+pub struct Calendar(CalendarSet);
+
+impl Default for Calendar {
+    fn default() -> Self {
+        Calendar(CalendarSet::new(1))
+    }
+}
+
+impl Calendar {
+    /// Forgets cycles before `now` (monotone).
+    pub fn advance(&mut self, now: u64) {
+        self.0.advance(now);
     }
 
-    /// Takes `len` cycles at the earliest start at or after `t`; returns the start.
+    /// The earliest cycle `s >= t` with cycles `s..s+len` all free, without taking it.
+    #[inline]
+    pub fn earliest(&self, t: u64, len: u32) -> u64 {
+        self.0.earliest(0, t, len)
+    }
+
+    /// Takes cycles `s..s+len` (found free by [`Calendar::earliest`]).
+    pub fn take(&mut self, s: u64, len: u32) {
+        self.0.take(0, s, len);
+    }
+
+    /// Takes the earliest `len` free cycles at or after `t`; returns the first.
     pub fn reserve(&mut self, t: u64, len: u32) -> u64 {
-        let (s, lane) = self.earliest(t, len);
-        if let Some(l) = lane {
-            self.lanes[l].take(s, len);
-        }
-        s
+        self.0.reserve(0, t, len)
     }
 
+    /// Requests beyond the horizon (granted unrecorded).
     pub fn beyond_horizon(&self) -> u64 {
-        self.lanes.iter().map(|l| l.beyond_horizon).sum()
+        self.0.beyond_horizon
     }
 }
 
@@ -182,12 +240,47 @@ mod tests {
     }
 
     #[test]
-    fn a_pool_spreads_requests_over_its_lanes() {
-        let mut p = Pool::new(2);
-        assert_eq!(p.reserve(0, 8), 0);
-        assert_eq!(p.reserve(0, 8), 0);
-        assert_eq!(p.reserve(0, 8), 8);
-        assert_eq!(p.reserve(3, 8), 8);
-        assert_eq!(p.reserve(3, 8), 16);
+    fn identical_lanes_share_requests() {
+        let mut set = CalendarSet::new(3);
+        // Resource 0 is something else; lanes 1 and 2 are a pool of two.
+        let mut reserve = |t| {
+            let (s, lane) = set.earliest_lane(1..3, t, 8);
+            set.take(lane.expect("two lanes"), s, 8);
+            s
+        };
+        assert_eq!(reserve(0), 0);
+        assert_eq!(reserve(0), 0);
+        assert_eq!(reserve(0), 8);
+        assert_eq!(reserve(3), 8);
+        assert_eq!(reserve(3), 16);
+        assert_eq!(set.earliest(0, 0, 1), 0, "the other resource is untouched");
+        assert_eq!(set.earliest_lane(0..0, 7, 8), (7, None));
+    }
+
+    #[test]
+    fn forgetting_clears_every_resource_up_to_now_only() {
+        let mut set = CalendarSet::new(2);
+        for c in [100, 130, 163, 200] {
+            set.take(0, c, 1);
+            set.take(1, c, 1);
+        }
+        // Before forgetting, the ring's slot of 130 is taken for cycle 130 + HORIZON too.
+        set.advance(131);
+        assert_eq!(set.earliest(0, 130 + HORIZON, 1), 130 + HORIZON, "130 is forgotten");
+        assert_eq!(set.earliest(1, 163, 1), 164, "163 stays taken");
+        assert_eq!(set.earliest(0, 200, 1), 201);
+        set.advance(190);
+        assert_eq!(set.earliest(1, 190, 11), 201, "200 is still taken");
+        assert_eq!(set.earliest(0, 163 + HORIZON, 1), 163 + HORIZON, "163 was forgotten");
+        assert_eq!(set.earliest(1, 163 + HORIZON, 1), 163 + HORIZON, "in both resources");
+    }
+
+    #[test]
+    fn long_requests_span_words() {
+        let mut c = Calendar::default();
+        assert_eq!(c.reserve(60, 100), 60);
+        assert_eq!(c.reserve(0, 61), 160);
+        assert_eq!(c.reserve(0, 60), 0);
+        assert_eq!(c.reserve(0, 1), 221);
     }
 }

@@ -5,7 +5,7 @@
 //! nothing until it is woken. The functional core executes; this only says when.
 
 use super::cache::PENDING;
-use super::calendar::{Calendar, Pool};
+use super::calendar::CalendarSet;
 use super::config::Fidelity;
 use super::memsys::{Answer, Kind, Level, MemSys, Waiter, merge};
 use super::params::{MemOp, Params, Pre, SINK, SLOTS, Unit};
@@ -187,12 +187,15 @@ pub struct ChipTiming {
     pub(super) code: Arc<Code>,
     pub(super) pre: Arc<Vec<Pre>>,
     tps: Vec<Tp>,
-    units: Vec<[Pool; 5]>,
-    icache: Vec<Vec<Calendar>>,
+    /// Per TM (contention fidelity): the instruction-cache banks, then each shared unit's
+    /// pipelines, in one calendar set.
+    slots: Vec<CalendarSet>,
+    /// Each unit's pipelines in `slots` (`Unit` order); the banks are `0..icache_banks`.
+    unit_lanes: [(usize, usize); 5],
     pub mem: MemSys,
     /// The stream hardware: scene buffer, staging, ray and hit-record buffers.
     pub shw: StreamHwTiming,
-    heap: BinaryHeap<Reverse<(u64, u32)>>,
+    heap: BinaryHeap<Reverse<u64>>,
     stream_waiting: Vec<u32>,
     pub tm_counts: Vec<TmCounts>,
     /// Per PC from the code base.
@@ -209,6 +212,18 @@ pub struct ChipTiming {
     pub groups: Groups,
     /// The board's answers to deliver at the start of the next round: (id, cycle).
     pub inbox: Vec<(u32, u64)>,
+}
+
+/// A runnable thread in the heap: the cycle it can next issue above its index, in one word,
+/// so that ordering by cycle, ties by thread, is one integer comparison. The configuration
+/// caps a chip's threads below 2^24 (the stack region); 2^40 cycles is nine minutes at 2 GHz.
+const LOCAL_BITS: u32 = 24;
+const LOCAL_MASK: u64 = (1 << LOCAL_BITS) - 1;
+
+#[inline(always)]
+fn queued(cycle: u64, local: u32) -> u64 {
+    debug_assert!(u64::from(local) <= LOCAL_MASK && cycle < 1 << (64 - LOCAL_BITS));
+    cycle.min((1 << (64 - LOCAL_BITS)) - 1) << LOCAL_BITS | u64::from(local)
 }
 
 /// How far behind the earliest thread the reservation calendars keep their past (cycles): a
@@ -228,21 +243,22 @@ impl ChipTiming {
         let mut stats = Registry::default();
         let groups = register(&mut stats, chip, tms);
         let threads = tms * tps_per_tm;
-        let pool = |n: u32| if fidelity == Fidelity::Contention && n > 0 { Pool::new(n) } else { Pool::new(0) };
         let counts = [p.unit_counts[0], p.unit_counts[1], p.unit_counts[2], p.unit_counts[3], 0];
-        let units = (0..tms).map(|_| counts.map(pool)).collect();
-        let icache = (0..tms)
-            .map(|_| {
-                if fidelity == Fidelity::Contention { vec![Calendar::default(); p.icache_banks.max(1)] } else { vec![] }
-            })
-            .collect();
+        let mut unit_lanes = [(0, 0); 5];
+        let mut next = p.icache_banks.max(1);
+        for (lanes, n) in unit_lanes.iter_mut().zip(counts) {
+            *lanes = (next, next + n as usize);
+            next += n as usize;
+        }
+        let per_tm = if fidelity == Fidelity::Contention { next } else { 0 };
+        let slots = (0..tms).map(|_| CalendarSet::new(per_tm)).collect();
         let mem = MemSys::new(tms, &p.l1, &p.l2, &p.link, fidelity);
         let shw = StreamHwTiming::new(&p.stream_hw, chip, tms, p.l2.line_bytes, fidelity == Fidelity::Contention);
         // Contention runs pick threads by cycle; latency runs take turns (no heap).
         let mut heap = BinaryHeap::with_capacity(threads);
         if fidelity == Fidelity::Contention {
             for t in 0..threads as u32 {
-                heap.push(Reverse((0, t)));
+                heap.push(Reverse(queued(0, t)));
             }
         }
         ChipTiming {
@@ -250,8 +266,8 @@ impl ChipTiming {
             p,
             tps: (0..threads).map(|l| Tp { tm: l / tps_per_tm, ..Tp::new() }).collect(),
             pre,
-            units,
-            icache,
+            slots,
+            unit_lanes,
             mem,
             shw,
             heap,
@@ -273,16 +289,17 @@ impl ChipTiming {
     /// The next thread to run and the cycle its slice ends (`None`: no thread can run before
     /// `until`).
     pub fn next_thread(&mut self, until: u64) -> Option<(usize, u64)> {
-        let tmin = self.heap.peek().map_or(u64::MAX, |Reverse((t, _))| *t);
+        let tmin = self.heap.peek().map_or(u64::MAX, |Reverse(k)| k >> LOCAL_BITS);
         if tmin >= until {
             return None;
         }
-        let Reverse((t, local)) = self.heap.pop().expect("peeked");
+        let Reverse(k) = self.heap.pop().expect("peeked");
+        let (t, local) = (k >> LOCAL_BITS, k & LOCAL_MASK);
         if t >= self.forgotten_before + 2 * KEEP_PAST {
             self.forgotten_before = t - KEEP_PAST;
             self.forget(self.forgotten_before);
         }
-        let second = self.heap.peek().map_or(t, |Reverse((s, _))| *s);
+        let second = self.heap.peek().map_or(t, |Reverse(k)| k >> LOCAL_BITS);
         let end = second.max(t).saturating_add(self.p.lookahead).min(until);
         Some((local as usize, end))
     }
@@ -295,15 +312,8 @@ impl ChipTiming {
     }
 
     fn forget(&mut self, before: u64) {
-        for u in &mut self.units {
-            for p in u.iter_mut() {
-                p.advance(before);
-            }
-        }
-        for banks in &mut self.icache {
-            for b in banks {
-                b.advance(before);
-            }
+        for s in &mut self.slots {
+            s.advance(before);
         }
         self.mem.advance(before);
         self.shw.advance(before);
@@ -324,7 +334,7 @@ impl ChipTiming {
                 Waiter::Wake { local } => {
                     let tp = &mut self.tps[local as usize];
                     if tp.done_at.is_none() && tp.waiting.is_some() {
-                        self.heap.push(Reverse((tp.next.max(d), local)));
+                        self.heap.push(Reverse(queued(tp.next.max(d), local)));
                     }
                 }
             }
@@ -341,7 +351,7 @@ impl ChipTiming {
 
     /// Puts a thread that ran to its slice end back on the heap.
     pub fn requeue(&mut self, local: usize) {
-        self.heap.push(Reverse((self.tps[local].next, local as u32)));
+        self.heap.push(Reverse(queued(self.tps[local].next, local as u32)));
     }
 
     /// A thread waits in rt.fetch or rt.sync from its next cycle.
@@ -361,7 +371,7 @@ impl ChipTiming {
                 // The wait is booked when the instruction finally issues.
                 tp.stream_wake = tp.stream_wake.max(t);
                 if self.fidelity == Fidelity::Contention {
-                    self.heap.push(Reverse((tp.next.max(t), l)));
+                    self.heap.push(Reverse(queued(tp.next.max(t), l)));
                 }
             }
         }
@@ -383,7 +393,7 @@ impl ChipTiming {
     /// Times the instruction at `h.pc` (not yet executed; its operands are in `h`), reserving
     /// what it uses. `inst` is `None` for a word that is not an instruction (it traps).
     #[inline(always)]
-    pub fn issue(&mut self, local: usize, h: &Hart, inst: Option<Inst>, pre: &Pre) -> Issue {
+    pub fn issue(&mut self, local: usize, h: &Hart, inst: Option<&Inst>, pre: &Pre) -> Issue {
         let p = &*self.p;
         let Some(inst) = inst else {
             let t = self.tps[local].next;
@@ -430,7 +440,7 @@ impl ChipTiming {
         }
         // A memory access: where, and (contention) whether its misses find MSHRs, which an
         // in-order TP needs before it can issue the load.
-        let access = request(pre.mem, &inst, h)
+        let access = request(pre.mem, inst, h)
             .map(|(addr, bytes, kind, stack)| (addr, bytes, kind, stack && p.local_store.is_some()));
         if let Some((addr, bytes, kind, false)) = access
             && self.fidelity == Fidelity::Contention
@@ -458,12 +468,13 @@ impl ChipTiming {
             // The issue slot: an instruction-cache bank and the shared unit's input slot, in
             // one cycle.
             let banked = p.icache_banks != 0;
-            let bank = &mut self.icache[tm][(h.pc >> 2) as usize & p.icache_banks.saturating_sub(1)];
-            let pool = &mut self.units[tm][unit as usize];
+            let bank = (h.pc >> 2) as usize & p.icache_banks.saturating_sub(1);
+            let (lo, hi) = self.unit_lanes[unit as usize];
+            let cal = &mut self.slots[tm];
             let t0 = t;
             let (s, lane) = loop {
-                let s_i = if banked { bank.earliest(t, 1) } else { t };
-                let (s_u, lane) = pool.earliest(s_i, interval);
+                let s_i = if banked { cal.earliest(bank, t, 1) } else { t };
+                let (s_u, lane) = cal.earliest_lane(lo..hi, s_i, interval);
                 if s_u == s_i {
                     break (s_i, lane);
                 }
@@ -472,7 +483,7 @@ impl ChipTiming {
             let counts = &mut self.tm_counts[tm];
             let mut slot_wait = None;
             if s > t0 {
-                if banked && bank.earliest(t0, 1) > t0 {
+                if banked && cal.earliest(bank, t0, 1) > t0 {
                     counts.icache_wait += s - t0;
                     slot_wait = Some(Reason::ICache);
                 } else {
@@ -481,10 +492,10 @@ impl ChipTiming {
                 }
             }
             if banked {
-                bank.take(s, 1);
+                cal.take(bank, s, 1);
             }
             if let Some(lane) = lane {
-                pool.lanes[lane].take(s, interval);
+                cal.take(lane, s, interval);
             }
             if let Some(w) = slot_wait {
                 // The wait for operands goes to its own reason; the rest to the slot's.
@@ -501,7 +512,7 @@ impl ChipTiming {
         let (local_store, profile, l1_hit) = (self.p.local_store, self.p.profile, u64::from(self.p.l1.hit_cycles));
         // The result.
         let (result, why) = match access {
-            None if pre.stream => self.stream_op(&inst, h, t, pre.lat),
+            None if pre.stream => self.stream_op(inst, h, t, pre.lat),
             None => (t + u64::from(pre.lat), Reason::Data),
             Some((addr, _, _, false)) if self.shw.in_frame_buffer(addr) => {
                 (self.shw.frame_buffer_access(addr, t) + u64::from(pre.lat), Reason::MemL1)

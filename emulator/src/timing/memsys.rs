@@ -5,7 +5,7 @@
 
 use super::board::Uplink;
 use super::cache::{Cache, CacheCounts, Lookup, PENDING};
-use super::calendar::Calendar;
+use super::calendar::{Calendar, CalendarSet};
 use super::config::{CacheConfig, Fidelity, Link, WritePolicy};
 use super::dram::ReqId;
 use std::collections::HashMap;
@@ -129,7 +129,7 @@ pub struct MemSys {
     l2_line_shift: u32,
     l1_through: bool,
     pub l1: Vec<Cache>,
-    l1_banks: Vec<Vec<Calendar>>,
+    l1_banks: Vec<CalendarSet>,
     l1_mshrs: Vec<Mshrs>,
     pub l2: Cache,
     l2_banks: Vec<Calendar>,
@@ -156,7 +156,7 @@ impl MemSys {
             l1_through: l1.write_policy == WritePolicy::WriteThrough,
             l2_line_shift: l2.line_bytes.trailing_zeros(),
             l1: (0..tms).map(|_| Cache::new(l1)).collect(),
-            l1_banks: (0..tms).map(|_| vec![Calendar::default(); l1.banks as usize]).collect(),
+            l1_banks: (0..tms).map(|_| CalendarSet::new(if contention { l1.banks as usize } else { 0 })).collect(),
             l1_mshrs: (0..tms).map(|_| Mshrs { cap: l1.mshrs as usize, busy: Vec::new() }).collect(),
             l2: Cache::new(l2),
             l2_banks: vec![Calendar::default(); l2.banks as usize],
@@ -176,9 +176,7 @@ impl MemSys {
             return;
         }
         for banks in &mut self.l1_banks {
-            for b in banks {
-                b.advance(now);
-            }
+            banks.advance(now);
         }
         for b in &mut self.l2_banks {
             b.advance(now);
@@ -192,7 +190,7 @@ impl MemSys {
         }
         let banks = &mut self.l1_banks[tm];
         let n = banks.len() as u32;
-        let s = banks[(line % n) as usize].reserve(t, 1);
+        let s = banks.reserve((line % n) as usize, t, 1);
         self.counts.l1_bank_wait[tm] += s - t;
         s
     }

@@ -4,12 +4,38 @@
 //! hardware, stops, or changes the chip's stream state.
 
 use super::engine::{ChipTiming, Issue};
-use super::params::Pre;
+use super::params::{Params, Pre};
 use crate::exec::{self, Env, Stop};
 use crate::hart::Hart;
 use crate::machine::run_traced;
 use machrt_isa::encoding::Inst;
 use std::sync::Arc;
+
+/// The program's decoded code and each word's timing facts, held by the caller for a whole
+/// round so that a slice takes no handle of its own.
+pub struct Predecoded {
+    pub code: Arc<crate::code::Code>,
+    pub pre: Arc<Vec<Pre>>,
+}
+
+impl ChipTiming {
+    pub fn predecoded(&self) -> Predecoded {
+        Predecoded { code: Arc::clone(&self.code), pre: Arc::clone(&self.pre) }
+    }
+}
+
+/// The timing facts of instruction `idx`: predecoded when the thread runs the program's code,
+/// else worked out into `own`.
+#[inline(always)]
+fn facts<'p>(pre: &'p [Pre], shared_code: bool, idx: usize, inst: &Inst, p: &Params, own: &'p mut Pre) -> &'p Pre {
+    match pre.get(idx) {
+        Some(f) if shared_code => f,
+        _ => {
+            *own = p.pre(inst);
+            own
+        }
+    }
+}
 
 /// Why [`ChipTiming::run_slice`] returned.
 #[derive(Debug)]
@@ -35,8 +61,14 @@ struct Timed<'a> {
     slice_end: u64,
     version: u64,
     end: Option<Slice>,
-    /// The facts of the instruction in flight (for the stream instructions timed after).
-    current: Pre,
+    /// The thread runs the program's code (not a copy of its own after fence.i), so the
+    /// predecoded facts apply; fixed for one call of the interpreter loop.
+    shared_code: bool,
+    /// Those facts, read in place (a copy through the stack cost a store-forwarding stall per
+    /// instruction).
+    pre: &'a [Pre],
+    /// The stream instruction in flight (timed after it runs), if any.
+    waiting: Option<Pre>,
     slow: bool,
 }
 
@@ -48,12 +80,11 @@ impl exec::Observer for Timed<'_> {
             self.end = Some(Slice::Requeue);
             return false;
         }
-        let pre = match t.pre.get(idx) {
-            Some(p) if Arc::ptr_eq(&h.code, &t.code) => *p,
-            _ => t.p.pre(inst),
-        };
-        self.current = pre;
-        if !pre.waits && t.issue(self.local, h, Some(*inst), &pre) == Issue::Wait {
+        let mut own = Pre::NONE;
+        let pre = facts(self.pre, self.shared_code, idx, inst, &t.p, &mut own);
+        if pre.waits {
+            self.waiting = Some(*pre);
+        } else if t.issue(self.local, h, Some(inst), pre) == Issue::Wait {
             self.end = Some(Slice::MemWait);
             return false;
         }
@@ -62,8 +93,7 @@ impl exec::Observer for Timed<'_> {
 
     #[inline(always)]
     fn after(&mut self, h: &Hart, env: &Env, pc: u32) -> bool {
-        if self.current.waits {
-            let pre = self.current;
+        if let Some(pre) = self.waiting.take() {
             self.t.issue_stream(self.local, pc, &pre, h, env.stream);
         }
         if env.stream.version != self.version {
@@ -81,8 +111,10 @@ impl exec::Observer for Timed<'_> {
 impl ChipTiming {
     /// Runs thread `local` until its next issue cycle passes `slice_end`, it waits, stops,
     /// changes the chip's stream state, or has run `budget` instructions.
+    #[allow(clippy::too_many_arguments)]
     pub fn run_slice(
         &mut self,
+        prog: &Predecoded,
         local: usize,
         h: &mut Hart,
         env: &mut Env,
@@ -97,8 +129,25 @@ impl ChipTiming {
                 return (executed, Slice::Budget);
             }
             if !traced {
-                let mut obs = Timed { t: self, local, slice_end, version, end: None, current: Pre::NONE, slow: false };
-                let (n, stop) = exec::run_with(h, env, budget - executed, &mut obs);
+                let shared_code = Arc::ptr_eq(&h.code, &prog.code);
+                let pre = &prog.pre[..];
+                let mut obs = Timed {
+                    t: self,
+                    local,
+                    slice_end,
+                    version,
+                    end: None,
+                    shared_code,
+                    pre,
+                    waiting: None,
+                    slow: false,
+                };
+                let left = budget - executed;
+                let (n, stop) = if shared_code {
+                    exec::run_with_code(h, env, &prog.code, left, &mut obs)
+                } else {
+                    exec::run_with(h, env, left, &mut obs)
+                };
                 let (end, slow) = (obs.end.take(), obs.slow);
                 executed += n;
                 if let Some(stop) = stop {
@@ -121,7 +170,7 @@ impl ChipTiming {
                 return (executed, Slice::Requeue);
             }
             let (inst, pre) = self.current(h);
-            if !pre.waits && self.issue(local, h, inst, &pre) == Issue::Wait {
+            if !pre.waits && self.issue(local, h, inst.as_ref(), &pre) == Issue::Wait {
                 return (executed, Slice::MemWait);
             }
             let pc = h.pc;
@@ -153,8 +202,8 @@ struct Turn<'a> {
     /// The thread runs the program's code (not a copy of its own after fence.i), so the
     /// predecoded facts apply; fixed for one call of the interpreter loop.
     shared_code: bool,
-    /// Those facts (a handle of their own, so that reading them needs no copy).
-    pre: Arc<Vec<Pre>>,
+    /// Those facts, read in place.
+    pre: &'a [Pre],
     /// The stream instruction in flight (timed after it runs), if any.
     waiting: Option<Pre>,
     /// The instruction in flight is a stream instruction (it may change the stream state).
@@ -166,14 +215,8 @@ impl exec::Observer for Turn<'_> {
     #[inline(always)]
     fn before(&mut self, h: &Hart, idx: usize, inst: &Inst) -> bool {
         let t = &mut *self.t;
-        let own;
-        let pre = match self.pre.get(idx) {
-            Some(p) if self.shared_code => p,
-            _ => {
-                own = t.p.pre(inst);
-                &own
-            }
-        };
+        let mut own = Pre::NONE;
+        let pre = facts(self.pre, self.shared_code, idx, inst, &t.p, &mut own);
         self.stream = pre.stream;
         // Without MSHR limits or DRAM queues nothing waits.
         if pre.waits {
@@ -211,6 +254,7 @@ impl ChipTiming {
     /// functional runs), timing each on the thread's clock.
     pub fn run_turn(
         &mut self,
+        prog: &Predecoded,
         local: usize,
         h: &mut Hart,
         env: &mut Env,
@@ -221,11 +265,16 @@ impl ChipTiming {
         while executed < budget {
             if !traced {
                 let version = env.stream.version;
-                let shared_code = Arc::ptr_eq(&h.code, &self.code);
-                let pre = Arc::clone(&self.pre);
+                let shared_code = Arc::ptr_eq(&h.code, &prog.code);
+                let pre = &prog.pre[..];
                 let mut obs =
                     Turn { t: self, local, version, shared_code, pre, waiting: None, stream: false, slow: false };
-                let (n, stop) = exec::run_with(h, env, budget - executed, &mut obs);
+                let left = budget - executed;
+                let (n, stop) = if shared_code {
+                    exec::run_with_code(h, env, &prog.code, left, &mut obs)
+                } else {
+                    exec::run_with(h, env, left, &mut obs)
+                };
                 let slow = obs.slow;
                 executed += n;
                 if stop.is_some() {
@@ -238,7 +287,7 @@ impl ChipTiming {
             // One instruction the slow way: traced, or not predecoded.
             let (inst, pre) = self.current(h);
             if !pre.waits {
-                self.issue(local, h, inst, &pre);
+                self.issue(local, h, inst.as_ref(), &pre);
             }
             let pc = h.pc;
             let version = env.stream.version;
