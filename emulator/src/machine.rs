@@ -35,6 +35,9 @@ pub struct Chip {
     pub regions: BTreeMap<u32, u64>,
     /// The chip's timing models (latency and contention fidelity).
     pub timing: Option<Box<ChipTiming>>,
+    /// Host time its last round took (nanoseconds): the crew deals the longest first. Only
+    /// the order of dealing depends on it, never a result.
+    host_ns: u64,
 }
 
 /// Why a run ended.
@@ -227,6 +230,7 @@ impl Machine {
                         if chip == 0 { Arc::clone(&pre) } else { Arc::new(pre.as_ref().clone()) },
                     ))
                 }),
+                host_ns: 0,
             });
         }
         let board = (fidelity != Fidelity::Functional).then(|| {
@@ -302,7 +306,9 @@ impl Machine {
         };
         let work = |job: &mut ChipJob| {
             let ctx = RoundCtx { until: job.until, budget: job.budget, ..every_round };
+            let start = std::time::Instant::now();
             job.result = ctx.run_chip(&mut job.chip);
+            job.chip.host_ns = start.elapsed().as_nanos() as u64;
         };
         let crew: Crew<ChipJob> = Crew::default();
         std::thread::scope(|s| {
@@ -471,13 +477,19 @@ fn run_round(
     until: u64,
     budget: u64,
 ) -> Vec<ChipResult> {
-    let jobs: Vec<ChipJob> = chips.drain(..).map(|chip| ChipJob { chip, until, budget, result: (0, None) }).collect();
+    let mut jobs: Vec<ChipJob> =
+        chips.drain(..).enumerate().map(|(i, chip)| ChipJob { i, chip, until, budget, result: (0, None) }).collect();
     // Within the round each chip is run by exactly one thread, so results do not depend on
     // which.
     let jobs = match crew {
-        Some(crew) => crew.round(jobs, work),
+        Some(crew) => {
+            // The longest first, so that the round ends on a short one.
+            jobs.sort_by_key(|j| std::cmp::Reverse(j.chip.host_ns));
+            let mut jobs = crew.round(jobs, work);
+            jobs.sort_unstable_by_key(|j| j.i);
+            jobs
+        }
         None => {
-            let mut jobs = jobs;
             jobs.iter_mut().for_each(work);
             jobs
         }
@@ -492,6 +504,8 @@ fn run_round(
 
 /// A chip's work for one round, as a job for the crew.
 struct ChipJob {
+    /// The chip's number.
+    i: usize,
     chip: Chip,
     until: u64,
     budget: u64,

@@ -89,12 +89,13 @@ impl CalendarSet {
     #[inline(always)]
     pub fn earliest(&self, k: usize, t: u64, len: u32) -> u64 {
         let s = t.max(self.base);
-        // The common case, one cycle that is free: one word, one bit.
-        if len == 1 && s < self.base + HORIZON {
-            let i = (s % HORIZON) as usize;
-            if self.word(k, i / 64) >> (i % 64) & 1 == 0 {
-                return s;
-            }
+        // The common case: the cycles asked for are free and lie in one word.
+        let i = (s % HORIZON) as usize;
+        if i % 64 + len as usize <= 64
+            && s + u64::from(len) <= self.base + HORIZON
+            && self.word(k, i / 64) >> (i % 64) & mask(len) == 0
+        {
+            return s;
         }
         self.search(k, s, len)
     }

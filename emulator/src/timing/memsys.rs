@@ -189,8 +189,8 @@ impl MemSys {
             return t;
         }
         let banks = &mut self.l1_banks[tm];
-        let n = banks.len() as u32;
-        let s = banks.reserve((line % n) as usize, t, 1);
+        // Banks are a power of two (checked with the configuration): a mask, not a division.
+        let s = banks.reserve(line as usize & (banks.len() - 1), t, 1);
         self.counts.l1_bank_wait[tm] += s - t;
         s
     }
@@ -199,8 +199,8 @@ impl MemSys {
         if !self.contention {
             return t;
         }
-        let n = self.l2_banks.len() as u32;
-        let s = self.l2_banks[(line % n) as usize].reserve(t, 1);
+        let n = self.l2_banks.len();
+        let s = self.l2_banks[line as usize & (n - 1)].reserve(t, 1);
         self.counts.l2_bank_wait += s - t;
         s
     }
