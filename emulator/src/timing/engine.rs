@@ -120,8 +120,6 @@ struct Tp {
     /// Per register: the cycle its value is ready and why it takes that long ([`stamp`]), or
     /// `PENDING | request` while DRAM has not answered.
     ready: [u64; SLOT_ROOM],
-    /// The instruction that writes it (profiles only).
-    producer: [u32; SLOT_ROOM],
     /// Why the thread waits off the heap (DRAM or the stream hardware), if it does.
     waiting: Option<Reason>,
     issued: u64,
@@ -143,7 +141,6 @@ impl Tp {
         Tp {
             next: 0,
             ready: [0; SLOT_ROOM],
-            producer: [0; SLOT_ROOM],
             waiting: None,
             issued: 0,
             stalls: [0; 7],
@@ -187,6 +184,9 @@ pub struct ChipTiming {
     pub(super) code: Arc<Code>,
     pub(super) pre: Arc<Vec<Pre>>,
     tps: Vec<Tp>,
+    /// Per thread and register slot: the instruction that last wrote it (profiles only; empty
+    /// otherwise, so that a TP's hot state stays small).
+    producers: Vec<[u32; SLOT_ROOM]>,
     /// Per TM (contention fidelity): the instruction-cache banks, then each shared unit's
     /// pipelines, in one calendar set.
     slots: Vec<CalendarSet>,
@@ -251,6 +251,7 @@ impl ChipTiming {
             next += n as usize;
         }
         let per_tm = if fidelity == Fidelity::Contention { next } else { 0 };
+        let producers = if p.profile { vec![[0; SLOT_ROOM]; threads] } else { Vec::new() };
         let slots = (0..tms).map(|_| CalendarSet::new(per_tm)).collect();
         let mem = MemSys::new(tms, &p.l1, &p.l2, &p.link, fidelity);
         let shw = StreamHwTiming::new(&p.stream_hw, chip, tms, p.l2.line_bytes, fidelity == Fidelity::Contention);
@@ -265,6 +266,7 @@ impl ChipTiming {
             fidelity,
             p,
             tps: (0..threads).map(|l| Tp { tm: l / tps_per_tm, ..Tp::new() }).collect(),
+            producers,
             pre,
             slots,
             unit_lanes,
@@ -429,7 +431,7 @@ impl ChipTiming {
             reason = Some(Reason::from_bits(latest));
             if p.profile {
                 let k = ready.iter().position(|&r| r == latest).unwrap_or(0);
-                blame = Some(tp.producer[slot(slots[k])]);
+                blame = Some(self.producers[local][slot(slots[k])]);
             }
         }
         // A thread back from a wait for an MSHR blames that wait.
@@ -535,10 +537,11 @@ impl ChipTiming {
         let tp = &mut self.tps[local];
         let value = if result >= PENDING { result } else { stamp(result, why) };
         for d in pre.dsts {
-            let d = slot(d);
-            tp.ready[d] = value;
-            if profile {
-                tp.producer[d] = h.pc;
+            tp.ready[slot(d)] = value;
+        }
+        if profile {
+            for d in pre.dsts {
+                self.producers[local][slot(d)] = h.pc;
             }
         }
         if result >= PENDING {
@@ -598,7 +601,8 @@ impl ChipTiming {
             let v = tp.ready[r];
             if v < PENDING && v >> REASON_BITS > t {
                 t = v >> REASON_BITS;
-                reason = Some((Reason::from_bits(v), Some(tp.producer[r])));
+                let blame = self.producers.get(local).map(|p| p[r]);
+                reason = Some((Reason::from_bits(v), blame));
             }
         }
         if tp.stream_wake > t {
@@ -625,7 +629,11 @@ impl ChipTiming {
         let tp = &mut self.tps[local];
         for d in pre.dsts {
             tp.ready[slot(d)] = value;
-            tp.producer[slot(d)] = pc;
+        }
+        if let Some(p) = self.producers.get_mut(local) {
+            for d in pre.dsts {
+                p[slot(d)] = pc;
+            }
         }
         if ready >= PENDING {
             for d in pre.dsts {

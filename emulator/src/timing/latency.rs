@@ -21,7 +21,7 @@ impl ChipTiming {
         // Profiles only: the instruction the wait is blamed on (read before the results land).
         let blame = if profile && t > next {
             let k = ready.iter().position(|&r| r == latest).unwrap_or(0);
-            Some(tp.producer[slot(s[k])])
+            Some(self.producers[local][slot(s[k])])
         } else {
             None
         };
@@ -42,8 +42,9 @@ impl ChipTiming {
         if t > next || profile || t >= tp.bucket_end {
             // Rare: a stall, a profile, a new timeline bucket.
             if profile {
-                tp.producer[slot(pre.dsts[0])] = h.pc;
-                tp.producer[slot(pre.dsts[1])] = h.pc;
+                let p = &mut self.producers[local];
+                p[slot(pre.dsts[0])] = h.pc;
+                p[slot(pre.dsts[1])] = h.pc;
             }
             let reason = (t > next).then(|| Reason::from_bits(latest));
             self.retire_at(local, h.pc, t, reason.map(|r| (r, blame)));
