@@ -353,10 +353,10 @@ impl Dram {
                 best = Some(key);
             }
         }
-        let other_arrivals =
-            if use_writes { &c.reads } else { &c.writes }.iter().map(|r| r.arrival).filter(|&a| a > now).min();
         let Some((_, _, i)) = best else {
             // Nothing can issue now: look again when the first command can, or a request arrives.
+            let other_arrivals =
+                if use_writes { &c.reads } else { &c.writes }.iter().map(|r| r.arrival).filter(|&a| a > now).min();
             let next = soonest.min(other_arrivals.unwrap_or(u64::MAX)).min(c.next_refresh);
             let pending = !c.reads.is_empty() || !c.writes.is_empty();
             c.wake = if pending { next.max(now + 1) } else { u64::MAX };

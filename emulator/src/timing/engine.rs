@@ -476,7 +476,8 @@ impl ChipTiming {
             let t0 = t;
             let (s, lane) = loop {
                 let s_i = if banked { cal.earliest(bank, t, 1) } else { t };
-                let (s_u, lane) = cal.earliest_lane(lo..hi, s_i, interval);
+                // Most instructions use the TP's own units: no lanes to look at.
+                let (s_u, lane) = if lo == hi { (s_i, None) } else { cal.earliest_lane(lo..hi, s_i, interval) };
                 if s_u == s_i {
                     break (s_i, lane);
                 }

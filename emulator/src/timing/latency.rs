@@ -55,7 +55,7 @@ impl ChipTiming {
     }
 
     /// A memory access at latency fidelity: the local store, or the level the tags find.
-    #[inline]
+    #[inline(always)]
     fn access_latency(&mut self, tm: usize, h: &Hart, inst: &Inst, op: MemOp, t: u64, lat: u16) -> (u64, Reason) {
         let Some((addr, bytes, kind, stack)) = request(op, inst, h) else { return (t + u64::from(lat), Reason::Data) };
         if let Some(ls) = self.p.local_store
