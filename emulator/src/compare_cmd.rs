@@ -42,7 +42,7 @@ pub struct CompareArgs {
     pub o: PathBuf,
 }
 
-/// The table's columns: (header, unit, where in a run's row).
+/// The table's columns: (header, which is also the key in a run's row, unit).
 const COLUMNS: [(&str, &str); 16] = [
     ("arch", ""),
     ("chips", ""),
@@ -157,8 +157,6 @@ fn compare_inner(args: &CompareArgs) -> Result<ExitCode, String> {
                 board.run.host_threads = h;
             }
             board.validate().map_err(|e| format!("error: {e}"))?;
-            machrt_kernels::layout::work_areas(&prepared.image, board.board.chips, board.threads(), false)
-                .map_err(|e| format!("error: {e}"))?;
             let nchips = board.board.chips;
             eprintln!("compare: {} on {} chip(s) at {} fidelity", arch.name(), nchips, fidelity.name());
             let opts = FrameOptions { arch, board, hit_log: false, progress: true, cache_trace: false };
@@ -203,7 +201,7 @@ fn compare_inner(args: &CompareArgs) -> Result<ExitCode, String> {
     println!("wrote {}/{{compare.json, compare.csv, compare.md}} and a report per run", args.o.display());
     if !all_identical {
         eprintln!("error: a simulated image differs from the reference image (see image_identical)");
-        return Ok(ExitCode::from(125));
+        return Ok(ExitCode::from(crate::RUN_FAILED));
     }
     Ok(ExitCode::SUCCESS)
 }

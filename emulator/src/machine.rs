@@ -502,7 +502,8 @@ fn run_round(
     results
 }
 
-/// A chip's work for one round, as a job for the crew.
+/// A chip's work for one round, as a job for the crew. The round's end and budget travel with
+/// each job, so a helper that wakes late can never pair a chip with another round's.
 struct ChipJob {
     /// The chip's number.
     i: usize,

@@ -8,6 +8,10 @@ use machrt_asm::{AsmOptions, LinkOptions, ObjectFile, assemble_file, link};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+/// Exit status of a simulation that ran and failed (trap, deadlock, instruction limit, an
+/// image that differs from the reference), for every command that runs one.
+const RUN_FAILED: u8 = 125;
+
 mod bench_cmd;
 mod compare_cmd;
 mod dram_cmd;

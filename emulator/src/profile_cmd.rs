@@ -11,7 +11,7 @@ use machrt::timing::profile::Profile;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-const RUN_FAILED: u8 = 125;
+use crate::RUN_FAILED;
 
 #[derive(clap::Args)]
 pub struct ProfileArgs {

@@ -8,8 +8,7 @@ use machrt::timing::Fidelity;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// A simulation that ran and failed (trap, deadlock, instruction limit), as `machrt run`.
-const RUN_FAILED: u8 = 125;
+use crate::RUN_FAILED;
 
 /// What to simulate: the scene, the architecture and board, the fidelity (shared by
 /// `machrt render`, `machrt profile`).

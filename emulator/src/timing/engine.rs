@@ -442,12 +442,21 @@ impl ChipTiming {
         }
         // A memory access: where, and (contention) whether its misses find MSHRs, which an
         // in-order TP needs before it can issue the load.
-        let access = request(pre.mem, inst, h)
-            .map(|(addr, bytes, kind, stack)| (addr, bytes, kind, stack && p.local_store.is_some()));
-        if let Some((addr, bytes, kind, false)) = access
+        let shw = &self.shw;
+        let access = request(pre.mem, inst, h).map(|(addr, bytes, kind, stack)| {
+            let place = if stack && p.local_store.is_some() {
+                Place::LocalStore
+            } else if shw.in_frame_buffer(addr) {
+                Place::FrameBuffer
+            } else if shw.in_scene_buffer(addr) {
+                if kind == Kind::Load { Place::SceneBuffer } else { Place::Caches { admit: false } }
+            } else {
+                Place::Caches { admit: true }
+            };
+            (addr, bytes, kind, place)
+        });
+        if let Some((addr, bytes, kind, Place::Caches { admit: true })) = access
             && self.fidelity == Fidelity::Contention
-            && !self.shw.in_scene_buffer(addr)
-            && !self.shw.in_frame_buffer(addr)
         {
             match self.mem.admit(tm, addr, bytes, kind, t) {
                 Ok(s) if s > t => {
@@ -512,50 +521,57 @@ impl ChipTiming {
             counts.unit_ops[unit as usize] += 1;
             counts.unit_busy[unit as usize] += u64::from(interval);
         }
-        let (local_store, profile, l1_hit) = (self.p.local_store, self.p.profile, u64::from(self.p.l1.hit_cycles));
+        let (local_store, l1_hit) = (self.p.local_store, u64::from(self.p.l1.hit_cycles));
         // The result.
         let (result, why) = match access {
             None if pre.stream => self.stream_op(inst, h, t, pre.lat),
             None => (t + u64::from(pre.lat), Reason::Data),
-            Some((addr, _, _, false)) if self.shw.in_frame_buffer(addr) => {
-                (self.shw.frame_buffer_access(addr, t) + u64::from(pre.lat), Reason::MemL1)
-            }
-            Some((addr, bytes, Kind::Load, false)) if self.shw.in_scene_buffer(addr) => {
-                let Answer { ready, level } = self.mem.scene_load(tm, addr, bytes, t, &mut self.shw);
-                (ready + u64::from(pre.lat), Reason::of_level(level))
-            }
-            Some((_, _, _, true)) => {
+            Some((_, _, _, Place::LocalStore)) => {
                 self.tm_counts[tm].local_store += 1;
                 (t + local_store.unwrap_or(1) + u64::from(pre.lat), Reason::MemL1)
             }
-            Some((addr, bytes, kind, false)) => {
+            Some((addr, _, _, Place::FrameBuffer)) => {
+                (self.shw.frame_buffer_access(addr, t) + u64::from(pre.lat), Reason::MemL1)
+            }
+            Some((addr, bytes, _, Place::SceneBuffer)) => {
+                let Answer { ready, level } = self.mem.scene_load(tm, addr, bytes, t, &mut self.shw);
+                (ready + u64::from(pre.lat), Reason::of_level(level))
+            }
+            Some((addr, bytes, kind, Place::Caches { .. })) => {
                 // Records (rt.box, rt.tri) go on through their unit's pipeline.
                 let Answer { ready, level } = self.mem.access(tm, addr, bytes, kind, t);
                 let r = if ready >= PENDING { ready } else { ready + u64::from(pre.lat) };
                 (r, Reason::of_level(level))
             }
         };
+        self.write_result(local, h.pc, pre.dsts, result, why, t + l1_hit);
+        self.retire_at(local, h.pc, t, reason.map(|r| (r, blame)));
+        Issue::Go
+    }
+
+    /// Writes an instruction's result cycle (or `PENDING | request`) into its destination
+    /// slots, and for profiles who wrote them; a pending result registers the slots to hear
+    /// the board's answer, ready no earlier than `at_least`.
+    #[inline(always)]
+    fn write_result(&mut self, local: usize, pc: u32, dsts: [u8; 2], result: u64, why: Reason, at_least: u64) {
         let tp = &mut self.tps[local];
         let value = if result >= PENDING { result } else { stamp(result, why) };
-        for d in pre.dsts {
+        for d in dsts {
             tp.ready[slot(d)] = value;
         }
-        if profile {
-            for d in pre.dsts {
-                self.producers[local][slot(d)] = h.pc;
+        if let Some(p) = self.producers.get_mut(local) {
+            for d in dsts {
+                p[slot(d)] = pc;
             }
         }
         if result >= PENDING {
-            let at_least = t + l1_hit;
-            for d in pre.dsts {
+            for d in dsts {
                 if d as usize != SINK {
                     let w = Waiter::Reg { local: local as u32, reg: d, at_least, stream: why == Reason::Stream };
                     self.mem.wait((result & !PENDING) as u32, w);
                 }
             }
         }
-        self.retire_at(local, h.pc, t, reason.map(|r| (r, blame)));
-        Issue::Go
     }
 
     /// What the stream hardware adds to a stream instruction other than rt.fetch / rt.sync
@@ -626,26 +642,23 @@ impl ChipTiming {
                 ready = self.shw.fetch_for_shading(id as u32, ready, &mut self.mem);
             }
         }
-        let value = if ready >= PENDING { ready } else { stamp(ready, Reason::Stream) };
-        let tp = &mut self.tps[local];
-        for d in pre.dsts {
-            tp.ready[slot(d)] = value;
-        }
-        if let Some(p) = self.producers.get_mut(local) {
-            for d in pre.dsts {
-                p[slot(d)] = pc;
-            }
-        }
-        if ready >= PENDING {
-            for d in pre.dsts {
-                if d as usize != SINK {
-                    let w = Waiter::Reg { local: local as u32, reg: d, at_least: t + 1, stream: true };
-                    self.mem.wait((ready & !PENDING) as u32, w);
-                }
-            }
-        }
+        self.write_result(local, pc, pre.dsts, ready, Reason::Stream, t + 1);
         self.retire_at(local, pc, t, reason);
     }
+}
+
+/// Where a memory access goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Place {
+    /// The TP's local store (the stack region, when one is configured).
+    LocalStore,
+    /// The stream hardware's frame buffer (hit records, path states).
+    FrameBuffer,
+    /// A treelet resident in the scene buffer (a load).
+    SceneBuffer,
+    /// The caches. `admit`: its misses must find MSHRs before it issues (not so for a store
+    /// into a resident treelet's range, which only a faulty kernel makes).
+    Caches { admit: bool },
 }
 
 /// A memory instruction's request: address, bytes, kind, and whether it is in the stack region.

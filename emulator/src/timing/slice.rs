@@ -24,6 +24,25 @@ impl ChipTiming {
     }
 }
 
+impl Predecoded {
+    /// Whether thread `h` runs the program's code (not a copy of its own after fence.i), so
+    /// that the predecoded facts apply.
+    fn runs(&self, h: &Hart) -> bool {
+        Arc::ptr_eq(&h.code, &self.code)
+    }
+
+    /// The interpreter loop for `h` under `obs`, taking no handle on the code when it is the
+    /// program's.
+    #[inline(always)]
+    fn run<W: exec::Observer>(&self, h: &mut Hart, env: &mut Env, budget: u64, obs: &mut W) -> (u64, Option<Stop>) {
+        if self.runs(h) {
+            exec::run_with_code(h, env, &self.code, budget, obs)
+        } else {
+            exec::run_with(h, env, budget, obs)
+        }
+    }
+}
+
 /// The timing facts of instruction `idx`: predecoded when the thread runs the program's code,
 /// else worked out into `own`.
 #[inline(always)]
@@ -129,8 +148,7 @@ impl ChipTiming {
                 return (executed, Slice::Budget);
             }
             if !traced {
-                let shared_code = Arc::ptr_eq(&h.code, &prog.code);
-                let pre = &prog.pre[..];
+                let (shared_code, pre) = (prog.runs(h), &prog.pre[..]);
                 let mut obs = Timed {
                     t: self,
                     local,
@@ -142,12 +160,7 @@ impl ChipTiming {
                     waiting: None,
                     slow: false,
                 };
-                let left = budget - executed;
-                let (n, stop) = if shared_code {
-                    exec::run_with_code(h, env, &prog.code, left, &mut obs)
-                } else {
-                    exec::run_with(h, env, left, &mut obs)
-                };
+                let (n, stop) = prog.run(h, env, budget - executed, &mut obs);
                 let (end, slow) = (obs.end.take(), obs.slow);
                 executed += n;
                 if let Some(stop) = stop {
@@ -265,16 +278,10 @@ impl ChipTiming {
         while executed < budget {
             if !traced {
                 let version = env.stream.version;
-                let shared_code = Arc::ptr_eq(&h.code, &prog.code);
-                let pre = &prog.pre[..];
+                let (shared_code, pre) = (prog.runs(h), &prog.pre[..]);
                 let mut obs =
                     Turn { t: self, local, version, shared_code, pre, waiting: None, stream: false, slow: false };
-                let left = budget - executed;
-                let (n, stop) = if shared_code {
-                    exec::run_with_code(h, env, &prog.code, left, &mut obs)
-                } else {
-                    exec::run_with(h, env, left, &mut obs)
-                };
+                let (n, stop) = prog.run(h, env, budget - executed, &mut obs);
                 let slow = obs.slow;
                 executed += n;
                 if stop.is_some() {
