@@ -396,15 +396,16 @@ pub struct Frame {
 }
 
 /// Renders `spp` frames (samples per pixel) in fixed order and averages them, on `threads`
-/// host threads (the result does not depend on the thread count), with the binary walk.
+/// host threads (the result does not depend on the thread count), with the binary walk;
+/// `row_done` is called as each row of pixels is finished (for progress displays).
 pub fn render(
     image: &Image,
     spp: u32,
     threads: usize,
     counts: &RayCounts,
-    progress: Option<&indicatif::ProgressBar>,
+    row_done: Option<&(dyn Fn() + Sync)>,
 ) -> Frame {
-    render_with(image, spp, threads, counts, progress, Walk::Binary)
+    render_with(image, spp, threads, counts, row_done, Walk::Binary)
 }
 
 /// [`render`] with a choice of walk; both give the same image.
@@ -413,7 +414,7 @@ pub fn render_with(
     spp: u32,
     threads: usize,
     counts: &RayCounts,
-    progress: Option<&indicatif::ProgressBar>,
+    row_done: Option<&(dyn Fn() + Sync)>,
     walk: Walk,
 ) -> Frame {
     let view = View::with_walk(image, walk);
@@ -440,8 +441,8 @@ pub fn render_with(
                         row[(x * 3) as usize..(x * 3 + 3) as usize].copy_from_slice(&mul(sum, inv));
                     }
                     *rows[y as usize].lock().expect("row lock") = row;
-                    if let Some(p) = progress {
-                        p.inc(1);
+                    if let Some(done) = row_done {
+                        done();
                     }
                 }
             });

@@ -18,7 +18,7 @@ fn main() {
     board.board.chips = 4;
     board.board.tms_per_chip = 4;
     board.board.tps_per_tm = 16;
-    let opts = FrameOptions { arch: Arch::MachRt, board, hit_log: false, progress: false, cache_trace: false };
+    let opts = FrameOptions { arch: Arch::MachRt, board, hit_log: false, cache_trace: false };
     let run = simulate(&prepared, &opts).unwrap_or_else(|e| {
         eprintln!("{e}");
         std::process::exit(1)

@@ -1,0 +1,409 @@
+//! Board configuration: how many chips, TMs and TPs, the interleaving quantum, limits, the
+//! stream scheduler, and (from `crate::timing::config`) the timing models. Strict TOML (unknown
+//! keys are errors); every field has a unit and a default.
+
+use machrt_core::stream::Order;
+use machrt_timing::config::{
+    CacheConfig, ChipModels, DramConfig, Energy, Fidelity, ICache, L3, Latencies, Link, RayHome, StreamHw, Timing,
+    Units, default_l1, default_l2,
+};
+use serde::{Deserialize, Serialize};
+
+/// The whole configuration (`machrt run --config BOARD.toml`).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct BoardConfig {
+    pub board: Board,
+    pub run: RunLimits,
+    pub stream: StreamConfig,
+    pub stream_hw: StreamHw,
+    pub timing: Timing,
+    pub latency: Latencies,
+    pub units: Units,
+    pub icache: ICache,
+    /// Per TM.
+    pub l1: CacheConfig,
+    /// Per chip.
+    pub l2: CacheConfig,
+    pub link: Link,
+    pub l3: L3,
+    /// The board's one DRAM, behind the L3.
+    pub dram: DramConfig,
+    pub energy: Energy,
+}
+
+impl Default for BoardConfig {
+    fn default() -> Self {
+        BoardConfig {
+            board: Board::default(),
+            run: RunLimits::default(),
+            stream: StreamConfig::default(),
+            stream_hw: StreamHw::default(),
+            timing: Timing::default(),
+            latency: Latencies::default(),
+            units: Units::default(),
+            icache: ICache::default(),
+            l1: default_l1(),
+            l2: default_l2(),
+            link: Link::default(),
+            l3: L3::default(),
+            dram: DramConfig::default(),
+            energy: Energy::default(),
+        }
+    }
+}
+
+/// The thread hierarchy. Defaults: Mach-RT paper, Table 1 (8 chips x 32 TMs x 16 TPs).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Board {
+    /// Chips on the board (count).
+    pub chips: u32,
+    /// Thread multiprocessors per chip (count).
+    pub tms_per_chip: u32,
+    /// Thread processors per TM (count); each runs one thread.
+    pub tps_per_tm: u32,
+}
+
+/// How threads interleave and when a run stops.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunLimits {
+    /// Instructions a thread runs before the next thread's turn (instructions). Results of a
+    /// race-free program do not depend on it.
+    pub quantum: u64,
+    /// Stop the run after this many instructions in all (instructions; 0 = no limit).
+    pub max_instructions: u64,
+    /// Host worker threads (0 = one per available core). Chips are dealt to workers; each
+    /// chip's threads stay on one worker, so a program whose chips do not race gets identical
+    /// results with any number.
+    pub host_threads: u32,
+    /// Stack bytes per thread, carved from the stack region top-down (bytes).
+    pub stack_bytes: u32,
+    /// How much is timed: `functional`, `latency` or `contention` (DESIGN.md 7).
+    pub fidelity: Fidelity,
+    /// Cycles each chip runs per round in timed runs before the chips meet (cycles): the
+    /// granularity of progress and instruction limits. At contention fidelity a round lasts
+    /// at most twice `link.latency_cycles`, so that the board's L3 and DRAM answer every
+    /// request before a chip needs the answer.
+    pub epoch_cycles: u64,
+}
+
+/// The stream scheduler (DESIGN.md 6.2).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct StreamConfig {
+    /// Treelets resident in the scene buffer at once (count; 0 = `stream_hw.scene_buffer_bytes`
+    /// over the scene's largest treelet: 4 MB / 64 KB = 64 in Mach-RT Table 1).
+    pub working_set: u32,
+    /// Order in which eligible treelets enter the working set.
+    pub order: Order,
+    /// Rays a wavefront may hold per chip (count).
+    pub max_rays: u32,
+}
+
+impl Default for Board {
+    fn default() -> Self {
+        Board { chips: 8, tms_per_chip: 32, tps_per_tm: 16 }
+    }
+}
+
+impl Default for RunLimits {
+    fn default() -> Self {
+        RunLimits {
+            quantum: 1000,
+            max_instructions: 0,
+            host_threads: 0,
+            stack_bytes: 64 * 1024,
+            fidelity: Fidelity::Functional,
+            epoch_cycles: 50_000,
+        }
+    }
+}
+
+impl Default for StreamConfig {
+    fn default() -> Self {
+        StreamConfig { working_set: 0, order: Order::BreadthFirst, max_rays: 1 << 22 }
+    }
+}
+
+/// The architectures' presets (DESIGN.md 2), by name.
+pub const PRESETS: [&str; 3] = ["mach-rt", "dual-streaming", "conventional"];
+
+impl BoardConfig {
+    /// An architecture's board: `mach-rt` 8 chips with the shared 64 MB L3; `dual-streaming`
+    /// (ray stream in DRAM) and `conventional` one chip and no L3; the same TM, cache, DRAM
+    /// and energy defaults (Mach-RT Table 1).
+    pub fn preset(name: &str) -> Result<BoardConfig, String> {
+        let mut c = BoardConfig::default();
+        c.board.chips = match name {
+            "mach-rt" => 8,
+            "dual-streaming" | "conventional" => 1,
+            other => return Err(format!("unknown preset `{other}`: expected {}", PRESETS.join(", "))),
+        };
+        if name == "dual-streaming" {
+            c.stream_hw.rays = RayHome::Dram;
+        }
+        if name != "mach-rt" {
+            // The shared L3 is Mach-RT's: Dual Streaming and the conventional architecture
+            // go from the L2 (and the stream hardware) straight to DRAM, as in the papers
+            // Mach-RT compares against.
+            c.l3.size_bytes = 0;
+        }
+        Ok(c)
+    }
+
+    /// Reads and parses a config file; errors name the file, then the line and the key.
+    pub fn load(path: &std::path::Path) -> Result<BoardConfig, String> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("error: cannot read `{}`: {e}", path.display()))?;
+        BoardConfig::from_toml(&text).map_err(|e| format!("error: {}: {e}", path.display()))
+    }
+
+    /// Parses TOML; errors name the line and the key.
+    pub fn from_toml(text: &str) -> Result<BoardConfig, String> {
+        let c: BoardConfig = toml::from_str(text).map_err(|e| e.to_string())?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Checks values that parse but cannot run.
+    /// The sections one chip's timing models are built from.
+    pub fn chip_models(&self) -> ChipModels {
+        ChipModels {
+            timing: self.timing.clone(),
+            latency: self.latency.clone(),
+            units: self.units.clone(),
+            icache: self.icache.clone(),
+            l1: self.l1.clone(),
+            l2: self.l2.clone(),
+            link: self.link.clone(),
+            stream_hw: self.stream_hw.clone(),
+            energy: self.energy.clone(),
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        let b = &self.board;
+        if b.chips == 0 || b.tms_per_chip == 0 || b.tps_per_tm == 0 {
+            return Err("board: chips, tms_per_chip and tps_per_tm must all be at least 1".into());
+        }
+        let threads = u64::from(b.chips) * u64::from(b.tms_per_chip) * u64::from(b.tps_per_tm);
+        let stack_room = u64::from(machrt_isa::memmap::STACK_END - machrt_isa::memmap::STACK_BASE);
+        if self.run.stack_bytes < 256 || !self.run.stack_bytes.is_multiple_of(16) {
+            return Err(format!("run.stack_bytes = {}: must be a multiple of 16, at least 256", self.run.stack_bytes));
+        }
+        if threads * u64::from(self.run.stack_bytes) > stack_room {
+            return Err(format!(
+                "{threads} threads x {} stack bytes exceed the {stack_room:#x}-byte stack region; lower run.stack_bytes",
+                self.run.stack_bytes
+            ));
+        }
+        if self.run.quantum == 0 {
+            return Err("run.quantum must be at least 1".into());
+        }
+        if self.stream.max_rays == 0 {
+            return Err("stream.max_rays must be at least 1".into());
+        }
+        if self.run.epoch_cycles == 0 {
+            return Err("run.epoch_cycles must be at least 1".into());
+        }
+        let t = &self.timing;
+        if !(t.clock_ghz > 0.0 && t.clock_ghz.is_finite()) {
+            return Err(format!("timing.clock_ghz = {}: must be a positive number", t.clock_ghz));
+        }
+        if t.lookahead_cycles > 4096 {
+            return Err(format!("timing.lookahead_cycles = {}: at most 4096", t.lookahead_cycles));
+        }
+        if self.icache.banks != 0 && !self.icache.banks.is_power_of_two() {
+            return Err(format!("icache.banks = {}: must be a power of two (or 0)", self.icache.banks));
+        }
+        for (name, u) in [
+            ("units.ray_box", &self.units.ray_box),
+            ("units.ray_tri", &self.units.ray_tri),
+            ("units.fp_div_sqrt", &self.units.fp_div_sqrt),
+            ("units.int_mul_div", &self.units.int_mul_div),
+        ] {
+            if u.interval == 0 || u.interval > 1024 {
+                return Err(format!("{name}.interval = {}: must be 1 to 1024 cycles", u.interval));
+            }
+        }
+        self.l1.validate("l1")?;
+        self.l2.validate("l2")?;
+        if self.l1.line_bytes > self.l2.line_bytes {
+            return Err("l1.line_bytes must not exceed l2.line_bytes".into());
+        }
+        self.stream_hw.validate()?;
+        self.link.validate()?;
+        self.l3.validate(self.l2.line_bytes)?;
+        self.dram.validate(self.l2.line_bytes)?;
+        Ok(())
+    }
+
+    /// Total threads on the board.
+    pub fn threads(&self) -> u32 {
+        self.board.chips * self.board.tms_per_chip * self.board.tps_per_tm
+    }
+
+    /// A board of `n` threads: one chip, one TM of `n` TPs up to 16, then TMs of 16, then
+    /// chips of 32 TMs.
+    pub fn with_threads(mut self, n: u32) -> Result<BoardConfig, String> {
+        if n == 0 {
+            return Err("--threads must be at least 1".into());
+        }
+        let per_chip = 32 * 16;
+        let b = &mut self.board;
+        if n <= 16 {
+            *b = Board { chips: 1, tms_per_chip: 1, tps_per_tm: n };
+        } else if n <= per_chip {
+            if !n.is_multiple_of(16) {
+                return Err(format!("--threads {n}: above 16, use a multiple of 16 (TMs of 16 threads)"));
+            }
+            *b = Board { chips: 1, tms_per_chip: n / 16, tps_per_tm: 16 };
+        } else {
+            if !n.is_multiple_of(per_chip) {
+                return Err(format!(
+                    "--threads {n}: above {per_chip}, use a multiple of {per_chip} (chips of 32 TMs x 16)"
+                ));
+            }
+            *b = Board { chips: n / per_chip, tms_per_chip: 32, tps_per_tm: 16 };
+        }
+        self.validate()?;
+        Ok(self)
+    }
+}
+
+/// The doc comments of the configuration structs, read from their own source, so that the
+/// printed configuration explains each field with the same words as the code (one source).
+fn field_docs() -> std::collections::HashMap<(String, String), String> {
+    let mut docs = std::collections::HashMap::new();
+    for src in [include_str!("config.rs"), machrt_timing::config::SOURCE] {
+        let mut current = String::new();
+        let mut pending: Vec<&str> = Vec::new();
+        for line in src.lines().map(str::trim) {
+            if let Some(d) = line.strip_prefix("///") {
+                pending.push(d.trim());
+            } else if line.starts_with("#[") {
+                continue;
+            } else if let Some(rest) = line.strip_prefix("pub struct ") {
+                current = rest.split([' ', '{']).next().unwrap_or("").to_string();
+                docs.insert((current.clone(), String::new()), pending.join(" "));
+                pending.clear();
+            } else if let Some(rest) = line.strip_prefix("pub ") {
+                if let Some((field, _)) = rest.split_once(':')
+                    && !pending.is_empty()
+                    && !field.contains(' ')
+                {
+                    docs.insert((current.clone(), field.to_string()), pending.join(" "));
+                }
+                pending.clear();
+            } else {
+                pending.clear();
+            }
+        }
+    }
+    docs
+}
+
+/// The struct behind each section of the TOML.
+fn section_struct(section: &str) -> &'static str {
+    match section {
+        "board" => "Board",
+        "run" => "RunLimits",
+        "stream" => "StreamConfig",
+        "stream_hw" => "StreamHw",
+        "timing" => "Timing",
+        "latency" => "Latencies",
+        "units" => "Units",
+        "icache" => "ICache",
+        "l1" | "l2" => "CacheConfig",
+        "link" => "Link",
+        "l3" => "L3",
+        "dram" => "DramConfig",
+        "energy" => "Energy",
+        _ => "",
+    }
+}
+
+/// The configuration as TOML with every field, each preceded by its documentation.
+pub fn annotated_toml(c: &BoardConfig) -> Result<String, String> {
+    let text = toml::to_string(c).map_err(|e| e.to_string())?;
+    let docs = field_docs();
+    let wrap = |out: &mut String, doc: &str| {
+        let mut line = String::from("#");
+        for w in doc.split_whitespace() {
+            if line.len() + w.len() > 96 {
+                out.push_str(&line);
+                out.push('\n');
+                line = String::from("#");
+            }
+            line.push(' ');
+            line.push_str(w);
+        }
+        if line.len() > 1 {
+            out.push_str(&line);
+            out.push('\n');
+        }
+    };
+    let mut out = String::from("# machrt board configuration: every field with its value (units in the comments).\n");
+    let mut section = String::new();
+    for line in text.lines() {
+        if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            section = name.to_string();
+            if let Some(d) = docs.get(&(section_struct(&section).to_string(), String::new())) {
+                wrap(&mut out, d);
+            }
+        } else if let Some((key, _)) = line.split_once(" = ")
+            && let Some(d) = docs.get(&(section_struct(&section).to_string(), key.trim().to_string()))
+        {
+            wrap(&mut out, d);
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    // What is printed must read back as the same configuration.
+    debug_assert_eq!(BoardConfig::from_toml(&out).ok().as_ref(), Some(c));
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_section_and_field_is_documented() {
+        let text = toml::to_string(&BoardConfig::default()).unwrap();
+        let docs = field_docs();
+        let mut section = String::new();
+        for line in text.lines() {
+            if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+                section = name.to_string();
+                let top = section.split('.').next().unwrap();
+                assert!(!section_struct(top).is_empty() || top == "units", "section [{section}] has no struct");
+            } else if let Some((key, _)) = line.split_once(" = ") {
+                let s = section_struct(&section);
+                // Latencies, DRAM timings and currents and the energy table are documented as
+                // tables in their struct's comment.
+                if matches!(s, "Latencies" | "DramConfig" | "Energy" | "") {
+                    continue;
+                }
+                assert!(docs.contains_key(&(s.to_string(), key.to_string())), "[{section}] {key} has no doc comment");
+            }
+        }
+    }
+
+    #[test]
+    fn defaults_unknown_keys_and_thread_shapes() {
+        let c = BoardConfig::from_toml("").unwrap();
+        assert_eq!(c.threads(), 4096);
+        let e = BoardConfig::from_toml("[board]\nchip = 2\n").unwrap_err();
+        assert!(e.contains("chip"), "{e}");
+        let c = BoardConfig::from_toml("[board]\nchips = 2\n[stream]\norder = \"depth-first\"\n").unwrap();
+        assert_eq!((c.threads(), c.stream.order), (1024, Order::DepthFirst));
+        assert!(BoardConfig::from_toml("[board]\nchips = 0\n").is_err());
+        assert_eq!(BoardConfig::default().with_threads(1).unwrap().threads(), 1);
+        assert_eq!(BoardConfig::default().with_threads(64).unwrap().board.tms_per_chip, 4);
+        assert_eq!(BoardConfig::default().with_threads(2048).unwrap().board.chips, 4);
+        assert!(BoardConfig::default().with_threads(40).is_err());
+    }
+}

@@ -1,0 +1,291 @@
+//! The board's shared memory in time (DESIGN.md 2, 6.3): the links from the chips to the
+//! off-chip L3, the L3 (tags only, banks, lines in flight) and the one DRAM behind it.
+//!
+//! Chips run in parallel on host workers, so the board is a separate simulation that the
+//! chips meet once a round. A request takes at least `up` cycles to reach the board (the
+//! link's latency and one line's time on it), an answer at least `down` to come back, and the
+//! L3 (or DRAM) at least `h` in between. At contention fidelity a round lasts at most `up + h + down`
+//! cycles. After the round ending at `E` the board has every request sent before `E`, so it
+//! simulates up to `E + up`, before which nothing sent later can arrive; an answer it has not
+//! computed yet comes from a request that reaches it at or after `E + up` and so reaches its
+//! chip at or after `E + up + h + down`, past the next round. So the board is exact, and the
+//! same whatever the number of host workers: requests are taken in (arrival, chip, sending
+//! order).
+//!
+//! At latency fidelity rounds are turns, not cycles: an L2 miss takes a fixed time (both link
+//! crossings, the L3, and DRAM weighted by the L3 miss rate so far), and the board replays the
+//! round's misses through the L3 tags in chip order at the round's end, so its counts of L3
+//! hits and DRAM traffic are those of the whole board.
+
+use machrt_timing::cache::{Cache, Lookup, PENDING};
+use machrt_timing::calendar::Calendar;
+use machrt_timing::config::{DramConfig, Fidelity, L3, Link};
+use machrt_timing::dram::{Dram, ReqId};
+use machrt_timing::link::Outgoing;
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap};
+
+/// Counts of the board beyond the L3's and the DRAM's own.
+#[derive(Clone, Debug, Default)]
+pub struct BoardCounts {
+    /// Cycles requests waited for a busy L3 bank.
+    pub l3_bank_wait: u64,
+    /// Lines moved between the L3 and DRAM.
+    pub l3_dram_lines: u64,
+    /// Per chip: cycles answers waited for the link down.
+    pub link_down_wait: Vec<u64>,
+    /// Latest cycle an answer reached a chip.
+    pub last_answer: u64,
+}
+
+/// A request waiting to reach the board: (arrival, chip, order of acceptance, address,
+/// write, id), so that the heap takes them in arrival order, then chip, then sending order.
+type Arrival = (u64, u32, u64, u32, bool, u32, bool);
+
+/// A DRAM read whose line fills no L3 line.
+const NO_FILL: u32 = u32::MAX;
+
+pub struct BoardMem {
+    pub l3: Option<Cache>,
+    l3_banks: Vec<Calendar>,
+    l3_hit: u64,
+    line_shift: u32,
+    pub dram: Dram,
+    link_latency: u64,
+    line_cycles: u32,
+    down: Vec<Calendar>,
+    arrivals: BinaryHeap<Reverse<Arrival>>,
+    seq: u64,
+    /// DRAM reads in flight: the L3 line they fill (or `NO_FILL`), and the (chip, id) requests
+    /// waiting for it.
+    reads: HashMap<ReqId, (u32, Vec<(u32, u32)>)>,
+    answers: Vec<Vec<(u32, u64)>>,
+    pub counts: BoardCounts,
+}
+
+impl BoardMem {
+    pub fn new(
+        chips: usize,
+        l3: &L3,
+        link: &Link,
+        dram: &DramConfig,
+        line_bytes: u32,
+        core_ghz: f64,
+        fidelity: Fidelity,
+    ) -> BoardMem {
+        let contention = fidelity == Fidelity::Contention;
+        BoardMem {
+            l3: (l3.size_bytes != 0).then(|| Cache::new(&l3.cache(line_bytes))),
+            l3_banks: vec![Calendar::default(); l3.banks.max(1) as usize],
+            l3_hit: if l3.size_bytes != 0 { u64::from(l3.hit_cycles) } else { 0 },
+            line_shift: line_bytes.trailing_zeros(),
+            dram: Dram::new(dram, core_ghz, line_bytes, !contention),
+            link_latency: u64::from(link.latency_cycles),
+            line_cycles: line_bytes.div_ceil(link.bytes_per_cycle.max(1)),
+            down: vec![Calendar::default(); chips],
+            arrivals: BinaryHeap::new(),
+            seq: 0,
+            reads: HashMap::new(),
+            answers: vec![Vec::new(); chips],
+            counts: BoardCounts { link_down_wait: vec![0; chips], ..BoardCounts::default() },
+        }
+    }
+
+    /// The longest a round may last at contention fidelity (cycles): the shortest time from a
+    /// request leaving a chip to its answer coming back: both link crossings, and the L3's hit
+    /// time or DRAM's shortest read, whichever is less.
+    pub fn max_round(&self) -> u64 {
+        let dram = self.dram.min_read_cycles();
+        let inside = if self.l3.is_some() { self.l3_hit.min(dram) } else { dram };
+        2 * self.one_way() + inside
+    }
+
+    /// The least time a line takes over a link, either way (cycles).
+    fn one_way(&self) -> u64 {
+        self.link_latency + u64::from(self.line_cycles)
+    }
+
+    /// Contention: after the round that ended at `round_end`, simulates the board as far as
+    /// the requests of that round allow (nothing sent later arrives before `round_end` plus
+    /// a link crossing); returns, per chip, the reads answered.
+    pub fn run_round(&mut self, round_end: u64) -> Vec<Vec<(u32, u64)>> {
+        self.run_until(round_end + self.one_way())
+    }
+
+    /// Whether anything is still on its way.
+    pub fn busy(&self) -> bool {
+        !self.arrivals.is_empty() || !self.reads.is_empty() || self.answers.iter().any(|a| !a.is_empty())
+    }
+
+    /// Contention: takes the requests chip `chip` sent this round.
+    pub fn accept(&mut self, chip: u32, out: Vec<Outgoing>) {
+        for o in out {
+            self.seq += 1;
+            self.arrivals.push(Reverse((o.arrive, chip, self.seq, o.addr, o.write, o.id, o.bypass_l3)));
+        }
+    }
+
+    /// Contention: simulates the board up to (not including) cycle `until`; returns, per chip,
+    /// the reads answered: (id, cycle the data reaches the chip).
+    pub fn run_until(&mut self, until: u64) -> Vec<Vec<(u32, u64)>> {
+        loop {
+            let ta = self.arrivals.peek().map_or(u64::MAX, |Reverse(a)| a.0);
+            let td = self.dram.next_event().unwrap_or(u64::MAX);
+            if ta.min(td) >= until {
+                break;
+            }
+            if td <= ta {
+                if let Some((id, d)) = self.dram.step() {
+                    self.dram_answered(id, d);
+                }
+                continue;
+            }
+            let Reverse((at, chip, _, addr, write, id, bypass)) = self.arrivals.pop().expect("peeked");
+            for b in &mut self.l3_banks {
+                b.advance(at);
+            }
+            for l in &mut self.down {
+                l.advance(at);
+            }
+            match (write, bypass) {
+                (true, false) => self.write(addr, at),
+                (false, false) => self.read(chip, id, addr, at),
+                (true, true) => {
+                    self.counts.l3_dram_lines += 1;
+                    self.dram.enqueue(addr, true, at);
+                }
+                (false, true) => self.dram_read(addr >> self.line_shift, at, (chip, id), false),
+            }
+        }
+        let n = self.answers.len();
+        std::mem::replace(&mut self.answers, vec![Vec::new(); n])
+    }
+
+    fn bank(&mut self, line: u32, at: u64) -> u64 {
+        let n = self.l3_banks.len() as u32;
+        let s = self.l3_banks[(line % n) as usize].reserve(at, 1);
+        self.counts.l3_bank_wait += s - at;
+        s + self.l3_hit
+    }
+
+    fn read(&mut self, chip: u32, id: u32, addr: u32, at: u64) {
+        let line = addr >> self.line_shift;
+        let Some(l3) = self.l3.as_mut() else {
+            self.dram_read(line, at, (chip, id), false);
+            return;
+        };
+        let lookup = l3.access(line, false, PENDING);
+        let at = self.bank(line, at);
+        match lookup {
+            Lookup::Hit { ready } if ready >= PENDING => {
+                if let Some(r) = self.reads.get_mut(&((ready & !PENDING) as ReqId)) {
+                    r.1.push((chip, id));
+                }
+            }
+            Lookup::Hit { ready } => self.answer(chip, id, at.max(ready)),
+            Lookup::Miss { evicted, .. } => {
+                self.write_back(evicted, at);
+                self.dram_read(line, at, (chip, id), true);
+            }
+        }
+    }
+
+    fn write(&mut self, addr: u32, at: u64) {
+        let line = addr >> self.line_shift;
+        let Some(l3) = self.l3.as_mut() else {
+            self.counts.l3_dram_lines += 1;
+            self.dram.enqueue(line << self.line_shift, true, at);
+            return;
+        };
+        // A whole line: a miss allocates it without fetching.
+        let lookup = l3.access(line, true, at);
+        let at = self.bank(line, at);
+        if let Lookup::Miss { evicted, .. } = lookup {
+            self.write_back(evicted, at);
+        }
+    }
+
+    fn write_back(&mut self, evicted: Option<(u32, bool)>, at: u64) {
+        if let Some((victim, true)) = evicted {
+            self.counts.l3_dram_lines += 1;
+            self.dram.enqueue(victim << self.line_shift, true, at);
+        }
+    }
+
+    /// A line read from DRAM for (chip, id); `fills_l3`: the line was allocated in the L3 and
+    /// is filled when DRAM answers (else the L3 is neither looked at nor filled).
+    fn dram_read(&mut self, line: u32, at: u64, who: (u32, u32), fills_l3: bool) {
+        self.counts.l3_dram_lines += 1;
+        let id = self.dram.enqueue(line << self.line_shift, false, at).expect("reads have ids");
+        if fills_l3 && let Some(l3) = self.l3.as_mut() {
+            l3.resolve(line, PENDING, PENDING | u64::from(id));
+        }
+        self.reads.insert(id, (if fills_l3 { line } else { NO_FILL }, vec![who]));
+    }
+
+    fn dram_answered(&mut self, id: ReqId, d: u64) {
+        let Some((line, waiting)) = self.reads.remove(&id) else { return };
+        if let Some(l3) = self.l3.as_mut()
+            && line != NO_FILL
+        {
+            l3.resolve(line, PENDING | u64::from(id), d);
+        }
+        for (chip, rid) in waiting {
+            self.answer(chip, rid, d);
+        }
+    }
+
+    /// Sends read `id`'s line down to `chip`, ready at the board at `t`.
+    fn answer(&mut self, chip: u32, id: u32, t: u64) {
+        let c = chip as usize;
+        let s = self.down[c].reserve(t, self.line_cycles);
+        self.counts.link_down_wait[c] += s - t;
+        let at = s + u64::from(self.line_cycles) + self.link_latency;
+        self.counts.last_answer = self.counts.last_answer.max(at);
+        self.answers[c].push((id, at));
+    }
+
+    /// Latency fidelity: replays a round's requests of one chip through the L3 tags and
+    /// counts DRAM traffic at its fixed latency.
+    pub fn replay(&mut self, out: &[Outgoing]) {
+        for o in out {
+            let line = o.addr >> self.line_shift;
+            let l3 = if o.bypass_l3 { None } else { self.l3.as_mut() };
+            let Some(l3) = l3 else {
+                self.counts.l3_dram_lines += 1;
+                if o.write {
+                    self.dram.enqueue(o.addr, true, o.arrive);
+                } else {
+                    self.dram.answer_now(o.addr, o.arrive);
+                }
+                continue;
+            };
+            match l3.access(line, o.write, 0) {
+                Lookup::Hit { .. } => {}
+                Lookup::Miss { evicted, .. } => {
+                    self.write_back(evicted, o.arrive);
+                    if !o.write {
+                        self.counts.l3_dram_lines += 1;
+                        self.dram.answer_now(o.addr, o.arrive);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Latency fidelity: the fixed time of an L2 miss for the next round: both link
+    /// crossings, the L3, and the DRAM latency weighted by the L3's miss rate so far.
+    pub fn expected_miss_cycles(&self) -> u64 {
+        let links = 2 * (self.link_latency + u64::from(self.line_cycles));
+        let dram = self.dram.closed_row_latency() as f64;
+        let miss_rate = match &self.l3 {
+            None => 1.0,
+            Some(l3) => {
+                let c = l3.counts;
+                let reads = c.load_hits + c.load_misses;
+                if reads == 0 { 1.0 } else { c.load_misses as f64 / reads as f64 }
+            }
+        };
+        links + self.l3_hit + (miss_rate * dram).round() as u64
+    }
+}

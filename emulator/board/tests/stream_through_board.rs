@@ -1,0 +1,39 @@
+//! The stream hardware's treelet prefetch through the board's link, L3 and DRAM at contention
+//! fidelity: each answer derived in a comment.
+
+use machrt_board::shared::BoardMem;
+use machrt_core::stream::Event;
+use machrt_timing::cache::PENDING;
+use machrt_timing::config::Fidelity;
+use machrt_timing::memsys::MemSys;
+use machrt_timing::streamhw::StreamHwTiming;
+
+fn admit(treelet: u32, addr: u32, size: u32) -> Event {
+    Event::Admitted { treelet, addr, size }
+}
+
+#[test]
+fn a_treelet_streamed_through_the_board_at_contention_fidelity() {
+    // Four lines at 0xA0000000 (DRAM channels 0..3, bank 0, each precharged) leave the chip
+    // at cycles 0, 2, 4, 6 (one every prefetch interval), reach the L3 at 33..39, miss there
+    // at 53..59, and DRAM returns them at 53..59 + tRCD + tCAS + burst (60) = 113..119; back
+    // over the link at 113..119 + 1 + 32: the last at 152. The fetch waits for that.
+    let c = machrt_board::BoardConfig::default();
+    let mut mem = MemSys::new(1, &c.l1, &c.l2, &c.link, Fidelity::Contention);
+    let mut board = BoardMem::new(1, &c.l3, &c.link, &c.dram, 64, c.timing.clock_ghz, Fidelity::Contention);
+    let mut s = StreamHwTiming::new(&c.stream_hw, 0, 1, 64, true);
+    s.sync_log(&[admit(0, 0xA000_0000, 256)], 64, &mut mem, 0);
+    let pending = s.fetch_ray(0, 0, 0, 5, &mut mem);
+    assert!(pending >= PENDING, "the treelet is still on its way");
+    board.accept(0, std::mem::take(&mut mem.link.out));
+    for (id, d) in board.run_until(10_000).concat() {
+        mem.resolve(id, d);
+    }
+    for (group, ready) in std::mem::take(&mut mem.groups_done) {
+        assert_eq!(group as u64, pending & !PENDING);
+        s.prefetch_done(group, ready, &mut mem);
+    }
+    assert_eq!(s.fetch_ray(0, 0, 1, 5, &mut mem), 152);
+    // Two accesses to one scene-buffer bank in a cycle: the second waits one.
+    assert_eq!((s.scene_access(0xA000_0000, 200), s.scene_access(0xA000_0000 + 64 * 32, 200)), (203, 204));
+}

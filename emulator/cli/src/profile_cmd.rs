@@ -1,0 +1,123 @@
+//! `machrt profile`: a timed run (a frame, or a program as `machrt run` runs it) and its
+//! per-instruction profile: an annotated listing with source lines, executions, issue rate and
+//! stall cycles by reason, printed and written as JSON.
+
+use crate::progress::Spinner;
+use crate::render_cmd::{FrameArgs, frame_job};
+use machrt::frame::{outcome_error, simulate_observed};
+use machrt::load::load_program;
+use machrt::machine::Machine;
+use machrt::profile::Profile;
+use machrt::timing::Fidelity;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use crate::RUN_FAILED;
+
+#[derive(clap::Args)]
+pub struct ProfileArgs {
+    #[command(flatten)]
+    pub frame: FrameArgs,
+    /// Profile this program (ELF or .s files) instead of the architecture's kernel. With a
+    /// SCENE it renders that scene (it must follow the kernels' launch-block layout); without
+    /// one it runs like `machrt run` on --threads threads.
+    #[arg(long, num_args = 1.., value_name = "PROGRAM")]
+    pub program: Vec<PathBuf>,
+    /// With --program and no SCENE: threads on the board (as `machrt run --threads`).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<u32>,
+    /// Folder searched by `.include` (repeatable), for assembly programs.
+    #[arg(short = 'I', value_name = "DIR")]
+    pub include: Vec<PathBuf>,
+    /// List only the N instructions with the most stall cycles before them (0: every executed
+    /// instruction, in address order).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub top: usize,
+    /// Also write the profile (and the run's timing summary) as JSON.
+    #[arg(short, value_name = "FILE.json")]
+    pub o: Option<PathBuf>,
+}
+
+pub fn profile(args: ProfileArgs) -> ExitCode {
+    match profile_inner(args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err((code, msg)) => {
+            eprintln!("{msg}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+fn profile_inner(mut args: ProfileArgs) -> Result<(), (u8, String)> {
+    let usage = |m: String| (1u8, m);
+    if args.frame.fidelity.is_none() {
+        args.frame.fidelity = Some("contention".into());
+    }
+    if args.frame.fidelity.as_deref() == Some("functional") {
+        return Err(usage("error: --fidelity functional has no timing to profile; use latency or contention".into()));
+    }
+    let (profile, summary) = if !args.program.is_empty() && args.frame.scene.is_none() {
+        let mut config = match &args.frame.config {
+            Some(p) => machrt::config::BoardConfig::load(p).map_err(usage)?,
+            None => machrt::config::BoardConfig::preset(&args.frame.arch).map_err(|e| usage(format!("error: {e}")))?,
+        };
+        if let Some(n) = args.threads {
+            config = config.with_threads(n).map_err(|e| usage(format!("error: {e}")))?;
+        }
+        let f = args.frame.fidelity.as_deref().unwrap_or("contention");
+        config.run.fidelity = Fidelity::parse(f).map_err(|e| usage(format!("error: {e}")))?;
+        config.timing.profile = true;
+        if let Some(h) = args.frame.host_threads {
+            config.run.host_threads = h;
+        }
+        if let Some(n) = args.frame.max_instructions {
+            config.run.max_instructions = n;
+        }
+        config.validate().map_err(|e| usage(format!("error: {e}")))?;
+        let program = load_program(&args.program, &args.include).map_err(usage)?;
+        let mut m = Machine::new(config, &program).map_err(|e| usage(format!("error: {e}")))?;
+        let outcome = m.run(&mut std::io::stdout().lock());
+        let err = outcome.error_text();
+        if !err.is_empty() {
+            return Err((RUN_FAILED, err));
+        }
+        let t = machrt::summary::summarize(&mut m);
+        (Profile::collect(&m), t.map(|t| t.summary))
+    } else {
+        if args.threads.is_some() {
+            return Err(usage(
+                "error: --threads is for --program runs without a scene; use --chips or --config".into(),
+            ));
+        }
+        let mut job = frame_job(&args.frame).map_err(usage)?;
+        job.opts.board.timing.profile = true;
+        let program = if args.program.is_empty() {
+            machrt::frame::kernel_program(job.arch.kernel()).map_err(|e| (RUN_FAILED, e))?
+        } else {
+            load_program(&args.program, &args.include).map_err(usage)?
+        };
+        let spinner = Spinner::new(true);
+        let run = simulate_observed(&job.prepared, &program, &job.opts, &mut |n| spinner.observe(n))
+            .map_err(|e| (RUN_FAILED, e))?;
+        drop(spinner);
+        (run.profile, run.timing.map(|t| t.summary))
+    };
+    let Some(mut profile) = profile else {
+        return Err((RUN_FAILED, outcome_error(&machrt::machine::Outcome::Exited(0)) + "error: no timing recorded"));
+    };
+    if let Some(s) = &summary {
+        eprint!("{}", machrt::summary::text(s));
+    }
+    let json = serde_json::json!({ "profile": profile.json(), "timing": summary });
+    if args.top > 0 {
+        profile.entries.sort_by_key(|e| std::cmp::Reverse(e.stall_cycles()));
+        profile.entries.truncate(args.top);
+    }
+    print!("{}", profile.listing());
+    if let Some(path) = &args.o {
+        let text = serde_json::to_string_pretty(&json).map_err(|e| usage(e.to_string()))?;
+        std::fs::write(path, text).map_err(|e| usage(format!("error: cannot write `{}`: {e}", path.display())))?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}

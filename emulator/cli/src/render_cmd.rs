@@ -1,0 +1,164 @@
+//! `machrt render`: a full frame on the simulated board. Writes the image (PNG and EXR), the
+//! report as JSON and as text; optionally renders the host reference beside it and says
+//! whether the two images are identical.
+
+use crate::progress::Spinner;
+use machrt::config::BoardConfig;
+use machrt::frame::{Arch, FrameOptions, kernel_program, report, simulate_observed};
+use machrt::timing::Fidelity;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use crate::RUN_FAILED;
+
+/// What to simulate: the scene, the architecture and board, the fidelity (shared by
+/// `machrt render`, `machrt profile`).
+#[derive(clap::Args, Clone)]
+pub struct FrameArgs {
+    /// Scene file (TOML); the embedded Cornell box when omitted.
+    pub scene: Option<PathBuf>,
+    /// The architecture: mach-rt (stream kernel, 8 chips), dual-streaming (stream kernel, 1
+    /// chip) or conventional (whole paths per thread, 1 chip).
+    #[arg(long, value_name = "ARCH", default_value = "mach-rt")]
+    pub arch: String,
+    /// Chips on the board (overrides the architecture's default and --config).
+    #[arg(long, value_name = "N")]
+    pub chips: Option<u32>,
+    /// Image size, overriding the scene file's, e.g. 512x512.
+    #[arg(long, value_name = "WxH")]
+    pub res: Option<String>,
+    /// Samples per pixel (frames accumulated in order), overriding the scene file's.
+    #[arg(long, value_name = "N")]
+    pub spp: Option<u32>,
+    /// Simulation fidelity: `functional` (every instruction executed, no timing), `latency`
+    /// (fixed latencies, no contention) or `contention` (the full models). Default: the
+    /// configuration's run.fidelity (functional).
+    #[arg(long, value_name = "LEVEL")]
+    pub fidelity: Option<String>,
+    /// Board configuration (TOML, as `machrt run --config`; `machrt config --preset ARCH`
+    /// prints a complete one); --chips overrides its chips.
+    #[arg(long, value_name = "BOARD.toml")]
+    pub config: Option<PathBuf>,
+    /// Host worker threads (0: one per core).
+    #[arg(long, value_name = "N")]
+    pub host_threads: Option<u32>,
+    /// Stop after this many simulated instructions in all (0: no limit).
+    #[arg(long, value_name = "N")]
+    pub max_instructions: Option<u64>,
+}
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    #[command(flatten)]
+    pub frame: FrameArgs,
+    /// Also render with the host reference renderer, compare the images byte for byte and
+    /// report its time (the ratio of the two is the emulation overhead).
+    #[arg(long)]
+    pub reference: bool,
+    /// Output folder: image.png, image.exr, report.json, report.txt (and stats.txt for timed
+    /// runs).
+    #[arg(short, value_name = "OUTDIR")]
+    pub o: PathBuf,
+}
+
+/// A frame ready to simulate.
+pub struct FrameJob {
+    pub arch: Arch,
+    pub prepared: machrt_kernels::Prepared,
+    pub scene_name: String,
+    pub opts: FrameOptions,
+}
+
+/// Builds the board and the scene from the arguments (errors are usage errors: exit 1).
+pub fn frame_job(args: &FrameArgs) -> Result<FrameJob, String> {
+    let arch = Arch::parse(&args.arch).map_err(|e| format!("error: --arch: {e}"))?;
+    let mut board = match &args.config {
+        Some(p) => BoardConfig::load(p)?,
+        None => BoardConfig::preset(arch.name())?,
+    };
+    if let Some(f) = &args.fidelity {
+        board.run.fidelity = Fidelity::parse(f).map_err(|e| format!("error: {e}"))?;
+    }
+    if let Some(c) = args.chips {
+        if !(1..=256).contains(&c) {
+            return Err(format!("error: --chips {c}: allowed 1..=256"));
+        }
+        board.board.chips = c;
+    }
+    if let Some(h) = args.host_threads {
+        board.run.host_threads = h;
+    }
+    if let Some(n) = args.max_instructions {
+        board.run.max_instructions = n;
+    }
+    board.validate().map_err(|e| format!("error: {e}"))?;
+    let scene = crate::load_scene(args.scene.clone(), args.res.clone(), args.spp)?;
+    let scene_name = scene.name.clone();
+    let prepared = machrt_kernels::prepare(scene).map_err(|e| format!("error: {e}"))?;
+    // An image too large for the memory map is the user's input, not a failed run.
+    machrt_kernels::layout::work_areas(&prepared.image, board.board.chips, board.threads(), false)
+        .map_err(|e| format!("error: {e}"))?;
+    let opts = FrameOptions { arch, board, hit_log: false, cache_trace: false };
+    Ok(FrameJob { arch, prepared, scene_name, opts })
+}
+
+pub fn render(args: RenderArgs) -> ExitCode {
+    match render_inner(&args) {
+        Ok(code) => code,
+        Err((code, msg)) => {
+            eprintln!("{msg}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+fn bad(msg: String) -> (u8, String) {
+    (1, msg)
+}
+
+fn render_inner(args: &RenderArgs) -> Result<ExitCode, (u8, String)> {
+    let job = frame_job(&args.frame).map_err(bad)?;
+    std::fs::create_dir_all(&args.o).map_err(|e| bad(format!("error: cannot create `{}`: {e}", args.o.display())))?;
+    let (arch, prepared, scene_name) = (job.arch, &job.prepared, &job.scene_name);
+    let program = kernel_program(arch.kernel()).map_err(|e| (RUN_FAILED, e))?;
+    let spinner = Spinner::new(true);
+    let run =
+        simulate_observed(prepared, &program, &job.opts, &mut |n| spinner.observe(n)).map_err(|e| (RUN_FAILED, e))?;
+    drop(spinner);
+    let mut json = report(&run, prepared, arch, scene_name);
+    if args.reference {
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let t = std::time::Instant::now();
+        let counts = machrt_kernels::render::RayCounts::default();
+        let want = machrt_kernels::render::render(&prepared.image, prepared.scene.image.spp, threads, &counts, None);
+        let secs = t.elapsed().as_secs_f64();
+        let same = want.rgb.iter().zip(&run.frame.rgb).all(|(a, b)| a.to_bits() == b.to_bits());
+        json["reference"] = serde_json::json!({
+            "wall_seconds": secs,
+            "host_threads": threads,
+            "identical": same,
+            "emulation_overhead": run.wall_seconds / secs.max(1e-9),
+        });
+    }
+    let write = |name: &str, bytes: &[u8]| {
+        let p = args.o.join(name);
+        std::fs::write(&p, bytes).map_err(|e| bad(format!("error: cannot write `{}`: {e}", p.display())))
+    };
+    for name in ["image.png", "image.exr"] {
+        run.frame.save(&args.o.join(name)).map_err(|e| bad(format!("error: {e}")))?;
+    }
+    let text = machrt::frame::text_report(&json);
+    write("report.json", format!("{:#}\n", json).as_bytes())?;
+    write("report.txt", text.as_bytes())?;
+    print!("{text}");
+    if let Some(t) = &run.timing {
+        write("stats.txt", t.stats.text().as_bytes())?;
+        println!("wrote {}/{{image.png, image.exr, report.json, report.txt, stats.txt}}", args.o.display());
+    } else {
+        println!("wrote {}/{{image.png, image.exr, report.json, report.txt}}", args.o.display());
+    }
+    if json["reference"]["identical"] == serde_json::json!(false) {
+        return Err((RUN_FAILED, "error: the simulated image differs from the reference image".into()));
+    }
+    Ok(ExitCode::SUCCESS)
+}

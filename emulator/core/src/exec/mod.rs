@@ -1,0 +1,685 @@
+//! The interpreter: executes one decoded instruction on a thread's state. One exhaustive match
+//! on the table's opcode enum, so a new row cannot be added without its semantics here.
+
+use crate::code::Code;
+use crate::fpu::{self, Compare, Round};
+use crate::hart::{Cause, Hart};
+use crate::memory::{AmoOp, Memory};
+use crate::stream::{FETCH_DONE, FETCH_SHADE, Fetch, StreamUnit};
+use machrt_isa::encoding::{Inst, decode};
+use machrt_isa::intersect::{Aabb, closer, cull_distance, ray_node, ray_triangle, ray_triangle_any};
+use machrt_isa::table::Opcode as O;
+use std::sync::{Arc, Mutex};
+
+/// What the thread's environment provides: memory, its chip's stream unit, host services.
+pub struct Env<'a> {
+    pub mem: &'a Memory,
+    pub stream: &'a mut StreamUnit,
+    /// This thread's index within its chip.
+    pub local: usize,
+    /// Threads of the chip still running (they must all reach `rt.sync`).
+    pub live: usize,
+    /// Address of `tohost`, 0 when the program has none.
+    pub tohost: u32,
+    /// Host-service output, flushed by the machine in a fixed order.
+    pub out: &'a mut Vec<u8>,
+    /// Executions per opcode.
+    pub op_counts: &'a mut [u64],
+    /// The program's code range and the latest decoded copy, for `fence.i`.
+    pub code_range: (u32, u32),
+    pub latest_code: &'a Mutex<Arc<Code>>,
+    /// Statistics regions: instructions per region.
+    pub regions: &'a mut std::collections::BTreeMap<u32, u64>,
+}
+
+/// Why a thread stopped running its quantum.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Stop {
+    Exit(i32),
+    Parked,
+    Blocked,
+    Tohost(u32),
+    /// The run must end: an unhandled trap or a misused stream instruction.
+    Fault(String),
+}
+
+/// The outcome of one instruction.
+pub enum Flow {
+    Next,
+    Stop(Stop),
+}
+
+macro_rules! x {
+    ($h:expr, $r:expr) => {
+        $h.x[($r & 31) as usize]
+    };
+}
+macro_rules! f {
+    ($h:expr, $r:expr) => {
+        $h.f[($r & 31) as usize]
+    };
+}
+
+/// Takes a trap, or ends the run when the program has no handler.
+fn trap(h: &mut Hart, mem: &Memory, cause: Cause, tval: u32) -> Flow {
+    mem.clear_reservation(h.ids.tid);
+    if h.take_trap(cause, tval) {
+        Flow::Next
+    } else {
+        Flow::Stop(Stop::Fault(format!("unhandled trap: {} (mtval {tval:#010x})", cause.describe())))
+    }
+}
+
+#[inline(always)]
+fn round_mode(h: &Hart, rm: u8) -> Option<Round> {
+    Round::from_bits(if rm == 7 { h.frm } else { rm })
+}
+
+/// Fetches and decodes outside the predecoded range (code in data pages, for example).
+#[cold]
+pub fn fetch_slow(mem: &Memory, pc: u32) -> Result<Option<Inst>, crate::memory::AccessFault> {
+    mem.load(pc, 4).map(decode)
+}
+
+fn read_f32s<const N: usize>(h: &mut Hart, mem: &Memory, addr: u32) -> Result<[f32; N], Flow> {
+    if addr & 3 != 0 {
+        return Err(trap(h, mem, Cause::LoadMisaligned, addr));
+    }
+    match mem.load_words::<N>(addr) {
+        Ok(w) => Ok(w.map(f32::from_bits)),
+        Err(fault) => Err(trap(h, mem, Cause::LoadAccessFault, fault.0)),
+    }
+}
+
+fn stream_fault(e: crate::stream::StreamError) -> Flow {
+    Flow::Stop(Stop::Fault(e.0))
+}
+
+/// Executes `inst` (at `h.pc`), advancing the PC or taking a trap.
+#[inline(always)]
+pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
+    let pc = h.pc;
+    let next = pc.wrapping_add(4);
+    let (rd, rs1, rs2) = (inst.rd, inst.rs1, inst.rs2);
+    let imm = inst.imm;
+    let mem = env.mem;
+    env.op_counts[inst.op as usize] += 1;
+    macro_rules! wx {
+        ($v:expr) => {{
+            let v = $v;
+            x!(h, rd) = v;
+            h.x[0] = 0;
+        }};
+    }
+    macro_rules! branch {
+        ($cond:expr) => {{
+            if $cond {
+                if imm == 0 {
+                    return Flow::Stop(Stop::Parked);
+                }
+                let t = pc.wrapping_add(imm as u32);
+                if t & 3 != 0 {
+                    return trap(h, mem, Cause::InstructionMisaligned, t);
+                }
+                h.pc = t;
+            } else {
+                h.pc = next;
+            }
+            return Flow::Next;
+        }};
+    }
+    macro_rules! load {
+        ($size:expr, $ext:expr) => {{
+            let a = x!(h, rs1).wrapping_add(imm as u32);
+            match mem.load(a, $size) {
+                Ok(v) => wx!($ext(v)),
+                Err(_) => return trap(h, mem, Cause::LoadAccessFault, a),
+            }
+        }};
+    }
+    macro_rules! store {
+        ($size:expr, $v:expr) => {{
+            let a = x!(h, rs1).wrapping_add(imm as u32);
+            let v = $v;
+            if mem.store(a, $size, v, h.ids.tid).is_err() {
+                return trap(h, mem, Cause::StoreAccessFault, a);
+            }
+            h.last_store = Some((a, $size, v));
+            if a & !3 == env.tohost && env.tohost != 0 {
+                h.pc = next;
+                return Flow::Stop(Stop::Tohost(mem.peek_word(a & !3)));
+            }
+        }};
+    }
+    macro_rules! amo {
+        ($op:expr) => {{
+            let a = x!(h, rs1);
+            if a & 3 != 0 {
+                return trap(h, mem, Cause::StoreMisaligned, a);
+            }
+            match mem.amo(a, $op, x!(h, rs2), h.ids.tid) {
+                Ok(old) => wx!(old),
+                Err(_) => return trap(h, mem, Cause::StoreAccessFault, a),
+            }
+        }};
+    }
+    macro_rules! rm {
+        () => {
+            match round_mode(h, inst.rm) {
+                Some(r) => r,
+                None => return trap(h, mem, Cause::IllegalInstruction, mem.peek_word(pc)),
+            }
+        };
+    }
+    macro_rules! fop {
+        ($e:expr) => {{
+            let (r, fl) = $e;
+            f!(h, rd) = r;
+            h.fflags |= fl;
+        }};
+    }
+    macro_rules! fcmp {
+        ($e:expr) => {{
+            let (r, fl) = $e;
+            wx!(r);
+            h.fflags |= fl;
+        }};
+    }
+    macro_rules! csr {
+        ($src:expr, $write:expr, $kind:expr) => {{
+            let n = (imm & 0xfff) as u16;
+            let src: u32 = $src;
+            let old = if $kind == 0 && rd == 0 { Some(0) } else { h.read_csr(n) };
+            let Some(old) = old else { return trap(h, mem, Cause::IllegalInstruction, mem.peek_word(pc)) };
+            if $write {
+                let new = match $kind {
+                    0 => src,
+                    1 => old | src,
+                    _ => old & !src,
+                };
+                if !h.write_csr(n, new) {
+                    return trap(h, mem, Cause::IllegalInstruction, mem.peek_word(pc));
+                }
+            }
+            wx!(old);
+        }};
+    }
+    macro_rules! ray_changed {
+        () => {{
+            let r = &h.ray.ray;
+            h.ray.ray = machrt_isa::intersect::Ray::new(r.origin, r.dir, r.tmin, r.tmax);
+        }};
+    }
+    let f1 = f!(h, rs1);
+    let f2 = f!(h, rs2);
+    match inst.op {
+        O::Lui => wx!(imm as u32),
+        O::Auipc => wx!(pc.wrapping_add(imm as u32)),
+        O::Jal => {
+            if imm == 0 {
+                wx!(next);
+                return Flow::Stop(Stop::Parked);
+            }
+            let t = pc.wrapping_add(imm as u32);
+            if t & 3 != 0 {
+                return trap(h, mem, Cause::InstructionMisaligned, t);
+            }
+            wx!(next);
+            h.pc = t;
+            return Flow::Next;
+        }
+        O::Jalr => {
+            let t = x!(h, rs1).wrapping_add(imm as u32) & !1;
+            if t & 3 != 0 {
+                return trap(h, mem, Cause::InstructionMisaligned, t);
+            }
+            wx!(next);
+            h.pc = t;
+            return Flow::Next;
+        }
+        O::Beq => branch!(x!(h, rs1) == x!(h, rs2)),
+        O::Bne => branch!(x!(h, rs1) != x!(h, rs2)),
+        O::Blt => branch!((x!(h, rs1) as i32) < (x!(h, rs2) as i32)),
+        O::Bge => branch!((x!(h, rs1) as i32) >= (x!(h, rs2) as i32)),
+        O::Bltu => branch!(x!(h, rs1) < x!(h, rs2)),
+        O::Bgeu => branch!(x!(h, rs1) >= x!(h, rs2)),
+        O::Lb => load!(1, |v: u32| v as u8 as i8 as i32 as u32),
+        O::Lh => load!(2, |v: u32| v as u16 as i16 as i32 as u32),
+        O::Lw => load!(4, |v: u32| v),
+        O::Lbu => load!(1, |v: u32| v),
+        O::Lhu => load!(2, |v: u32| v),
+        O::Sb => store!(1, x!(h, rs2) & 0xff),
+        O::Sh => store!(2, x!(h, rs2) & 0xffff),
+        O::Sw => store!(4, x!(h, rs2)),
+        O::Addi => wx!(x!(h, rs1).wrapping_add(imm as u32)),
+        O::Slti => wx!(u32::from((x!(h, rs1) as i32) < imm)),
+        O::Sltiu => wx!(u32::from(x!(h, rs1) < imm as u32)),
+        O::Xori => wx!(x!(h, rs1) ^ imm as u32),
+        O::Ori => wx!(x!(h, rs1) | imm as u32),
+        O::Andi => wx!(x!(h, rs1) & imm as u32),
+        O::Slli => wx!(x!(h, rs1) << (imm & 31)),
+        O::Srli => wx!(x!(h, rs1) >> (imm & 31)),
+        O::Srai => wx!(((x!(h, rs1) as i32) >> (imm & 31)) as u32),
+        O::Add => wx!(x!(h, rs1).wrapping_add(x!(h, rs2))),
+        O::Sub => wx!(x!(h, rs1).wrapping_sub(x!(h, rs2))),
+        O::Sll => wx!(x!(h, rs1) << (x!(h, rs2) & 31)),
+        O::Slt => wx!(u32::from((x!(h, rs1) as i32) < (x!(h, rs2) as i32))),
+        O::Sltu => wx!(u32::from(x!(h, rs1) < x!(h, rs2))),
+        O::Xor => wx!(x!(h, rs1) ^ x!(h, rs2)),
+        O::Srl => wx!(x!(h, rs1) >> (x!(h, rs2) & 31)),
+        O::Sra => wx!(((x!(h, rs1) as i32) >> (x!(h, rs2) & 31)) as u32),
+        O::Or => wx!(x!(h, rs1) | x!(h, rs2)),
+        O::And => wx!(x!(h, rs1) & x!(h, rs2)),
+        O::Fence | O::FenceTso | O::Wfi => {}
+        O::FenceI => {
+            let (base, len) = env.code_range;
+            let fresh = Arc::new(Code::decode_from(mem, base, len));
+            *env.latest_code.lock().unwrap_or_else(|e| e.into_inner()) = Arc::clone(&fresh);
+            h.code = fresh;
+        }
+        O::Ecall => {
+            if h.csr.mtvec != 0 {
+                return trap(h, mem, Cause::EcallM, 0);
+            }
+            return match crate::host::host_service(h, mem, env.out, env.regions) {
+                crate::host::Served::Next => Flow::Next,
+                crate::host::Served::Exit(code) => Flow::Stop(Stop::Exit(code)),
+                crate::host::Served::Fault(message) => Flow::Stop(Stop::Fault(message)),
+            };
+        }
+        O::Ebreak => return trap(h, mem, Cause::Breakpoint, pc),
+        O::Mret => {
+            mem.clear_reservation(h.ids.tid);
+            h.mret();
+            return Flow::Next;
+        }
+        O::Csrrw => csr!(x!(h, rs1), true, 0),
+        O::Csrrs => csr!(x!(h, rs1), rs1 != 0, 1),
+        O::Csrrc => csr!(x!(h, rs1), rs1 != 0, 2),
+        O::Csrrwi => csr!(u32::from(rs1), true, 0),
+        O::Csrrsi => csr!(u32::from(rs1), rs1 != 0, 1),
+        O::Csrrci => csr!(u32::from(rs1), rs1 != 0, 2),
+        O::Mul => wx!(x!(h, rs1).wrapping_mul(x!(h, rs2))),
+        O::Mulh => wx!(((i64::from(x!(h, rs1) as i32) * i64::from(x!(h, rs2) as i32)) >> 32) as u32),
+        O::Mulhsu => wx!(((i64::from(x!(h, rs1) as i32) * i64::from(x!(h, rs2))) >> 32) as u32),
+        O::Mulhu => wx!(((u64::from(x!(h, rs1)) * u64::from(x!(h, rs2))) >> 32) as u32),
+        O::Div => {
+            let (a, b) = (x!(h, rs1) as i32, x!(h, rs2) as i32);
+            wx!(if b == 0 { u32::MAX } else { a.wrapping_div(b) as u32 })
+        }
+        O::Divu => {
+            let (a, b) = (x!(h, rs1), x!(h, rs2));
+            wx!(a.checked_div(b).unwrap_or(u32::MAX))
+        }
+        O::Rem => {
+            let (a, b) = (x!(h, rs1) as i32, x!(h, rs2) as i32);
+            wx!(if b == 0 { a as u32 } else { a.wrapping_rem(b) as u32 })
+        }
+        O::Remu => {
+            let (a, b) = (x!(h, rs1), x!(h, rs2));
+            wx!(if b == 0 { a } else { a % b })
+        }
+        O::LrW => {
+            let a = x!(h, rs1);
+            if a & 3 != 0 {
+                return trap(h, mem, Cause::LoadMisaligned, a);
+            }
+            match mem.load_reserved(a, h.ids.tid) {
+                Ok(v) => wx!(v),
+                Err(_) => return trap(h, mem, Cause::LoadAccessFault, a),
+            }
+        }
+        O::ScW => {
+            let a = x!(h, rs1);
+            if a & 3 != 0 {
+                return trap(h, mem, Cause::StoreMisaligned, a);
+            }
+            match mem.store_conditional(a, x!(h, rs2), h.ids.tid) {
+                Ok(ok) => wx!(u32::from(!ok)),
+                Err(_) => return trap(h, mem, Cause::StoreAccessFault, a),
+            }
+        }
+        O::AmoswapW => amo!(AmoOp::Swap),
+        O::AmoaddW => amo!(AmoOp::Add),
+        O::AmoxorW => amo!(AmoOp::Xor),
+        O::AmoandW => amo!(AmoOp::And),
+        O::AmoorW => amo!(AmoOp::Or),
+        O::AmominW => amo!(AmoOp::Min),
+        O::AmomaxW => amo!(AmoOp::Max),
+        O::AmominuW => amo!(AmoOp::MinU),
+        O::AmomaxuW => amo!(AmoOp::MaxU),
+        O::Flw => {
+            let a = x!(h, rs1).wrapping_add(imm as u32);
+            match mem.load(a, 4) {
+                Ok(v) => f!(h, rd) = v,
+                Err(_) => return trap(h, mem, Cause::LoadAccessFault, a),
+            }
+        }
+        O::Fsw => store!(4, f2),
+        O::FmaddS => fop!(fpu::fma(f1, f2, f!(h, inst.rs3), false, false, rm!())),
+        O::FmsubS => fop!(fpu::fma(f1, f2, f!(h, inst.rs3), false, true, rm!())),
+        O::FnmsubS => fop!(fpu::fma(f1, f2, f!(h, inst.rs3), true, false, rm!())),
+        O::FnmaddS => fop!(fpu::fma(f1, f2, f!(h, inst.rs3), true, true, rm!())),
+        O::FaddS => fop!(fpu::add(f1, f2, rm!())),
+        O::FsubS => fop!(fpu::sub(f1, f2, rm!())),
+        O::FmulS => fop!(fpu::mul(f1, f2, rm!())),
+        O::FdivS => fop!(fpu::div(f1, f2, rm!())),
+        O::FsqrtS => fop!(fpu::sqrt(f1, rm!())),
+        O::FsgnjS => f!(h, rd) = (f1 & 0x7fff_ffff) | (f2 & 0x8000_0000),
+        O::FsgnjnS => f!(h, rd) = (f1 & 0x7fff_ffff) | (!f2 & 0x8000_0000),
+        O::FsgnjxS => f!(h, rd) = f1 ^ (f2 & 0x8000_0000),
+        O::FminS => fop!(fpu::min_max(f1, f2, false)),
+        O::FmaxS => fop!(fpu::min_max(f1, f2, true)),
+        O::FcvtWS => fcmp!(fpu::to_int(f1, true, rm!())),
+        O::FcvtWuS => fcmp!(fpu::to_int(f1, false, rm!())),
+        O::FmvXW => wx!(f1),
+        O::FeqS => fcmp!(fpu::compare(f1, f2, Compare::Eq)),
+        O::FltS => fcmp!(fpu::compare(f1, f2, Compare::Lt)),
+        O::FleS => fcmp!(fpu::compare(f1, f2, Compare::Le)),
+        O::FclassS => wx!(fpu::classify(f1)),
+        O::FcvtSW => fop!(fpu::from_int(x!(h, rs1), true, rm!())),
+        O::FcvtSWu => fop!(fpu::from_int(x!(h, rs1), false, rm!())),
+        O::FmvWX => f!(h, rd) = x!(h, rs1),
+        // ---- Xrt ----
+        O::RtOrig => {
+            h.ray.ray.origin = [f32::from_bits(f1), f32::from_bits(f2), f32::from_bits(f!(h, inst.rs3))];
+            ray_changed!();
+        }
+        O::RtDir => {
+            h.ray.ray.dir = [f32::from_bits(f1), f32::from_bits(f2), f32::from_bits(f!(h, inst.rs3))];
+            ray_changed!();
+        }
+        O::RtTlim => {
+            h.ray.ray.tmin = f32::from_bits(f1);
+            h.ray.ray.tmax = f32::from_bits(f2);
+            h.ray.hit_prim = -1;
+            h.ray.hit_t = h.ray.ray.tmax;
+            h.ray.hit_u = 0.0;
+            h.ray.hit_v = 0.0;
+            ray_changed!();
+        }
+        O::RtBox => {
+            let b: [f32; 12] = match read_f32s(h, mem, x!(h, rs1)) {
+                Ok(b) => b,
+                Err(flow) => return flow,
+            };
+            let boxes = [
+                Aabb { min: [b[0], b[1], b[2]], max: [b[3], b[4], b[5]] },
+                Aabb { min: [b[6], b[7], b[8]], max: [b[9], b[10], b[11]] },
+            ];
+            // Boxes are entered up to tmax, or just past the current hit once there is one.
+            let mut r = h.ray.ray;
+            if h.ray.hit_prim >= 0 {
+                r.tmax = cull_distance(h.ray.hit_t, r.tmax);
+            }
+            let hit = ray_node(&r, &boxes);
+            h.ray.box_t = [hit.t[0].unwrap_or(f32::INFINITY), hit.t[1].unwrap_or(f32::INFINITY)];
+            wx!(hit.mask());
+        }
+        O::RtTri => {
+            let v: [f32; 9] = match read_f32s(h, mem, x!(h, rs1)) {
+                Ok(v) => v,
+                Err(flow) => return flow,
+            };
+            let tri = [[v[0], v[1], v[2]], [v[3], v[4], v[5]], [v[6], v[7], v[8]]];
+            let prim = x!(h, rs2);
+            let rs = &mut h.ray;
+            // Hits within the ray's fixed (tmin, tmax); the closer rule picks among them, so
+            // the result does not depend on the order triangles are tested in.
+            let current = (rs.hit_prim >= 0).then_some((rs.hit_t, rs.hit_prim as u32));
+            let kept = match ray_triangle(&rs.ray, &tri) {
+                Some(hit) if closer(hit.t, prim, current) => {
+                    rs.hit_t = hit.t;
+                    rs.hit_u = hit.u;
+                    rs.hit_v = hit.v;
+                    rs.hit_prim = prim as i32;
+                    true
+                }
+                _ => false,
+            };
+            wx!(u32::from(kept));
+        }
+        O::RtTria => {
+            let v: [f32; 9] = match read_f32s(h, mem, x!(h, rs1)) {
+                Ok(v) => v,
+                Err(flow) => return flow,
+            };
+            let tri = [[v[0], v[1], v[2]], [v[3], v[4], v[5]], [v[6], v[7], v[8]]];
+            wx!(u32::from(ray_triangle_any(&h.ray.ray, &tri)));
+        }
+        O::RtGetf => {
+            use machrt_isa::xrt::GetfSelector as S;
+            let r = &h.ray;
+            let Some(sel) = S::from_number(i64::from(imm)) else {
+                return trap(h, mem, Cause::IllegalInstruction, mem.peek_word(pc));
+            };
+            let v = match sel {
+                S::OriginX => r.ray.origin[0],
+                S::OriginY => r.ray.origin[1],
+                S::OriginZ => r.ray.origin[2],
+                S::DirX => r.ray.dir[0],
+                S::DirY => r.ray.dir[1],
+                S::DirZ => r.ray.dir[2],
+                S::Tmin => r.ray.tmin,
+                S::Tmax => r.ray.tmax,
+                S::HitT => r.hit_t,
+                S::HitU => r.hit_u,
+                S::HitV => r.hit_v,
+                S::BoxT0 => r.box_t[0],
+                S::BoxT1 => r.box_t[1],
+            };
+            f!(h, rd) = v.to_bits();
+        }
+        O::RtGeti => {
+            use machrt_isa::xrt::GetiSelector as S;
+            let r = &h.ray;
+            let Some(sel) = S::from_number(i64::from(imm)) else {
+                return trap(h, mem, Cause::IllegalInstruction, mem.peek_word(pc));
+            };
+            let v = match sel {
+                S::HitPrim => r.hit_prim as u32,
+                S::RayId => r.ray_id as u32,
+                S::Treelet => r.treelet as u32,
+                S::Tag => r.tag,
+                S::Kind => r.kind,
+            };
+            wx!(v);
+        }
+        O::RtFetch => match env.stream.fetch_by(&mut h.ray, mem, h.ids.tm as usize) {
+            Fetch::Ray(t) => wx!(t),
+            Fetch::Shade => wx!(FETCH_SHADE as u32),
+            Fetch::Done => wx!(FETCH_DONE as u32),
+            Fetch::Wait => {
+                h.blocked_at = env.stream.version;
+                return Flow::Stop(Stop::Blocked);
+            }
+        },
+        O::RtEnq => {
+            if let Err(e) = env.stream.enqueue(&h.ray, x!(h, rs1), mem) {
+                return stream_fault(e);
+            }
+        }
+        O::RtCommit => match env.stream.commit(&h.ray) {
+            Ok(kept) => wx!(u32::from(kept)),
+            Err(e) => return stream_fault(e),
+        },
+        O::RtLdhit => match env.stream.load_hit(&mut h.ray) {
+            Ok(p) => wx!(p as u32),
+            Err(e) => return stream_fault(e),
+        },
+        O::RtEmit => {
+            if let Err(e) = env.stream.emit(&h.ray, x!(h, rs1), x!(h, rs2)) {
+                return stream_fault(e);
+            }
+        }
+        O::RtAccum => {
+            let rgb = [f32::from_bits(f1), f32::from_bits(f2), f32::from_bits(f!(h, inst.rs3))];
+            if let Err(e) = env.stream.accumulate(&h.ray, rgb, mem) {
+                return stream_fault(e);
+            }
+        }
+        O::RtSync => {
+            let released = match h.sync_gen {
+                Some(g) if env.stream.generation() > g => Some(env.stream.released_with()),
+                _ => {
+                    if h.sync_gen.is_none() {
+                        h.sync_gen = Some(env.stream.generation());
+                    }
+                    env.stream.sync(env.local, env.live, mem)
+                }
+            };
+            match released {
+                Some(n) => {
+                    h.sync_gen = None;
+                    wx!(n);
+                }
+                None => {
+                    h.blocked_at = env.stream.version;
+                    return Flow::Stop(Stop::Blocked);
+                }
+            }
+        }
+    }
+    h.pc = next;
+    Flow::Next
+}
+
+/// Watches a run instruction by instruction (the timing engine): `before` may stop the run
+/// ahead of an instruction, which then is not executed; `after` sees each one that ran and may
+/// stop the run after it. Monomorphised into [`run_with`], so the functional loop pays nothing.
+pub trait Observer {
+    /// `idx` is the instruction's index in `h.code`.
+    fn before(&mut self, h: &Hart, idx: usize, inst: &Inst) -> bool;
+    fn after(&mut self, h: &Hart, env: &Env, pc: u32) -> bool;
+    /// The run stopped at a word outside the predecoded code or not an instruction.
+    fn undecoded(&mut self);
+}
+
+/// [`run`] with an observer; stops at words that are not predecoded instructions (the
+/// observer hears of it) so that the caller can take them one at a time.
+#[inline(always)]
+pub fn run_with<W: Observer>(h: &mut Hart, env: &mut Env, budget: u64, obs: &mut W) -> (u64, Option<Stop>) {
+    let code = Arc::clone(&h.code);
+    run_with_code(h, env, &code, budget, obs)
+}
+
+/// [`run_with`] for a caller that holds the thread's code (`h.code`) already: no handle is
+/// taken per call (two atomic operations that cost the timed engine about 2% of its time,
+/// once per slice).
+#[inline(always)]
+pub fn run_with_code<W: Observer>(
+    h: &mut Hart,
+    env: &mut Env,
+    code: &Code,
+    budget: u64,
+    obs: &mut W,
+) -> (u64, Option<Stop>) {
+    debug_assert!(std::ptr::eq(code, &*h.code), "run_with_code runs the thread's own code");
+    let mut n = 0;
+    while n < budget {
+        let pc = h.pc;
+        let idx = (pc.wrapping_sub(code.base) >> 2) as usize;
+        let Some(Some(inst)) = code.insts.get(idx).copied() else {
+            obs.undecoded();
+            return (n, None);
+        };
+        if !obs.before(h, idx, &inst) {
+            return (n, None);
+        }
+        match step(h, env, inst) {
+            Flow::Next => {
+                n += 1;
+                h.instret += 1;
+                if !obs.after(h, env, pc) || inst.op == O::FenceI {
+                    return (n, None);
+                }
+            }
+            Flow::Stop(Stop::Blocked) => return (n, Some(Stop::Blocked)),
+            Flow::Stop(s) => {
+                n += 1;
+                h.instret += 1;
+                obs.after(h, env, pc);
+                return (n, Some(s));
+            }
+        }
+    }
+    (n, None)
+}
+
+/// Runs the one instruction `inst` (already fetched from `h.pc`; `None` for a word that is not
+/// an instruction or lies outside the decoded code), for the timed engine: no per-call setup.
+#[inline]
+pub fn run_one(h: &mut Hart, env: &mut Env, inst: Option<Inst>) -> (u64, Option<Stop>) {
+    let Some(inst) = inst else { return run(h, env, 1) };
+    match step(h, env, inst) {
+        Flow::Next => {
+            h.instret += 1;
+            (1, None)
+        }
+        Flow::Stop(Stop::Blocked) => (0, Some(Stop::Blocked)),
+        Flow::Stop(s) => {
+            h.instret += 1;
+            (1, Some(s))
+        }
+    }
+}
+
+/// Runs up to `budget` instructions; returns how many ran and why it stopped early, if it did.
+pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
+    let code = Arc::clone(&h.code);
+    let mut n = 0;
+    while n < budget {
+        let pc = h.pc;
+        let inst = match code.get(pc) {
+            Some(Some(i)) => *i,
+            Some(None) => {
+                let w = env.mem.peek_word(pc);
+                n += 1;
+                h.instret += 1;
+                if let Flow::Stop(s) = trap(h, env.mem, Cause::IllegalInstruction, w) {
+                    return (n, Some(s));
+                }
+                continue;
+            }
+            None => match fetch_slow(env.mem, pc) {
+                Ok(Some(i)) => i,
+                Ok(None) => {
+                    let w = env.mem.peek_word(pc);
+                    n += 1;
+                    h.instret += 1;
+                    if let Flow::Stop(s) = trap(h, env.mem, Cause::IllegalInstruction, w) {
+                        return (n, Some(s));
+                    }
+                    continue;
+                }
+                Err(_) => {
+                    if let Flow::Stop(s) = trap(h, env.mem, Cause::InstructionAccessFault, pc) {
+                        return (n, Some(s));
+                    }
+                    continue;
+                }
+            },
+        };
+        match step(h, env, inst) {
+            Flow::Next => {
+                n += 1;
+                h.instret += 1;
+                if inst.op == O::FenceI {
+                    // fence.i replaced this thread's code: pick up the new copy.
+                    return (n, None);
+                }
+            }
+            Flow::Stop(Stop::Blocked) => return (n, Some(Stop::Blocked)),
+            // The stop retires its instruction; the machine updates the thread's state.
+            Flow::Stop(s) => {
+                n += 1;
+                h.instret += 1;
+                return (n, Some(s));
+            }
+        }
+    }
+    (n, None)
+}
+
+#[cfg(test)]
+mod never_panic;

@@ -1,0 +1,723 @@
+//! The timing models' configuration: clock, per-class latencies, the TM's shared units, the
+//! instruction cache, L1, L2, DRAM and the energy table. Strict TOML like the rest of
+//! the board's configuration; every field has a unit, a default and the source of that default.
+
+use serde::{Deserialize, Serialize};
+
+/// This file's text: the board prints each field's doc comment beside it (`machrt config`).
+pub const SOURCE: &str = include_str!("config.rs");
+
+/// How much of the machine is timed (DESIGN.md 7).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize, PartialOrd, Ord)]
+#[serde(rename_all = "kebab-case")]
+pub enum Fidelity {
+    /// No timing: instruction, ray and traffic counts, and the image.
+    #[default]
+    Functional,
+    /// Fixed latencies per instruction class and per memory level (cache tags decide the
+    /// level); no contention: unlimited units, banks, MSHRs and bandwidth.
+    Latency,
+    /// The full models: shared units, banks, MSHRs, DRAM scheduling, refresh.
+    Contention,
+}
+
+impl Fidelity {
+    pub fn name(self) -> &'static str {
+        match self {
+            Fidelity::Functional => "functional",
+            Fidelity::Latency => "latency",
+            Fidelity::Contention => "contention",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<Fidelity, String> {
+        match s {
+            "functional" => Ok(Fidelity::Functional),
+            "latency" => Ok(Fidelity::Latency),
+            "contention" => Ok(Fidelity::Contention),
+            other => Err(format!("--fidelity `{other}`: expected functional, latency or contention")),
+        }
+    }
+}
+
+/// The timing engine itself.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Timing {
+    /// Core clock (GHz). Mach-RT Table 1: 2.0.
+    pub clock_ghz: f64,
+    /// Contention fidelity: how far (cycles) a thread may run ahead of the earliest thread of
+    /// its chip before the engine switches to another. (Latency fidelity shares no unit, bank or
+    /// queue between threads, so they take turns of `run.quantum` instructions instead, each
+    /// on its own clock.) Shared units and banks are reserved by cycle, so requests
+    /// that arrive out of order within this window still see each other; only cache tag
+    /// order can differ. Smaller is closer to strict time order and slower to simulate.
+    pub lookahead_cycles: u64,
+    /// Width of one bucket of the issue-rate timelines in the report (cycles).
+    pub sample_cycles: u64,
+    /// Record the per-PC profile (executions, stalls, blame). `machrt profile` turns it on;
+    /// off, timed runs are faster and report everything else.
+    pub profile: bool,
+    /// Accesses to the stack region (memmap 0xC0000000..0xE0000000) go to the TP's private
+    /// local store instead of the caches, as in TRaX/SimTRaX where each thread's stack lives in
+    /// its own local memory. `false` sends them through L1/L2/DRAM like any other address.
+    pub stack_in_local_store: bool,
+    /// Local store access latency (cycles).
+    pub local_store_cycles: u32,
+}
+
+impl Default for Timing {
+    fn default() -> Self {
+        Timing {
+            clock_ghz: 2.0,
+            lookahead_cycles: 64,
+            sample_cycles: 20_000,
+            profile: false,
+            stack_in_local_store: true,
+            local_store_cycles: 1,
+        }
+    }
+}
+
+/// Result latency of each compute class (cycles from issue until a dependent instruction may
+/// issue). Memory classes take theirs from the hierarchy. Defaults: SimTRaX 65 nm units (FP
+/// add/mul 2, FP inverse/divide 16, integer/compare/branch 1); Arches v2 intersection
+/// pipelines (box 3, triangle 22).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Latencies {
+    pub int_alu: u32,
+    pub int_mul: u32,
+    pub int_div: u32,
+    pub branch: u32,
+    pub jump: u32,
+    pub fp_add: u32,
+    pub fp_mul: u32,
+    pub fp_fma: u32,
+    pub fp_div: u32,
+    pub fp_sqrt: u32,
+    pub fp_misc: u32,
+    pub csr: u32,
+    pub system: u32,
+    pub fence: u32,
+    pub ray_state: u32,
+    pub ray_box: u32,
+    pub ray_tri: u32,
+    /// Stream instructions (rt.fetch, rt.enq, rt.commit, ...): the stream scheduler's answer
+    /// time; the buffers behind it (`[stream_hw]`) add theirs.
+    pub stream: u32,
+}
+
+impl Default for Latencies {
+    fn default() -> Self {
+        Latencies {
+            int_alu: 1,
+            int_mul: 2,
+            int_div: 20,
+            branch: 1,
+            jump: 1,
+            fp_add: 2,
+            fp_mul: 2,
+            fp_fma: 2,
+            fp_div: 16,
+            fp_sqrt: 16,
+            fp_misc: 1,
+            csr: 1,
+            system: 1,
+            fence: 1,
+            ray_state: 1,
+            ray_box: 3,
+            ray_tri: 22,
+            stream: 4,
+        }
+    }
+}
+
+/// One kind of unit shared by the TPs of a TM.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SharedUnit {
+    /// Pipelines of this kind per TM (count; 0 = one private unit per TP, never contended).
+    pub count: u32,
+    /// Cycles between two issues into one pipeline (cycles; 1 = fully pipelined).
+    pub interval: u32,
+}
+
+/// The TM's shared units (Mach-RT Table 1: 1 ray-box pipeline, 2 ray-triangle pipelines, FP
+/// divide/sqrt shared per TM; integer multiply/divide shared as in TRaX). Arbitration: a
+/// request takes the earliest cycle at or after its issue cycle in which a pipeline of the
+/// kind has a free input slot (first come, first served by cycle); two requests for the same
+/// cycle are granted in simulation order, which within one cycle is thread order.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Units {
+    pub ray_box: SharedUnit,
+    /// Arches v2: the triangle pipeline issues every 8 cycles.
+    pub ray_tri: SharedUnit,
+    pub fp_div_sqrt: SharedUnit,
+    pub int_mul_div: SharedUnit,
+}
+
+impl Default for Units {
+    fn default() -> Self {
+        Units {
+            ray_box: SharedUnit { count: 1, interval: 1 },
+            ray_tri: SharedUnit { count: 2, interval: 8 },
+            fp_div_sqrt: SharedUnit { count: 1, interval: 1 },
+            int_mul_div: SharedUnit { count: 1, interval: 1 },
+        }
+    }
+}
+
+/// The TM's instruction cache: banked, shared by its TPs. The kernels' code (a few KB) fits,
+/// so only bank conflicts are timed; every fetch hits.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ICache {
+    /// Banks (count, power of two); instruction word `pc / 4` lives in bank `(pc / 4) % banks`.
+    /// Each bank serves one fetch per cycle, even to TPs fetching the same word. 0: no bank
+    /// conflicts are modelled.
+    pub banks: u32,
+}
+
+impl Default for ICache {
+    fn default() -> Self {
+        ICache { banks: 16 }
+    }
+}
+
+/// What a store does at a cache level.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum WritePolicy {
+    /// Write-back, write-allocate: a store miss fetches the line; dirty lines are written on
+    /// eviction.
+    WriteBack,
+    /// Write-through, no write-allocate: every store goes on to the next level; a store hit
+    /// updates the line in place.
+    WriteThrough,
+}
+
+/// A tag-only cache level (L1 per TM, L2 per chip). LRU replacement.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CacheConfig {
+    /// Capacity (bytes).
+    pub size_bytes: u32,
+    /// Line size (bytes, power of two).
+    pub line_bytes: u32,
+    /// Associativity (ways; size / line / ways sets, a power of two).
+    pub ways: u32,
+    /// Banks (count, power of two), interleaved by line; each serves one access per cycle.
+    pub banks: u32,
+    /// Cycles from access to data for a hit (cycles).
+    pub hit_cycles: u32,
+    /// Outstanding misses (count); a miss that finds them all busy waits for the first to
+    /// finish.
+    pub mshrs: u32,
+    /// `write-through` (every store goes on down; a store miss does not allocate) or
+    /// `write-back` (a store miss allocates; dirty lines go down when evicted).
+    pub write_policy: WritePolicy,
+}
+
+/// DRAM model choice.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum DramModel {
+    /// Channels, banks, row buffers, FR-FCFS with write drain, refresh.
+    Gddr5,
+    /// A fixed latency plus the channel's bandwidth (one line per `burst_cycles`).
+    Simple,
+}
+
+/// Physical address to (channel, bank, row, column).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum AddressMapping {
+    /// From high to low bits: row, bank, column, channel, line offset. Consecutive lines go to
+    /// consecutive channels; a row holds `row_bytes` of one channel.
+    RowBankColumnChannel,
+    /// Row, column, bank, channel: consecutive lines of a channel spread over its banks.
+    RowColumnBankChannel,
+}
+
+/// GDDR5 memory (DESIGN.md 2: SimTRaX/USIMM parameters at a 2 GHz DRAM clock; IDD values
+/// from the same configuration). Timing fields are in DRAM clock cycles.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct DramConfig {
+    /// `gddr5` (channels, banks, rows, FR-FCFS, refresh) or `simple` (fixed latency plus
+    /// bandwidth).
+    pub model: DramModel,
+    /// DRAM command clock (GHz).
+    pub clock_ghz: f64,
+    /// Independent channels (count). Mach-RT Table 1: 16 x 32-bit.
+    pub channels: u32,
+    /// Banks per channel (count).
+    pub banks: u32,
+    /// Row (page) size per bank (bytes).
+    pub row_bytes: u32,
+    /// Bytes a channel moves per DRAM clock (bytes): 32-bit GDDR5 at 4 transfers per clock = 16,
+    /// so 16 channels x 16 B x 2 GHz = 512 GB/s.
+    pub bytes_per_clock: u32,
+    /// Address to channel, bank, row and column: `row-bank-column-channel` (consecutive lines
+    /// on consecutive channels) or `row-column-bank-channel`.
+    pub mapping: AddressMapping,
+    /// Pending reads per channel before new ones wait (count).
+    pub read_queue: u32,
+    /// Buffered writes per channel (count); writes drain when the queue reaches
+    /// `write_high`, until it falls to `write_low`, or when no read is waiting.
+    pub write_queue: u32,
+    pub write_high: u32,
+    pub write_low: u32,
+    pub t_cas: u32,
+    pub t_cwl: u32,
+    pub t_rcd: u32,
+    pub t_rp: u32,
+    pub t_ras: u32,
+    pub t_rc: u32,
+    pub t_rrd: u32,
+    pub t_faw: u32,
+    pub t_wr: u32,
+    pub t_wtr: u32,
+    pub t_rtp: u32,
+    pub t_ccd: u32,
+    pub t_rfc: u32,
+    /// Refresh interval (DRAM cycles; 0 = no refresh).
+    pub t_refi: u32,
+    /// `simple` model: cycles from request to data (DRAM cycles).
+    pub simple_latency: u32,
+    /// A read or write that has waited this long (core cycles) goes before younger row hits:
+    /// FR-FCFS with a cap, so that a stream of row hits cannot starve a row conflict (0 = pure
+    /// FR-FCFS). An estimate: about 2 us.
+    pub starvation_cycles: u32,
+    /// Supply voltage (V) and currents (mA) for the IDD power model (Micron TN-41-01 method).
+    pub vdd: f64,
+    pub idd0: f64,
+    pub idd2n: f64,
+    pub idd3n: f64,
+    pub idd4r: f64,
+    pub idd4w: f64,
+    pub idd5: f64,
+    /// Devices per channel (count): one x32 GDDR5 device per 32-bit channel.
+    pub devices_per_channel: u32,
+}
+
+impl Default for DramConfig {
+    fn default() -> Self {
+        DramConfig {
+            model: DramModel::Gddr5,
+            clock_ghz: 2.0,
+            channels: 16,
+            banks: 16,
+            row_bytes: 8192,
+            bytes_per_clock: 16,
+            mapping: AddressMapping::RowBankColumnChannel,
+            read_queue: 64,
+            write_queue: 64,
+            write_high: 48,
+            write_low: 16,
+            t_cas: 28,
+            t_cwl: 20,
+            t_rcd: 28,
+            t_rp: 28,
+            t_ras: 70,
+            t_rc: 98,
+            t_rrd: 13,
+            t_faw: 80,
+            t_wr: 30,
+            t_wtr: 15,
+            t_rtp: 15,
+            t_ccd: 4,
+            t_rfc: 220,
+            t_refi: 15600,
+            simple_latency: 100,
+            starvation_cycles: 4000,
+            vdd: 1.5,
+            idd0: 120.0,
+            idd2n: 70.0,
+            idd3n: 67.0,
+            idd4r: 250.0,
+            idd4w: 250.0,
+            idd5: 260.0,
+            devices_per_channel: 1,
+        }
+    }
+}
+
+/// Per-event energies (nJ). Caches: CACTI-style 65 nm figures used by SimTRaX (32 KB, 4 banks,
+/// 64 B lines: 0.165 nJ per access; 512 KB, 8 banks: 0.560 nJ). Compute: Horowitz, "Computing's
+/// energy problem", ISSCC 2014 (45 nm: int add 0.1 pJ, int mul 3.1 pJ, FP add 0.9 pJ, FP mul
+/// 3.7 pJ), scaled by 2 to 65 nm, with divide/sqrt and the intersection pipelines as
+/// multiples of those (a box test is ~12 FP add/mul, a triangle test ~30).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Energy {
+    pub int_alu: f64,
+    pub int_mul: f64,
+    pub int_div: f64,
+    pub fp_add: f64,
+    pub fp_mul: f64,
+    pub fp_fma: f64,
+    pub fp_div: f64,
+    pub fp_sqrt: f64,
+    pub ray_box: f64,
+    pub ray_tri: f64,
+    /// Any other instruction's execution (branches, CSR, ray state, stream requests).
+    pub other: f64,
+    /// One register file read or write (32 x 32-bit, per access).
+    pub register_access: f64,
+    /// One instruction fetch from the TM's instruction cache: an estimate, a fifth of the
+    /// 32 KB cache's 0.165 nJ for a cache of a few KB.
+    pub icache_access: f64,
+    pub l1_access: f64,
+    pub l2_access: f64,
+    /// One L3 access: an estimate for a 64 MB SRAM (CACTI-style scaling of the 512 KB L2's
+    /// 0.560 nJ by its wider array and off-chip drivers).
+    pub l3_access: f64,
+    /// One access to a TP's local store (stack): an estimate for a few-KB SRAM.
+    pub local_store_access: f64,
+    /// One access to the stream hardware's large buffers (scene buffer, wide vector buffer,
+    /// frame buffer: a few MB each, banked): an estimate, the 512 KB L2's figure, as each bank
+    /// is of that order.
+    pub stream_buffer_access: f64,
+    /// One access to a TM's ray staging buffer (2 KB halves): an estimate for a small SRAM.
+    pub staging_access: f64,
+}
+
+impl Default for Energy {
+    fn default() -> Self {
+        Energy {
+            int_alu: 0.0002,
+            int_mul: 0.0062,
+            int_div: 0.0124,
+            fp_add: 0.0018,
+            fp_mul: 0.0074,
+            fp_fma: 0.0092,
+            fp_div: 0.0296,
+            fp_sqrt: 0.0296,
+            ray_box: 0.06,
+            ray_tri: 0.16,
+            other: 0.0002,
+            register_access: 0.0015,
+            icache_access: 0.033,
+            l1_access: 0.165,
+            l2_access: 0.560,
+            l3_access: 2.0,
+            local_store_access: 0.01,
+            stream_buffer_access: 0.56,
+            staging_access: 0.01,
+        }
+    }
+}
+
+/// Where a chip's ray stream lives.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RayHome {
+    /// Mach-RT: rays in the wide vector buffer, queues of 4-byte indices, hit records in the
+    /// frame buffer, all on chip (rays beyond the buffers' capacity spill to DRAM).
+    OnChip,
+    /// Dual Streaming: ray queues hold ray copies in DRAM buckets, hit records live in DRAM;
+    /// the ray stream is memory traffic (straight to DRAM, past the L3).
+    Dram,
+}
+
+/// The stream hardware's timing (DESIGN.md 2, 6.2; Mach-RT Table 1): the scene buffer that
+/// holds the working set's treelets, streamed in from memory when a treelet enters it; each
+/// TM's ray staging buffer; the wide vector buffer (ray storage) and the frame buffer (hit
+/// records, pixels). The stream scheduler answers in `latency.stream` cycles.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct StreamHw {
+    /// `on-chip` (Mach-RT) or `dram` (Dual Streaming).
+    pub rays: RayHome,
+    /// Scene buffer capacity (bytes; Mach-RT Table 1: 4 MB).
+    pub scene_buffer_bytes: u32,
+    /// Cycles from an L1 miss on resident treelet data to its data from the scene buffer
+    /// (cycles; an estimate, the L2's). TPs read treelets through their TM's L1; the scene
+    /// buffer takes the L2's place for them.
+    pub scene_buffer_cycles: u32,
+    /// Scene buffer banks (count, power of two), interleaved by 64-byte line; one access each
+    /// per cycle.
+    pub scene_buffer_banks: u32,
+    /// Treelets being streamed into the scene buffer at once (count); the rest wait their turn.
+    pub prefetches: u32,
+    /// Cycles between one prefetch's line requests (cycles): a treelet streams in at most one
+    /// line per this many cycles, leaving link slots to the chip's cache misses.
+    pub prefetch_interval_cycles: u32,
+    /// Each TM's ray staging buffer: bytes of each of its two halves (bytes; Mach-RT: 2 x 2 KB).
+    /// A TM takes rays of one treelet a half at a time from the wide vector buffer.
+    pub staging_bytes: u32,
+    /// Cycles to hand a staged ray to a TP (cycles).
+    pub staging_cycles: u32,
+    /// Wide vector buffer capacity (bytes; an estimate): rays beyond it spill to DRAM.
+    pub vector_buffer_bytes: u32,
+    /// Cycles to fill a staging half from the wide vector buffer (cycles; an estimate).
+    pub vector_buffer_cycles: u32,
+    /// Wide vector buffer banks (count, power of two), interleaved by 64 bytes of rays; one
+    /// access each per cycle.
+    pub vector_buffer_banks: u32,
+    /// Bytes of one unique ray in the wide vector buffer (bytes; DESIGN.md 2: 28).
+    pub ray_bytes: u32,
+    /// Bytes of one ray copy in a Dual Streaming queue bucket (bytes; 2 KB buckets of 56 rays).
+    pub ray_copy_bytes: u32,
+    /// Frame buffer capacity for hit records (bytes; Mach-RT Table 1: 6.5 MB, which also holds
+    /// the pixels, not counted here): records beyond it spill to DRAM.
+    pub frame_buffer_bytes: u32,
+    /// Cycles for one frame buffer access (cycles; an estimate).
+    pub frame_buffer_cycles: u32,
+    /// Frame buffer banks (count, power of two), interleaved by 64 bytes; one access each per
+    /// cycle.
+    pub frame_buffer_banks: u32,
+    /// Bytes of one hit record (bytes: t, u, v, primitive).
+    pub hit_record_bytes: u32,
+}
+
+impl Default for StreamHw {
+    fn default() -> Self {
+        StreamHw {
+            rays: RayHome::OnChip,
+            scene_buffer_bytes: 4 << 20,
+            scene_buffer_cycles: 3,
+            scene_buffer_banks: 32,
+            prefetches: 4,
+            prefetch_interval_cycles: 2,
+            staging_bytes: 2048,
+            staging_cycles: 1,
+            vector_buffer_bytes: 8 << 20,
+            vector_buffer_cycles: 4,
+            vector_buffer_banks: 32,
+            ray_bytes: 28,
+            ray_copy_bytes: 36,
+            frame_buffer_bytes: 6656 << 10,
+            frame_buffer_cycles: 2,
+            frame_buffer_banks: 32,
+            hit_record_bytes: 16,
+        }
+    }
+}
+
+impl StreamHw {
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [
+            ("scene_buffer_banks", self.scene_buffer_banks),
+            ("vector_buffer_banks", self.vector_buffer_banks),
+            ("frame_buffer_banks", self.frame_buffer_banks),
+        ] {
+            if v == 0 || !v.is_power_of_two() {
+                return Err(format!("stream_hw.{name} = {v}: must be a power of two"));
+            }
+        }
+        if self.prefetches == 0 {
+            return Err("stream_hw.prefetches must be at least 1".into());
+        }
+        for (name, v) in [
+            ("ray_bytes", self.ray_bytes),
+            ("ray_copy_bytes", self.ray_copy_bytes),
+            ("hit_record_bytes", self.hit_record_bytes),
+            ("scene_buffer_bytes", self.scene_buffer_bytes),
+        ] {
+            if v == 0 {
+                return Err(format!("stream_hw.{name} must be at least 1"));
+            }
+        }
+        if self.staging_bytes < self.ray_bytes {
+            return Err(format!(
+                "stream_hw.staging_bytes = {}: must hold at least one ray ({} bytes)",
+                self.staging_bytes, self.ray_bytes
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The off-chip L3 shared by every chip of the board, in front of the one DRAM (Mach-RT
+/// Table 1: 64 MB, direct-mapped SRAM). Tags only; write-back, and a dirty line from an L2
+/// is written whole (no fetch). Its lines are the L2's.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct L3 {
+    /// Capacity (bytes; 0 = no L3: the links go straight to DRAM).
+    pub size_bytes: u32,
+    /// Associativity (ways; 1 = direct-mapped).
+    pub ways: u32,
+    /// Banks (count, power of two), interleaved by line; each takes one request per cycle.
+    pub banks: u32,
+    /// Cycles from a request's arrival at its bank to data for a hit (cycles; an estimate for
+    /// a large off-chip SRAM, about 10 ns).
+    pub hit_cycles: u32,
+}
+
+impl Default for L3 {
+    fn default() -> Self {
+        L3 { size_bytes: 64 << 20, ways: 1, banks: 16, hit_cycles: 20 }
+    }
+}
+
+/// Each chip's link to the board's L3 (one each way). Rounds of a timed run last at most
+/// twice `latency_cycles`, so that a chip never needs an answer the board has not computed.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Link {
+    /// One-way latency between a chip and the L3 (cycles, at least 8; an estimate for a
+    /// board-level link, 16 ns).
+    pub latency_cycles: u32,
+    /// Bytes the link carries per cycle in each direction (bytes/cycle; an estimate: 64 = one
+    /// line a cycle, 128 GB/s at 2 GHz, a quarter of the DRAM's 512 GB/s per chip).
+    pub bytes_per_cycle: u32,
+}
+
+impl Default for Link {
+    fn default() -> Self {
+        Link { latency_cycles: 32, bytes_per_cycle: 64 }
+    }
+}
+
+impl L3 {
+    /// The L3 as a tag cache of `line_bytes` lines.
+    pub fn cache(&self, line_bytes: u32) -> CacheConfig {
+        CacheConfig {
+            size_bytes: self.size_bytes,
+            line_bytes,
+            ways: self.ways,
+            banks: self.banks,
+            hit_cycles: self.hit_cycles,
+            mshrs: 1,
+            write_policy: WritePolicy::WriteBack,
+        }
+    }
+
+    pub fn validate(&self, line_bytes: u32) -> Result<(), String> {
+        if self.size_bytes != 0 {
+            self.cache(line_bytes).validate("l3")?;
+        } else if self.banks == 0 || !self.banks.is_power_of_two() {
+            return Err(format!("l3.banks = {}: must be a power of two", self.banks));
+        }
+        Ok(())
+    }
+}
+
+impl Link {
+    pub fn validate(&self) -> Result<(), String> {
+        if self.latency_cycles < 8 || self.latency_cycles > 4096 {
+            return Err(format!(
+                "link.latency_cycles = {}: must be 8 to 4096 (rounds last twice the link latency)",
+                self.latency_cycles
+            ));
+        }
+        if self.bytes_per_cycle == 0 {
+            return Err("link.bytes_per_cycle must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// The sections of the board's configuration that one chip's timing models are built from
+/// (the TOML tables of the same names; the board hands them over, so that nothing here knows
+/// the board's own configuration type).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChipModels {
+    pub timing: Timing,
+    pub latency: Latencies,
+    pub units: Units,
+    pub icache: ICache,
+    /// Per TM.
+    pub l1: CacheConfig,
+    /// Per chip.
+    pub l2: CacheConfig,
+    pub link: Link,
+    pub stream_hw: StreamHw,
+    pub energy: Energy,
+}
+
+impl Default for ChipModels {
+    fn default() -> Self {
+        ChipModels {
+            timing: Timing::default(),
+            latency: Latencies::default(),
+            units: Units::default(),
+            icache: ICache::default(),
+            l1: default_l1(),
+            l2: default_l2(),
+            link: Link::default(),
+            stream_hw: StreamHw::default(),
+            energy: Energy::default(),
+        }
+    }
+}
+
+pub fn default_l1() -> CacheConfig {
+    CacheConfig {
+        size_bytes: 32 * 1024,
+        line_bytes: 64,
+        ways: 4,
+        banks: 8,
+        hit_cycles: 1,
+        mshrs: 16,
+        write_policy: WritePolicy::WriteThrough,
+    }
+}
+
+pub fn default_l2() -> CacheConfig {
+    CacheConfig {
+        size_bytes: 512 * 1024,
+        line_bytes: 64,
+        ways: 16,
+        banks: 32,
+        hit_cycles: 3,
+        mshrs: 64,
+        write_policy: WritePolicy::WriteBack,
+    }
+}
+
+impl CacheConfig {
+    pub fn validate(&self, name: &str) -> Result<(), String> {
+        let p2 = |v: u32| v != 0 && v.is_power_of_two();
+        if !p2(self.line_bytes) || self.line_bytes < 4 {
+            return Err(format!("{name}.line_bytes = {}: must be a power of two, at least 4", self.line_bytes));
+        }
+        if self.ways == 0 || !self.size_bytes.is_multiple_of(self.line_bytes * self.ways) {
+            return Err(format!(
+                "{name}: size_bytes {} must be a multiple of line_bytes x ways ({} x {})",
+                self.size_bytes, self.line_bytes, self.ways
+            ));
+        }
+        let sets = self.size_bytes / self.line_bytes / self.ways;
+        if !p2(sets) {
+            return Err(format!("{name}: {sets} sets (size / line / ways) must be a power of two"));
+        }
+        if !p2(self.banks) {
+            return Err(format!("{name}.banks = {}: must be a power of two", self.banks));
+        }
+        if self.mshrs == 0 || self.hit_cycles == 0 {
+            return Err(format!("{name}: mshrs and hit_cycles must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+impl DramConfig {
+    pub fn validate(&self, line_bytes: u32) -> Result<(), String> {
+        let p2 = |v: u32| v != 0 && v.is_power_of_two();
+        if !p2(self.channels) || !p2(self.banks) {
+            return Err("dram.channels and dram.banks must be powers of two".into());
+        }
+        if !p2(self.row_bytes) || self.row_bytes < line_bytes {
+            return Err(format!("dram.row_bytes = {}: a power of two, at least one L2 line", self.row_bytes));
+        }
+        if self.bytes_per_clock == 0 || self.clock_ghz.is_nan() || self.clock_ghz <= 0.0 {
+            return Err("dram.bytes_per_clock and dram.clock_ghz must be positive".into());
+        }
+        if self.read_queue == 0 || self.write_queue == 0 || self.write_low >= self.write_high {
+            return Err("dram: read_queue and write_queue must be at least 1, write_low below write_high".into());
+        }
+        if self.write_high > self.write_queue {
+            return Err("dram.write_high must not exceed dram.write_queue".into());
+        }
+        if self.t_refi != 0 && self.t_refi <= self.t_rfc {
+            return Err("dram.t_refi must exceed dram.t_rfc (or be 0 for no refresh)".into());
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,682 @@
+//! One chip in time: each TP issues in order, one instruction per cycle at most, held back by
+//! a register scoreboard, the TM's shared units, the instruction cache's banks, the memory
+//! hierarchy and the stream hardware. Event-driven: threads wait in a heap keyed by the cycle
+//! they can next issue (ties by thread), DRAM decisions are events, and a waiting thread costs
+//! nothing until it is woken. The functional core executes; this only says when.
+
+use crate::cache::PENDING;
+use crate::calendar::CalendarSet;
+use crate::config::Fidelity;
+use crate::memsys::{Answer, Kind, Level, MemSys, Waiter, merge};
+use crate::params::{MemOp, Params, Pre, SINK, SLOTS, Unit};
+use crate::report::{Groups, fill, register};
+use crate::stats::Registry;
+use crate::streamhw::StreamHwTiming;
+
+mod books;
+mod latency;
+use machrt_core::code::Code;
+use machrt_core::hart::Hart;
+use machrt_core::stream::StreamUnit;
+use machrt_isa::encoding::Inst;
+use machrt_isa::table::Opcode as O;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+use std::sync::Arc;
+
+/// Why a TP did not issue in a cycle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Reason {
+    /// Waiting for a compute result (blamed on the instruction that produces it).
+    Data = 0,
+    /// A shared unit of the TM had no free input slot.
+    Unit = 1,
+    /// The instruction cache bank was taken by another TP.
+    ICache = 2,
+    /// Waiting for data served by the L1 (bank conflicts included), the L2 or DRAM, or for an
+    /// MSHR of that level.
+    MemL1 = 3,
+    MemL2 = 4,
+    MemBoard = 5,
+    /// Waiting in rt.fetch or rt.sync for the stream hardware.
+    Stream = 6,
+}
+
+pub const REASONS: [Reason; 7] =
+    [Reason::Data, Reason::Unit, Reason::ICache, Reason::MemL1, Reason::MemL2, Reason::MemBoard, Reason::Stream];
+
+impl Reason {
+    #[inline(always)]
+    fn from_bits(v: u64) -> Reason {
+        match v & 7 {
+            0 => Reason::Data,
+            1 => Reason::Unit,
+            2 => Reason::ICache,
+            3 => Reason::MemL1,
+            4 => Reason::MemL2,
+            5 => Reason::MemBoard,
+            _ => Reason::Stream,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Reason::Data => "data",
+            Reason::Unit => "unit",
+            Reason::ICache => "icache",
+            Reason::MemL1 => "mem_l1",
+            Reason::MemL2 => "mem_l2",
+            Reason::MemBoard => "mem_board",
+            Reason::Stream => "stream",
+        }
+    }
+
+    fn of_level(l: Level) -> Reason {
+        match l {
+            Level::L1 => Reason::MemL1,
+            Level::L2 => Reason::MemL2,
+            Level::Board => Reason::MemBoard,
+        }
+    }
+}
+
+/// Per-PC profile counts.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PcStat {
+    pub executions: u64,
+    /// Stall cycles before this instruction could issue, by reason.
+    pub stalls: [u64; 7],
+    /// Data-dependence and memory stall cycles of later instructions waiting on this one's result.
+    pub blamed: u64,
+}
+
+/// Scoreboard arrays are a power of two long, so that a masked slot number needs no bounds
+/// check on the hot path.
+const SLOT_ROOM: usize = 128;
+const _: () = assert!(SLOTS <= SLOT_ROOM);
+
+/// A ready time and the reason a wait for it is booked to, in one word that orders by time:
+/// `time << REASON_BITS | reason`, so the latest of several operands brings its reason along.
+const REASON_BITS: u32 = 3;
+
+#[inline(always)]
+fn stamp(t: u64, why: Reason) -> u64 {
+    t << REASON_BITS | why as u64
+}
+
+#[inline(always)]
+fn slot(s: u8) -> usize {
+    usize::from(s) & (SLOT_ROOM - 1)
+}
+
+/// One TP's timing state.
+#[derive(Clone, Debug)]
+struct Tp {
+    /// Earliest cycle of the next issue.
+    next: u64,
+    /// Per register: the cycle its value is ready and why it takes that long ([`stamp`]), or
+    /// `PENDING | request` while DRAM has not answered.
+    ready: [u64; SLOT_ROOM],
+    /// Why the thread waits off the heap (DRAM or the stream hardware), if it does.
+    waiting: Option<Reason>,
+    issued: u64,
+    stalls: [u64; 7],
+    done_at: Option<u64>,
+    /// The timeline bucket of the last issue, and the first cycle past it.
+    bucket: usize,
+    bucket_end: u64,
+    /// This TP's TM (kept to spare a division per instruction).
+    tm: usize,
+    /// The cycle the stream hardware last woke this thread from rt.fetch / rt.sync.
+    stream_wake: u64,
+    /// `issued` when the current timeline bucket began.
+    bucket_start_issued: u64,
+}
+
+impl Tp {
+    fn new() -> Tp {
+        Tp {
+            next: 0,
+            ready: [0; SLOT_ROOM],
+            waiting: None,
+            issued: 0,
+            stalls: [0; 7],
+            done_at: None,
+            bucket: 0,
+            bucket_end: 0,
+            tm: 0,
+            bucket_start_issued: 0,
+            stream_wake: 0,
+        }
+    }
+}
+
+/// What [`ChipTiming::issue`] decided.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Issue {
+    /// Issued; execute it now.
+    Go,
+    /// Blocked on a DRAM answer; not executed, retry when woken.
+    Wait,
+}
+
+/// Per-TM counts.
+#[derive(Clone, Debug, Default)]
+pub struct TmCounts {
+    /// Cycles of input slots taken, per shared unit (`Unit` order).
+    pub unit_busy: [u64; 4],
+    /// Issue cycles lost waiting for each unit.
+    pub unit_wait: [u64; 4],
+    /// Issues that used each unit.
+    pub unit_ops: [u64; 4],
+    pub icache_wait: u64,
+    /// Accesses served by the TPs' local stores.
+    pub local_store: u64,
+}
+
+pub struct ChipTiming {
+    pub fidelity: Fidelity,
+    pub p: Arc<Params>,
+    /// The program's decoded code and each word's timing facts.
+    pub(super) code: Arc<Code>,
+    pub(super) pre: Arc<Vec<Pre>>,
+    tps: Vec<Tp>,
+    /// Per thread and register slot: the instruction that last wrote it (profiles only; empty
+    /// otherwise, so that a TP's hot state stays small).
+    producers: Vec<[u32; SLOT_ROOM]>,
+    /// Per TM (contention fidelity): the instruction-cache banks, then each shared unit's
+    /// pipelines, in one calendar set.
+    slots: Vec<CalendarSet>,
+    /// Each unit's pipelines in `slots` (`Unit` order); the banks are `0..icache_banks`.
+    unit_lanes: [(usize, usize); 5],
+    pub mem: MemSys,
+    /// The stream hardware: scene buffer, staging, ray and hit-record buffers.
+    pub shw: StreamHwTiming,
+    heap: BinaryHeap<Reverse<u64>>,
+    stream_waiting: Vec<u32>,
+    pub tm_counts: Vec<TmCounts>,
+    /// Per PC from the code base.
+    pub profile: Vec<PcStat>,
+    pub code_base: u32,
+    /// Instructions issued per TM and per thread in each `sample_cycles` bucket.
+    pub tm_timeline: Vec<Vec<u32>>,
+    pub thread_timeline: Vec<Vec<u16>>,
+    forgotten_before: u64,
+    /// Latest cycle anything finished.
+    pub last_cycle: u64,
+    /// This chip's statistics, registered at construction.
+    pub stats: Registry,
+    pub groups: Groups,
+    /// The board's answers to deliver at the start of the next round: (id, cycle).
+    pub inbox: Vec<(u32, u64)>,
+}
+
+/// A runnable thread in the heap: the cycle it can next issue above its index, in one word,
+/// so that ordering by cycle, ties by thread, is one integer comparison. The configuration
+/// caps a chip's threads below 2^24 (the stack region); 2^40 cycles is nine minutes at 2 GHz.
+const LOCAL_BITS: u32 = 24;
+const LOCAL_MASK: u64 = (1 << LOCAL_BITS) - 1;
+
+#[inline(always)]
+fn queued(cycle: u64, local: u32) -> u64 {
+    debug_assert!(u64::from(local) <= LOCAL_MASK && cycle < 1 << (64 - LOCAL_BITS));
+    cycle.min((1 << (64 - LOCAL_BITS)) - 1) << LOCAL_BITS | u64::from(local)
+}
+
+/// How far behind the earliest thread the reservation calendars keep their past (cycles): a
+/// thread woken by DRAM may issue a little before the others' earliest cycle.
+const KEEP_PAST: u64 = 4096;
+
+impl ChipTiming {
+    pub fn new(
+        p: Arc<Params>,
+        fidelity: Fidelity,
+        chip: u32,
+        tms: usize,
+        tps_per_tm: usize,
+        code: Arc<Code>,
+        pre: Arc<Vec<Pre>>,
+    ) -> ChipTiming {
+        let mut stats = Registry::default();
+        let groups = register(&mut stats, chip, tms);
+        let threads = tms * tps_per_tm;
+        let counts = [p.unit_counts[0], p.unit_counts[1], p.unit_counts[2], p.unit_counts[3], 0];
+        let mut unit_lanes = [(0, 0); 5];
+        let mut next = p.icache_banks.max(1);
+        for (lanes, n) in unit_lanes.iter_mut().zip(counts) {
+            *lanes = (next, next + n as usize);
+            next += n as usize;
+        }
+        let per_tm = if fidelity == Fidelity::Contention { next } else { 0 };
+        let producers = if p.profile { vec![[0; SLOT_ROOM]; threads] } else { Vec::new() };
+        let slots = (0..tms).map(|_| CalendarSet::new(per_tm)).collect();
+        let mem = MemSys::new(tms, &p.l1, &p.l2, &p.link, fidelity);
+        let shw = StreamHwTiming::new(&p.stream_hw, chip, tms, p.l2.line_bytes, fidelity == Fidelity::Contention);
+        // Contention runs pick threads by cycle; latency runs take turns (no heap).
+        let mut heap = BinaryHeap::with_capacity(threads);
+        if fidelity == Fidelity::Contention {
+            for t in 0..threads as u32 {
+                heap.push(Reverse(queued(0, t)));
+            }
+        }
+        ChipTiming {
+            fidelity,
+            p,
+            tps: (0..threads).map(|l| Tp { tm: l / tps_per_tm, ..Tp::new() }).collect(),
+            producers,
+            pre,
+            slots,
+            unit_lanes,
+            mem,
+            shw,
+            heap,
+            stream_waiting: Vec::new(),
+            tm_counts: vec![TmCounts::default(); tms],
+            profile: vec![PcStat::default(); code.insts.len()],
+            code_base: code.base,
+            code,
+            tm_timeline: vec![Vec::new(); tms],
+            thread_timeline: vec![Vec::new(); threads],
+            forgotten_before: 0,
+            last_cycle: 0,
+            stats,
+            groups,
+            inbox: Vec::new(),
+        }
+    }
+
+    /// The next thread to run and the cycle its slice ends (`None`: no thread can run before
+    /// `until`).
+    pub fn next_thread(&mut self, until: u64) -> Option<(usize, u64)> {
+        let tmin = self.heap.peek().map_or(u64::MAX, |Reverse(k)| k >> LOCAL_BITS);
+        if tmin >= until {
+            return None;
+        }
+        let Reverse(k) = self.heap.pop().expect("peeked");
+        let (t, local) = (k >> LOCAL_BITS, k & LOCAL_MASK);
+        if t >= self.forgotten_before + 2 * KEEP_PAST {
+            self.forgotten_before = t - KEEP_PAST;
+            self.forget(self.forgotten_before);
+        }
+        let second = self.heap.peek().map_or(t, |Reverse(k)| k >> LOCAL_BITS);
+        let end = second.max(t).saturating_add(self.p.lookahead).min(until);
+        Some((local as usize, end))
+    }
+
+    /// The board's answers to this chip's reads: (id, cycle the line arrives).
+    pub fn deliver(&mut self, answers: &[(u32, u64)]) {
+        for &(id, d) in answers {
+            self.board_answered(id, d);
+        }
+    }
+
+    fn forget(&mut self, before: u64) {
+        for s in &mut self.slots {
+            s.advance(before);
+        }
+        self.mem.advance(before);
+        self.shw.advance(before);
+    }
+
+    fn board_answered(&mut self, id: u32, d: u64) {
+        self.last_cycle = self.last_cycle.max(d);
+        for (pending, d, w) in self.mem.resolve(id, d) {
+            self.last_cycle = self.last_cycle.max(d);
+            match w {
+                Waiter::Reg { local, reg, at_least, stream } => {
+                    let tp = &mut self.tps[local as usize];
+                    if tp.ready[slot(reg)] == pending {
+                        let why = if stream { Reason::Stream } else { Reason::MemBoard };
+                        tp.ready[slot(reg)] = stamp(d.max(at_least), why);
+                    }
+                }
+                Waiter::Wake { local } => {
+                    let tp = &mut self.tps[local as usize];
+                    if tp.done_at.is_none() && tp.waiting.is_some() {
+                        self.heap.push(Reverse(queued(tp.next.max(d), local)));
+                    }
+                }
+            }
+        }
+        for (group, ready) in std::mem::take(&mut self.mem.groups_done) {
+            self.shw.prefetch_done(group, ready, &mut self.mem);
+        }
+    }
+
+    /// The cycle thread `local` can next issue.
+    pub fn next_cycle(&self, local: usize) -> u64 {
+        self.tps[local].next
+    }
+
+    /// Puts a thread that ran to its slice end back on the heap.
+    pub fn requeue(&mut self, local: usize) {
+        self.heap.push(Reverse(queued(self.tps[local].next, local as u32)));
+    }
+
+    /// A thread waits in rt.fetch or rt.sync from its next cycle.
+    pub fn wait_stream(&mut self, local: usize) {
+        let tp = &mut self.tps[local];
+        tp.waiting = Some(Reason::Stream);
+        self.stream_waiting.push(local as u32);
+    }
+
+    /// The stream state changed at cycle `t`: every waiting thread tries again from then.
+    /// Returns them, so the machine can mark them runnable.
+    pub fn stream_changed(&mut self, t: u64) -> Vec<u32> {
+        let woken = std::mem::take(&mut self.stream_waiting);
+        for &l in &woken {
+            let tp = &mut self.tps[l as usize];
+            if tp.done_at.is_none() {
+                // The wait is booked when the instruction finally issues.
+                tp.stream_wake = tp.stream_wake.max(t);
+                if self.fidelity == Fidelity::Contention {
+                    self.heap.push(Reverse(queued(tp.next.max(t), l)));
+                }
+            }
+        }
+        woken
+    }
+
+    /// A thread ended (exit or park).
+    pub fn finish(&mut self, local: usize) {
+        let tp = &mut self.tps[local];
+        tp.done_at = Some(tp.next);
+        self.last_cycle = self.last_cycle.max(tp.next);
+    }
+
+    /// Whether any thread can still run (now or after `until`), or waits for the board.
+    pub fn has_future(&self) -> bool {
+        !self.heap.is_empty() || self.mem.outstanding() || !self.inbox.is_empty()
+    }
+
+    /// Times the instruction at `h.pc` (not yet executed; its operands are in `h`), reserving
+    /// what it uses. `inst` is `None` for a word that is not an instruction (it traps).
+    #[inline(always)]
+    pub fn issue(&mut self, local: usize, h: &Hart, inst: Option<&Inst>, pre: &Pre) -> Issue {
+        let p = &*self.p;
+        let Some(inst) = inst else {
+            let t = self.tps[local].next;
+            self.retire_at(local, h.pc, t, None);
+            return Issue::Go;
+        };
+        let tp = &mut self.tps[local];
+        let tm = tp.tm;
+        let mut t = tp.next;
+        let mut reason = None;
+        let mut blame = None;
+        // Sources, then the destinations (an in-order pipeline does not overtake a write).
+        let slots = [pre.srcs[0], pre.srcs[1], pre.srcs[2], pre.srcs[3], pre.waw[0], pre.waw[1]];
+        let rd = &tp.ready;
+        let ready = [
+            rd[slot(slots[0])],
+            rd[slot(slots[1])],
+            rd[slot(slots[2])],
+            rd[slot(slots[3])],
+            rd[slot(slots[4])],
+            rd[slot(slots[5])],
+        ];
+        // A tree, not a chain: three steps instead of five.
+        let latest = ready[0].max(ready[1]).max(ready[2].max(ready[3])).max(ready[4].max(ready[5]));
+        if latest >= PENDING {
+            let id = (latest & !PENDING) as u32;
+            tp.waiting = Some(Reason::MemBoard);
+            self.mem.wait(id, Waiter::Wake { local: local as u32 });
+            return Issue::Wait;
+        }
+        if latest >> REASON_BITS > t {
+            t = latest >> REASON_BITS;
+            reason = Some(Reason::from_bits(latest));
+            if p.profile {
+                let k = ready.iter().position(|&r| r == latest).unwrap_or(0);
+                blame = Some(self.producers[local][slot(slots[k])]);
+            }
+        }
+        // A thread back from a wait for an MSHR blames that wait.
+        if let Some(why) = tp.waiting.take()
+            && reason.is_none()
+        {
+            reason = Some(why);
+        }
+        // A memory access: where, and (contention) whether its misses find MSHRs, which an
+        // in-order TP needs before it can issue the load.
+        let shw = &self.shw;
+        let access = request(pre.mem, inst, h).map(|(addr, bytes, kind, stack)| {
+            let place = if stack && p.local_store.is_some() {
+                Place::LocalStore
+            } else if shw.in_frame_buffer(addr) {
+                Place::FrameBuffer
+            } else if shw.in_scene_buffer(addr) {
+                if kind == Kind::Load { Place::SceneBuffer } else { Place::Caches { admit: false } }
+            } else {
+                Place::Caches { admit: true }
+            };
+            (addr, bytes, kind, place)
+        });
+        if let Some((addr, bytes, kind, Place::Caches { admit: true })) = access
+            && self.fidelity == Fidelity::Contention
+        {
+            match self.mem.admit(tm, addr, bytes, kind, t) {
+                Ok(s) if s > t => {
+                    self.book_stall(local, h.pc, t, reason, blame);
+                    (t, reason, blame) = (s, Some(Reason::MemBoard), None);
+                }
+                Ok(_) => {}
+                Err(id) => {
+                    let tp = &mut self.tps[local];
+                    tp.waiting = Some(Reason::MemBoard);
+                    self.mem.wait(id, Waiter::Wake { local: local as u32 });
+                    return Issue::Wait;
+                }
+            }
+        }
+        let p = &*self.p;
+        let unit = pre.unit;
+        let interval = p.unit_interval[unit as usize];
+        if self.fidelity == Fidelity::Contention {
+            // The issue slot: an instruction-cache bank and the shared unit's input slot, in
+            // one cycle.
+            let banked = p.icache_banks != 0;
+            let bank = (h.pc >> 2) as usize & p.icache_banks.saturating_sub(1);
+            let (lo, hi) = self.unit_lanes[unit as usize];
+            let cal = &mut self.slots[tm];
+            let t0 = t;
+            let (s, lane) = loop {
+                let s_i = if banked { cal.earliest(bank, t, 1) } else { t };
+                // Most instructions use the TP's own units: no lanes to look at.
+                let (s_u, lane) = if lo == hi { (s_i, None) } else { cal.earliest_lane(lo..hi, s_i, interval) };
+                if s_u == s_i {
+                    break (s_i, lane);
+                }
+                t = s_u;
+            };
+            let counts = &mut self.tm_counts[tm];
+            let mut slot_wait = None;
+            if s > t0 {
+                if banked && cal.earliest(bank, t0, 1) > t0 {
+                    counts.icache_wait += s - t0;
+                    slot_wait = Some(Reason::ICache);
+                } else {
+                    counts.unit_wait[unit as usize] += s - t0;
+                    slot_wait = Some(Reason::Unit);
+                }
+            }
+            if banked {
+                cal.take(bank, s, 1);
+            }
+            if let Some(lane) = lane {
+                cal.take(lane, s, interval);
+            }
+            if let Some(w) = slot_wait {
+                // The wait for operands goes to its own reason; the rest to the slot's.
+                self.book_stall(local, h.pc, t0, reason, blame);
+                (reason, blame) = (Some(w), None);
+            }
+            t = s;
+        }
+        let counts = &mut self.tm_counts[tm];
+        if unit != Unit::Local {
+            counts.unit_ops[unit as usize] += 1;
+            counts.unit_busy[unit as usize] += u64::from(interval);
+        }
+        let (local_store, l1_hit) = (self.p.local_store, u64::from(self.p.l1.hit_cycles));
+        // The result.
+        let (result, why) = match access {
+            None if pre.stream => self.stream_op(inst, h, t, pre.lat),
+            None => (t + u64::from(pre.lat), Reason::Data),
+            Some((_, _, _, Place::LocalStore)) => {
+                self.tm_counts[tm].local_store += 1;
+                (t + local_store.unwrap_or(1) + u64::from(pre.lat), Reason::MemL1)
+            }
+            Some((addr, _, _, Place::FrameBuffer)) => {
+                (self.shw.frame_buffer_access(addr, t) + u64::from(pre.lat), Reason::MemL1)
+            }
+            Some((addr, bytes, _, Place::SceneBuffer)) => {
+                let Answer { ready, level } = self.mem.scene_load(tm, addr, bytes, t, &mut self.shw);
+                (ready + u64::from(pre.lat), Reason::of_level(level))
+            }
+            Some((addr, bytes, kind, Place::Caches { .. })) => {
+                // Records (rt.box, rt.tri) go on through their unit's pipeline.
+                let Answer { ready, level } = self.mem.access(tm, addr, bytes, kind, t);
+                let r = if ready >= PENDING { ready } else { ready + u64::from(pre.lat) };
+                (r, Reason::of_level(level))
+            }
+        };
+        self.write_result(local, h.pc, pre.dsts, result, why, t + l1_hit);
+        self.retire_at(local, h.pc, t, reason.map(|r| (r, blame)));
+        Issue::Go
+    }
+
+    /// Writes an instruction's result cycle (or `PENDING | request`) into its destination
+    /// slots, and for profiles who wrote them; a pending result registers the slots to hear
+    /// the board's answer, ready no earlier than `at_least`.
+    #[inline(always)]
+    fn write_result(&mut self, local: usize, pc: u32, dsts: [u8; 2], result: u64, why: Reason, at_least: u64) {
+        let tp = &mut self.tps[local];
+        let value = if result >= PENDING { result } else { stamp(result, why) };
+        for d in dsts {
+            tp.ready[slot(d)] = value;
+        }
+        if let Some(p) = self.producers.get_mut(local) {
+            for d in dsts {
+                p[slot(d)] = pc;
+            }
+        }
+        if result >= PENDING {
+            for d in dsts {
+                if d as usize != SINK {
+                    let w = Waiter::Reg { local: local as u32, reg: d, at_least, stream: why == Reason::Stream };
+                    self.mem.wait((result & !PENDING) as u32, w);
+                }
+            }
+        }
+    }
+
+    /// What the stream hardware adds to a stream instruction other than rt.fetch / rt.sync
+    /// (timed before it runs, from its operands): its result cycle, maybe `PENDING | id`.
+    #[inline(never)]
+    pub(super) fn stream_op(&mut self, inst: &Inst, h: &Hart, t: u64, lat: u16) -> (u64, Reason) {
+        let done = t + u64::from(lat);
+        let id = h.ray.ray_id;
+        if id < 0 {
+            // No ray: the instruction faults.
+            return (done, Reason::Stream);
+        }
+        let id = id as u32;
+        let mem = &mut self.mem;
+        let ready = match inst.op {
+            O::RtEnq => {
+                self.shw.enqueue(h.x[(inst.rs1 & 31) as usize], t, mem);
+                done
+            }
+            O::RtCommit => merge(done, self.shw.hit_record(id, true, t, mem)),
+            O::RtLdhit => merge(done, self.shw.hit_record(id, false, t, mem)),
+            O::RtEmit => {
+                self.shw.emit(h.ray.wave, t, mem);
+                done
+            }
+            O::RtAccum => {
+                self.shw.accumulate(id, t);
+                done
+            }
+            _ => done,
+        };
+        (ready, Reason::Stream)
+    }
+
+    /// Times a stream instruction that has just executed (rt.fetch / rt.sync did not wait):
+    /// the scheduler's answer, and for a ray handed out, the staging buffer, the ray's storage
+    /// and its treelet's arrival in the scene buffer.
+    pub fn issue_stream(&mut self, local: usize, pc: u32, pre: &Pre, h: &Hart, stream: &StreamUnit) {
+        let tp = &mut self.tps[local];
+        let mut t = tp.next;
+        let mut reason = None;
+        for r in pre.srcs.into_iter().chain(pre.waw) {
+            let r = slot(r);
+            let v = tp.ready[r];
+            if v < PENDING && v >> REASON_BITS > t {
+                t = v >> REASON_BITS;
+                let blame = self.producers.get(local).map(|p| p[r]);
+                reason = Some((Reason::from_bits(v), blame));
+            }
+        }
+        if tp.stream_wake > t {
+            t = tp.stream_wake;
+            reason = Some((Reason::Stream, None));
+        }
+        tp.waiting = None;
+        let tm = tp.tm;
+        let mut ready = t + u64::from(pre.lat);
+        let idx = (pc.wrapping_sub(self.code_base) >> 2) as usize;
+        if let Some(Some(inst)) = self.code.insts.get(idx)
+            && inst.op == O::RtFetch
+        {
+            self.shw.learn_paths(stream.path_area(), stream.chips());
+            self.shw.sync_log(&stream.log, stream.working_set(), &mut self.mem, t);
+            let (treelet, id) = (h.ray.treelet, h.ray.ray_id);
+            if id >= 0 && treelet >= 0 {
+                ready = self.shw.fetch_ray(tm, treelet as u32, id as u32, ready, &mut self.mem);
+            } else if id >= 0 {
+                ready = self.shw.fetch_for_shading(id as u32, ready, &mut self.mem);
+            }
+        }
+        self.write_result(local, pc, pre.dsts, ready, Reason::Stream, t + 1);
+        self.retire_at(local, pc, t, reason);
+    }
+}
+
+/// Where a memory access goes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Place {
+    /// The TP's local store (the stack region, when one is configured).
+    LocalStore,
+    /// The stream hardware's frame buffer (hit records, path states).
+    FrameBuffer,
+    /// A treelet resident in the scene buffer (a load).
+    SceneBuffer,
+    /// The caches. `admit`: its misses must find MSHRs before it issues (not so for a store
+    /// into a resident treelet's range, which only a faulty kernel makes).
+    Caches { admit: bool },
+}
+
+/// A memory instruction's request: address, bytes, kind, and whether it is in the stack region.
+#[inline(always)]
+fn request(op: MemOp, inst: &Inst, h: &Hart) -> Option<(u32, u32, Kind, bool)> {
+    let (offset, bytes, kind) = match op {
+        MemOp::None => return None,
+        MemOp::Load(b) => (inst.imm as u32, u32::from(b), Kind::Load),
+        MemOp::Record(b) => (0, u32::from(b), Kind::Load),
+        MemOp::Store(b) => (inst.imm as u32, u32::from(b), Kind::Store),
+        MemOp::Atomic => (0, 4, Kind::Atomic),
+    };
+    let addr = h.x[(inst.rs1 & 31) as usize].wrapping_add(offset);
+    let stack = (machrt_isa::memmap::STACK_BASE..machrt_isa::memmap::STACK_END).contains(&addr);
+    Some((addr, bytes, kind, stack))
+}
+
+fn add_at(line: &mut Vec<u32>, i: usize, n: u32) {
+    if line.len() <= i {
+        line.resize(i + 1, 0);
+    }
+    line[i] += n;
+}

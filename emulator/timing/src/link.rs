@@ -1,0 +1,111 @@
+//! A chip's side of its link to the board (DESIGN.md 2, 6.3): the requests it sends up, in
+//! order of their cycle, one line per `line_cycles`, each arriving `latency` later. The board
+//! (the `machrt-board` crate) takes them in once a round and answers them.
+
+use crate::cache::PENDING;
+use crate::calendar::Calendar;
+use crate::config::{Fidelity, Link};
+/// A line request a chip sends to the board.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Outgoing {
+    /// The cycle it reaches the board.
+    pub arrive: u64,
+    pub addr: u32,
+    pub write: bool,
+    /// The chip's id for a read (answered with it); unused for a write.
+    pub id: u32,
+    /// Straight to DRAM, past the L3 (the Dual Streaming ray stream).
+    pub bypass_l3: bool,
+}
+
+/// A chip's side of its link: requests leave in order of their cycle, one line per
+/// `line_cycles`, and arrive `latency` later.
+#[derive(Clone, Debug)]
+pub struct Uplink {
+    latency: u64,
+    line_cycles: u32,
+    contention: bool,
+    wire: Calendar,
+    next_id: u32,
+    /// Requests sent this round, for the board.
+    pub out: Vec<Outgoing>,
+    /// Latency fidelity: the time from an L2 miss to its data (set by the board each round).
+    pub expected: u64,
+    /// Lines sent up (reads and writes) and received.
+    pub lines_up: u64,
+    pub lines_down: u64,
+    /// Cycles requests waited for the link to be free.
+    pub wait: u64,
+}
+
+impl Uplink {
+    pub fn new(link: &Link, line_bytes: u32, fidelity: Fidelity) -> Uplink {
+        let line_cycles = line_bytes.div_ceil(link.bytes_per_cycle.max(1));
+        Uplink {
+            latency: u64::from(link.latency_cycles),
+            line_cycles,
+            contention: fidelity == Fidelity::Contention,
+            wire: Calendar::default(),
+            next_id: 0,
+            out: Vec::new(),
+            expected: 2 * (u64::from(link.latency_cycles) + u64::from(line_cycles)),
+            lines_up: 0,
+            lines_down: 0,
+            wait: 0,
+        }
+    }
+
+    /// A fresh id that no request uses (for a group of requests).
+    pub fn new_id(&mut self) -> u32 {
+        let id = self.next_id;
+        self.next_id = self.next_id.wrapping_add(1);
+        id
+    }
+
+    fn send(&mut self, addr: u32, write: bool, at: u64, bypass_l3: bool) -> u32 {
+        let s = if self.contention {
+            let s = self.wire.reserve(at, self.line_cycles);
+            self.wait += s - at;
+            s
+        } else {
+            at
+        };
+        let id = self.new_id();
+        self.lines_up += 1;
+        let arrive = s + u64::from(self.line_cycles) + self.latency;
+        self.out.push(Outgoing { arrive, addr, write, id, bypass_l3 });
+        id
+    }
+
+    /// A line read sent at `at`: its data time at latency fidelity, else `PENDING | id` (the
+    /// board answers with the id).
+    pub fn read(&mut self, addr: u32, at: u64) -> u64 {
+        self.read_via(addr, at, false)
+    }
+
+    /// [`Uplink::read`], maybe past the L3.
+    pub fn read_via(&mut self, addr: u32, at: u64, bypass_l3: bool) -> u64 {
+        let id = self.send(addr, false, at, bypass_l3);
+        if self.contention {
+            PENDING | u64::from(id)
+        } else {
+            self.lines_down += 1;
+            at + self.expected
+        }
+    }
+
+    /// A dirty line written back at `at` (nobody waits for it).
+    pub fn write(&mut self, addr: u32, at: u64) {
+        self.send(addr, true, at, false);
+    }
+
+    /// [`Uplink::write`], maybe past the L3.
+    pub fn write_via(&mut self, addr: u32, at: u64, bypass_l3: bool) {
+        self.send(addr, true, at, bypass_l3);
+    }
+
+    /// Forgets link reservations before `now`.
+    pub fn advance(&mut self, now: u64) {
+        self.wire.advance(now);
+    }
+}

@@ -1,0 +1,584 @@
+//! One chip's memory hierarchy in time: an L1 per TM (banks, MSHRs), the chip's L2 (banks,
+//! MSHRs) and its link to the board's L3 and DRAM (`board.rs`). An access returns the cycle
+//! its data is ready, or a board request it waits on; when the board answers, the lines and
+//! registers that waited learn their time.
+
+use crate::cache::{Cache, CacheCounts, Lookup, PENDING};
+use crate::calendar::{Calendar, CalendarSet};
+use crate::config::{CacheConfig, Fidelity, Link, WritePolicy};
+use crate::dram::ReqId;
+use crate::link::Uplink;
+use std::collections::HashMap;
+
+/// Which level answered an access.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Level {
+    L1,
+    L2,
+    /// Beyond the chip: the board's L3 or DRAM.
+    Board,
+}
+
+/// What kind of access.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Load,
+    Store,
+    /// Read-modify-write, performed at the L2 (the L1 is bypassed).
+    Atomic,
+}
+
+/// The answer to an access: data at `ready` (which may be `PENDING | request`), served by
+/// `level`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Answer {
+    pub ready: u64,
+    pub level: Level,
+}
+
+/// Someone to tell when a DRAM read returns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Waiter {
+    /// A thread's register: ready at max(DRAM time, `at_least`); `stream` books a wait for it
+    /// to the stream hardware rather than to memory.
+    Reg { local: u32, reg: u8, at_least: u64, stream: bool },
+    /// A blocked thread to run again.
+    Wake { local: u32 },
+}
+
+/// Outstanding misses of one cache: line and fill time (maybe pending).
+#[derive(Clone, Debug, Default)]
+struct Mshrs {
+    cap: usize,
+    busy: Vec<u64>,
+}
+
+impl Mshrs {
+    /// The cycle at or after `t` a new miss may start, or the request to wait for.
+    fn admit(&mut self, t: u64) -> Result<u64, ReqId> {
+        self.busy.retain(|&r| r >= PENDING || r > t);
+        if self.busy.len() < self.cap {
+            return Ok(t);
+        }
+        match self.busy.iter().enumerate().filter(|(_, r)| **r < PENDING).min_by_key(|(_, r)| **r) {
+            Some((i, &r)) => {
+                self.busy.swap_remove(i);
+                Ok(r)
+            }
+            None => Err((self.busy[0] & !PENDING) as ReqId),
+        }
+    }
+
+    fn resolve(&mut self, pending: u64, ready: u64) {
+        for r in &mut self.busy {
+            if *r == pending {
+                *r = ready;
+            }
+        }
+    }
+}
+
+/// A line request's line in the L2 when the stream hardware made it (it fills no cache).
+const NO_LINE: u32 = u32::MAX;
+
+struct Request {
+    l2_line: u32,
+    /// The group it belongs to (a treelet's prefetch), if any.
+    group: Option<ReqId>,
+    /// TMs whose L1 holds the line waiting on this request.
+    l1s: Vec<(u16, u32)>,
+    waiters: Vec<Waiter>,
+}
+
+/// Requests answered together (a treelet streamed into the scene buffer): ready when the last
+/// one is.
+#[derive(Default)]
+struct Group {
+    left: u32,
+    ready: u64,
+    waiters: Vec<Waiter>,
+}
+
+/// Counts beyond the caches' own.
+#[derive(Clone, Debug, Default)]
+pub struct MemCounts {
+    /// Cycles accesses waited for a busy L1 (per TM) / L2 bank.
+    pub l1_bank_wait: Vec<u64>,
+    pub l2_bank_wait: u64,
+    /// Cycles misses waited for a free MSHR (L1: per TM).
+    pub l1_mshr_wait: Vec<u64>,
+    pub l2_mshr_wait: u64,
+    /// Lines moved between L1s and L2, and between the L2 and the board (its L3).
+    pub l1_l2_lines: u64,
+    pub l2_l3_lines: u64,
+    pub atomics: u64,
+}
+
+/// One recorded line access, for the cache validation against pycachesim.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LineAccess {
+    pub line: u32,
+    pub store: bool,
+}
+
+pub struct MemSys {
+    contention: bool,
+    l1_hit: u64,
+    l2_hit: u64,
+    l1_line_shift: u32,
+    l2_line_shift: u32,
+    l1_through: bool,
+    pub l1: Vec<Cache>,
+    l1_banks: Vec<CalendarSet>,
+    l1_mshrs: Vec<Mshrs>,
+    pub l2: Cache,
+    l2_banks: Vec<Calendar>,
+    l2_mshrs: Mshrs,
+    /// The chip's link to the board's L3 and DRAM.
+    pub link: Uplink,
+    requests: HashMap<ReqId, Request>,
+    groups: HashMap<ReqId, Group>,
+    /// Groups whose last request was answered: (group, ready cycle).
+    pub groups_done: Vec<(ReqId, u64)>,
+    pub counts: MemCounts,
+    /// Line accesses reaching TM 0's L1 and the L2, when recording.
+    pub trace: Option<(Vec<LineAccess>, Vec<LineAccess>)>,
+}
+
+impl MemSys {
+    pub fn new(tms: usize, l1: &CacheConfig, l2: &CacheConfig, link: &Link, fidelity: Fidelity) -> MemSys {
+        let contention = fidelity == Fidelity::Contention;
+        MemSys {
+            contention,
+            l1_hit: u64::from(l1.hit_cycles),
+            l2_hit: u64::from(l2.hit_cycles),
+            l1_line_shift: l1.line_bytes.trailing_zeros(),
+            l1_through: l1.write_policy == WritePolicy::WriteThrough,
+            l2_line_shift: l2.line_bytes.trailing_zeros(),
+            l1: (0..tms).map(|_| Cache::new(l1)).collect(),
+            l1_banks: (0..tms).map(|_| CalendarSet::new(if contention { l1.banks as usize } else { 0 })).collect(),
+            l1_mshrs: (0..tms).map(|_| Mshrs { cap: l1.mshrs as usize, busy: Vec::new() }).collect(),
+            l2: Cache::new(l2),
+            l2_banks: vec![Calendar::default(); l2.banks as usize],
+            l2_mshrs: Mshrs { cap: l2.mshrs as usize, busy: Vec::new() },
+            link: Uplink::new(link, l2.line_bytes, fidelity),
+            requests: HashMap::new(),
+            groups: HashMap::new(),
+            groups_done: Vec::new(),
+            counts: MemCounts { l1_bank_wait: vec![0; tms], l1_mshr_wait: vec![0; tms], ..MemCounts::default() },
+            trace: None,
+        }
+    }
+
+    /// Forgets reservations before `now` (monotone).
+    pub fn advance(&mut self, now: u64) {
+        if !self.contention {
+            return;
+        }
+        for banks in &mut self.l1_banks {
+            banks.advance(now);
+        }
+        for b in &mut self.l2_banks {
+            b.advance(now);
+        }
+        self.link.advance(now);
+    }
+
+    fn l1_bank(&mut self, tm: usize, line: u32, t: u64) -> u64 {
+        if !self.contention {
+            return t;
+        }
+        let banks = &mut self.l1_banks[tm];
+        // Banks are a power of two (checked with the configuration): a mask, not a division.
+        let s = banks.reserve(line as usize & (banks.len() - 1), t, 1);
+        self.counts.l1_bank_wait[tm] += s - t;
+        s
+    }
+
+    fn l2_bank(&mut self, line: u32, t: u64) -> u64 {
+        if !self.contention {
+            return t;
+        }
+        let n = self.l2_banks.len();
+        let s = self.l2_banks[line as usize & (n - 1)].reserve(t, 1);
+        self.counts.l2_bank_wait += s - t;
+        s
+    }
+
+    /// The lines an access touches (one, or two when it crosses a line).
+    fn lines(&self, addr: u32, bytes: u32) -> (u32, u32) {
+        let first = addr >> self.l1_line_shift;
+        let last = (addr.wrapping_add(bytes.max(1) - 1)) >> self.l1_line_shift;
+        (first, if last < first { first } else { last.min(first + 1) })
+    }
+
+    /// Contention fidelity: the cycle at or after `t` at which a load's misses find free MSHRs
+    /// (the TP cannot issue it before), or the DRAM request to wait for when every one waits on
+    /// DRAM. Call before [`MemSys::access`]; it only retires MSHR entries that have finished.
+    pub fn admit(&mut self, tm: usize, addr: u32, bytes: u32, kind: Kind, t: u64) -> Result<u64, ReqId> {
+        let (first, last) = self.lines(addr, bytes);
+        let mut t = t;
+        if self.contention && kind == Kind::Store && self.l1_through && self.l2.allocates_stores() {
+            // A store passes the write-through L1; a miss in the write-back L2 fetches the line,
+            // which takes an L2 MSHR like a load's miss.
+            for line in first..=last {
+                t = self.l2_mshr(line, t)?;
+            }
+        }
+        if self.contention && kind == Kind::Load {
+            for line in first..=last {
+                if !self.l1[tm].contains(line) {
+                    match self.l1_mshrs[tm].admit(t) {
+                        Ok(s) => {
+                            self.counts.l1_mshr_wait[tm] += s - t;
+                            t = s;
+                        }
+                        Err(r) => return Err(r),
+                    }
+                    t = self.l2_mshr(line, t)?;
+                }
+            }
+        }
+        Ok(t)
+    }
+
+    /// When a miss of L1 line `line` may take an L2 MSHR (at once if the L2 holds the line).
+    fn l2_mshr(&mut self, line: u32, t: u64) -> Result<u64, ReqId> {
+        if self.l2.contains(self.l2_line(line)) {
+            return Ok(t);
+        }
+        let s = self.l2_mshrs.admit(t)?;
+        self.counts.l2_mshr_wait += s - t;
+        Ok(s)
+    }
+
+    /// [`MemSys::access`] at latency fidelity, with a short way for the common case: a load
+    /// within one line that hits the L1 (unless a trace is being recorded).
+    #[inline]
+    pub fn access_latency(&mut self, tm: usize, addr: u32, bytes: u32, kind: Kind, t: u64) -> Answer {
+        let (first, last) = self.lines(addr, bytes);
+        if kind == Kind::Load && first == last && self.trace.is_none() && self.l1[tm].contains_mru(first) {
+            self.l1[tm].counts.load_hits += 1;
+            return Answer { ready: t + self.l1_hit, level: Level::L1 };
+        }
+        self.access(tm, addr, bytes, kind, t)
+    }
+
+    /// An access of `bytes` at `addr` from TM `tm`, issued at cycle `t` (after [`MemSys::admit`]
+    /// at contention fidelity). Stores answer when the L1 has taken them (the thread does not
+    /// wait for them).
+    pub fn access(&mut self, tm: usize, addr: u32, bytes: u32, kind: Kind, t: u64) -> Answer {
+        let (first, last) = self.lines(addr, bytes);
+        let mut ready = 0u64;
+        let mut level = Level::L1;
+        for line in first..=last {
+            let (r, l) = match kind {
+                Kind::Load => self.load_line(tm, line, t),
+                Kind::Store => (self.store_line(tm, line, t), Level::L1),
+                Kind::Atomic => self.atomic_line(tm, line, t),
+            };
+            level = level.max(l);
+            ready = merge(ready, r);
+        }
+        Answer { ready, level }
+    }
+
+    /// A load of treelet data in the scene buffer: through the TM's L1 like any load, but an
+    /// L1 miss is answered by the scene buffer instead of the L2 (no MSHR: its time is known).
+    pub fn scene_load(
+        &mut self,
+        tm: usize,
+        addr: u32,
+        bytes: u32,
+        t: u64,
+        scene: &mut crate::streamhw::StreamHwTiming,
+    ) -> Answer {
+        let (first, last) = self.lines(addr, bytes);
+        let mut ready = 0u64;
+        let mut level = Level::L1;
+        for line in first..=last {
+            let s = self.l1_bank(tm, line, t);
+            let at = s + self.l1_hit;
+            let r = match self.l1[tm].access(line, false, PENDING) {
+                Lookup::Hit { ready } => self.hit_time(at, ready),
+                Lookup::Miss { .. } => {
+                    let r = scene.scene_access(line << self.l1_line_shift, at);
+                    self.l1[tm].resolve(line, PENDING, r);
+                    level = Level::L2;
+                    r
+                }
+            };
+            ready = merge(ready, r);
+        }
+        Answer { ready, level }
+    }
+
+    /// When a hit's data is there: at contention fidelity a line still being filled makes the
+    /// hit wait for the fill; at latency fidelity a hit takes the level's fixed latency (threads
+    /// run on their own clocks there, so another thread's fill time means nothing here).
+    #[inline]
+    fn hit_time(&self, at: u64, ready: u64) -> u64 {
+        if self.contention { merge(at, ready) } else { at }
+    }
+
+    fn l2_line(&self, l1_line: u32) -> u32 {
+        (l1_line << self.l1_line_shift) >> self.l2_line_shift
+    }
+
+    fn record(&mut self, l1: Option<(usize, LineAccess)>, l2: Option<LineAccess>) {
+        if let Some((a, b)) = &mut self.trace {
+            if let Some((0, x)) = l1 {
+                a.push(x);
+            }
+            if let Some(x) = l2 {
+                b.push(x);
+            }
+        }
+    }
+
+    fn load_line(&mut self, tm: usize, line: u32, t: u64) -> (u64, Level) {
+        self.record(Some((tm, LineAccess { line, store: false })), None);
+        let s = self.l1_bank(tm, line, t);
+        let at = s + self.l1_hit;
+        match self.l1[tm].access(line, false, PENDING) {
+            Lookup::Hit { ready } => {
+                if ready > at {
+                    self.l1[tm].note_in_flight();
+                }
+                (self.hit_time(at, ready), Level::L1)
+            }
+            Lookup::Miss { .. } => {
+                self.counts.l1_l2_lines += 1;
+                let (ready, level) = self.l2_read(line, at);
+                self.l1[tm].resolve(line, PENDING, ready);
+                if ready >= PENDING {
+                    let id = (ready & !PENDING) as ReqId;
+                    if let Some(r) = self.requests.get_mut(&id) {
+                        r.l1s.push((tm as u16, line));
+                    }
+                }
+                if self.contention {
+                    self.l1_mshrs[tm].busy.push(ready);
+                }
+                (ready, level)
+            }
+        }
+    }
+
+    /// An L2 read of the line holding L1 line `l1_line`, arriving at `t`.
+    fn l2_read(&mut self, l1_line: u32, t: u64) -> (u64, Level) {
+        let line = self.l2_line(l1_line);
+        self.record(None, Some(LineAccess { line, store: false }));
+        let s = self.l2_bank(line, t);
+        let at = s + self.l2_hit;
+        match self.l2.access(line, false, PENDING) {
+            Lookup::Hit { ready } => {
+                if ready > at {
+                    self.l2.note_in_flight();
+                }
+                (self.hit_time(at, ready), Level::L2)
+            }
+            Lookup::Miss { evicted, .. } => {
+                self.write_back(evicted, at);
+                let ready = self.board_read(line, at);
+                (ready, Level::Board)
+            }
+        }
+    }
+
+    fn board_read(&mut self, line: u32, at: u64) -> u64 {
+        self.counts.l2_l3_lines += 1;
+        let ready = self.link.read(line << self.l2_line_shift, at);
+        self.l2.resolve(line, PENDING, ready);
+        if ready < PENDING {
+            // Latency fidelity: the answer is known now, nobody needs to wait for an event.
+            return ready;
+        }
+        let id = (ready & !PENDING) as ReqId;
+        self.requests.insert(id, Request { l2_line: line, group: None, l1s: Vec::new(), waiters: Vec::new() });
+        if self.contention {
+            self.l2_mshrs.busy.push(ready);
+        }
+        ready
+    }
+
+    fn write_back(&mut self, evicted: Option<(u32, bool)>, at: u64) {
+        if let Some((victim, true)) = evicted {
+            self.counts.l2_l3_lines += 1;
+            self.link.write(victim << self.l2_line_shift, at);
+        }
+    }
+
+    fn store_line(&mut self, tm: usize, line: u32, t: u64) -> u64 {
+        self.record(Some((tm, LineAccess { line, store: true })), None);
+        let s = self.l1_bank(tm, line, t);
+        let at = s + self.l1_hit;
+        let through = match self.l1[tm].access(line, true, at) {
+            Lookup::Hit { .. } => self.l1_through,
+            Lookup::Miss { allocated, evicted } => {
+                if allocated {
+                    // A write-back L1: fetch the line; a dirty victim goes down.
+                    if let Some((v, true)) = evicted {
+                        self.l2_store(v, at);
+                    }
+                    let (ready, _) = self.l2_read(line, at);
+                    self.l1[tm].resolve(line, at, ready);
+                    false
+                } else {
+                    true
+                }
+            }
+        };
+        if through {
+            self.l2_store(line, at);
+        }
+        at
+    }
+
+    /// A store (or dirty line) from an L1 arriving at the L2 at `t`.
+    fn l2_store(&mut self, l1_line: u32, t: u64) {
+        self.counts.l1_l2_lines += 1;
+        let line = self.l2_line(l1_line);
+        self.record(None, Some(LineAccess { line, store: true }));
+        let s = self.l2_bank(line, t);
+        let at = s + self.l2_hit;
+        if let Lookup::Miss { allocated, evicted } = self.l2.access(line, true, PENDING) {
+            if allocated {
+                self.write_back(evicted, at);
+                // (board_read takes the MSHR that `admit` found free.)
+                self.board_read(line, at);
+            } else {
+                self.counts.l2_l3_lines += 1;
+                self.link.write(line << self.l2_line_shift, at);
+            }
+        }
+    }
+
+    fn atomic_line(&mut self, tm: usize, line: u32, t: u64) -> (u64, Level) {
+        self.counts.atomics += 1;
+        self.record(None, Some(LineAccess { line: self.l2_line(line), store: true }));
+        // Through the L1 (whose copy, if any, is updated in place) to the L2's atomic unit.
+        let s = self.l1_bank(tm, line, t);
+        let at = s + self.l1_hit;
+        self.counts.l1_l2_lines += 1;
+        let l2_line = self.l2_line(line);
+        let s2 = self.l2_bank(l2_line, at);
+        let at2 = s2 + self.l2_hit;
+        match self.l2.access(l2_line, true, PENDING) {
+            Lookup::Hit { ready } => (self.hit_time(at2, ready), Level::L2),
+            Lookup::Miss { evicted, .. } => {
+                self.write_back(evicted, at2);
+                (self.board_read(l2_line, at2), Level::Board)
+            }
+        }
+    }
+
+    /// Registers a thread's interest in a pending request or group.
+    pub fn wait(&mut self, id: ReqId, w: Waiter) {
+        if let Some(r) = self.requests.get_mut(&id) {
+            r.waiters.push(w);
+        } else if let Some(g) = self.groups.get_mut(&id) {
+            g.waiters.push(w);
+        }
+    }
+
+    /// The stream hardware reads a line from the board at `at` (no cache is filled), maybe
+    /// as part of `group`: its data time, or `PENDING | id`.
+    pub fn stream_read(&mut self, addr: u32, at: u64, group: Option<ReqId>, bypass_l3: bool) -> u64 {
+        let ready = self.link.read_via(addr, at, bypass_l3);
+        if ready < PENDING {
+            if let Some(g) = group.and_then(|g| self.groups.get_mut(&g)) {
+                g.ready = g.ready.max(ready);
+            }
+            return ready;
+        }
+        let id = (ready & !PENDING) as ReqId;
+        self.requests.insert(id, Request { l2_line: NO_LINE, group, l1s: Vec::new(), waiters: Vec::new() });
+        if let Some(g) = group.and_then(|g| self.groups.get_mut(&g)) {
+            g.left += 1;
+        }
+        ready
+    }
+
+    /// The stream hardware writes a line to the board at `at`.
+    pub fn stream_write(&mut self, addr: u32, at: u64, bypass_l3: bool) {
+        self.link.write_via(addr, at, bypass_l3);
+    }
+
+    /// A new group of requests, ready from `at` at the earliest.
+    pub fn open_group(&mut self, at: u64) -> ReqId {
+        let id = self.link.new_id();
+        self.groups.insert(id, Group { left: 0, ready: at, waiters: Vec::new() });
+        id
+    }
+
+    /// Every request of the group is sent: its ready cycle if all are answered, else
+    /// `PENDING | group`.
+    pub fn close_group(&mut self, id: ReqId) -> u64 {
+        match self.groups.get(&id) {
+            Some(g) if g.left == 0 => {
+                let ready = g.ready;
+                self.groups.remove(&id);
+                ready
+            }
+            Some(_) => PENDING | u64::from(id),
+            None => 0,
+        }
+    }
+
+    /// Whether reads are still out on the board.
+    pub fn outstanding(&self) -> bool {
+        !self.requests.is_empty()
+    }
+
+    /// The board answered request `id`: its line is here at cycle `d`. Fills the lines and
+    /// returns who waited, each with the pending value it waited on and the cycle it may go
+    /// on (a group's waiters when its last request is answered).
+    pub fn resolve(&mut self, id: ReqId, d: u64) -> Vec<(u64, u64, Waiter)> {
+        let Some(r) = self.requests.remove(&id) else { return Vec::new() };
+        self.link.lines_down += 1;
+        let pending = PENDING | u64::from(id);
+        if r.l2_line != NO_LINE {
+            self.l2.resolve(r.l2_line, pending, d);
+            self.l2_mshrs.resolve(pending, d);
+        }
+        for (tm, line) in r.l1s {
+            self.l1[tm as usize].resolve(line, pending, d);
+            self.l1_mshrs[tm as usize].resolve(pending, d);
+        }
+        let mut out: Vec<_> = r.waiters.into_iter().map(|w| (pending, d, w)).collect();
+        if let Some(gid) = r.group
+            && let Some(g) = self.groups.get_mut(&gid)
+        {
+            g.left -= 1;
+            g.ready = g.ready.max(d);
+            if g.left == 0 {
+                let g = self.groups.remove(&gid).expect("present");
+                let gp = PENDING | u64::from(gid);
+                out.extend(g.waiters.into_iter().map(|w| (gp, g.ready, w)));
+                self.groups_done.push((gid, g.ready));
+            }
+        }
+        out
+    }
+
+    pub fn l1_counts(&self) -> CacheCounts {
+        let mut c = CacheCounts::default();
+        for l in &self.l1 {
+            c += l.counts;
+        }
+        c
+    }
+}
+
+/// The later of two ready times; a pending one wins (it is later than anything known now).
+#[inline]
+pub fn merge(a: u64, b: u64) -> u64 {
+    if b >= PENDING {
+        b
+    } else if a >= PENDING {
+        a
+    } else {
+        a.max(b)
+    }
+}

@@ -1,0 +1,507 @@
+//! The stream hardware of one chip in time (DESIGN.md 2, 6.2): the scene buffer and the
+//! treelet prefetches that fill it, each TM's ray staging buffer, the wide vector buffer (ray
+//! storage) and the frame buffer (hit records), or for Dual Streaming the ray stream in DRAM.
+//! The functional stream unit decides which ray goes where; this says when, and what it moves.
+
+use crate::cache::PENDING;
+use crate::calendar::Calendar;
+use crate::config::{RayHome, StreamHw};
+use crate::dram::ReqId;
+use crate::memsys::{MemSys, merge};
+use machrt_core::stream::Event;
+use std::collections::{HashMap, VecDeque};
+
+/// Where the ray stream's memory traffic goes: addresses no program touches (they only pick
+/// DRAM channels, banks and rows), 8 MB a chip, wrapping.
+const RAY_STREAM_BASE: u32 = 0xF000_0000;
+const RAY_STREAM_BYTES: u32 = 8 << 20;
+
+/// Counts of the stream hardware.
+#[derive(Clone, Debug, Default)]
+pub struct StreamHwCounts {
+    pub treelet_prefetches: u64,
+    /// Of those, treelets streamed in while they still waited for their parent.
+    pub early_prefetches: u64,
+    pub prefetch_lines: u64,
+    /// Treelets that waited for a free prefetch slot.
+    pub prefetches_queued: u64,
+    /// rt.fetch answers that waited for their treelet to arrive, and the cycles they waited.
+    pub fetches_waiting_for_treelet: u64,
+    pub treelet_wait_cycles: u64,
+    pub scene_buffer_accesses: u64,
+    pub scene_buffer_bank_wait: u64,
+    /// Cycles wide vector buffer and frame buffer accesses waited for a busy bank.
+    pub buffer_bank_wait: u64,
+    pub staging_hits: u64,
+    pub staging_fills: u64,
+    pub vector_buffer_accesses: u64,
+    pub frame_buffer_accesses: u64,
+    /// Lines of rays, queues and hit records read from / written to DRAM.
+    pub ray_lines_read: u64,
+    pub ray_lines_written: u64,
+    /// Rays and hit records beyond the on-chip buffers' capacity (Mach-RT only).
+    pub rays_spilled: u64,
+    pub hits_spilled: u64,
+}
+
+/// A treelet in the scene buffer: its block and when it is all there (or `PENDING | group`).
+#[derive(Clone, Copy, Debug)]
+struct Resident {
+    start: u32,
+    end: u32,
+    treelet: u32,
+    ready: u64,
+}
+
+pub struct StreamHwTiming {
+    cfg: StreamHw,
+    contention: bool,
+    line_bytes: u32,
+    base: u32,
+    /// How far into the stream unit's log this has read.
+    log_seen: usize,
+    /// Sorted by start address.
+    resident: Vec<Resident>,
+    /// Treelets admitted while every prefetch slot was busy: (treelet, address, bytes, cycle).
+    queued: VecDeque<(u32, u32, u32, u64)>,
+    /// Prefetches in flight: group, or (latency fidelity) the cycle it ends.
+    in_flight: Vec<(Option<ReqId>, u64)>,
+    /// Per TM: the treelet staged and the rays left in the staged half.
+    staging: Vec<(u32, u32)>,
+    banks: Vec<Calendar>,
+    /// The wide vector buffer's and the frame buffer's banks.
+    vb_banks: Vec<Calendar>,
+    fb_banks: Vec<Calendar>,
+    /// Dual Streaming queues in DRAM, per treelet: bytes written, bytes read, last line read.
+    queues: HashMap<u32, (u32, u32, u32)>,
+    /// Bytes of emitted rays (the next wavefront's array) written this wavefront, and the
+    /// wavefront they belong to.
+    emitted: (u64, u32),
+    /// Rays and hit records the on-chip buffers hold.
+    ray_capacity: u32,
+    hit_capacity: u32,
+    /// The path states' area, once known, and the chips its pixels are dealt to; the first
+    /// `path_capacity` of this chip's pixels have theirs in the frame buffer.
+    paths: Option<(u32, u32)>,
+    chips: u32,
+    path_capacity: u32,
+    pub counts: StreamHwCounts,
+}
+
+impl StreamHwTiming {
+    pub fn new(cfg: &StreamHw, chip: u32, tms: usize, line_bytes: u32, contention: bool) -> Self {
+        StreamHwTiming {
+            cfg: cfg.clone(),
+            contention,
+            line_bytes,
+            base: RAY_STREAM_BASE + (chip % 16) * RAY_STREAM_BYTES,
+            log_seen: 0,
+            resident: Vec::new(),
+            queued: VecDeque::new(),
+            in_flight: Vec::new(),
+            staging: vec![(u32::MAX, 0); tms],
+            banks: vec![Calendar::default(); cfg.scene_buffer_banks.max(1) as usize],
+            vb_banks: vec![Calendar::default(); cfg.vector_buffer_banks.max(1) as usize],
+            fb_banks: vec![Calendar::default(); cfg.frame_buffer_banks.max(1) as usize],
+            queues: HashMap::new(),
+            emitted: (u64::MAX, 0),
+            ray_capacity: cfg.vector_buffer_bytes / cfg.ray_bytes.max(1),
+            hit_capacity: cfg.frame_buffer_bytes / cfg.hit_record_bytes.max(1),
+            paths: None,
+            chips: 1,
+            path_capacity: 0,
+            counts: StreamHwCounts::default(),
+        }
+    }
+
+    /// Learns where the path states are (once): Mach-RT's frame buffer holds hit records for
+    /// two rays of each of the chip's pixels, then as many of its pixels' colours (12 bytes)
+    /// and path states as fit. Dual Streaming keeps both in memory.
+    pub fn learn_paths(&mut self, area: Option<(u32, u32)>, chips: u32) {
+        if self.paths.is_some() || area.is_none() {
+            return;
+        }
+        self.paths = area;
+        self.chips = chips.max(1);
+        if self.in_dram() {
+            return;
+        }
+        let (start, end) = area.unwrap_or((0, 0));
+        let per = machrt_isa::memmap::launch::PATH_STATE_BYTES;
+        let pixels = (end - start) / per;
+        let mine = pixels.div_ceil(self.chips);
+        // Hit records first, for two rays a pixel (a path ray and a shadow ray); then path
+        // states with their pixel's colour.
+        let fb = self.cfg.frame_buffer_bytes;
+        let record = self.cfg.hit_record_bytes.max(1);
+        self.hit_capacity = (fb / record).min(mine.saturating_mul(2));
+        self.path_capacity = ((fb - self.hit_capacity * record) / (per + 12)).min(mine);
+    }
+
+    /// Whether an access at `addr` is to a path state the frame buffer holds.
+    #[inline]
+    pub fn in_frame_buffer(&self, addr: u32) -> bool {
+        let Some((start, end)) = self.paths else { return false };
+        if addr < start || addr >= end || self.path_capacity == 0 {
+            return false;
+        }
+        let pixel = (addr - start) / machrt_isa::memmap::launch::PATH_STATE_BYTES;
+        let block = machrt_isa::memmap::PIXEL_BLOCK;
+        // The pixel's place among this chip's pixels (blocks dealt round-robin).
+        let local = pixel / block / self.chips * block + pixel % block;
+        local < self.path_capacity
+    }
+
+    /// A frame buffer access at `t` to the 64 bytes numbered `chunk`: its data cycle.
+    fn fb(&mut self, chunk: u32, t: u64) -> u64 {
+        self.counts.frame_buffer_accesses += 1;
+        let s = if self.contention {
+            let n = self.fb_banks.len() as u32;
+            let s = self.fb_banks[(chunk % n) as usize].reserve(t, 1);
+            self.counts.buffer_bank_wait += s - t;
+            s
+        } else {
+            t
+        };
+        s + u64::from(self.cfg.frame_buffer_cycles)
+    }
+
+    /// A wide vector buffer access at `t` to ray `id`'s 64 bytes: its data cycle.
+    fn vb(&mut self, id: u32, t: u64) -> u64 {
+        self.counts.vector_buffer_accesses += 1;
+        let s = if self.contention {
+            let n = self.vb_banks.len() as u32;
+            let chunk = (u64::from(id) * u64::from(self.cfg.ray_bytes) / 64) as u32;
+            let s = self.vb_banks[(chunk % n) as usize].reserve(t, 1);
+            self.counts.buffer_bank_wait += s - t;
+            s
+        } else {
+            t
+        };
+        s + u64::from(self.cfg.vector_buffer_cycles)
+    }
+
+    /// A TP's access at `addr` to a path state in the frame buffer at `t`: its data cycle.
+    pub fn frame_buffer_access(&mut self, addr: u32, t: u64) -> u64 {
+        self.fb(addr / 64, t)
+    }
+
+    fn in_dram(&self) -> bool {
+        self.cfg.rays == RayHome::Dram
+    }
+
+    /// An address of the chip's ray-stream region.
+    fn addr(&self, offset: u64) -> u32 {
+        self.base + (offset % u64::from(RAY_STREAM_BYTES)) as u32
+    }
+
+    fn line_of(&self, offset: u64) -> u64 {
+        offset / u64::from(self.line_bytes)
+    }
+
+    /// Catches up with the stream unit's scene buffer log at cycle `t`: an admitted treelet is
+    /// streamed in (or waits for a prefetch slot) unless it already was; a treelet waiting for
+    /// its parent is streamed in ahead while the scene buffer has a free slot of its
+    /// `working_set`; an evicted one leaves.
+    pub fn sync_log(&mut self, log: &[Event], working_set: usize, mem: &mut MemSys, t: u64) {
+        while self.log_seen < log.len() {
+            match log[self.log_seen] {
+                Event::Admitted { treelet, addr, size } => {
+                    if !self.resident.iter().any(|r| r.treelet == treelet) {
+                        self.bring_in(treelet, addr, size, t, mem);
+                    }
+                }
+                Event::Waiting { treelet, addr, size } => {
+                    if self.resident.len() < working_set && !self.resident.iter().any(|r| r.treelet == treelet) {
+                        self.counts.early_prefetches += 1;
+                        self.bring_in(treelet, addr, size, t, mem);
+                    }
+                }
+                Event::Evicted { treelet } => self.resident.retain(|r| r.treelet != treelet),
+            }
+            self.log_seen += 1;
+        }
+    }
+
+    fn bring_in(&mut self, treelet: u32, addr: u32, size: u32, t: u64, mem: &mut MemSys) {
+        let end = addr.saturating_add(size.max(1));
+        let at = self.resident.partition_point(|r| r.start < addr);
+        self.resident.insert(at, Resident { start: addr, end, treelet, ready: t });
+        if size > 0 {
+            self.prefetch_or_queue(treelet, addr, size, t, mem);
+        }
+    }
+
+    fn prefetch_or_queue(&mut self, treelet: u32, addr: u32, size: u32, t: u64, mem: &mut MemSys) {
+        if !self.contention {
+            // Latency fidelity: a slot frees when the earliest prefetch in flight ends.
+            self.in_flight.retain(|&(_, end)| end > t);
+        }
+        if self.in_flight.len() >= self.cfg.prefetches as usize {
+            if self.contention {
+                self.counts.prefetches_queued += 1;
+                self.queued.push_back((treelet, addr, size, t));
+                return;
+            }
+            let earliest = self.in_flight.iter().map(|&(_, e)| e).min().unwrap_or(t);
+            self.counts.prefetches_queued += 1;
+            self.in_flight.retain(|&(_, e)| e != earliest);
+            return self.prefetch(treelet, addr, size, earliest.max(t), mem);
+        }
+        self.prefetch(treelet, addr, size, t, mem)
+    }
+
+    /// Streams a treelet's block into the scene buffer from cycle `t`, line by line through
+    /// the link and the L3.
+    fn prefetch(&mut self, treelet: u32, addr: u32, size: u32, t: u64, mem: &mut MemSys) {
+        self.counts.treelet_prefetches += 1;
+        let line = self.line_bytes;
+        let first = addr / line;
+        let last = (addr + size - 1) / line;
+        let group = mem.open_group(t);
+        let pace = u64::from(self.cfg.prefetch_interval_cycles);
+        for (k, l) in (first..=last).enumerate() {
+            mem.stream_read(l * line, t + k as u64 * pace, Some(group), false);
+        }
+        self.counts.prefetch_lines += u64::from(last - first + 1);
+        let ready = mem.close_group(group);
+        self.in_flight.push(if ready >= PENDING { (Some(group), 0) } else { (None, ready) });
+        if let Some(r) = self.resident.iter_mut().find(|r| r.treelet == treelet) {
+            r.ready = ready;
+        }
+    }
+
+    /// A prefetch group's last line arrived at `d`: its treelet is ready, and a queued one
+    /// may start.
+    pub fn prefetch_done(&mut self, group: ReqId, d: u64, mem: &mut MemSys) {
+        let pending = PENDING | u64::from(group);
+        for r in &mut self.resident {
+            if r.ready == pending {
+                r.ready = d;
+            }
+        }
+        self.in_flight.retain(|&(g, _)| g != Some(group));
+        if let Some((treelet, addr, size, at)) = self.queued.pop_front() {
+            self.prefetch(treelet, addr, size, at.max(d), mem);
+        }
+    }
+
+    /// Whether a load at `addr` reads a treelet in the scene buffer (whose data is there: its
+    /// rays are handed out only after it arrived).
+    #[inline]
+    pub fn in_scene_buffer(&self, addr: u32) -> bool {
+        if self.resident.is_empty() {
+            return false;
+        }
+        let i = self.resident.partition_point(|r| r.start <= addr);
+        i > 0 && addr < self.resident[i - 1].end
+    }
+
+    /// A scene buffer load at `addr` issued at `t`: its data cycle.
+    pub fn scene_access(&mut self, addr: u32, t: u64) -> u64 {
+        self.counts.scene_buffer_accesses += 1;
+        let s = if self.contention {
+            let n = self.banks.len() as u32;
+            let s = self.banks[((addr / 64) % n) as usize].reserve(t, 1);
+            self.counts.scene_buffer_bank_wait += s - t;
+            s
+        } else {
+            t
+        };
+        s + u64::from(self.cfg.scene_buffer_cycles)
+    }
+
+    /// Forgets bank reservations before `now`.
+    pub fn advance(&mut self, now: u64) {
+        for b in self.banks.iter_mut().chain(&mut self.vb_banks).chain(&mut self.fb_banks) {
+            b.advance(now);
+        }
+    }
+
+    /// A line read of the ray stream at `offset`, sent at `t`: Dual Streaming's goes straight
+    /// to DRAM; Mach-RT's spills go through the L3.
+    fn dram_read(&mut self, offset: u64, t: u64, mem: &mut MemSys) -> u64 {
+        self.counts.ray_lines_read += 1;
+        let line = self.line_bytes;
+        let a = self.addr(offset) / line * line;
+        let past_l3 = self.in_dram();
+        mem.stream_read(a, t, None, past_l3)
+    }
+
+    fn dram_write(&mut self, offset: u64, t: u64, mem: &mut MemSys) {
+        self.counts.ray_lines_written += 1;
+        let line = self.line_bytes;
+        let a = self.addr(offset) / line * line;
+        let past_l3 = self.in_dram();
+        mem.stream_write(a, t, past_l3);
+    }
+
+    /// Writes `bytes` appended at `*written` in a stream, a line each time one fills.
+    fn append(&mut self, base: u64, written: u32, bytes: u32, t: u64, mem: &mut MemSys) {
+        let before = self.line_of(u64::from(written));
+        let after = self.line_of(u64::from(written) + u64::from(bytes));
+        for l in before..after {
+            self.dram_write(base + l * u64::from(self.line_bytes), t, mem);
+        }
+    }
+
+    /// Offsets in the region: the wavefront's ray array, its hit records, then the queues.
+    fn ray_offset(&self, id: u32) -> u64 {
+        u64::from(id) * u64::from(self.cfg.ray_bytes)
+    }
+
+    fn hit_offset(&self, id: u32) -> u64 {
+        (2 << 20) + u64::from(id) * u64::from(self.cfg.hit_record_bytes)
+    }
+
+    fn queue_offset(treelet: u32) -> u64 {
+        (4 << 20) + u64::from(treelet % 64) * (64 << 10)
+    }
+
+    fn hit_in_dram(&mut self, id: u32) -> bool {
+        if self.in_dram() {
+            return true;
+        }
+        let spilled = id >= self.hit_capacity;
+        self.counts.hits_spilled += u64::from(spilled);
+        spilled
+    }
+
+    /// rt.fetch by a TP of TM `tm` answered at cycle `t` with a ray of `treelet` with index
+    /// `id`: when its ray state is ready (maybe `PENDING | request or group`).
+    pub fn fetch_ray(&mut self, tm: usize, treelet: u32, id: u32, t: u64, mem: &mut MemSys) -> u64 {
+        let c = &self.cfg;
+        let mut ready = t;
+        let staged = &mut self.staging[tm];
+        if staged.0 == treelet && staged.1 > 0 {
+            staged.1 -= 1;
+            self.counts.staging_hits += 1;
+        } else {
+            *staged = (treelet, (c.staging_bytes / c.ray_bytes).saturating_sub(1));
+            self.counts.staging_fills += 1;
+            ready = self.vb(id, ready);
+        }
+        ready += u64::from(self.cfg.staging_cycles);
+        if self.in_dram() {
+            // The ray copy is read from the treelet's queue bucket in DRAM, a line at a time.
+            let copy = self.cfg.ray_copy_bytes;
+            let base = Self::queue_offset(treelet);
+            let q = self.queues.entry(treelet).or_insert((0, 0, u32::MAX));
+            let first = (u64::from(q.1) / u64::from(self.line_bytes)) as u32;
+            let last = ((u64::from(q.1) + u64::from(copy) - 1) / u64::from(self.line_bytes)) as u32;
+            q.1 = q.1.wrapping_add(copy);
+            let last_read = q.2;
+            q.2 = last;
+            for l in first..=last {
+                if l != last_read {
+                    let r = self.dram_read(base + u64::from(l) * u64::from(self.line_bytes), t, mem);
+                    ready = merge(ready, r);
+                }
+            }
+        } else if id >= self.ray_capacity {
+            self.counts.rays_spilled += 1;
+            let r = self.dram_read(self.ray_offset(id), t, mem);
+            ready = merge(ready, r);
+        }
+        // The treelet must be in the scene buffer.
+        if let Some(r) = self.resident.iter().find(|r| r.treelet == treelet) {
+            if r.ready >= PENDING {
+                self.counts.fetches_waiting_for_treelet += 1;
+                return r.ready;
+            }
+            if r.ready > ready && ready < PENDING {
+                self.counts.fetches_waiting_for_treelet += 1;
+                self.counts.treelet_wait_cycles += r.ready - ready;
+                ready = r.ready;
+            }
+        }
+        ready
+    }
+
+    /// rt.fetch handed out ray `id` and its hit record for shading at cycle `t`.
+    pub fn fetch_for_shading(&mut self, id: u32, t: u64, mem: &mut MemSys) -> u64 {
+        let mut ready = t + u64::from(self.cfg.staging_cycles);
+        if self.in_dram() || id >= self.ray_capacity {
+            let r = self.dram_read(self.ray_offset(id), t, mem);
+            ready = merge(ready, r);
+        } else {
+            ready = self.vb(id, ready);
+        }
+        if self.hit_in_dram(id) {
+            let r = self.dram_read(self.hit_offset(id), t, mem);
+            ready = merge(ready, r);
+        } else {
+            let r = self.fb(self.hit_chunk(id), t);
+            ready = merge(ready, r);
+        }
+        ready
+    }
+
+    /// rt.enq of the current ray into `treelet`'s queue at `t` (nothing waits for it).
+    pub fn enqueue(&mut self, treelet: u32, t: u64, mem: &mut MemSys) {
+        if self.in_dram() {
+            let copy = self.cfg.ray_copy_bytes;
+            let q = self.queues.entry(treelet).or_insert((0, 0, u32::MAX));
+            let written = q.0;
+            q.0 = q.0.wrapping_add(copy);
+            self.append(Self::queue_offset(treelet), written, copy, t, mem);
+        } else {
+            // A 4-byte index appended to the treelet's queue.
+            let _ = self.vb(treelet.wrapping_mul(16), t);
+        }
+    }
+
+    /// The frame buffer's 64 bytes holding ray `id`'s hit record.
+    fn hit_chunk(&self, id: u32) -> u32 {
+        (u64::from(id) * u64::from(self.cfg.hit_record_bytes) / 64) as u32
+    }
+
+    /// rt.commit (read, compare, write) or rt.ldhit (read) of ray `id`'s hit record at `t`:
+    /// when the result is ready.
+    pub fn hit_record(&mut self, id: u32, write: bool, t: u64, mem: &mut MemSys) -> u64 {
+        if self.hit_in_dram(id) {
+            let r = self.dram_read(self.hit_offset(id), t, mem);
+            if write {
+                self.dram_write(self.hit_offset(id), t, mem);
+            }
+            return r;
+        }
+        let chunk = self.hit_chunk(id);
+        let ready = self.fb(chunk, t);
+        if write {
+            // The write follows the compare.
+            self.fb(chunk, ready);
+        }
+        ready
+    }
+
+    /// rt.emit at `t` of a ray into the next wavefront (whose rays are those of wave `wave`
+    /// plus one).
+    pub fn emit(&mut self, wave: u64, t: u64, mem: &mut MemSys) {
+        if self.emitted.0 != wave {
+            self.emitted = (wave, 0);
+        }
+        let index = self.emitted.1 / self.cfg.ray_bytes;
+        let written = self.emitted.1;
+        self.emitted.1 = self.emitted.1.wrapping_add(self.cfg.ray_bytes);
+        if self.in_dram() || index >= self.ray_capacity {
+            if !self.in_dram() {
+                self.counts.rays_spilled += 1;
+            }
+            // The next wavefront's array follows this one's in the region.
+            self.append(1 << 20, written, self.cfg.ray_bytes, t, mem);
+        } else {
+            let _ = self.vb(index, t);
+        }
+    }
+
+    /// rt.accum at `t` of ray `id`: a pixel contribution, one read-modify-write in the frame
+    /// buffer (where it is applied at the wavefront's end).
+    pub fn accumulate(&mut self, id: u32, t: u64) {
+        let at = self.fb(id, t);
+        self.fb(id, at);
+    }
+}
+
+#[cfg(test)]
+mod tests;
