@@ -2,6 +2,7 @@
 //! instruction table, and a re-assemblable form whose assembly gives back the same bytes.
 
 use crate::link::is_linker_symbol;
+use crate::object_file::BadElf;
 use crate::reloc::reloc_name;
 use machrt_isa::{FormatOptions, Opcode, decode, format};
 use object::elf;
@@ -43,12 +44,12 @@ struct Loaded {
     relocatable: bool,
 }
 
-fn load(bytes: &[u8]) -> Result<Loaded, String> {
+fn load(bytes: &[u8]) -> Result<Loaded, BadElf> {
     let file = ElfFile32::<Endianness>::parse(bytes).map_err(|e| format!("not a valid ELF32 file: {e}"))?;
     let endian = file.endian();
     let h = file.elf_header();
     if h.e_machine(endian) != elf::Machine(machrt_isa::memmap::EM_RISCV) {
-        return Err(format!("not a RISC-V file (e_machine {})", h.e_machine(endian).0));
+        return Err(format!("not a RISC-V file (e_machine {})", h.e_machine(endian).0).into());
     }
     let relocatable = h.e_type(endian) == elf::ET_REL;
     let mut sections = Vec::new();
@@ -116,7 +117,7 @@ fn symbolize(l: &Loaded, si: usize, addr: u64) -> Option<String> {
 }
 
 /// An llvm-objdump-style `-d` listing.
-pub fn disassemble(bytes: &[u8], file_name: &str, opts: DumpOptions) -> Result<String, String> {
+pub fn disassemble(bytes: &[u8], file_name: &str, opts: DumpOptions) -> Result<String, BadElf> {
     let l = load(bytes)?;
     let mut out = format!("\n{file_name}:\tfile format elf32-littleriscv\n");
     for (si, s) in l.sections.iter().filter(|(_, s)| s.exec) {
@@ -186,10 +187,12 @@ pub fn disassemble(bytes: &[u8], file_name: &str, opts: DumpOptions) -> Result<S
 /// Assembly source that re-assembles (and, for an executable, re-links) to the same bytes:
 /// every allocated section with its flags and alignment, every symbol as a label, code as
 /// instructions whose branch targets are written as offsets, and anything else as data.
-pub fn reassemble(bytes: &[u8], file_name: &str) -> Result<String, String> {
+pub fn reassemble(bytes: &[u8], file_name: &str) -> Result<String, BadElf> {
     let l = load(bytes)?;
     if l.sections.iter().any(|(_, s)| !s.relocs.is_empty()) {
-        return Err(format!("{file_name} has relocations: re-assemble a linked executable, whose bytes are final"));
+        return Err(
+            format!("{file_name} has relocations: re-assemble a linked executable, whose bytes are final").into()
+        );
     }
     let mut out = format!("# Re-assembled from {file_name} by `machrt objdump --reassemble`.\n");
     let mut seen: HashSet<String> = HashSet::new();

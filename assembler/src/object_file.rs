@@ -7,6 +7,23 @@ use object::read::elf::{ElfFile32, FileHeader, SectionHeader, Sym as _};
 use object::write::elf::{Rel, SectionHeader as WSectionHeader, Sym, Writer};
 use object::{Endianness, Object, ObjectSection, ObjectSymbol, RelocationFlags, RelocationTarget};
 
+/// An ELF file this toolchain cannot read, and why.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct BadElf(pub String);
+
+impl From<String> for BadElf {
+    fn from(s: String) -> Self {
+        BadElf(s)
+    }
+}
+
+impl From<&str> for BadElf {
+    fn from(s: &str) -> Self {
+        BadElf(s.to_string())
+    }
+}
+
 /// Symbol binding.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Bind {
@@ -252,12 +269,12 @@ impl ObjectFile {
     }
 
     /// Reads an ELF32 little-endian RISC-V relocatable object (ours or a compiler's).
-    pub fn from_elf(bytes: &[u8]) -> Result<ObjectFile, String> {
+    pub fn from_elf(bytes: &[u8]) -> Result<ObjectFile, BadElf> {
         let file = ElfFile32::<Endianness>::parse(bytes).map_err(|e| format!("not a valid ELF32 file: {e}"))?;
         let endian = file.endian();
         let header = file.elf_header();
         if header.e_machine(endian) != elf::Machine(EM_RISCV) {
-            return Err(format!("not a RISC-V object (e_machine {})", header.e_machine(endian).0));
+            return Err(format!("not a RISC-V object (e_machine {})", header.e_machine(endian).0).into());
         }
         if !matches!(endian, Endianness::Little) {
             return Err("big-endian objects are not supported".into());
@@ -350,7 +367,9 @@ impl ObjectFile {
                     _ => return Err("unsupported relocation target".into()),
                 };
                 if offset >= sections[idx].size {
-                    return Err(format!("relocation at 0x{offset:x} lies outside section {}", sections[idx].name));
+                    return Err(
+                        format!("relocation at 0x{offset:x} lies outside section {}", sections[idx].name).into()
+                    );
                 }
                 sections[idx].relocs.push(ObjReloc { offset, rtype: r_type.0, symbol, addend: r.addend() });
             }

@@ -462,23 +462,32 @@ pub fn srgb8(v: f32) -> u8 {
     (s * 255.0 + 0.5) as u8
 }
 
+/// An image that could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum SaveError {
+    #[error("cannot write {}: {source}", path.display())]
+    Write { path: std::path::PathBuf, source: image::ImageError },
+    #[error("`{}`: the output must end in .png or .exr", path.display())]
+    Format { path: std::path::PathBuf },
+}
+
 impl Frame {
     /// Writes PNG (sRGB, 8 bits) or EXR (linear, f32) by the file's extension.
-    pub fn save(&self, path: &std::path::Path) -> Result<(), String> {
+    pub fn save(&self, path: &std::path::Path) -> Result<(), SaveError> {
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        let write = |source| SaveError::Write { path: path.to_path_buf(), source };
+        // The buffer holds width x height x 3 values by construction.
+        let size = "a frame's buffer matches its size";
         match ext.as_str() {
             "png" => {
                 let bytes: Vec<u8> = self.rgb.iter().map(|&v| srgb8(v)).collect();
-                image::RgbImage::from_raw(self.width, self.height, bytes)
-                    .ok_or("frame size mismatch")?
-                    .save(path)
-                    .map_err(|e| format!("cannot write {}: {e}", path.display()))
+                image::RgbImage::from_raw(self.width, self.height, bytes).expect(size).save(path).map_err(write)
             }
             "exr" => image::Rgb32FImage::from_raw(self.width, self.height, self.rgb.clone())
-                .ok_or("frame size mismatch")?
+                .expect(size)
                 .save(path)
-                .map_err(|e| format!("cannot write {}: {e}", path.display())),
-            _ => Err(format!("`{}`: the output must end in .png or .exr", path.display())),
+                .map_err(write),
+            _ => Err(SaveError::Format { path: path.to_path_buf() }),
         }
     }
 }

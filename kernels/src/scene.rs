@@ -114,12 +114,22 @@ pub struct Camera {
     pub fov: f32,
 }
 
+/// The largest image side (pixels) a scene file or `--res` may ask for.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ImageSettings {
     pub width: u32,
     pub height: u32,
     pub spp: u32,
     pub max_depth: u32,
+}
+
+impl ImageSettings {
+    /// Whether a `width` x `height` image is one the renderer takes (1..=MAX_IMAGE_SIDE each way).
+    pub fn size_ok(width: u32, height: u32) -> bool {
+        (1..=MAX_IMAGE_SIDE).contains(&width) && (1..=MAX_IMAGE_SIDE).contains(&height)
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -239,10 +249,10 @@ impl Scene {
             return Err(err(at("camera.up"), "`camera.up` is parallel to the view direction"));
         }
         let im = &file.image;
-        if !(1..=16384).contains(&im.width) || !(1..=16384).contains(&im.height) {
+        if !ImageSettings::size_ok(im.width, im.height) {
             return Err(err(
                 at("image"),
-                format!("image size {}x{} is out of range: 1..=16384 each way", im.width, im.height),
+                format!("image size {}x{} is out of range: 1..={MAX_IMAGE_SIDE} each way", im.width, im.height),
             ));
         }
         if im.spp == 0 {

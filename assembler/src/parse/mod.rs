@@ -139,7 +139,7 @@ pub struct Parser {
 type R<T> = Result<T, Diagnostic>;
 
 /// Decodes the escapes of a string or char literal body.
-pub fn unescape(s: &str) -> Result<Vec<u8>, String> {
+pub(crate) fn unescape(s: &str) -> Result<Vec<u8>, String> {
     let b = s.as_bytes();
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;

@@ -4,10 +4,59 @@
 
 use machrt_core::stream::Order;
 use machrt_timing::config::{
-    CacheConfig, ChipModels, DramConfig, Energy, Fidelity, ICache, L3, Latencies, Link, RayHome, StreamHw, Timing,
-    Units, default_l1, default_l2,
+    CacheConfig, ChipModels, ConfigError, DramConfig, Energy, Fidelity, ICache, L3, Latencies, Link, RayHome, StreamHw,
+    Timing, Units, default_l1, default_l2,
 };
 use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// What is wrong with a board configuration file, and where (`file:line:col`, like scene
+/// errors).
+#[derive(Debug, thiserror::Error)]
+pub enum BoardConfigError {
+    #[error("{}: error: cannot read the board config: {source}", path.display())]
+    Read { path: PathBuf, source: std::io::Error },
+    /// TOML that does not parse, an unknown key, or a value of the wrong type.
+    #[error("{location}: error: {message}")]
+    Parse { location: String, message: String },
+    /// A value that parses but cannot run.
+    #[error("{location}: error: {source}")]
+    Invalid { location: String, source: ConfigError },
+}
+
+/// A preset name that is none of [`PRESETS`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown preset `{0}`: expected {list}", list = PRESETS.join(", "))]
+pub struct UnknownPreset(pub String);
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+fn located(name: &str, at: Option<(usize, usize)>) -> String {
+    match at {
+        Some((l, c)) => format!("{name}:{l}:{c}"),
+        None => name.to_string(),
+    }
+}
+
+/// Where the dotted `key` (or, failing that, its table) is written in `text`, if it is.
+fn key_position(text: &str, key: &str) -> Option<(usize, usize)> {
+    let doc = toml::de::DeTable::parse(text).ok()?;
+    let find = |key: &str| {
+        let mut parts = key.split('.');
+        let mut item = doc.get_ref().get(parts.next()?)?;
+        for p in parts {
+            item = item.get_ref().as_table()?.get(p)?;
+        }
+        Some(item.span())
+    };
+    let span = find(key).or_else(|| find(key.split('.').next()?))?;
+    Some(line_col(text, span.start))
+}
 
 /// The whole configuration (`machrt run --config BOARD.toml`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -134,12 +183,12 @@ impl BoardConfig {
     /// An architecture's board: `mach-rt` 8 chips with the shared 64 MB L3; `dual-streaming`
     /// (ray stream in DRAM) and `conventional` one chip and no L3; the same TM, cache, DRAM
     /// and energy defaults (Mach-RT Table 1).
-    pub fn preset(name: &str) -> Result<BoardConfig, String> {
+    pub fn preset(name: &str) -> Result<BoardConfig, UnknownPreset> {
         let mut c = BoardConfig::default();
         c.board.chips = match name {
             "mach-rt" => 8,
             "dual-streaming" | "conventional" => 1,
-            other => return Err(format!("unknown preset `{other}`: expected {}", PRESETS.join(", "))),
+            other => return Err(UnknownPreset(other.to_string())),
         };
         if name == "dual-streaming" {
             c.stream_hw.rays = RayHome::Dram;
@@ -153,21 +202,32 @@ impl BoardConfig {
         Ok(c)
     }
 
-    /// Reads and parses a config file; errors name the file, then the line and the key.
-    pub fn load(path: &std::path::Path) -> Result<BoardConfig, String> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| format!("error: cannot read `{}`: {e}", path.display()))?;
-        BoardConfig::from_toml(&text).map_err(|e| format!("error: {}: {e}", path.display()))
+    /// Reads and parses a config file; errors name the file, the line and the column of the
+    /// key they are about.
+    pub fn load(path: &Path) -> Result<BoardConfig, BoardConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| BoardConfigError::Read { path: path.to_path_buf(), source })?;
+        BoardConfig::parse(&path.display().to_string(), &text)
     }
 
     /// Parses TOML; errors name the line and the key.
-    pub fn from_toml(text: &str) -> Result<BoardConfig, String> {
-        let c: BoardConfig = toml::from_str(text).map_err(|e| e.to_string())?;
-        c.validate()?;
+    pub fn from_toml(text: &str) -> Result<BoardConfig, BoardConfigError> {
+        BoardConfig::parse("board config", text)
+    }
+
+    /// Parses the TOML text of the file called `name`.
+    pub fn parse(name: &str, text: &str) -> Result<BoardConfig, BoardConfigError> {
+        let c: BoardConfig = toml::from_str(text).map_err(|e| {
+            let at = e.span().map(|s| line_col(text, s.start));
+            BoardConfigError::Parse { location: located(name, at), message: e.message().trim_end().to_string() }
+        })?;
+        c.validate().map_err(|source| BoardConfigError::Invalid {
+            location: located(name, key_position(text, source.key())),
+            source,
+        })?;
         Ok(c)
     }
 
-    /// Checks values that parse but cannot run.
     /// The sections one chip's timing models are built from.
     pub fn chip_models(&self) -> ChipModels {
         ChipModels {
@@ -183,40 +243,47 @@ impl BoardConfig {
         }
     }
 
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks values that parse but cannot run.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let b = &self.board;
         if b.chips == 0 || b.tms_per_chip == 0 || b.tps_per_tm == 0 {
-            return Err("board: chips, tms_per_chip and tps_per_tm must all be at least 1".into());
+            return Err(ConfigError::new("board: chips, tms_per_chip and tps_per_tm must all be at least 1"));
         }
         let threads = u64::from(b.chips) * u64::from(b.tms_per_chip) * u64::from(b.tps_per_tm);
         let stack_room = u64::from(machrt_isa::memmap::STACK_END - machrt_isa::memmap::STACK_BASE);
         if self.run.stack_bytes < 256 || !self.run.stack_bytes.is_multiple_of(16) {
-            return Err(format!("run.stack_bytes = {}: must be a multiple of 16, at least 256", self.run.stack_bytes));
+            return Err(ConfigError::new(format!(
+                "run.stack_bytes = {}: must be a multiple of 16, at least 256",
+                self.run.stack_bytes
+            )));
         }
         if threads * u64::from(self.run.stack_bytes) > stack_room {
-            return Err(format!(
+            return Err(ConfigError::new(format!(
                 "{threads} threads x {} stack bytes exceed the {stack_room:#x}-byte stack region; lower run.stack_bytes",
                 self.run.stack_bytes
-            ));
+            )));
         }
         if self.run.quantum == 0 {
-            return Err("run.quantum must be at least 1".into());
+            return Err(ConfigError::new("run.quantum must be at least 1"));
         }
         if self.stream.max_rays == 0 {
-            return Err("stream.max_rays must be at least 1".into());
+            return Err(ConfigError::new("stream.max_rays must be at least 1"));
         }
         if self.run.epoch_cycles == 0 {
-            return Err("run.epoch_cycles must be at least 1".into());
+            return Err(ConfigError::new("run.epoch_cycles must be at least 1"));
         }
         let t = &self.timing;
         if !(t.clock_ghz > 0.0 && t.clock_ghz.is_finite()) {
-            return Err(format!("timing.clock_ghz = {}: must be a positive number", t.clock_ghz));
+            return Err(ConfigError::new(format!("timing.clock_ghz = {}: must be a positive number", t.clock_ghz)));
         }
         if t.lookahead_cycles > 4096 {
-            return Err(format!("timing.lookahead_cycles = {}: at most 4096", t.lookahead_cycles));
+            return Err(ConfigError::new(format!("timing.lookahead_cycles = {}: at most 4096", t.lookahead_cycles)));
         }
         if self.icache.banks != 0 && !self.icache.banks.is_power_of_two() {
-            return Err(format!("icache.banks = {}: must be a power of two (or 0)", self.icache.banks));
+            return Err(ConfigError::new(format!(
+                "icache.banks = {}: must be a power of two (or 0)",
+                self.icache.banks
+            )));
         }
         for (name, u) in [
             ("units.ray_box", &self.units.ray_box),
@@ -225,13 +292,13 @@ impl BoardConfig {
             ("units.int_mul_div", &self.units.int_mul_div),
         ] {
             if u.interval == 0 || u.interval > 1024 {
-                return Err(format!("{name}.interval = {}: must be 1 to 1024 cycles", u.interval));
+                return Err(ConfigError::new(format!("{name}.interval = {}: must be 1 to 1024 cycles", u.interval)));
             }
         }
         self.l1.validate("l1")?;
         self.l2.validate("l2")?;
         if self.l1.line_bytes > self.l2.line_bytes {
-            return Err("l1.line_bytes must not exceed l2.line_bytes".into());
+            return Err(ConfigError::new("l1.line_bytes must not exceed l2.line_bytes"));
         }
         self.stream_hw.validate()?;
         self.link.validate()?;
@@ -247,9 +314,9 @@ impl BoardConfig {
 
     /// A board of `n` threads: one chip, one TM of `n` TPs up to 16, then TMs of 16, then
     /// chips of 32 TMs.
-    pub fn with_threads(mut self, n: u32) -> Result<BoardConfig, String> {
+    pub fn with_threads(mut self, n: u32) -> Result<BoardConfig, ConfigError> {
         if n == 0 {
-            return Err("--threads must be at least 1".into());
+            return Err(ConfigError::new("--threads must be at least 1"));
         }
         let per_chip = 32 * 16;
         let b = &mut self.board;
@@ -257,14 +324,16 @@ impl BoardConfig {
             *b = Board { chips: 1, tms_per_chip: 1, tps_per_tm: n };
         } else if n <= per_chip {
             if !n.is_multiple_of(16) {
-                return Err(format!("--threads {n}: above 16, use a multiple of 16 (TMs of 16 threads)"));
+                return Err(ConfigError::new(format!(
+                    "--threads {n}: above 16, use a multiple of 16 (TMs of 16 threads)"
+                )));
             }
             *b = Board { chips: 1, tms_per_chip: n / 16, tps_per_tm: 16 };
         } else {
             if !n.is_multiple_of(per_chip) {
-                return Err(format!(
+                return Err(ConfigError::new(format!(
                     "--threads {n}: above {per_chip}, use a multiple of {per_chip} (chips of 32 TMs x 16)"
-                ));
+                )));
             }
             *b = Board { chips: n / per_chip, tms_per_chip: 32, tps_per_tm: 16 };
         }
@@ -326,8 +395,9 @@ fn section_struct(section: &str) -> &'static str {
 }
 
 /// The configuration as TOML with every field, each preceded by its documentation.
-pub fn annotated_toml(c: &BoardConfig) -> Result<String, String> {
-    let text = toml::to_string(c).map_err(|e| e.to_string())?;
+pub fn annotated_toml(c: &BoardConfig) -> String {
+    // Every field is a number, a string, a bool or a table of them: always representable.
+    let text = toml::to_string(c).expect("a board configuration is plain TOML");
     let docs = field_docs();
     let wrap = |out: &mut String, doc: &str| {
         let mut line = String::from("#");
@@ -363,7 +433,7 @@ pub fn annotated_toml(c: &BoardConfig) -> Result<String, String> {
     }
     // What is printed must read back as the same configuration.
     debug_assert_eq!(BoardConfig::from_toml(&out).ok().as_ref(), Some(c));
-    Ok(out)
+    out
 }
 
 #[cfg(test)]
@@ -396,7 +466,7 @@ mod tests {
     fn defaults_unknown_keys_and_thread_shapes() {
         let c = BoardConfig::from_toml("").unwrap();
         assert_eq!(c.threads(), 4096);
-        let e = BoardConfig::from_toml("[board]\nchip = 2\n").unwrap_err();
+        let e = BoardConfig::from_toml("[board]\nchip = 2\n").unwrap_err().to_string();
         assert!(e.contains("chip"), "{e}");
         let c = BoardConfig::from_toml("[board]\nchips = 2\n[stream]\norder = \"depth-first\"\n").unwrap();
         assert_eq!((c.threads(), c.stream.order), (1024, Order::DepthFirst));
@@ -405,5 +475,24 @@ mod tests {
         assert_eq!(BoardConfig::default().with_threads(64).unwrap().board.tms_per_chip, 4);
         assert_eq!(BoardConfig::default().with_threads(2048).unwrap().board.chips, 4);
         assert!(BoardConfig::default().with_threads(40).is_err());
+    }
+
+    #[test]
+    fn errors_name_the_line_and_column_of_their_key() {
+        let at = |text: &str| BoardConfig::parse("b.toml", text).unwrap_err().to_string();
+        // A value that parses but cannot run: located at the value.
+        let e = at("[board]\nchips = 2\n\n[link]\nbytes_per_cycle = 64\nlatency_cycles = 4\n");
+        assert!(e.starts_with("b.toml:6:18: error: link.latency_cycles = 4:"), "{e}");
+        // A message about a table (no one key of it): located at the table.
+        let e = at("[dram]\nread_queue = 0\n");
+        assert!(e.starts_with("b.toml:1:1: error: dram: read_queue"), "{e}");
+        // A parse error: toml's own span.
+        let e = at("[board]\nchips = \"two\"\n");
+        assert!(e.starts_with("b.toml:2:9: error: invalid type"), "{e}");
+        let e = at("[stream_hw]\nprefetches = 0\n");
+        assert!(e.starts_with("b.toml:2:14: error: stream_hw.prefetches must be at least 1"), "{e}");
+        // A message that names no key of the file: the file alone.
+        let e = at("[board]\nchips = 16\n[run]\nstack_bytes = 1048576\n");
+        assert!(e.starts_with("b.toml: error: 8192 threads x 1048576 stack bytes"), "{e}");
     }
 }

@@ -2,6 +2,7 @@
 //! an integer/FP loop and a BVH-traversal microkernel, on 1 and on 4096 threads, with one host
 //! worker and with all of them (whose results must be identical).
 
+use crate::say::Say;
 use machrt::config::BoardConfig;
 use machrt::elf::Program;
 use machrt::load::program_from_source;
@@ -29,8 +30,12 @@ pub fn bench(scene: Option<PathBuf>, max_threads: u32) -> Result<(), String> {
     };
     let prepared = machrt_kernels::prepare(scene).map_err(|e| format!("error: {e}"))?;
     let cases = [
-        Case { name: "int/fp loop", program: program_from_source("loop.s", LOOP)?, scene: false },
-        Case { name: "bvh traversal", program: program_from_source("traverse.s", TRAVERSE)?, scene: true },
+        Case { name: "int/fp loop", program: program_from_source("loop.s", LOOP).map_err(|e| e.say())?, scene: false },
+        Case {
+            name: "bvh traversal",
+            program: program_from_source("traverse.s", TRAVERSE).map_err(|e| e.say())?,
+            scene: true,
+        },
     ];
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u32;
     println!("machrt bench: functional emulation, {cores} host cores available");
@@ -53,7 +58,7 @@ pub fn bench(scene: Option<PathBuf>, max_threads: u32) -> Result<(), String> {
                 for _ in 0..reps {
                     let mut config = BoardConfig::default().with_threads(threads).map_err(|e| format!("error: {e}"))?;
                     config.run.host_threads = hosts;
-                    let mut m = Machine::new(config, &case.program)?;
+                    let mut m = Machine::new(config, &case.program).map_err(|e| e.say())?;
                     if case.scene {
                         m.mem.write_bytes(SCENE_BASE, &prepared.image.scene);
                         m.mem.write_bytes(LAUNCH_BLOCK, &prepared.image.launch);

@@ -3,6 +3,7 @@
 //! configuration against other simulators. Reports reads, writes, average read latency,
 //! bandwidth and row-buffer hit rate.
 
+use crate::say::Say;
 use machrt::config::BoardConfig;
 use machrt::timing::dram::Dram;
 use std::path::{Path, PathBuf};
@@ -67,7 +68,7 @@ fn parse(path: &Path) -> Result<Vec<Request>, String> {
 
 pub fn dram(args: DramArgs) -> Result<(), String> {
     let config = match &args.config {
-        Some(p) => BoardConfig::load(p)?,
+        Some(p) => BoardConfig::load(p).map_err(|e| e.say())?,
         None => BoardConfig::default(),
     };
     if !args.request_bytes.is_power_of_two() || args.request_bytes < 4 {

@@ -1,10 +1,11 @@
 //! The `machrt` command line: the toolchain today (asm, link, objdump, isa); the emulator
 //! subcommands join it as they land.
 
+use crate::say::Say;
 use clap::{Parser, Subcommand};
 use machrt_asm::link::LinkInput;
 use machrt_asm::objdump::{DumpOptions, disassemble, reassemble};
-use machrt_asm::{AsmOptions, LinkOptions, ObjectFile, assemble_file, link};
+use machrt_asm::{LinkOptions, ObjectFile, link};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -19,6 +20,7 @@ mod profile_cmd;
 mod progress;
 mod render_cmd;
 mod run_cmd;
+mod say;
 
 #[derive(Parser)]
 #[command(name = "machrt", version, about = "Toolchain and emulator for Mach-RT-style ray-tracing thread processors", long_about = None)]
@@ -246,18 +248,7 @@ fn run(command: Command) -> Result<(), String> {
             if c && files.len() != 1 {
                 return Err("error: with -c, give exactly one source file per output object".into());
             }
-            let opts = AsmOptions { include_dirs: include };
-            let mut inputs = Vec::new();
-            let mut all = String::new();
-            for f in &files {
-                match assemble_file(f, &opts) {
-                    Ok(a) => inputs.push(LinkInput { name: f.display().to_string(), object: a.object }),
-                    Err(d) => all.push_str(&d.render()),
-                }
-            }
-            if !all.is_empty() {
-                return Err(all.trim_end().to_string());
-            }
+            let (inputs, _) = machrt::load::assemble_files(&files, &include).map_err(|e| e.say())?;
             if c {
                 return write(&o, &inputs[0].object.to_elf());
             }
@@ -310,10 +301,10 @@ fn run(command: Command) -> Result<(), String> {
         Command::Dram(args) => dram_cmd::dram(args),
         Command::Config { preset, config } => {
             let c = match config {
-                Some(p) => machrt::config::BoardConfig::load(&p)?,
+                Some(p) => machrt::config::BoardConfig::load(&p).map_err(|e| e.say())?,
                 None => machrt::config::BoardConfig::preset(&preset).map_err(|e| format!("error: {e}"))?,
             };
-            print!("{}", machrt::config::annotated_toml(&c)?);
+            print!("{}", machrt::config::annotated_toml(&c));
             Ok(())
         }
         Command::Run(_) | Command::Render(_) | Command::Profile(_) | Command::Compare(_) => {
@@ -335,11 +326,14 @@ fn load_scene(
     if let Some(r) = res {
         let parsed = r.split_once('x').and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)));
         match parsed {
-            Some((w, h)) if (1..=16384).contains(&w) && (1..=16384).contains(&h) => {
+            Some((w, h)) if machrt_kernels::scene::ImageSettings::size_ok(w, h) => {
                 scene.image.width = w;
                 scene.image.height = h;
             }
-            _ => return Err(format!("error: --res `{r}`: expected WIDTHxHEIGHT, each 1..=16384, e.g. 512x512")),
+            _ => {
+                let max = machrt_kernels::scene::MAX_IMAGE_SIDE;
+                return Err(format!("error: --res `{r}`: expected WIDTHxHEIGHT, each 1..={max}, e.g. 512x512"));
+            }
         }
     }
     if let Some(n) = spp {

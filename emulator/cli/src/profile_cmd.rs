@@ -4,7 +4,8 @@
 
 use crate::progress::Spinner;
 use crate::render_cmd::{FrameArgs, frame_job};
-use machrt::frame::{outcome_error, simulate_observed};
+use crate::say::Say;
+use machrt::frame::simulate_observed;
 use machrt::load::load_program;
 use machrt::machine::Machine;
 use machrt::profile::Profile;
@@ -56,30 +57,30 @@ fn profile_inner(mut args: ProfileArgs) -> Result<(), (u8, String)> {
     if args.frame.fidelity.as_deref() == Some("functional") {
         return Err(usage("error: --fidelity functional has no timing to profile; use latency or contention".into()));
     }
-    let (profile, summary) = if !args.program.is_empty() && args.frame.scene.is_none() {
+    let (profile, summary) = if !args.program.is_empty() && args.frame.scene.scene.is_none() {
         let mut config = match &args.frame.config {
-            Some(p) => machrt::config::BoardConfig::load(p).map_err(usage)?,
+            Some(p) => machrt::config::BoardConfig::load(p).map_err(|e| usage(e.say()))?,
             None => machrt::config::BoardConfig::preset(&args.frame.arch).map_err(|e| usage(format!("error: {e}")))?,
         };
         if let Some(n) = args.threads {
             config = config.with_threads(n).map_err(|e| usage(format!("error: {e}")))?;
         }
         let f = args.frame.fidelity.as_deref().unwrap_or("contention");
-        config.run.fidelity = Fidelity::parse(f).map_err(|e| usage(format!("error: {e}")))?;
+        config.run.fidelity = Fidelity::parse(f).map_err(|e| usage(format!("error: --fidelity {e}")))?;
         config.timing.profile = true;
-        if let Some(h) = args.frame.host_threads {
+        if let Some(h) = args.frame.host.host_threads {
             config.run.host_threads = h;
         }
         if let Some(n) = args.frame.max_instructions {
             config.run.max_instructions = n;
         }
         config.validate().map_err(|e| usage(format!("error: {e}")))?;
-        let program = load_program(&args.program, &args.include).map_err(usage)?;
+        let program = load_program(&args.program, &args.include).map_err(|e| usage(e.say()))?;
         let mut m = Machine::new(config, &program).map_err(|e| usage(format!("error: {e}")))?;
         let outcome = m.run(&mut std::io::stdout().lock());
         let err = outcome.error_text();
         if !err.is_empty() {
-            return Err((RUN_FAILED, err));
+            return Err((RUN_FAILED, format!("error: {err}")));
         }
         let t = machrt::summary::summarize(&mut m);
         (Profile::collect(&m), t.map(|t| t.summary))
@@ -92,18 +93,18 @@ fn profile_inner(mut args: ProfileArgs) -> Result<(), (u8, String)> {
         let mut job = frame_job(&args.frame).map_err(usage)?;
         job.opts.board.timing.profile = true;
         let program = if args.program.is_empty() {
-            machrt::frame::kernel_program(job.arch.kernel()).map_err(|e| (RUN_FAILED, e))?
+            machrt::frame::kernel_program(job.arch.kernel()).map_err(|e| (RUN_FAILED, e.say()))?
         } else {
-            load_program(&args.program, &args.include).map_err(usage)?
+            load_program(&args.program, &args.include).map_err(|e| usage(e.say()))?
         };
         let spinner = Spinner::new(true);
         let run = simulate_observed(&job.prepared, &program, &job.opts, &mut |n| spinner.observe(n))
-            .map_err(|e| (RUN_FAILED, e))?;
+            .map_err(|e| (RUN_FAILED, e.say()))?;
         drop(spinner);
         (run.profile, run.timing.map(|t| t.summary))
     };
     let Some(mut profile) = profile else {
-        return Err((RUN_FAILED, outcome_error(&machrt::machine::Outcome::Exited(0)) + "error: no timing recorded"));
+        return Err((RUN_FAILED, "error: no timing recorded".to_string()));
     };
     if let Some(s) = &summary {
         eprint!("{}", machrt::summary::text(s));

@@ -3,6 +3,7 @@
 //! whether the two images are identical.
 
 use crate::progress::Spinner;
+use crate::say::Say;
 use machrt::config::BoardConfig;
 use machrt::frame::{Arch, FrameOptions, kernel_program, report, simulate_observed};
 use machrt::timing::Fidelity;
@@ -11,12 +12,40 @@ use std::process::ExitCode;
 
 use crate::RUN_FAILED;
 
+/// The scene and the frame's size (shared by `render`, `profile` and `compare`).
+#[derive(clap::Args, Clone)]
+pub struct SceneArgs {
+    /// Scene file (TOML); the embedded Cornell box when omitted.
+    pub scene: Option<PathBuf>,
+    /// Image size, overriding the scene file's, e.g. 512x512.
+    #[arg(long, value_name = "WxH")]
+    pub res: Option<String>,
+    /// Samples per pixel (frames accumulated in order), overriding the scene file's.
+    #[arg(long, value_name = "N")]
+    pub spp: Option<u32>,
+}
+
+impl SceneArgs {
+    /// The scene with the overrides applied.
+    pub fn load(&self) -> Result<machrt_kernels::scene::Scene, String> {
+        crate::load_scene(self.scene.clone(), self.res.clone(), self.spp)
+    }
+}
+
+/// How many host workers (shared by `render`, `profile` and `compare`).
+#[derive(clap::Args, Clone)]
+pub struct HostArgs {
+    /// Host worker threads (0: one per core).
+    #[arg(long, value_name = "N")]
+    pub host_threads: Option<u32>,
+}
+
 /// What to simulate: the scene, the architecture and board, the fidelity (shared by
 /// `machrt render`, `machrt profile`).
 #[derive(clap::Args, Clone)]
 pub struct FrameArgs {
-    /// Scene file (TOML); the embedded Cornell box when omitted.
-    pub scene: Option<PathBuf>,
+    #[command(flatten)]
+    pub scene: SceneArgs,
     /// The architecture: mach-rt (stream kernel, 8 chips), dual-streaming (stream kernel, 1
     /// chip) or conventional (whole paths per thread, 1 chip).
     #[arg(long, value_name = "ARCH", default_value = "mach-rt")]
@@ -24,12 +53,6 @@ pub struct FrameArgs {
     /// Chips on the board (overrides the architecture's default and --config).
     #[arg(long, value_name = "N")]
     pub chips: Option<u32>,
-    /// Image size, overriding the scene file's, e.g. 512x512.
-    #[arg(long, value_name = "WxH")]
-    pub res: Option<String>,
-    /// Samples per pixel (frames accumulated in order), overriding the scene file's.
-    #[arg(long, value_name = "N")]
-    pub spp: Option<u32>,
     /// Simulation fidelity: `functional` (every instruction executed, no timing), `latency`
     /// (fixed latencies, no contention) or `contention` (the full models). Default: the
     /// configuration's run.fidelity (functional).
@@ -39,9 +62,8 @@ pub struct FrameArgs {
     /// prints a complete one); --chips overrides its chips.
     #[arg(long, value_name = "BOARD.toml")]
     pub config: Option<PathBuf>,
-    /// Host worker threads (0: one per core).
-    #[arg(long, value_name = "N")]
-    pub host_threads: Option<u32>,
+    #[command(flatten)]
+    pub host: HostArgs,
     /// Stop after this many simulated instructions in all (0: no limit).
     #[arg(long, value_name = "N")]
     pub max_instructions: Option<u64>,
@@ -73,11 +95,11 @@ pub struct FrameJob {
 pub fn frame_job(args: &FrameArgs) -> Result<FrameJob, String> {
     let arch = Arch::parse(&args.arch).map_err(|e| format!("error: --arch: {e}"))?;
     let mut board = match &args.config {
-        Some(p) => BoardConfig::load(p)?,
-        None => BoardConfig::preset(arch.name())?,
+        Some(p) => BoardConfig::load(p).map_err(|e| e.say())?,
+        None => BoardConfig::preset(arch.name()).map_err(|e| e.say())?,
     };
     if let Some(f) = &args.fidelity {
-        board.run.fidelity = Fidelity::parse(f).map_err(|e| format!("error: {e}"))?;
+        board.run.fidelity = Fidelity::parse(f).map_err(|e| format!("error: --fidelity {e}"))?;
     }
     if let Some(c) = args.chips {
         if !(1..=256).contains(&c) {
@@ -85,16 +107,16 @@ pub fn frame_job(args: &FrameArgs) -> Result<FrameJob, String> {
         }
         board.board.chips = c;
     }
-    if let Some(h) = args.host_threads {
+    if let Some(h) = args.host.host_threads {
         board.run.host_threads = h;
     }
     if let Some(n) = args.max_instructions {
         board.run.max_instructions = n;
     }
     board.validate().map_err(|e| format!("error: {e}"))?;
-    let scene = crate::load_scene(args.scene.clone(), args.res.clone(), args.spp)?;
+    let scene = args.scene.load()?;
     let scene_name = scene.name.clone();
-    let prepared = machrt_kernels::prepare(scene).map_err(|e| format!("error: {e}"))?;
+    let prepared = machrt_kernels::prepare(scene).map_err(|e| e.say())?;
     // An image too large for the memory map is the user's input, not a failed run.
     machrt_kernels::layout::work_areas(&prepared.image, board.board.chips, board.threads(), false)
         .map_err(|e| format!("error: {e}"))?;
@@ -120,10 +142,10 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, (u8, String)> {
     let job = frame_job(&args.frame).map_err(bad)?;
     std::fs::create_dir_all(&args.o).map_err(|e| bad(format!("error: cannot create `{}`: {e}", args.o.display())))?;
     let (arch, prepared, scene_name) = (job.arch, &job.prepared, &job.scene_name);
-    let program = kernel_program(arch.kernel()).map_err(|e| (RUN_FAILED, e))?;
+    let program = kernel_program(arch.kernel()).map_err(|e| (RUN_FAILED, e.say()))?;
     let spinner = Spinner::new(true);
-    let run =
-        simulate_observed(prepared, &program, &job.opts, &mut |n| spinner.observe(n)).map_err(|e| (RUN_FAILED, e))?;
+    let run = simulate_observed(prepared, &program, &job.opts, &mut |n| spinner.observe(n))
+        .map_err(|e| (RUN_FAILED, e.say()))?;
     drop(spinner);
     let mut json = report(&run, prepared, arch, scene_name);
     if args.reference {

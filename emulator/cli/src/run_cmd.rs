@@ -1,6 +1,7 @@
 //! `machrt run`: loads a program, builds the board from flags or a config file, runs it and
 //! reports how it ended.
 
+use crate::say::Say;
 use machrt::config::BoardConfig;
 use machrt::load::load_program;
 use machrt::machine::{Machine, Outcome};
@@ -77,7 +78,7 @@ pub fn parse_threads(s: &str, nthreads: u32) -> Result<BTreeSet<u32>, String> {
 
 fn build(args: &RunArgs) -> Result<BoardConfig, String> {
     let mut config = match &args.config {
-        Some(p) => BoardConfig::load(p)?,
+        Some(p) => BoardConfig::load(p).map_err(|e| e.say())?,
         None => BoardConfig::default(),
     };
     if let Some(n) = args.threads {
@@ -93,7 +94,7 @@ fn build(args: &RunArgs) -> Result<BoardConfig, String> {
         config.run.host_threads = h;
     }
     if let Some(f) = &args.fidelity {
-        config.run.fidelity = machrt::timing::Fidelity::parse(f).map_err(|e| format!("error: {e}"))?;
+        config.run.fidelity = machrt::timing::Fidelity::parse(f).map_err(|e| format!("error: --fidelity {e}"))?;
     }
     config.validate().map_err(|e| format!("error: {e}"))?;
     Ok(config)
@@ -112,10 +113,10 @@ pub fn run(args: RunArgs) -> ExitCode {
 fn run_inner(args: &RunArgs) -> Result<ExitCode, String> {
     let config = build(args)?;
     if args.print_config {
-        print!("{}", machrt::config::annotated_toml(&config)?);
+        print!("{}", machrt::config::annotated_toml(&config));
         return Ok(ExitCode::SUCCESS);
     }
-    let program = load_program(&args.program, &args.include)?;
+    let program = load_program(&args.program, &args.include).map_err(|e| e.say())?;
     let trace = match &args.trace {
         Some(t) => parse_threads(t, config.threads())?,
         None => BTreeSet::new(),
@@ -157,7 +158,7 @@ fn run_inner(args: &RunArgs) -> Result<ExitCode, String> {
     let status = outcome.exit_status();
     let error = outcome.error_text();
     if !error.is_empty() {
-        eprintln!("{error}");
+        eprintln!("error: {error}");
     }
     Ok(match outcome {
         Outcome::Exited(_) | Outcome::Tohost(_) => {

@@ -2,7 +2,8 @@
 //! the reference image bit for bit, for every architecture and chip count.
 
 use machrt::config::BoardConfig;
-use machrt::frame::{Arch, FrameOptions, simulate, simulate_with};
+use machrt::frame::{Arch, FrameError, FrameOptions, simulate, simulate_with};
+use machrt::machine::Outcome;
 use machrt_kernels::render::{RayCounts, render};
 use machrt_kernels::scene::Scene;
 
@@ -246,7 +247,7 @@ fn broken(src: &str, limit: u64) -> String {
     o.board.run.max_instructions = limit;
     match simulate_with(&p, &program, &o) {
         Ok(_) => panic!("the broken kernel ran"),
-        Err(e) => e,
+        Err(e) => e.to_string(),
     }
 }
 
@@ -279,7 +280,8 @@ fn a_broken_kernel_gets_a_clear_report() {
     let mut o = options(Arch::Conventional, 1);
     o.board.run.max_instructions = 50_000;
     let e = simulate(&p, &o).err().expect("the limit stops the run");
-    assert!(e.contains("instruction limit"), "{e}");
+    assert!(matches!(e, FrameError::Run { outcome: Outcome::InstructionLimit(_), .. }), "{e}");
+    assert!(e.to_string().contains("instruction limit"), "{e}");
 }
 
 #[test]

@@ -3,7 +3,6 @@
 //! defect is an error that says what and where; nothing here panics on any input.
 
 use machrt_isa::memmap::{EF_RISCV_RVC, EM_RISCV, PROGRAM_BASE, STACK_BASE};
-use std::fmt;
 
 /// A loadable segment.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -30,16 +29,9 @@ pub struct Program {
 }
 
 /// Why a file is not a runnable executable.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
 pub struct ElfError(pub String);
-
-impl fmt::Display for ElfError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for ElfError {}
 
 fn err<T>(msg: impl Into<String>) -> Result<T, ElfError> {
     Err(ElfError(msg.into()))

@@ -36,8 +36,8 @@ pub fn host_service(h: &mut Hart, mem: &Memory, out: &mut Vec<u8>, regions: &mut
             let _ = writeln!(out, "{:?}", f32::from_bits(h.f[10]));
         }
         HostService::PrintString => {
-            if let Err(e) = print_string(mem, a0, out) {
-                return Served::Fault(e);
+            if let Err(fault) = print_string(mem, a0, out) {
+                return fault;
             }
         }
         HostService::PrintChar => out.push(a0 as u8),
@@ -58,21 +58,21 @@ pub fn host_service(h: &mut Hart, mem: &Memory, out: &mut Vec<u8>, regions: &mut
 }
 
 /// Copies the NUL-terminated string at `a0` to `out` (at most 1 MiB).
-fn print_string(mem: &Memory, a0: u32, out: &mut Vec<u8>) -> Result<(), String> {
+fn print_string(mem: &Memory, a0: u32, out: &mut Vec<u8>) -> Result<(), Served> {
     let mut a = a0;
     loop {
         match mem.load(a, 1) {
             Ok(0) => return Ok(()),
             Ok(b) => out.push(b as u8),
             Err(_) => {
-                return Err(format!(
+                return Err(Served::Fault(format!(
                     "host service print_string: the string at {a0:#010x} runs into unmapped memory at {a:#010x}"
-                ));
+                )));
             }
         }
         a = a.wrapping_add(1);
         if a.wrapping_sub(a0) > 1 << 20 {
-            return Err(format!("host service print_string: no NUL within 1 MiB of {a0:#010x}"));
+            return Err(Served::Fault(format!("host service print_string: no NUL within 1 MiB of {a0:#010x}")));
         }
     }
 }

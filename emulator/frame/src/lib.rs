@@ -3,7 +3,11 @@
 //! only (DESIGN.md section 2); this module picks both, lays out the kernels' work areas,
 //! runs the board and reads the frame buffer back.
 
+pub mod compare;
+pub mod error;
 pub mod load;
+
+pub use error::{FrameError, LoadError, UnknownArch, outcome_error};
 
 use machrt_asm::link::LinkInput;
 use machrt_asm::{AsmOptions, SourceLoader, assemble_with};
@@ -31,12 +35,12 @@ pub enum Arch {
 }
 
 impl Arch {
-    pub fn parse(s: &str) -> Result<Arch, String> {
+    pub fn parse(s: &str) -> Result<Arch, UnknownArch> {
         match s {
             "mach-rt" => Ok(Arch::MachRt),
             "dual-streaming" => Ok(Arch::DualStreaming),
             "conventional" => Ok(Arch::Conventional),
-            _ => Err(format!("unknown architecture `{s}` (mach-rt, dual-streaming or conventional)")),
+            _ => Err(UnknownArch(s.to_string())),
         }
     }
     pub fn name(self) -> &'static str {
@@ -70,10 +74,11 @@ impl SourceLoader for KernelSources {
 }
 
 /// Assembles and links an embedded kernel.
-pub fn kernel_program(kernel: Kernel) -> Result<Program, String> {
+pub fn kernel_program(kernel: Kernel) -> Result<Program, LoadError> {
     let name = kernel.file();
-    let text = machrt_kernels::asm::source(name).ok_or_else(|| format!("no kernel source `{name}`"))?;
-    let a = assemble_with(name, &text, &KernelSources, &AsmOptions::default()).map_err(|d| d.render())?;
+    // Every kernel's source is embedded (machrt_kernels::asm).
+    let text = machrt_kernels::asm::source(name).expect("an embedded kernel source");
+    let a = assemble_with(name, &text, &KernelSources, &AsmOptions::default())?;
     let inputs = vec![LinkInput { name: name.to_string(), object: a.object }];
     load::finish(&inputs, &[a.lines])
 }
@@ -125,19 +130,9 @@ impl RayTotals {
     }
 }
 
-/// A run that did not end with every thread exiting 0, in words.
-pub fn outcome_error(outcome: &Outcome) -> String {
-    match outcome {
-        Outcome::Exited(0) => String::new(),
-        Outcome::Exited(c) => format!("error: the kernel exited with status {c}"),
-        Outcome::Tohost(v) => format!("error: the kernel wrote {v:#x} to tohost"),
-        other => other.error_text(),
-    }
-}
-
 /// Runs one frame of `prepared` (its image size, spp and depth) with `program` (normally
 /// [`kernel_program`] of the architecture's kernel).
-pub fn simulate_with(prepared: &Prepared, program: &Program, opts: &FrameOptions) -> Result<FrameRun, String> {
+pub fn simulate_with(prepared: &Prepared, program: &Program, opts: &FrameOptions) -> Result<FrameRun, FrameError> {
     simulate_observed(prepared, program, opts, &mut |_| {})
 }
 
@@ -148,13 +143,12 @@ pub fn simulate_observed(
     program: &Program,
     opts: &FrameOptions,
     observe: &mut dyn FnMut(u64),
-) -> Result<FrameRun, String> {
+) -> Result<FrameRun, FrameError> {
     let board = opts.board.clone();
     let (chips, threads) = (board.board.chips, board.threads());
     let mut image = prepared.image.clone();
-    let areas =
-        layout::place_work_areas(&mut image, chips, threads, opts.hit_log).map_err(|e| format!("error: {e}"))?;
-    let mut m = Machine::new(board.clone(), program).map_err(|e| format!("error: {e}"))?;
+    let areas = layout::place_work_areas(&mut image, chips, threads, opts.hit_log)?;
+    let mut m = Machine::new(board.clone(), program)?;
     m.mem.write_bytes(SCENE_BASE, &image.scene);
     m.mem.write_bytes(LAUNCH_BLOCK, &image.launch);
     if opts.cache_trace
@@ -167,17 +161,17 @@ pub fn simulate_observed(
     let outcome = m.run_observed(&mut sink, observe);
     let wall_seconds = start.elapsed().as_secs_f64();
     if outcome != Outcome::Exited(0) {
-        let mut e = outcome_error(&outcome);
+        let mut detail = String::new();
         if let Outcome::InstructionLimit(_) = outcome {
             let threads = m.unfinished_threads();
             for t in threads.iter().take(8) {
-                e.push_str(&format!("\n  {t}"));
+                detail.push_str(&format!("\n  {t}"));
             }
             if threads.len() > 8 {
-                e.push_str(&format!("\n  ... and {} more threads", threads.len() - 8));
+                detail.push_str(&format!("\n  ... and {} more threads", threads.len() - 8));
             }
         }
-        return Err(e);
+        return Err(FrameError::Run { outcome, detail });
     }
     let (w, h) = (prepared.scene.image.width, prepared.scene.image.height);
     let rgb = (0..w * h * 3).map(|i| f32::from_bits(m.mem.peek_word(image.framebuffer + 4 * i))).collect();
@@ -210,7 +204,7 @@ pub fn simulate_observed(
 }
 
 /// [`simulate_with`] the architecture's own kernel.
-pub fn simulate(prepared: &Prepared, opts: &FrameOptions) -> Result<FrameRun, String> {
+pub fn simulate(prepared: &Prepared, opts: &FrameOptions) -> Result<FrameRun, FrameError> {
     let program = kernel_program(opts.arch.kernel())?;
     simulate_with(prepared, &program, opts)
 }

@@ -1,54 +1,65 @@
 //! Programs from the command line: an ELF executable, or assembly sources that are assembled
 //! and linked on the fly (with the same toolchain as `machrt asm`).
 
+use crate::error::LoadError;
 use machrt_asm::link::LinkInput;
 use machrt_asm::{AsmOptions, LineEntry, LinkOptions, assemble_file, assemble_source, link};
 use machrt_core::elf::{self, Program};
 use std::path::PathBuf;
 
 /// Loads an executable from one ELF file or from one or more `.s` files.
-pub fn load_program(files: &[PathBuf], include_dirs: &[PathBuf]) -> Result<Program, String> {
+pub fn load_program(files: &[PathBuf], include_dirs: &[PathBuf]) -> Result<Program, LoadError> {
     if files.is_empty() {
-        return Err("error: no program given".into());
+        return Err(LoadError::NoProgram);
     }
     if files.len() == 1 {
-        let bytes =
-            std::fs::read(&files[0]).map_err(|e| format!("error: cannot read `{}`: {e}", files[0].display()))?;
+        let path = &files[0];
+        let bytes = std::fs::read(path).map_err(|source| LoadError::Read { path: path.clone(), source })?;
         if elf::looks_like_elf(&bytes) {
-            return elf::parse(&bytes).map_err(|e| format!("error: {}: {e}", files[0].display()));
+            return elf::parse(&bytes).map_err(|source| LoadError::Elf { path: path.clone(), source });
         }
     }
+    let (inputs, tables) = assemble_files(files, include_dirs)?;
+    finish(&inputs, &tables)
+}
+
+/// Assembles each source into an object with its line table; every file's errors are
+/// reported, not only the first's.
+pub fn assemble_files(
+    files: &[PathBuf],
+    include_dirs: &[PathBuf],
+) -> Result<(Vec<LinkInput>, Vec<Vec<LineEntry>>), LoadError> {
     let opts = AsmOptions { include_dirs: include_dirs.to_vec() };
     let mut inputs = Vec::new();
     let mut tables = Vec::new();
-    let mut errors = String::new();
+    let mut errors = Vec::new();
     for f in files {
         match assemble_file(f, &opts) {
             Ok(a) => {
                 inputs.push(LinkInput { name: f.display().to_string(), object: a.object });
                 tables.push(a.lines);
             }
-            Err(d) => errors.push_str(&d.render()),
+            Err(d) => errors.push(d),
         }
     }
     if !errors.is_empty() {
-        return Err(errors.trim_end().to_string());
+        return Err(LoadError::Assembly(errors));
     }
-    finish(&inputs, &tables)
+    Ok((inputs, tables))
 }
 
 /// Links assembled inputs into a program that keeps their line tables.
-pub fn finish(inputs: &[LinkInput], tables: &[Vec<LineEntry>]) -> Result<Program, String> {
-    let linked = link(inputs, &LinkOptions { entry: Some("_start".into()) }).map_err(|d| d.render())?;
-    let mut p = elf::parse(&linked.elf).map_err(|e| format!("error: linked program: {e}"))?;
+pub fn finish(inputs: &[LinkInput], tables: &[Vec<LineEntry>]) -> Result<Program, LoadError> {
+    let linked = link(inputs, &LinkOptions { entry: Some("_start".into()) })?;
+    let mut p = elf::parse(&linked.elf).map_err(LoadError::Linked)?;
     let refs: Vec<&[LineEntry]> = tables.iter().map(Vec::as_slice).collect();
     p.lines = linked.line_map(&refs).into_iter().map(|(a, f, l)| (a, f.to_string(), l)).collect();
     Ok(p)
 }
 
 /// Assembles and links one in-memory source (tests, examples).
-pub fn program_from_source(name: &str, text: &str) -> Result<Program, String> {
-    let a = assemble_source(name, text).map_err(|d| d.render())?;
+pub fn program_from_source(name: &str, text: &str) -> Result<Program, LoadError> {
+    let a = assemble_source(name, text)?;
     let inputs = vec![LinkInput { name: name.to_string(), object: a.object }];
     finish(&inputs, &[a.lines])
 }

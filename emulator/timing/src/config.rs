@@ -4,6 +4,31 @@
 
 use serde::{Deserialize, Serialize};
 
+/// A configuration value that parses but cannot run. The message starts with the dotted key
+/// it is about (`link.latency_cycles = 4: must be 8 to 4096`), which is how the board's loader
+/// finds its line in the file.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
+pub struct ConfigError {
+    pub message: String,
+}
+
+impl ConfigError {
+    pub fn new(message: impl Into<String>) -> ConfigError {
+        ConfigError { message: message.into() }
+    }
+
+    /// The key the message is about: its first word, up to a space, `:` or `=`.
+    pub fn key(&self) -> &str {
+        self.message.split([' ', ':', '=', ',']).next().unwrap_or("")
+    }
+}
+
+/// A fidelity name that is none of the three.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("`{0}`: expected functional, latency or contention")]
+pub struct UnknownFidelity(pub String);
+
 /// This file's text: the board prints each field's doc comment beside it (`machrt config`).
 pub const SOURCE: &str = include_str!("config.rs");
 
@@ -30,12 +55,12 @@ impl Fidelity {
         }
     }
 
-    pub fn parse(s: &str) -> Result<Fidelity, String> {
+    pub fn parse(s: &str) -> Result<Fidelity, UnknownFidelity> {
         match s {
             "functional" => Ok(Fidelity::Functional),
             "latency" => Ok(Fidelity::Latency),
             "contention" => Ok(Fidelity::Contention),
-            other => Err(format!("--fidelity `{other}`: expected functional, latency or contention")),
+            other => Err(UnknownFidelity(other.to_string())),
         }
     }
 }
@@ -499,18 +524,18 @@ impl Default for StreamHw {
 }
 
 impl StreamHw {
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         for (name, v) in [
             ("scene_buffer_banks", self.scene_buffer_banks),
             ("vector_buffer_banks", self.vector_buffer_banks),
             ("frame_buffer_banks", self.frame_buffer_banks),
         ] {
             if v == 0 || !v.is_power_of_two() {
-                return Err(format!("stream_hw.{name} = {v}: must be a power of two"));
+                return Err(ConfigError::new(format!("stream_hw.{name} = {v}: must be a power of two")));
             }
         }
         if self.prefetches == 0 {
-            return Err("stream_hw.prefetches must be at least 1".into());
+            return Err(ConfigError::new("stream_hw.prefetches must be at least 1"));
         }
         for (name, v) in [
             ("ray_bytes", self.ray_bytes),
@@ -519,14 +544,14 @@ impl StreamHw {
             ("scene_buffer_bytes", self.scene_buffer_bytes),
         ] {
             if v == 0 {
-                return Err(format!("stream_hw.{name} must be at least 1"));
+                return Err(ConfigError::new(format!("stream_hw.{name} must be at least 1")));
             }
         }
         if self.staging_bytes < self.ray_bytes {
-            return Err(format!(
+            return Err(ConfigError::new(format!(
                 "stream_hw.staging_bytes = {}: must hold at least one ray ({} bytes)",
                 self.staging_bytes, self.ray_bytes
-            ));
+            )));
         }
         Ok(())
     }
@@ -588,26 +613,26 @@ impl L3 {
         }
     }
 
-    pub fn validate(&self, line_bytes: u32) -> Result<(), String> {
+    pub fn validate(&self, line_bytes: u32) -> Result<(), ConfigError> {
         if self.size_bytes != 0 {
             self.cache(line_bytes).validate("l3")?;
         } else if self.banks == 0 || !self.banks.is_power_of_two() {
-            return Err(format!("l3.banks = {}: must be a power of two", self.banks));
+            return Err(ConfigError::new(format!("l3.banks = {}: must be a power of two", self.banks)));
         }
         Ok(())
     }
 }
 
 impl Link {
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if self.latency_cycles < 8 || self.latency_cycles > 4096 {
-            return Err(format!(
+            return Err(ConfigError::new(format!(
                 "link.latency_cycles = {}: must be 8 to 4096 (rounds last twice the link latency)",
                 self.latency_cycles
-            ));
+            )));
         }
         if self.bytes_per_cycle == 0 {
-            return Err("link.bytes_per_cycle must be at least 1".into());
+            return Err(ConfigError::new("link.bytes_per_cycle must be at least 1"));
         }
         Ok(())
     }
@@ -672,51 +697,59 @@ pub fn default_l2() -> CacheConfig {
 }
 
 impl CacheConfig {
-    pub fn validate(&self, name: &str) -> Result<(), String> {
+    pub fn validate(&self, name: &str) -> Result<(), ConfigError> {
         let p2 = |v: u32| v != 0 && v.is_power_of_two();
         if !p2(self.line_bytes) || self.line_bytes < 4 {
-            return Err(format!("{name}.line_bytes = {}: must be a power of two, at least 4", self.line_bytes));
+            return Err(ConfigError::new(format!(
+                "{name}.line_bytes = {}: must be a power of two, at least 4",
+                self.line_bytes
+            )));
         }
         if self.ways == 0 || !self.size_bytes.is_multiple_of(self.line_bytes * self.ways) {
-            return Err(format!(
+            return Err(ConfigError::new(format!(
                 "{name}: size_bytes {} must be a multiple of line_bytes x ways ({} x {})",
                 self.size_bytes, self.line_bytes, self.ways
-            ));
+            )));
         }
         let sets = self.size_bytes / self.line_bytes / self.ways;
         if !p2(sets) {
-            return Err(format!("{name}: {sets} sets (size / line / ways) must be a power of two"));
+            return Err(ConfigError::new(format!("{name}: {sets} sets (size / line / ways) must be a power of two")));
         }
         if !p2(self.banks) {
-            return Err(format!("{name}.banks = {}: must be a power of two", self.banks));
+            return Err(ConfigError::new(format!("{name}.banks = {}: must be a power of two", self.banks)));
         }
         if self.mshrs == 0 || self.hit_cycles == 0 {
-            return Err(format!("{name}: mshrs and hit_cycles must be at least 1"));
+            return Err(ConfigError::new(format!("{name}: mshrs and hit_cycles must be at least 1")));
         }
         Ok(())
     }
 }
 
 impl DramConfig {
-    pub fn validate(&self, line_bytes: u32) -> Result<(), String> {
+    pub fn validate(&self, line_bytes: u32) -> Result<(), ConfigError> {
         let p2 = |v: u32| v != 0 && v.is_power_of_two();
         if !p2(self.channels) || !p2(self.banks) {
-            return Err("dram.channels and dram.banks must be powers of two".into());
+            return Err(ConfigError::new("dram.channels and dram.banks must be powers of two"));
         }
         if !p2(self.row_bytes) || self.row_bytes < line_bytes {
-            return Err(format!("dram.row_bytes = {}: a power of two, at least one L2 line", self.row_bytes));
+            return Err(ConfigError::new(format!(
+                "dram.row_bytes = {}: a power of two, at least one L2 line",
+                self.row_bytes
+            )));
         }
         if self.bytes_per_clock == 0 || self.clock_ghz.is_nan() || self.clock_ghz <= 0.0 {
-            return Err("dram.bytes_per_clock and dram.clock_ghz must be positive".into());
+            return Err(ConfigError::new("dram.bytes_per_clock and dram.clock_ghz must be positive"));
         }
         if self.read_queue == 0 || self.write_queue == 0 || self.write_low >= self.write_high {
-            return Err("dram: read_queue and write_queue must be at least 1, write_low below write_high".into());
+            return Err(ConfigError::new(
+                "dram: read_queue and write_queue must be at least 1, write_low below write_high",
+            ));
         }
         if self.write_high > self.write_queue {
-            return Err("dram.write_high must not exceed dram.write_queue".into());
+            return Err(ConfigError::new("dram.write_high must not exceed dram.write_queue"));
         }
         if self.t_refi != 0 && self.t_refi <= self.t_rfc {
-            return Err("dram.t_refi must exceed dram.t_rfc (or be 0 for no refresh)".into());
+            return Err(ConfigError::new("dram.t_refi must exceed dram.t_rfc (or be 0 for no refresh)"));
         }
         Ok(())
     }

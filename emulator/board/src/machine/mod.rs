@@ -16,6 +16,7 @@ use machrt_core::trace::{instruction_text, run_traced};
 use machrt_isa::memmap::{STACK_BASE, STACK_END};
 use machrt_isa::{INSTRUCTIONS, TimingClass};
 use machrt_timing::Fidelity;
+use machrt_timing::config::ConfigError;
 use machrt_timing::engine::ChipTiming;
 use machrt_timing::params::Params;
 use machrt_timing::slice::Slice;
@@ -77,11 +78,11 @@ impl Outcome {
     pub fn error_text(&self) -> String {
         match self {
             Outcome::Exited(_) | Outcome::Tohost(_) => String::new(),
-            Outcome::InstructionLimit(n) => format!("error: instruction limit reached after {n} instructions"),
-            Outcome::Fault(r) => format!("error: {r}"),
+            Outcome::InstructionLimit(n) => format!("instruction limit reached after {n} instructions"),
+            Outcome::Fault(r) => r.to_string(),
             Outcome::Deadlock(threads) => {
                 let mut s = format!(
-                    "error: deadlock: every remaining thread waits on the stream hardware ({} threads)",
+                    "deadlock: every remaining thread waits on the stream hardware ({} threads)",
                     threads.len()
                 );
                 for t in threads.iter().take(32) {
@@ -156,7 +157,7 @@ const MAX_DECODED: u32 = 16 << 20;
 
 impl Machine {
     /// Builds the board and loads the program into memory.
-    pub fn new(config: BoardConfig, program: &Program) -> Result<Machine, String> {
+    pub fn new(config: BoardConfig, program: &Program) -> Result<Machine, ConfigError> {
         config.validate()?;
         let mem = Memory::new();
         for s in &program.segments {
