@@ -3,6 +3,7 @@
 
 use crate::alias::ALIASES;
 use crate::csr::CSRS;
+use crate::table::{Effects, Mem, RayUse};
 use crate::table::{Extension, Field, INSTRUCTIONS, InstrSpec, Operand, TimingClass};
 use crate::xrt::{GETF_SELECTORS, GETI_SELECTORS, HOST_SERVICES};
 use std::fmt::Write;
@@ -41,8 +42,29 @@ fn row_md(out: &mut String, r: &InstrSpec) {
     let aqrl = r.pattern.split_whitespace().any(|t| t == "aq");
     let _ = writeln!(out, "#### `{}`\n", r.mnemonic);
     let _ = writeln!(out, "`{}`  \n", syntax(r.mnemonic, r.operands, aqrl));
-    let _ = writeln!(out, "{}  \ntiming class: `{}`\n", r.semantics, r.class.name());
+    let _ = writeln!(out, "{}  \ntiming class: `{}`{}\n", r.semantics, r.class.name(), effects_md(&r.effects));
     let _ = writeln!(out, "```text\n{}\n```\n", diagram(r.pattern));
+}
+
+/// The row's effects beyond its registers, as a suffix of the timing-class line.
+fn effects_md(fx: &Effects) -> String {
+    let mut parts = Vec::new();
+    match fx.mem {
+        Mem::Nothing => {}
+        Mem::Load(n) => parts.push(format!("loads {n} byte{}", if n == 1 { "" } else { "s" })),
+        Mem::Store(n) => parts.push(format!("stores {n} byte{}", if n == 1 { "" } else { "s" })),
+        Mem::Atomic => parts.push("an atomic word access at the L2".to_string()),
+        Mem::Record(n) => parts.push(format!("reads a {n}-byte record")),
+    }
+    match fx.ray {
+        RayUse::Untouched => {}
+        RayUse::Read => parts.push("reads the ray state".to_string()),
+        RayUse::ReadWrite => parts.push("reads and writes the ray state".to_string()),
+    }
+    if fx.waits {
+        parts.push("may wait for the stream hardware".to_string());
+    }
+    if parts.is_empty() { String::new() } else { format!("; {}", parts.join(", ")) }
 }
 
 /// The whole of `ISA.md`.

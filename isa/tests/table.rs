@@ -162,3 +162,52 @@ fn known_encodings() {
     assert_eq!(decode(0x0000_0000), None);
     assert_eq!(decode(0xffff_ffff), None);
 }
+
+#[test]
+fn each_row_states_its_memory_ray_and_wait_effects() {
+    use machrt_isa::table::{BOX_PAIR_BYTES, Extension, Mem, RayUse, TRIANGLE_BYTES, TimingClass};
+    for r in INSTRUCTIONS {
+        let fx = r.effects;
+        let memory_class = matches!(
+            r.class,
+            TimingClass::Load | TimingClass::FpLoad | TimingClass::Store | TimingClass::FpStore | TimingClass::Atomic
+        );
+        // The width a load or store names in its semantics (`mem8[`, `mem16[`, `mem32[`).
+        let width = ["mem8[", "mem16[", "mem32["].iter().position(|w| r.semantics.contains(w)).map(|k| 1u8 << k);
+        match fx.mem {
+            Mem::Load(n) => {
+                assert!(matches!(r.class, TimingClass::Load | TimingClass::FpLoad), "{}", r.mnemonic);
+                assert_eq!(Some(n), width, "{}: the width its semantics name", r.mnemonic);
+            }
+            Mem::Store(n) => {
+                assert!(matches!(r.class, TimingClass::Store | TimingClass::FpStore), "{}", r.mnemonic);
+                assert_eq!(Some(n), width, "{}: the width its semantics name", r.mnemonic);
+            }
+            Mem::Atomic => assert_eq!(r.class, TimingClass::Atomic, "{}", r.mnemonic),
+            Mem::Record(n) => {
+                let want = if r.class == TimingClass::RayBox { BOX_PAIR_BYTES } else { TRIANGLE_BYTES };
+                assert!(matches!(r.class, TimingClass::RayBox | TimingClass::RayTri), "{}", r.mnemonic);
+                assert_eq!(n, want, "{}", r.mnemonic);
+            }
+            Mem::Nothing => assert!(
+                !memory_class && !matches!(r.class, TimingClass::RayBox | TimingClass::RayTri),
+                "{} touches memory but says nothing",
+                r.mnemonic
+            ),
+        }
+        // Every Xrt instruction works on the ray state; nothing else touches it.
+        assert_eq!(fx.ray != RayUse::Untouched, r.ext == Extension::Xrt, "{}", r.mnemonic);
+        // Those that set it say so in their semantics ("ray." on the left of an assignment, or
+        // the hit, what goes to or into the ray state).
+        if fx.ray == RayUse::ReadWrite {
+            let s = r.semantics;
+            assert!(
+                s.contains("ray.") || s.contains("hit =") || s.contains("ray state") || s.contains("ray's hit"),
+                "{}: writes the ray state but its semantics do not say how",
+                r.mnemonic
+            );
+        }
+        // Only rt.fetch and rt.sync wait for the stream hardware.
+        assert_eq!(fx.waits, matches!(r.opcode, Opcode::RtFetch | Opcode::RtSync), "{}", r.mnemonic);
+    }
+}

@@ -3,7 +3,7 @@
 
 use crate::config::{CacheConfig, ChipModels, Energy, Link, StreamHw};
 use machrt_isa::encoding::Inst;
-use machrt_isa::table::{Opcode as O, Operand};
+use machrt_isa::table::{InstrSpec, Mem, Operand, RayUse};
 use machrt_isa::{INSTRUCTIONS, TimingClass};
 
 /// The ray state, as one more register: written by rt.orig/dir/tlim, rt.box, rt.tri, rt.fetch,
@@ -74,10 +74,10 @@ impl Uses {
     }
 }
 
-fn uses_of(op: O, operands: &[Operand], class: TimingClass) -> Uses {
+fn uses_of(spec: &InstrSpec) -> Uses {
     let mut src_bank = [NONE; 3];
     let mut dst_bank = NONE;
-    for o in operands {
+    for o in spec.operands {
         match o {
             Operand::Xd => dst_bank = 0,
             Operand::Fd => dst_bank = 32,
@@ -89,8 +89,7 @@ fn uses_of(op: O, operands: &[Operand], class: TimingClass) -> Uses {
             _ => {}
         }
     }
-    let xrt = matches!(class, TimingClass::RayState | TimingClass::RayBox | TimingClass::RayTri | TimingClass::Stream);
-    let writes_ray = matches!(op, O::RtOrig | O::RtDir | O::RtTlim | O::RtBox | O::RtTri | O::RtFetch | O::RtLdhit);
+    let class = spec.class;
     let unit = match class {
         TimingClass::RayBox => Unit::Box,
         TimingClass::RayTri => Unit::Tri,
@@ -98,20 +97,17 @@ fn uses_of(op: O, operands: &[Operand], class: TimingClass) -> Uses {
         TimingClass::IntMul | TimingClass::IntDiv => Unit::MulDiv,
         _ => Unit::Local,
     };
-    let size = match op {
-        O::Lb | O::Lbu | O::Sb => 1,
-        O::Lh | O::Lhu | O::Sh => 2,
-        _ => 4,
+    let fx = spec.effects;
+    let mem = match fx.mem {
+        Mem::Nothing => MemOp::None,
+        Mem::Load(n) => MemOp::Load(n),
+        Mem::Store(n) => MemOp::Store(n),
+        Mem::Atomic => MemOp::Atomic,
+        Mem::Record(n) => MemOp::Record(n),
     };
-    let mem = match class {
-        TimingClass::Load | TimingClass::FpLoad => MemOp::Load(size),
-        TimingClass::Store | TimingClass::FpStore => MemOp::Store(size),
-        TimingClass::Atomic => MemOp::Atomic,
-        TimingClass::RayBox => MemOp::Record(48),
-        TimingClass::RayTri => MemOp::Record(36),
-        _ => MemOp::None,
-    };
-    Uses { src_bank, dst_bank, reads_ray: xrt, writes_ray, unit, mem, class }
+    let reads_ray = fx.ray != RayUse::Untouched;
+    let writes_ray = fx.ray == RayUse::ReadWrite;
+    Uses { src_bank, dst_bank, reads_ray, writes_ray, unit, mem, class }
 }
 
 /// Register-file slots of a TP's scoreboard: x0-31, f0-31, the ray state, a sink for
@@ -197,7 +193,7 @@ impl Params {
             lat: self.latency[i.op as usize].min(u32::from(u16::MAX)) as u16,
             unit: u.unit,
             mem: u.mem,
-            waits: matches!(i.op, O::RtFetch | O::RtSync),
+            waits: i.op.spec().effects.waits,
             stream: u.class == TimingClass::Stream,
         }
     }
@@ -232,7 +228,7 @@ impl Params {
         };
         let u = &c.units;
         Params {
-            uses: INSTRUCTIONS.iter().map(|r| uses_of(r.opcode, r.operands, r.class)).collect(),
+            uses: INSTRUCTIONS.iter().map(uses_of).collect(),
             latency: INSTRUCTIONS.iter().map(|r| class_latency(r.class)).collect(),
             unit_counts: [u.ray_box.count, u.ray_tri.count, u.fp_div_sqrt.count, u.int_mul_div.count],
             unit_interval: [

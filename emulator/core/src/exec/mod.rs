@@ -9,6 +9,7 @@ use crate::stream::{FETCH_DONE, FETCH_SHADE, Fetch, StreamUnit};
 use machrt_isa::encoding::{Inst, decode};
 use machrt_isa::intersect::{Aabb, closer, cull_distance, ray_node, ray_triangle, ray_triangle_any};
 use machrt_isa::table::Opcode as O;
+use machrt_isa::table::{BOX_PAIR_BYTES, TRIANGLE_BYTES};
 use std::sync::{Arc, Mutex};
 
 /// What the thread's environment provides: memory, its chip's stream unit, host services.
@@ -399,7 +400,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             ray_changed!();
         }
         O::RtBox => {
-            let b: [f32; 12] = match read_f32s(h, mem, x!(h, rs1)) {
+            let b: [f32; BOX_PAIR_BYTES as usize / 4] = match read_f32s(h, mem, x!(h, rs1)) {
                 Ok(b) => b,
                 Err(flow) => return flow,
             };
@@ -417,7 +418,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             wx!(hit.mask());
         }
         O::RtTri => {
-            let v: [f32; 9] = match read_f32s(h, mem, x!(h, rs1)) {
+            let v: [f32; TRIANGLE_BYTES as usize / 4] = match read_f32s(h, mem, x!(h, rs1)) {
                 Ok(v) => v,
                 Err(flow) => return flow,
             };
@@ -440,7 +441,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             wx!(u32::from(kept));
         }
         O::RtTria => {
-            let v: [f32; 9] = match read_f32s(h, mem, x!(h, rs1)) {
+            let v: [f32; TRIANGLE_BYTES as usize / 4] = match read_f32s(h, mem, x!(h, rs1)) {
                 Ok(v) => v,
                 Err(flow) => return flow,
             };
