@@ -61,6 +61,15 @@ pub mod launch {
     pub const FRAMEBUFFER: u32 = 0x8c;
     /// Bytes per treelet table entry: u32 address, u32 size in bytes, u32 parent id, ...
     pub const TREELET_ENTRY_BYTES: u32 = 32;
+    /// The fields of a treelet table entry the stream scheduler reads (byte offsets).
+    pub mod treelet_entry {
+        /// u32: address of the treelet's block.
+        pub const ADDR: u32 = 0;
+        /// u32: its size in bytes.
+        pub const SIZE: u32 = 4;
+        /// u32: its parent treelet's id (`0xffff_ffff` for treelet 0).
+        pub const PARENT: u32 = 8;
+    }
     /// u32: address of the per-pixel path states (`PATH_STATE_BYTES` each, pixel order) that
     /// stream kernels keep between wavefronts; the frame buffer holds them next to the pixels'
     /// colours (0: none).

@@ -99,6 +99,86 @@ pub const PATH_BYTES: u32 = machrt_isa::memmap::launch::PATH_STATE_BYTES;
 pub const RAY_COUNTER_BYTES: u32 = 16;
 pub const HIT_LOG_BYTES: u32 = 8;
 
+/// Node record fields (byte offsets; the table above). `rt.box` reads the two boxes.
+pub mod node {
+    /// f32[6] per child: min x y z, max x y z.
+    pub const BOX: [u32; 2] = [0, 24];
+    /// u32 per child: the child's triangles or node.
+    pub const REF: [u32; 2] = [48, 52];
+    /// u32 per child: triangle count, 0 (inner) or a `META_*` flag.
+    pub const META: [u32; 2] = [56, 60];
+    const _: () = assert!(REF[0] == machrt_isa::table::BOX_PAIR_BYTES as u32);
+}
+
+/// Triangle record fields (byte offsets). `rt.tri` reads the three vertices.
+pub mod tri {
+    /// f32[3] each.
+    pub const V: [u32; 3] = [0, 12, 24];
+    /// u32: the triangle's index in the scene.
+    pub const PRIM: u32 = 36;
+    /// u32: its material id.
+    pub const MATERIAL: u32 = 40;
+    const _: () = assert!(PRIM == machrt_isa::table::TRIANGLE_BYTES as u32);
+}
+
+/// Treelet table entry fields (byte offsets); the first three are the scheduler's.
+pub mod treelet_entry {
+    pub use machrt_isa::memmap::launch::treelet_entry::{ADDR, PARENT, SIZE};
+    /// u32: the root node's address.
+    pub const ROOT: u32 = 12;
+    /// u32: how many child treelets.
+    pub const CHILD_COUNT: u32 = 16;
+    /// u32: index of the first child in the child lists.
+    pub const FIRST_CHILD: u32 = 20;
+}
+
+/// Material record fields (byte offsets).
+pub mod material {
+    /// f32[3] diffuse albedo.
+    pub const KD: u32 = 0;
+    /// f32[3] emitted radiance.
+    pub const KE: u32 = 12;
+    /// u32: bit 0 set for an emitter.
+    pub const FLAGS: u32 = 24;
+}
+
+/// Light triangle record fields (byte offsets).
+pub mod light {
+    /// f32[3] each.
+    pub const V: [u32; 3] = [0, 12, 24];
+    /// f32: the triangle's area.
+    pub const AREA: u32 = 36;
+    /// f32: cumulative area up to and including this triangle.
+    pub const CDF: u32 = 40;
+    /// u32: its primitive id.
+    pub const PRIM: u32 = 44;
+    /// u32: its material id.
+    pub const MATERIAL: u32 = 48;
+}
+
+/// Path state fields (byte offsets; `PATH_BYTES` a pixel).
+pub mod path {
+    /// f32[3] throughput.
+    pub const THROUGHPUT: u32 = 0;
+    /// f32: BSDF pdf of the ray in flight.
+    pub const PDF: u32 = 12;
+    /// f32[3]: the previous vertex.
+    pub const PREV: u32 = 16;
+    /// u32[2]: PCG32 state, low word then high.
+    pub const RNG: u32 = 28;
+    /// f32[3][2]: next-event contributions waiting for their shadow rays, by segment parity.
+    pub const NEE: u32 = 40;
+    /// f32[3]: the sum over finished frames.
+    pub const SUM: u32 = 64;
+}
+
+/// Per-thread ray counter fields (byte offsets; `RAY_COUNTER_BYTES` a thread).
+pub mod counters {
+    pub const CAMERA: u32 = 0;
+    pub const BOUNCE: u32 = 4;
+    pub const SHADOW: u32 = 8;
+}
+
 /// Launch-block offsets of the fields kernels read (the table above).
 pub mod lb {
     pub const MAGIC: u32 = 0x00;
@@ -210,6 +290,25 @@ fn u32s(v: &[u32]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
+/// A record of a fixed size filled field by field at the offsets of its module above.
+struct Record(Vec<u8>);
+
+impl Record {
+    fn new(bytes: u32) -> Record {
+        Record(vec![0; bytes as usize])
+    }
+
+    fn f32s(&mut self, at: u32, v: &[f32]) -> &mut Record {
+        put(&mut self.0, at as usize, &f32s(v));
+        self
+    }
+
+    fn u32s(&mut self, at: u32, v: &[u32]) -> &mut Record {
+        put(&mut self.0, at as usize, &u32s(v));
+        self
+    }
+}
+
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
 pub struct LayoutError(pub String);
@@ -246,10 +345,9 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
         for &n in &t.nodes {
             let node = &bvh.nodes[n as usize];
             let at = (node_addr[n as usize] - base) as usize;
-            let mut rec = Vec::with_capacity(64);
-            for b in &node.bounds {
-                rec.extend(f32s(&b.min));
-                rec.extend(f32s(&b.max));
+            let mut rec = Record::new(NODE_BYTES);
+            for (k, b) in node.bounds.iter().enumerate() {
+                rec.f32s(node::BOX[k], &[b.min, b.max].concat());
             }
             let mut refs = [0u32; 2];
             let mut metas = [0u32; 2];
@@ -270,16 +368,20 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
                         for j in 0..count {
                             let prim = bvh.order[(first + j) as usize];
                             let tri = &mesh.triangles[prim as usize];
-                            let mut r = f32s(&[tri[0], tri[1], tri[2]].concat());
-                            r.extend(u32s(&[prim, mesh.material[prim as usize], 0]));
-                            put(&mut img, (refs[k] - base + j * TRIANGLE_BYTES) as usize, &r);
+                            let mut r = Record::new(TRIANGLE_BYTES);
+                            for (v, &o) in tri.iter().zip(&tri::V) {
+                                r.f32s(o, v);
+                            }
+                            r.u32s(tri::PRIM, &[prim]).u32s(tri::MATERIAL, &[mesh.material[prim as usize]]);
+                            put(&mut img, (refs[k] - base + j * TRIANGLE_BYTES) as usize, &r.0);
                         }
                     }
                 }
             }
-            rec.extend(u32s(&refs));
-            rec.extend(u32s(&metas));
-            put(&mut img, at, &rec);
+            for k in 0..2 {
+                rec.u32s(node::REF[k], &[refs[k]]).u32s(node::META[k], &[metas[k]]);
+            }
+            put(&mut img, at, &rec.0);
         }
     }
     // Treelet table and child lists.
@@ -287,18 +389,15 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
     let table = base + off;
     let mut children: Vec<u32> = Vec::new();
     for (i, t) in treelets.treelets.iter().enumerate() {
-        let e = [
-            treelet_addr[i],
-            t.bytes,
-            t.parent.unwrap_or(u32::MAX),
-            node_addr[t.nodes[0] as usize],
-            t.children.len() as u32,
-            children.len() as u32,
-            0,
-            0,
-        ];
+        let mut e = Record::new(TREELET_ENTRY_BYTES);
+        e.u32s(treelet_entry::ADDR, &[treelet_addr[i]])
+            .u32s(treelet_entry::SIZE, &[t.bytes])
+            .u32s(treelet_entry::PARENT, &[t.parent.unwrap_or(u32::MAX)])
+            .u32s(treelet_entry::ROOT, &[node_addr[t.nodes[0] as usize]])
+            .u32s(treelet_entry::CHILD_COUNT, &[t.children.len() as u32])
+            .u32s(treelet_entry::FIRST_CHILD, &[children.len() as u32]);
         children.extend(&t.children);
-        put(&mut img, (off + i as u32 * TREELET_ENTRY_BYTES) as usize, &u32s(&e));
+        put(&mut img, (off + i as u32 * TREELET_ENTRY_BYTES) as usize, &e.0);
     }
     off += treelets.treelets.len() as u32 * TREELET_ENTRY_BYTES;
     let child_lists = base + off;
@@ -308,9 +407,9 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
     off = off.next_multiple_of(32);
     let materials = base + off;
     for (i, m) in mesh.materials.iter().enumerate() {
-        let mut r = f32s(&[m.kd, m.ke].concat());
-        r.extend(u32s(&[u32::from(m.is_emitter()), 0]));
-        put(&mut img, (off + i as u32 * MATERIAL_BYTES) as usize, &r);
+        let mut r = Record::new(MATERIAL_BYTES);
+        r.f32s(material::KD, &m.kd).f32s(material::KE, &m.ke).u32s(material::FLAGS, &[u32::from(m.is_emitter())]);
+        put(&mut img, (off + i as u32 * MATERIAL_BYTES) as usize, &r.0);
     }
     off += mesh.materials.len() as u32 * MATERIAL_BYTES;
     // Lights: every triangle of an emitting material, with the area CDF.
@@ -325,10 +424,15 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
         }
         let a = triangle_area(tri);
         total += a;
-        let mut r = f32s(&[tri[0], tri[1], tri[2]].concat());
-        r.extend(f32s(&[a, total]));
-        r.extend(u32s(&[prim as u32, mat, 0, 0, 0]));
-        put(&mut img, (off + nlights * LIGHT_BYTES) as usize, &r);
+        let mut r = Record::new(LIGHT_BYTES);
+        for (v, &o) in tri.iter().zip(&light::V) {
+            r.f32s(o, v);
+        }
+        r.f32s(light::AREA, &[a])
+            .f32s(light::CDF, &[total])
+            .u32s(light::PRIM, &[prim as u32])
+            .u32s(light::MATERIAL, &[mat]);
+        put(&mut img, (off + nlights * LIGHT_BYTES) as usize, &r.0);
         nlights += 1;
     }
     off += nlights * LIGHT_BYTES;
@@ -361,29 +465,36 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
     let cam = CameraRays::new(scene);
     let mut lb = vec![0u8; LAUNCH_BLOCK_SIZE as usize];
     let im = &scene.image;
-    put(&mut lb, 0x00, &u32s(&[MAGIC, VERSION, im.width, im.height, im.spp, im.max_depth, 0, 0]));
-    put(&mut lb, 0x20, &f32s(&cam.position));
-    put(&mut lb, 0x30, &f32s(&cam.corner));
-    put(&mut lb, 0x40, &f32s(&cam.du));
-    put(&mut lb, 0x50, &f32s(&cam.dv));
-    put(
-        &mut lb,
-        0x60,
-        &u32s(&[
-            node_addr[0],
-            bvh.nodes.len() as u32,
-            mesh.triangles.len() as u32,
-            table,
-            treelets.treelets.len() as u32,
-            child_lists,
-            materials,
-            mesh.materials.len() as u32,
-            lights,
-            nlights,
-        ]),
-    );
-    put(&mut lb, 0x88, &f32s(&[total]));
-    put(&mut lb, 0x8c, &u32s(&[framebuffer, treelets.capacity, primitives]));
+    let words = [
+        (lb::MAGIC, MAGIC),
+        (lb::VERSION, VERSION),
+        (lb::WIDTH, im.width),
+        (lb::HEIGHT, im.height),
+        (lb::SPP, im.spp),
+        (lb::MAX_DEPTH, im.max_depth),
+        (lb::FIRST_FRAME, 0),
+        (lb::ROOT, node_addr[0]),
+        (lb::NODE_COUNT, bvh.nodes.len() as u32),
+        (lb::TRIANGLE_COUNT, mesh.triangles.len() as u32),
+        (lb::TREELET_TABLE, table),
+        (lb::TREELET_COUNT, treelets.treelets.len() as u32),
+        (lb::TREELET_CHILDREN, child_lists),
+        (lb::MATERIALS, materials),
+        (lb::MATERIAL_COUNT, mesh.materials.len() as u32),
+        (lb::LIGHTS, lights),
+        (lb::LIGHT_COUNT, nlights),
+        (lb::FRAMEBUFFER, framebuffer),
+        (lb::TREELET_CAPACITY, treelets.capacity),
+        (lb::PRIMITIVES, primitives),
+    ];
+    for (at, v) in words {
+        put(&mut lb, at as usize, &u32s(&[v]));
+    }
+    put(&mut lb, lb::CAMERA_POSITION as usize, &f32s(&cam.position));
+    put(&mut lb, lb::CAMERA_CORNER as usize, &f32s(&cam.corner));
+    put(&mut lb, lb::CAMERA_DU as usize, &f32s(&cam.du));
+    put(&mut lb, lb::CAMERA_DV as usize, &f32s(&cam.dv));
+    put(&mut lb, lb::LIGHT_AREA as usize, &f32s(&[total]));
     lb.truncate(LAUNCH_BLOCK_SIZE as usize);
     Ok(Image { scene: img, launch: lb, framebuffer, framebuffer_bytes: fb_bytes as u32, treelet_addr, node_addr })
 }

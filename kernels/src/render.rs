@@ -11,8 +11,11 @@
 //! normal and also reflect. `max_depth` counts path segments as Mitsuba does. Random numbers
 //! per vertex, always five in this order: light choice, light point (2), bounce (2).
 
-use crate::layout::{Image, LIGHT_BYTES, MATERIAL_BYTES, META_CROSS, META_EMPTY, read_u32};
+use crate::layout::{
+    self, Image, LIGHT_BYTES, MATERIAL_BYTES, META_CROSS, META_EMPTY, TREELET_ENTRY_BYTES, lb, read_u32,
+};
 use crate::pcg::Pcg32;
+use crate::treelet::TRIANGLE_BYTES;
 use machrt_isa::intersect::{Aabb, Ray, closer, cull_distance, offset_origin, ray_node, ray_triangle};
 use machrt_isa::memmap::SCENE_BASE;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -160,25 +163,31 @@ impl<'a> View<'a> {
     fn v3(&self, addr: u32) -> V3 {
         [self.f(addr), self.f(addr + 4), self.f(addr + 8)]
     }
-    fn lb_u(&self, o: usize) -> u32 {
-        read_u32(self.launch, o)
+    fn lb_u(&self, o: u32) -> u32 {
+        read_u32(self.launch, o as usize)
     }
-    fn lb_f(&self, o: usize) -> f32 {
-        f32::from_bits(read_u32(self.launch, o))
+    fn lb_f(&self, o: u32) -> f32 {
+        f32::from_bits(read_u32(self.launch, o as usize))
     }
-    fn lb_v3(&self, o: usize) -> V3 {
+    fn lb_v3(&self, o: u32) -> V3 {
         [self.lb_f(o), self.lb_f(o + 4), self.lb_f(o + 8)]
     }
 
     /// The geometric (counter-clockwise) normal of a triangle record.
     pub fn normal(&self, tri: u32) -> [f32; 3] {
-        let (v0, v1, v2) = (self.v3(tri), self.v3(tri + 12), self.v3(tri + 24));
+        let (v0, v1, v2) =
+            (self.v3(tri + layout::tri::V[0]), self.v3(tri + layout::tri::V[1]), self.v3(tri + layout::tri::V[2]));
         normalize(cross(sub(v1, v0), sub(v2, v0)))
     }
 
     /// The camera ray through the point (fx, fy) of the image plane, in pixels.
     pub fn camera_ray(&self, fx: f32, fy: f32) -> Ray {
-        let (pos, corner, du, dv) = (self.lb_v3(0x20), self.lb_v3(0x30), self.lb_v3(0x40), self.lb_v3(0x50));
+        let (pos, corner, du, dv) = (
+            self.lb_v3(lb::CAMERA_POSITION),
+            self.lb_v3(lb::CAMERA_CORNER),
+            self.lb_v3(lb::CAMERA_DU),
+            self.lb_v3(lb::CAMERA_DV),
+        );
         Ray::new(pos, normalize(add(add(corner, mul(du, fx)), mul(dv, fy))), 0.0, f32::INFINITY)
     }
 
@@ -196,7 +205,7 @@ impl<'a> View<'a> {
     /// which may shrink `ray.tmax` or return `true` to stop), then push the hit inner
     /// children far first so the near one is visited next. Counts tests and treelets.
     fn traverse(&self, ray: &mut Ray, counts: &RayCounts, mut leaf: impl FnMut(&mut Ray, u32) -> bool) {
-        let mut stack = crate::stack::Stack::new(self.lb_u(0x60));
+        let mut stack = crate::stack::Stack::new(self.lb_u(lb::ROOT));
         let (mut nbox, mut ntri) = (0u64, 0u64);
         let (mut visits, mut bytes) = (1u64, u64::from(self.treelet_size(0)));
         'walk: while let Some(node) = stack.pop() {
@@ -217,7 +226,7 @@ impl<'a> View<'a> {
                 if mask & (1 << k) == 0 {
                     continue;
                 }
-                let (cref, meta) = (rec[12 + k], rec[14 + k]);
+                let (cref, meta) = (rec[layout::node::REF[k] as usize / 4], rec[layout::node::META[k] as usize / 4]);
                 if meta == META_EMPTY {
                     continue;
                 }
@@ -232,7 +241,7 @@ impl<'a> View<'a> {
                 }
                 for j in 0..meta {
                     ntri += 1;
-                    if leaf(ray, cref + j * 48) {
+                    if leaf(ray, cref + j * TRIANGLE_BYTES) {
                         break 'walk;
                     }
                 }
@@ -259,7 +268,7 @@ impl<'a> View<'a> {
         let mut best: Option<(f32, u32, u32)> = None;
         let mut r = *ray;
         self.traverse(&mut r, counts, |r, t| {
-            let prim = self.w(t + 36);
+            let prim = self.w(t + layout::tri::PRIM);
             // Triangles are tested over the ray's own (tmin, tmax) and the closer rule picks
             // among the hits; boxes are entered just past the best hit (`cull_distance`), so
             // the result does not depend on the order of the walk.
@@ -286,25 +295,26 @@ impl<'a> View<'a> {
     }
 
     fn treelet_size(&self, id: u32) -> u32 {
-        self.w(self.lb_u(0x6c) + id * crate::layout::TREELET_ENTRY_BYTES + 4)
+        self.w(self.lb_u(lb::TREELET_TABLE) + id * TREELET_ENTRY_BYTES + layout::treelet_entry::SIZE)
     }
 
     fn material(&self, id: u32) -> (V3, V3) {
-        let a = self.lb_u(0x78) + id * MATERIAL_BYTES;
-        (self.v3(a), self.v3(a + 12))
+        let a = self.lb_u(lb::MATERIALS) + id * MATERIAL_BYTES;
+        (self.v3(a + layout::material::KD), self.v3(a + layout::material::KE))
     }
 
     /// Radiance arriving through one sample of pixel (x, y) in frame `frame`.
     pub fn sample(&self, x: u32, y: u32, frame: u32, counts: &RayCounts) -> V3 {
-        let width = self.lb_u(0x08);
-        let max_depth = self.lb_u(0x14);
+        let width = self.lb_u(lb::WIDTH);
+        let max_depth = self.lb_u(lb::MAX_DEPTH);
         let mut rng = Pcg32::for_pixel(y * width + x, frame);
         let jx = rng.next_f32();
         let jy = rng.next_f32();
         let mut ray = self.camera_ray(x as f32 + jx, y as f32 + jy);
         let pos = ray.origin;
         counts.camera.fetch_add(1, Ordering::Relaxed);
-        let (lights, nlights, total_area) = (self.lb_u(0x80), self.lb_u(0x84), self.lb_f(0x88));
+        let (lights, nlights, total_area) =
+            (self.lb_u(lb::LIGHTS), self.lb_u(lb::LIGHT_COUNT), self.lb_f(lb::LIGHT_AREA));
         let mut radiance = [0.0f32; 3];
         let mut throughput = [1.0f32; 3];
         // The BSDF pdf (solid angle) of the ray being traced, for MIS at an emitter it hits;
@@ -313,7 +323,7 @@ impl<'a> View<'a> {
         let mut prev = pos;
         for segment in 1..=max_depth {
             let Some((t, _prim, tri)) = self.find_hit(&ray, counts) else { break };
-            let (kd, ke) = self.material(self.w(tri + 40));
+            let (kd, ke) = self.material(self.w(tri + layout::tri::MATERIAL));
             let p = add(ray.origin, mul(ray.dir, t));
             let ng = self.normal(tri);
             let cos_out = -dot(ng, ray.dir);
@@ -342,11 +352,15 @@ impl<'a> View<'a> {
             if nlights > 0 {
                 let target = u_light * total_area;
                 let mut k = 0;
-                while k + 1 < nlights && self.f(lights + k * LIGHT_BYTES + 40) <= target {
+                while k + 1 < nlights && self.f(lights + k * LIGHT_BYTES + layout::light::CDF) <= target {
                     k += 1;
                 }
                 let l = lights + k * LIGHT_BYTES;
-                let (l0, l1, l2) = (self.v3(l), self.v3(l + 12), self.v3(l + 24));
+                let (l0, l1, l2) = (
+                    self.v3(l + layout::light::V[0]),
+                    self.v3(l + layout::light::V[1]),
+                    self.v3(l + layout::light::V[2]),
+                );
                 let su = u_p1.sqrt();
                 let b0 = 1.0 - su;
                 let b1 = u_p2 * su;
@@ -363,7 +377,7 @@ impl<'a> View<'a> {
                     let shadow = Ray::new(origin, wi, 0.0, dist * consts::SHADOW_REACH);
                     counts.shadow.fetch_add(1, Ordering::Relaxed);
                     if !self.find_any(&shadow, counts) {
-                        let (_, le) = self.material(self.w(l + 48));
+                        let (_, le) = self.material(self.w(l + layout::light::MATERIAL));
                         let light_pdf = dist2 / (cos_light * total_area);
                         let bp = cos_surf * consts::INV_PI;
                         let (a2, b2) = (light_pdf * light_pdf, bp * bp);
@@ -418,8 +432,8 @@ pub fn render_with(
     walk: Walk,
 ) -> Frame {
     let view = View::with_walk(image, walk);
-    let (w, h) = (view.lb_u(0x08), view.lb_u(0x0c));
-    let first = view.lb_u(0x18);
+    let (w, h) = (view.lb_u(lb::WIDTH), view.lb_u(lb::HEIGHT));
+    let first = view.lb_u(lb::FIRST_FRAME);
     let mut rgb = vec![0.0f32; (w * h * 3) as usize];
     let next_row = std::sync::atomic::AtomicU32::new(0);
     let rows: Vec<std::sync::Mutex<Vec<f32>>> = (0..h).map(|_| std::sync::Mutex::new(Vec::new())).collect();

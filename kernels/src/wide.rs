@@ -10,8 +10,10 @@
 //! `cull_distance` of the best hit, so the closest hit does not depend on the order in which
 //! a walk meets the triangles, nor on the tree that orders them.
 
-use crate::layout::{Image, META_CROSS, META_EMPTY};
+use crate::layout::node::{BOX, META, REF};
+use crate::layout::{Image, META_CROSS, META_EMPTY, tri};
 use crate::stack::Stack;
+use crate::treelet::TRIANGLE_BYTES;
 use machrt_isa::intersect::{FAR_WIDEN, Ray, closer, cull_distance, ray_triangle};
 use machrt_isa::memmap::{LAUNCH_BLOCK, SCENE_BASE};
 
@@ -77,12 +79,12 @@ impl WideBvh {
         let w = |a: u32| words[((a - SCENE_BASE) / 4) as usize];
         let f = |a: u32| f32::from_bits(w(a));
         let children = |node: u32| -> Vec<BinChild> {
-            (0..2u32)
+            (0..2usize)
                 .map(|k| BinChild {
-                    lo: [f(node + 24 * k), f(node + 24 * k + 4), f(node + 24 * k + 8)],
-                    hi: [f(node + 24 * k + 12), f(node + 24 * k + 16), f(node + 24 * k + 20)],
-                    addr: w(node + 48 + 4 * k),
-                    meta: w(node + 56 + 4 * k),
+                    lo: [f(node + BOX[k]), f(node + BOX[k] + 4), f(node + BOX[k] + 8)],
+                    hi: [f(node + BOX[k] + 12), f(node + BOX[k] + 16), f(node + BOX[k] + 20)],
+                    addr: w(node + REF[k]),
+                    meta: w(node + META[k]),
                 })
                 .filter(|c| c.meta != META_EMPTY)
                 .collect()
@@ -117,8 +119,8 @@ impl WideBvh {
                     kids.extend(children(c.addr));
                 } else {
                     for j in 0..c.meta {
-                        let t = c.addr + 48 * j;
-                        let v = [0u32, 12, 24].map(|o| [f(t + o), f(t + o + 4), f(t + o + 8)]);
+                        let t = c.addr + TRIANGLE_BYTES * j;
+                        let v = tri::V.map(|o| [f(t + o), f(t + o + 4), f(t + o + 8)]);
                         let lo = [0, 1, 2].map(|a| v[0][a].min(v[1][a]).min(v[2][a]));
                         let hi = [0, 1, 2].map(|a| v[0][a].max(v[1][a]).max(v[2][a]));
                         kids.push(BinChild { lo, hi, addr: t, meta: 1 });
@@ -140,9 +142,9 @@ impl WideBvh {
                     node.index[k] = bvh.tris.len() as u32;
                     node.count[k] = c.meta;
                     for j in 0..c.meta {
-                        let t = c.addr + 48 * j;
+                        let t = c.addr + TRIANGLE_BYTES * j;
                         let v = |o: u32| [f(t + o), f(t + o + 4), f(t + o + 8)];
-                        bvh.tris.push(WideTri { v: [v(0), v(12), v(24)], prim: w(t + 36), addr: t });
+                        bvh.tris.push(WideTri { v: tri::V.map(v), prim: w(t + tri::PRIM), addr: t });
                     }
                 }
             }

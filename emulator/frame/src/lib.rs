@@ -154,7 +154,7 @@ pub fn simulate_observed(
     if opts.cache_trace
         && let Some(t) = m.chips[0].timing.as_mut()
     {
-        t.mem.trace = Some((Vec::new(), Vec::new()));
+        t.record_line_trace();
     }
     let start = std::time::Instant::now();
     let mut sink = std::io::sink();
@@ -178,13 +178,13 @@ pub fn simulate_observed(
     let mut rays = RayTotals::default();
     for t in 0..threads {
         let a = areas.ray_counters + t * layout::RAY_COUNTER_BYTES;
-        rays.camera += u64::from(m.mem.peek_word(a));
-        rays.bounce += u64::from(m.mem.peek_word(a + 4));
-        rays.shadow += u64::from(m.mem.peek_word(a + 8));
+        rays.camera += u64::from(m.mem.peek_word(a + layout::counters::CAMERA));
+        rays.bounce += u64::from(m.mem.peek_word(a + layout::counters::BOUNCE));
+        rays.shadow += u64::from(m.mem.peek_word(a + layout::counters::SHADOW));
     }
     let hit_log =
         opts.hit_log.then(|| (0..areas.hit_log_bytes / 4).map(|i| m.mem.peek_word(areas.hit_log + 4 * i)).collect());
-    let cache_trace = m.chips[0].timing.as_mut().and_then(|t| t.mem.trace.take());
+    let cache_trace = m.chips[0].timing.as_mut().and_then(|t| t.take_line_trace());
     let timing = machrt_board::summary::summarize(&mut m);
     let profile = machrt_board::profile::Profile::collect(&m);
     Ok(FrameRun {

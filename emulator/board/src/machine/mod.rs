@@ -439,7 +439,7 @@ fn exchange_with_board(board: &mut Option<BoardMem>, chips: &mut [Chip], epoch_e
     let contention = fidelity == Fidelity::Contention;
     for (c, chip) in chips.iter_mut().enumerate() {
         let Some(t) = chip.timing.as_mut() else { continue };
-        let out = std::mem::take(&mut t.mem.link.out);
+        let out = t.take_sent();
         if contention {
             board.accept(c as u32, out);
         } else {
@@ -451,7 +451,7 @@ fn exchange_with_board(board: &mut Option<BoardMem>, chips: &mut [Chip], epoch_e
         for (chip, a) in chips.iter_mut().zip(answers) {
             if let Some(t) = chip.timing.as_mut() {
                 // Taken in by the chip's own worker at the start of its next round.
-                t.inbox = a;
+                t.post_answers(a);
             }
         }
     } else {
@@ -509,7 +509,7 @@ struct ChipJob {
 fn set_expected_miss(chips: &mut [Chip], board: &BoardMem) {
     let expected = board.expected_miss_cycles();
     for t in chips.iter_mut().filter_map(|c| c.timing.as_mut()) {
-        t.mem.link.expected = expected;
+        t.set_miss_cycles(expected);
     }
 }
 

@@ -10,8 +10,7 @@ impl RoundCtx<'_> {
     pub(super) fn run_chip_timed(&self, chip: &mut Chip) -> (u64, Option<Outcome>) {
         let mut executed = 0;
         let mut timing = chip.timing.take().expect("a timed chip");
-        let inbox = std::mem::take(&mut timing.inbox);
-        timing.deliver(&inbox);
+        timing.deliver_posted();
         let prog = timing.predecoded();
         let result = loop {
             if executed >= self.budget {

@@ -11,6 +11,7 @@
 use crate::hart::RayState;
 use crate::memory::Memory;
 use machrt_isa::intersect::Ray;
+use machrt_isa::memmap::launch::treelet_entry as entry;
 use machrt_isa::memmap::{LAUNCH_BLOCK, launch, pixel_owner};
 use std::collections::{BTreeMap, VecDeque};
 
@@ -253,7 +254,11 @@ impl StreamUnit {
                 (0..count)
                     .map(|i| {
                         let e = table + i * launch::TREELET_ENTRY_BYTES;
-                        TreeletInfo { addr: mem.peek_word(e), size: mem.peek_word(e + 4), parent: mem.peek_word(e + 8) }
+                        TreeletInfo {
+                            addr: mem.peek_word(e + entry::ADDR),
+                            size: mem.peek_word(e + entry::SIZE),
+                            parent: mem.peek_word(e + entry::PARENT),
+                        }
                     })
                     .collect()
             };

@@ -7,7 +7,8 @@
 use crate::cache::PENDING;
 use crate::calendar::CalendarSet;
 use crate::config::Fidelity;
-use crate::memsys::{Answer, Kind, Level, MemSys, Waiter, merge};
+use crate::link::Outgoing;
+use crate::memsys::{Answer, Kind, Level, LineAccess, MemSys, Waiter, merge};
 use crate::params::{MemOp, Params, Pre, SINK, SLOTS, Unit};
 use crate::report::{Groups, fill, register};
 use crate::stats::Registry;
@@ -209,7 +210,7 @@ pub struct ChipTiming {
     pub stats: Registry,
     pub groups: Groups,
     /// The board's answers to deliver at the start of the next round: (id, cycle).
-    pub inbox: Vec<(u32, u64)>,
+    inbox: Vec<(u32, u64)>,
 }
 
 /// A runnable thread in the heap: the cycle it can next issue above its index, in one word,
@@ -309,6 +310,42 @@ impl ChipTiming {
         for &(id, d) in answers {
             self.board_answered(id, d);
         }
+    }
+
+    // The timed round's exchange with the board: after a round the board takes what each
+    // chip's link sent; at contention fidelity it posts its answers, which the chip's own
+    // worker delivers at the start of its next round; at latency fidelity it sets the fixed
+    // time of a miss beyond the L2.
+
+    /// The line requests this chip's link sent this round, in sending order.
+    pub fn take_sent(&mut self) -> Vec<Outgoing> {
+        std::mem::take(&mut self.mem.link.out)
+    }
+
+    /// The board's answers for the next round (contention fidelity).
+    pub fn post_answers(&mut self, answers: Vec<(u32, u64)>) {
+        self.inbox = answers;
+    }
+
+    /// Delivers the answers posted for this round.
+    pub fn deliver_posted(&mut self) {
+        let inbox = std::mem::take(&mut self.inbox);
+        self.deliver(&inbox);
+    }
+
+    /// Latency fidelity: the time from an L2 miss to its data, from the board.
+    pub fn set_miss_cycles(&mut self, cycles: u64) {
+        self.mem.link.expected = cycles;
+    }
+
+    /// Records the line accesses reaching TM 0's L1 and the L2 from now on (cache validation).
+    pub fn record_line_trace(&mut self) {
+        self.mem.trace = Some((Vec::new(), Vec::new()));
+    }
+
+    /// The recorded line accesses (TM 0's L1, the L2), if recording.
+    pub fn take_line_trace(&mut self) -> Option<(Vec<LineAccess>, Vec<LineAccess>)> {
+        self.mem.trace.take()
     }
 
     fn forget(&mut self, before: u64) {
