@@ -19,14 +19,9 @@ pub enum Level {
     Board,
 }
 
-/// What kind of access.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
-    Load,
-    Store,
-    /// Read-modify-write, performed at the L2 (the L1 is bypassed).
-    Atomic,
-}
+/// What kind of access, as the core hands it over: an atomic is performed at the L2 (the L1
+/// is bypassed).
+pub use machrt_core::exec::AccessKind as Kind;
 
 /// The answer to an access: data at `ready` (which may be `PENDING | request`), served by
 /// `level`.

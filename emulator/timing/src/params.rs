@@ -24,18 +24,6 @@ pub enum Unit {
 
 pub const UNIT_NAMES: [&str; 4] = ["ray_box", "ray_tri", "fp_div_sqrt", "int_mul_div"];
 
-/// What an instruction does to memory (bytes accessed).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MemOp {
-    None,
-    Load(u8),
-    Store(u8),
-    /// AMOs, LR and SC: performed at the L2.
-    Atomic,
-    /// rt.box / rt.tri / rt.tria: a record read at x[rs1], then the unit's pipeline.
-    Record(u8),
-}
-
 /// Register use of one opcode. Registers are numbered x0-31 = 0-31, f0-31 = 32-63, ray = 64.
 #[derive(Clone, Copy, Debug)]
 pub struct Uses {
@@ -45,7 +33,7 @@ pub struct Uses {
     reads_ray: bool,
     writes_ray: bool,
     pub unit: Unit,
-    pub mem: MemOp,
+    pub mem: Mem,
     pub class: TimingClass,
 }
 
@@ -98,13 +86,7 @@ fn uses_of(spec: &InstrSpec) -> Uses {
         _ => Unit::Local,
     };
     let fx = spec.effects;
-    let mem = match fx.mem {
-        Mem::Nothing => MemOp::None,
-        Mem::Load(n) => MemOp::Load(n),
-        Mem::Store(n) => MemOp::Store(n),
-        Mem::Atomic => MemOp::Atomic,
-        Mem::Record(n) => MemOp::Record(n),
-    };
+    let mem = fx.mem;
     let reads_ray = fx.ray != RayUse::Untouched;
     let writes_ray = fx.ray == RayUse::ReadWrite;
     Uses { src_bank, dst_bank, reads_ray, writes_ray, unit, mem, class }
@@ -129,7 +111,7 @@ pub struct Pre {
     /// Result latency (cycles after issue; after the data for memory and record ops).
     pub lat: u16,
     pub unit: Unit,
-    pub mem: MemOp,
+    pub mem: Mem,
     /// rt.fetch / rt.sync: may wait for the stream hardware.
     pub waits: bool,
     /// A stream instruction: may change the chip's stream state.
@@ -144,7 +126,7 @@ impl Pre {
         waw: [ZERO as u8; 2],
         lat: 1,
         unit: Unit::Local,
-        mem: MemOp::None,
+        mem: Mem::Nothing,
         waits: false,
         stream: false,
     };

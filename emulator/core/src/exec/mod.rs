@@ -9,7 +9,7 @@ use crate::stream::{FETCH_DONE, FETCH_SHADE, Fetch, StreamUnit};
 use machrt_isa::encoding::{Inst, decode};
 use machrt_isa::intersect::{Aabb, closer, cull_distance, ray_node, ray_triangle, ray_triangle_any};
 use machrt_isa::table::Opcode as O;
-use machrt_isa::table::{BOX_PAIR_BYTES, TRIANGLE_BYTES};
+use machrt_isa::table::{BOX_PAIR_BYTES, Mem, TRIANGLE_BYTES};
 use std::sync::{Arc, Mutex};
 
 /// What the thread's environment provides: memory, its chip's stream unit, host services.
@@ -92,6 +92,46 @@ fn read_f32s<const N: usize>(h: &mut Hart, mem: &Memory, addr: u32) -> Result<[f
     }
 }
 
+/// How a memory access uses memory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum AccessKind {
+    Load,
+    Store,
+    /// Read-modify-write (LR, SC and the AMOs).
+    Atomic,
+}
+
+/// The memory access an instruction is about to make: what the timing models are handed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Access {
+    pub addr: u32,
+    pub bytes: u32,
+    pub kind: AccessKind,
+}
+
+/// The address a load or store of `inst` uses: x[rs1] + imm12 (the interpreter's and the
+/// timing models' one definition).
+#[inline(always)]
+pub fn effective_address(h: &Hart, inst: &Inst) -> u32 {
+    h.x[(inst.rs1 & 31) as usize].wrapping_add(inst.imm as u32)
+}
+
+/// The access `inst` makes from the thread's current registers, by its memory effect (the
+/// table's `effects.mem`, or its predecoded copy): loads and stores at [`effective_address`],
+/// atomics and records at x[rs1].
+#[inline(always)]
+pub fn access(effect: Mem, h: &Hart, inst: &Inst) -> Option<Access> {
+    let base = h.x[(inst.rs1 & 31) as usize];
+    let (addr, bytes, kind) = match effect {
+        Mem::Nothing => return None,
+        Mem::Load(b) => (effective_address(h, inst), u32::from(b), AccessKind::Load),
+        Mem::Store(b) => (effective_address(h, inst), u32::from(b), AccessKind::Store),
+        Mem::Atomic => (base, 4, AccessKind::Atomic),
+        Mem::Record(b) => (base, u32::from(b), AccessKind::Load),
+    };
+    Some(Access { addr, bytes, kind })
+}
+
 fn stream_fault(e: crate::stream::StreamError) -> Flow {
     Flow::Stop(Stop::Fault(e.0))
 }
@@ -131,7 +171,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
     }
     macro_rules! load {
         ($size:expr, $ext:expr) => {{
-            let a = x!(h, rs1).wrapping_add(imm as u32);
+            let a = effective_address(h, &inst);
             match mem.load(a, $size) {
                 Ok(v) => wx!($ext(v)),
                 Err(_) => return trap(h, mem, Cause::LoadAccessFault, a),
@@ -140,7 +180,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
     }
     macro_rules! store {
         ($size:expr, $v:expr) => {{
-            let a = x!(h, rs1).wrapping_add(imm as u32);
+            let a = effective_address(h, &inst);
             let v = $v;
             if mem.store(a, $size, v, h.ids.tid).is_err() {
                 return trap(h, mem, Cause::StoreAccessFault, a);
@@ -350,7 +390,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
         O::AmominuW => amo!(AmoOp::MinU),
         O::AmomaxuW => amo!(AmoOp::MaxU),
         O::Flw => {
-            let a = x!(h, rs1).wrapping_add(imm as u32);
+            let a = effective_address(h, &inst);
             match mem.load(a, 4) {
                 Ok(v) => f!(h, rd) = v,
                 Err(_) => return trap(h, mem, Cause::LoadAccessFault, a),

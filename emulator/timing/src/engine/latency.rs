@@ -31,8 +31,8 @@ impl ChipTiming {
             c.unit_busy[pre.unit as usize] += u64::from(self.p.unit_interval[pre.unit as usize]);
         }
         let (result, why) = match pre.mem {
-            MemOp::None if pre.stream => self.stream_op(inst, h, t, pre.lat),
-            MemOp::None => (t + u64::from(pre.lat), Reason::Data),
+            Mem::Nothing if pre.stream => self.stream_op(inst, h, t, pre.lat),
+            Mem::Nothing => (t + u64::from(pre.lat), Reason::Data),
             op => self.access_latency(tm, h, inst, op, t, pre.lat),
         };
         let tp = &mut self.tps[local];
@@ -56,7 +56,7 @@ impl ChipTiming {
 
     /// A memory access at latency fidelity: the local store, or the level the tags find.
     #[inline(always)]
-    fn access_latency(&mut self, tm: usize, h: &Hart, inst: &Inst, op: MemOp, t: u64, lat: u16) -> (u64, Reason) {
+    fn access_latency(&mut self, tm: usize, h: &Hart, inst: &Inst, op: Mem, t: u64, lat: u16) -> (u64, Reason) {
         let Some((addr, bytes, kind, stack)) = request(op, inst, h) else { return (t + u64::from(lat), Reason::Data) };
         if let Some(ls) = self.p.local_store
             && stack

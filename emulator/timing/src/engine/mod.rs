@@ -9,10 +9,11 @@ use crate::calendar::CalendarSet;
 use crate::config::Fidelity;
 use crate::link::Outgoing;
 use crate::memsys::{Answer, Kind, Level, LineAccess, MemSys, Waiter, merge};
-use crate::params::{MemOp, Params, Pre, SINK, SLOTS, Unit};
+use crate::params::{Params, Pre, SINK, SLOTS, Unit};
 use crate::report::{Groups, fill, register};
 use crate::stats::Registry;
 use crate::streamhw::StreamHwTiming;
+use machrt_isa::table::Mem;
 
 mod books;
 mod latency;
@@ -696,19 +697,13 @@ enum Place {
     Caches { admit: bool },
 }
 
-/// A memory instruction's request: address, bytes, kind, and whether it is in the stack region.
+/// A memory instruction's request as the core hands it over, and whether it is in the stack
+/// region.
 #[inline(always)]
-fn request(op: MemOp, inst: &Inst, h: &Hart) -> Option<(u32, u32, Kind, bool)> {
-    let (offset, bytes, kind) = match op {
-        MemOp::None => return None,
-        MemOp::Load(b) => (inst.imm as u32, u32::from(b), Kind::Load),
-        MemOp::Record(b) => (0, u32::from(b), Kind::Load),
-        MemOp::Store(b) => (inst.imm as u32, u32::from(b), Kind::Store),
-        MemOp::Atomic => (0, 4, Kind::Atomic),
-    };
-    let addr = h.x[(inst.rs1 & 31) as usize].wrapping_add(offset);
-    let stack = (machrt_isa::memmap::STACK_BASE..machrt_isa::memmap::STACK_END).contains(&addr);
-    Some((addr, bytes, kind, stack))
+fn request(effect: Mem, inst: &Inst, h: &Hart) -> Option<(u32, u32, Kind, bool)> {
+    let a = machrt_core::exec::access(effect, h, inst)?;
+    let stack = (machrt_isa::memmap::STACK_BASE..machrt_isa::memmap::STACK_END).contains(&a.addr);
+    Some((a.addr, a.bytes, a.kind, stack))
 }
 
 fn add_at(line: &mut Vec<u32>, i: usize, n: u32) {
