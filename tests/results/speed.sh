@@ -11,11 +11,11 @@ out=$(mktemp -d)
 for r in $(seq "$rounds"); do
   for bin in "$a" "$b"; do
     name=$(basename "$bin")
-    bench=$("$bin" bench 2>&1 | awk '/4096 +2 /{printf "%s %s ", $1$2, $(NF-1)}')
+    bench=$("$bin" bench 2>&1 | awk '/ 4096 /{printf "%s/%sw %s  ", $1$2, $(NF-4), $(NF-1)}')
     "$bin" render "$top/kernels/scenes/bunny.toml" --arch conventional --chips 8 --res 512x512 \
       --fidelity contention -o "$out/$name" >/dev/null 2>&1
     mips=$(python3 -c 'import json,sys; print(round(json.load(open(sys.argv[1]))["host"]["simulated_mips"],2))' "$out/$name/report.json")
-    echo "round $r $name: bench(4096 threads, 2 workers, MIPS) $bench contention-frame MIPS $mips"
+    echo "round $r $name: bench, 4096 threads (MIPS by workers) $bench contention-frame MIPS $mips"
   done
 done
 rm -rf "$out"

@@ -5,7 +5,7 @@
 use crate::machine::Machine;
 use machrt_timing::engine::REASONS;
 use machrt_timing::params::UNIT_NAMES;
-use machrt_timing::stats::Registry;
+use machrt_timing::stats::{ChipEnergy, Registry};
 use serde_json::{Value, json};
 
 /// A timed run's results.
@@ -40,7 +40,9 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
     let mut l1 = machrt_timing::cache::CacheCounts::default();
     let mut l2 = machrt_timing::cache::CacheCounts::default();
     let mut lines = (0u64, 0u64);
-    let mut e = [0.0f64; 6];
+    let mut e = ChipEnergy::default();
+    // Summed chip by chip, as each chip's own total is reported.
+    let mut chips_total = 0.0;
     let mut tm_lines = Vec::new();
     let mut thread_lines = Vec::new();
     let bucket = m.config.timing.sample_cycles.max(1);
@@ -67,9 +69,8 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
         l2 += t.mem.l2.counts;
         lines.0 += t.mem.counts.l1_l2_lines;
         lines.1 += t.mem.counts.l2_l3_lines;
-        for (k, v) in chip_energy.iter().enumerate() {
-            e[k] += v;
-        }
+        e += chip_energy;
+        chips_total += chip_energy.total();
         for line in &t.tm_timeline {
             let per_tp = f64::from(m.config.board.tps_per_tm) * bucket as f64;
             tm_lines.push(line.iter().map(|&n| f64::from(n) / per_tp).collect::<Vec<_>>());
@@ -112,11 +113,7 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
             json!({ "ops": unit_ops[k], "utilisation": unit_busy[k] as f64 / (cycles as f64 * lanes * tms_total as f64) }),
         );
     }
-    let compute = e[0];
-    let on_chip = e[1] + e[2] + e[3] + e[4];
-    let l3_e = be[0];
-    let dram_e = be[1] + be[2] + be[3] + be[4];
-    let total = e[5] + be[5];
+    let total = chips_total + be.total();
     let summary = json!({
         "fidelity": m.config.run.fidelity.name(),
         "clock_ghz": clock,
@@ -141,13 +138,14 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
         },
         "lines": { "l1_l2": lines.0, "l2_l3": lines.1, "l3_dram": board.counts.l3_dram_lines },
         "energy_nj": {
-            "compute": compute,
-            "on_chip_memory": on_chip,
-            "l3": l3_e,
-            "dram": dram_e,
+            "compute": e.compute,
+            "on_chip_memory": e.on_chip_memory(),
+            "l3": be.l3,
+            "dram": be.dram(),
             "total": total,
-            "icache": e[1], "l1": e[2], "l2": e[3], "stream_buffers": e[4],
-            "dram_background": be[1], "dram_activate": be[2], "dram_read_write": be[3], "dram_refresh": be[4],
+            "icache": e.icache, "l1": e.l1, "l2": e.l2, "stream_buffers": e.stream_buffers,
+            "dram_background": be.dram_background, "dram_activate": be.dram_activate,
+            "dram_read_write": be.dram_read_write, "dram_refresh": be.dram_refresh,
         },
         "edp_joule_seconds": total * 1e-9 * seconds,
         "timeline": {
