@@ -7,9 +7,9 @@ use crate::hart::{Cause, Hart};
 use crate::memory::{AmoOp, Memory};
 use crate::stream::{FETCH_DONE, FETCH_SHADE, Fetch, StreamUnit};
 use machrt_isa::encoding::{Inst, decode};
-use machrt_isa::intersect::{Aabb, closer, cull_distance, ray_node, ray_triangle, ray_triangle_any};
+use machrt_isa::table::Mem;
 use machrt_isa::table::Opcode as O;
-use machrt_isa::table::{BOX_PAIR_BYTES, Mem, TRIANGLE_BYTES};
+use machrt_isa::xrt::{GetfSelector, GetiSelector};
 use std::sync::{Arc, Mutex};
 
 /// What the thread's environment provides: memory, its chip's stream unit, host services.
@@ -439,93 +439,26 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             h.ray.hit_v = 0.0;
             ray_changed!();
         }
-        O::RtBox => {
-            let b: [f32; BOX_PAIR_BYTES as usize / 4] = match read_f32s(h, mem, x!(h, rs1)) {
-                Ok(b) => b,
-                Err(flow) => return flow,
-            };
-            let boxes = [
-                Aabb { min: [b[0], b[1], b[2]], max: [b[3], b[4], b[5]] },
-                Aabb { min: [b[6], b[7], b[8]], max: [b[9], b[10], b[11]] },
-            ];
-            // Boxes are entered up to tmax, or just past the current hit once there is one.
-            let mut r = h.ray.ray;
-            if h.ray.hit_prim >= 0 {
-                r.tmax = cull_distance(h.ray.hit_t, r.tmax);
-            }
-            let hit = ray_node(&r, &boxes);
-            h.ray.box_t = [hit.t[0].unwrap_or(f32::INFINITY), hit.t[1].unwrap_or(f32::INFINITY)];
-            wx!(hit.mask());
-        }
-        O::RtTri => {
-            let v: [f32; TRIANGLE_BYTES as usize / 4] = match read_f32s(h, mem, x!(h, rs1)) {
-                Ok(v) => v,
-                Err(flow) => return flow,
-            };
-            let tri = [[v[0], v[1], v[2]], [v[3], v[4], v[5]], [v[6], v[7], v[8]]];
-            let prim = x!(h, rs2);
-            let rs = &mut h.ray;
-            // Hits within the ray's fixed (tmin, tmax); the closer rule picks among them, so
-            // the result does not depend on the order triangles are tested in.
-            let current = (rs.hit_prim >= 0).then_some((rs.hit_t, rs.hit_prim as u32));
-            let kept = match ray_triangle(&rs.ray, &tri) {
-                Some(hit) if closer(hit.t, prim, current) => {
-                    rs.hit_t = hit.t;
-                    rs.hit_u = hit.u;
-                    rs.hit_v = hit.v;
-                    rs.hit_prim = prim as i32;
-                    true
-                }
-                _ => false,
-            };
-            wx!(u32::from(kept));
-        }
-        O::RtTria => {
-            let v: [f32; TRIANGLE_BYTES as usize / 4] = match read_f32s(h, mem, x!(h, rs1)) {
-                Ok(v) => v,
-                Err(flow) => return flow,
-            };
-            let tri = [[v[0], v[1], v[2]], [v[3], v[4], v[5]], [v[6], v[7], v[8]]];
-            wx!(u32::from(ray_triangle_any(&h.ray.ray, &tri)));
-        }
-        O::RtGetf => {
-            use machrt_isa::xrt::GetfSelector as S;
-            let r = &h.ray;
-            let Some(sel) = S::from_number(i64::from(imm)) else {
-                return trap(h, mem, Cause::IllegalInstruction, mem.peek_word(pc));
-            };
-            let v = match sel {
-                S::OriginX => r.ray.origin[0],
-                S::OriginY => r.ray.origin[1],
-                S::OriginZ => r.ray.origin[2],
-                S::DirX => r.ray.dir[0],
-                S::DirY => r.ray.dir[1],
-                S::DirZ => r.ray.dir[2],
-                S::Tmin => r.ray.tmin,
-                S::Tmax => r.ray.tmax,
-                S::HitT => r.hit_t,
-                S::HitU => r.hit_u,
-                S::HitV => r.hit_v,
-                S::BoxT0 => r.box_t[0],
-                S::BoxT1 => r.box_t[1],
-            };
-            f!(h, rd) = v.to_bits();
-        }
-        O::RtGeti => {
-            use machrt_isa::xrt::GetiSelector as S;
-            let r = &h.ray;
-            let Some(sel) = S::from_number(i64::from(imm)) else {
-                return trap(h, mem, Cause::IllegalInstruction, mem.peek_word(pc));
-            };
-            let v = match sel {
-                S::HitPrim => r.hit_prim as u32,
-                S::RayId => r.ray_id as u32,
-                S::Treelet => r.treelet as u32,
-                S::Tag => r.tag,
-                S::Kind => r.kind,
-            };
-            wx!(v);
-        }
+        O::RtBox => match xrt::ray_box(h, mem, x!(h, rs1)) {
+            Ok(mask) => wx!(mask),
+            Err(flow) => return flow,
+        },
+        O::RtTri => match xrt::ray_tri(h, mem, x!(h, rs1), x!(h, rs2)) {
+            Ok(kept) => wx!(u32::from(kept)),
+            Err(flow) => return flow,
+        },
+        O::RtTria => match xrt::ray_tri_any(h, mem, x!(h, rs1)) {
+            Ok(hit) => wx!(u32::from(hit)),
+            Err(flow) => return flow,
+        },
+        O::RtGetf => match GetfSelector::from_number(i64::from(imm)) {
+            Some(sel) => f!(h, rd) = xrt::getf(&h.ray, sel).to_bits(),
+            None => return trap(h, mem, Cause::IllegalInstruction, mem.peek_word(pc)),
+        },
+        O::RtGeti => match GetiSelector::from_number(i64::from(imm)) {
+            Some(sel) => wx!(xrt::geti(&h.ray, sel)),
+            None => return trap(h, mem, Cause::IllegalInstruction, mem.peek_word(pc)),
+        },
         O::RtFetch => match env.stream.fetch_by(&mut h.ray, mem, h.ids.tm as usize) {
             Fetch::Ray(t) => wx!(t),
             Fetch::Shade => wx!(FETCH_SHADE as u32),
@@ -559,27 +492,13 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
                 return stream_fault(e);
             }
         }
-        O::RtSync => {
-            let released = match h.sync_gen {
-                Some(g) if env.stream.generation() > g => Some(env.stream.released_with()),
-                _ => {
-                    if h.sync_gen.is_none() {
-                        h.sync_gen = Some(env.stream.generation());
-                    }
-                    env.stream.sync(env.local, env.live, mem)
-                }
-            };
-            match released {
-                Some(n) => {
-                    h.sync_gen = None;
-                    wx!(n);
-                }
-                None => {
-                    h.blocked_at = env.stream.version;
-                    return Flow::Stop(Stop::Blocked);
-                }
+        O::RtSync => match xrt::sync(h, env) {
+            Some(n) => wx!(n),
+            None => {
+                h.blocked_at = env.stream.version;
+                return Flow::Stop(Stop::Blocked);
             }
-        }
+        },
     }
     h.pc = next;
     Flow::Next
@@ -721,6 +640,8 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
     }
     (n, None)
 }
+
+mod xrt;
 
 #[cfg(test)]
 mod never_panic;
