@@ -135,17 +135,35 @@ fn lo12(v: u32) -> i32 {
 }
 
 pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnostics> {
-    let mut errors: Vec<Diagnostic> = Vec::new();
-    let err = |msg: String, file: Option<&str>| Diagnostic {
-        message: msg,
-        span: None,
-        help: None,
-        file: file.map(str::to_string),
-    };
     if inputs.is_empty() {
         return Err(Diagnostic::bare("nothing to link: no input objects").into());
     }
-    // ---- flags ----
+    let mut errors: Vec<Diagnostic> = Vec::new();
+    let flags = merge_flags(inputs, &mut errors);
+    let mut layout = lay_out(inputs, &mut errors)?;
+    let (resolved, entry) = resolve(inputs, &layout, opts, &mut errors);
+    if !errors.is_empty() {
+        return Err(Diagnostics(errors));
+    }
+    // The sections' bytes change while symbols are looked up in the rest of the layout.
+    let mut outs = std::mem::take(&mut layout.outs);
+    relocate(inputs, &layout, &mut outs, &resolved, &mut errors);
+    if !errors.is_empty() {
+        return Err(Diagnostics(errors));
+    }
+    let symbols = symbol_table(inputs, &layout, &resolved);
+    let elf = write_executable(&outs, &symbols, entry, flags);
+    Ok(Linked { elf, entry, sections: outs, symbols, section_addrs: layout.addr })
+}
+
+/// A diagnostic about an input (or the link as a whole when `file` is `None`).
+fn located(message: String, file: Option<&str>) -> Diagnostic {
+    Diagnostic { message, span: None, help: None, file: file.map(str::to_string) }
+}
+
+/// The inputs' ELF flags, merged; objects with compressed code or another float ABI are errors.
+fn merge_flags(inputs: &[LinkInput], errors: &mut Vec<Diagnostic>) -> u32 {
+    let err = located;
     let abi = inputs[0].object.flags & EF_RISCV_FLOAT_ABI_MASK;
     let mut flags = 0;
     for i in inputs {
@@ -165,7 +183,51 @@ pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnost
         flags |= f;
     }
 
-    // ---- layout ----
+    flags
+}
+
+/// Where every input section and common symbol goes: the output sections in the fixed memory
+/// map, and each input section's address.
+struct Layout {
+    /// Per input, per section: its address (None: not placed).
+    addr: Vec<Vec<Option<u32>>>,
+    outs: Vec<OutSection>,
+    common_addr: HashMap<String, u32>,
+}
+
+impl Layout {
+    /// The address of input `ii`'s symbol `si`, if it has one.
+    fn symbol_address(&self, inputs: &[LinkInput], ii: usize, si: usize) -> Option<u32> {
+        let s = &inputs[ii].object.symbols[si];
+        match s.section {
+            SymSection::Section(x) => self.addr[ii][x].map(|a| a.wrapping_add(s.value as u32)),
+            SymSection::Absolute => Some(s.value as u32),
+            SymSection::Common { .. } => self.common_addr.get(&s.name).copied(),
+            SymSection::Undefined | SymSection::Discarded => None,
+        }
+    }
+
+    /// The value of a symbol the linker defines (`_end`, `__global_pointer$`, ...), if `name` is one.
+    fn linker_value(&self, name: &str) -> Option<u32> {
+        let o = &self.outs;
+        let (text_end, data_start) = (o[0].addr + o[0].size, o[2].addr);
+        let (data_end, bss_start, bss_end) = (o[2].addr + o[2].size, o[3].addr, o[3].addr + o[3].size);
+        Some(match name {
+            "__global_pointer$" => data_start.wrapping_add(0x800),
+            "_etext" | "etext" => text_end,
+            "__data_start" => data_start,
+            "_edata" | "edata" => data_end,
+            "__bss_start" => bss_start,
+            "_end" | "end" => bss_end,
+            "__launch_block" => LAUNCH_BLOCK,
+            _ => return None,
+        })
+    }
+}
+
+/// Lays the inputs' sections and the common symbols out in the program region.
+fn lay_out(inputs: &[LinkInput], errors: &mut Vec<Diagnostic>) -> Result<Layout, Diagnostics> {
+    let err = located;
     // (input, section) -> address; sections in input order within each output section.
     let mut addr: Vec<Vec<Option<u32>>> = inputs.iter().map(|i| vec![None; i.object.sections.len()]).collect();
     let mut outs: Vec<OutSection> = OUT_NAMES
@@ -265,16 +327,20 @@ pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnost
             cursor - u64::from(PROGRAM_BASE),
             PROGRAM_END - PROGRAM_BASE
         )));
-        return Err(Diagnostics(errors));
+        return Err(Diagnostics(std::mem::take(errors)));
     }
-    // Drop empty output sections from the file, but keep their addresses for symbols.
-    let text_end = outs[0].addr + outs[0].size;
-    let data_start = outs[2].addr;
-    let data_end = outs[2].addr + outs[2].size;
-    let bss_start = outs[3].addr;
-    let bss_end = outs[3].addr + outs[3].size;
+    Ok(Layout { addr, outs, common_addr })
+}
 
-    // ---- symbols ----
+/// Resolves every global symbol (strong over weak over common; duplicates and undefined
+/// references are errors) and the entry point.
+fn resolve(
+    inputs: &[LinkInput],
+    layout: &Layout,
+    opts: &LinkOptions,
+    errors: &mut Vec<Diagnostic>,
+) -> (HashMap<String, u32>, u32) {
+    let err = located;
     let mut globals: HashMap<String, GlobalDef> = HashMap::new();
     let mut refs: HashMap<String, (Vec<String>, bool)> = HashMap::new(); // referencing inputs, all weak
     let mut dup_reported: HashMap<String, bool> = HashMap::new();
@@ -317,30 +383,9 @@ pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnost
             }
         }
     }
-    let sym_addr = |ii: usize, si: usize| -> Option<u32> {
-        let s = &inputs[ii].object.symbols[si];
-        match s.section {
-            SymSection::Section(x) => addr[ii][x].map(|a| a.wrapping_add(s.value as u32)),
-            SymSection::Absolute => Some(s.value as u32),
-            SymSection::Common { .. } => common_addr.get(&s.name).copied(),
-            SymSection::Undefined | SymSection::Discarded => None,
-        }
-    };
-    let linker_value = |name: &str| -> Option<u32> {
-        Some(match name {
-            "__global_pointer$" => data_start.wrapping_add(0x800),
-            "_etext" | "etext" => text_end,
-            "__data_start" => data_start,
-            "_edata" | "edata" => data_end,
-            "__bss_start" => bss_start,
-            "_end" | "end" => bss_end,
-            "__launch_block" => LAUNCH_BLOCK,
-            _ => return None,
-        })
-    };
     let mut resolved: HashMap<String, u32> = HashMap::new();
     for (name, g) in &globals {
-        if let Some(a) = sym_addr(g.input, g.sym) {
+        if let Some(a) = layout.symbol_address(inputs, g.input, g.sym) {
             resolved.insert(name.clone(), a);
         }
     }
@@ -349,7 +394,7 @@ pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnost
         if resolved.contains_key(name) {
             continue;
         }
-        if let Some(v) = linker_value(name) {
+        if let Some(v) = layout.linker_value(name) {
             resolved.insert(name.clone(), v);
         } else if *all_weak {
             resolved.insert(name.clone(), 0);
@@ -372,14 +417,21 @@ pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnost
             0
         }
     };
-    if !errors.is_empty() {
-        return Err(Diagnostics(errors));
-    }
+    (resolved, entry)
+}
 
-    // ---- relocations ----
+/// Applies every relocation to the output sections' bytes (`outs`, taken out of `layout`).
+fn relocate(
+    inputs: &[LinkInput],
+    layout: &Layout,
+    outs: &mut [OutSection],
+    resolved: &HashMap<String, u32>,
+    errors: &mut Vec<Diagnostic>,
+) {
+    let err = located;
     for (ii, inp) in inputs.iter().enumerate() {
         for (si, s) in inp.object.sections.iter().enumerate() {
-            let Some(base) = addr[ii][si] else { continue };
+            let Some(base) = layout.addr[ii][si] else { continue };
             if s.relocs.is_empty() {
                 continue;
             }
@@ -390,7 +442,11 @@ pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnost
             let value = |r: &crate::object_file::ObjReloc| -> Result<u32, String> {
                 let Some(sym) = r.symbol else { return Ok(r.addend as u32) };
                 let so = &inp.object.symbols[sym];
-                let a = if so.bind == Bind::Local { sym_addr(ii, sym) } else { resolved.get(&so.name).copied() };
+                let a = if so.bind == Bind::Local {
+                    layout.symbol_address(inputs, ii, sym)
+                } else {
+                    resolved.get(&so.name).copied()
+                };
                 let a = match (a, so.kind) {
                     (Some(a), _) => a,
                     (None, Kind::Section) => {
@@ -421,73 +477,84 @@ pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnost
                     continue;
                 }
                 let o = out_off + r.offset as usize;
-                let d = &mut outs[k].data;
-                let result: Result<(), String> = (|| {
-                    match r.rtype {
-                        R_RISCV_NONE | R_RISCV_RELAX | R_RISCV_ALIGN => {}
-                        R_RISCV_32 => wr32(d, o, value(r)?),
-                        R_RISCV_ADD32 => {
-                            let v = value(r)?;
-                            upd(d, o, |w| w.wrapping_add(v));
-                        }
-                        R_RISCV_SUB32 => {
-                            let v = value(r)?;
-                            upd(d, o, |w| w.wrapping_sub(v));
-                        }
-                        R_RISCV_BRANCH | R_RISCV_JAL => {
-                            let off = value(r)?.wrapping_sub(p) as i32;
-                            let (lim, kind) =
-                                if r.rtype == R_RISCV_BRANCH { (4096, ImmKind::B) } else { (1 << 20, ImmKind::J) };
-                            if off < -lim || off >= lim || off % 2 != 0 {
-                                return Err(format!(
-                                    "{} at {here}: target is {off} bytes away, beyond the +-{lim} bytes this instruction reaches",
-                                    reloc_name(r.rtype)
-                                ));
-                            }
-                            upd(d, o, |w| place_imm(kind, w, off));
-                        }
-                        R_RISCV_CALL | R_RISCV_CALL_PLT => {
-                            let off = value(r)?.wrapping_sub(p);
-                            upd(d, o, |w| place_imm(ImmKind::U, w, hi20(off)));
-                            upd(d, o + 4, |w| place_imm(ImmKind::I, w, lo12(off)));
-                        }
-                        R_RISCV_PCREL_HI20 => {
-                            let off = value(r)?.wrapping_sub(p);
-                            hi_sites.insert(p, off);
-                            upd(d, o, |w| place_imm(ImmKind::U, w, hi20(off)));
-                        }
-                        R_RISCV_PCREL_LO12_I | R_RISCV_PCREL_LO12_S => {
-                            let label = value(r)?;
-                            let off = *hi_sites.get(&label).ok_or_else(|| {
-                                format!("{} at {here} names an address with no R_RISCV_PCREL_HI20", reloc_name(r.rtype))
-                            })?;
-                            let kind = if r.rtype == R_RISCV_PCREL_LO12_I { ImmKind::I } else { ImmKind::S };
-                            upd(d, o, |w| place_imm(kind, w, lo12(off)));
-                        }
-                        R_RISCV_HI20 => {
-                            let v = value(r)?;
-                            upd(d, o, |w| place_imm(ImmKind::U, w, hi20(v)));
-                        }
-                        R_RISCV_LO12_I | R_RISCV_LO12_S => {
-                            let v = value(r)?;
-                            let kind = if r.rtype == R_RISCV_LO12_I { ImmKind::I } else { ImmKind::S };
-                            upd(d, o, |w| place_imm(kind, w, lo12(v)));
-                        }
-                        t => return Err(format!("unsupported relocation {} at {here}", reloc_name(t))),
-                    }
-                    Ok(())
-                })();
+                let result = apply(r, &mut outs[k].data, o, p, &here, &value, &mut hi_sites);
                 if let Err(m) = result {
                     errors.push(err(m, None));
                 }
             }
         }
     }
-    if !errors.is_empty() {
-        return Err(Diagnostics(errors));
-    }
+}
 
-    // ---- symbol table of the executable ----
+/// Applies relocation `r` to the bytes at `o` of `d` (the place `p` in memory, `here` in
+/// words); `value` is the symbol's address plus the addend, `hi_sites` the section's
+/// PCREL_HI20 places and offsets so far.
+fn apply(
+    r: &crate::object_file::ObjReloc,
+    d: &mut [u8],
+    o: usize,
+    p: u32,
+    here: &str,
+    value: &dyn Fn(&crate::object_file::ObjReloc) -> Result<u32, String>,
+    hi_sites: &mut HashMap<u32, u32>,
+) -> Result<(), String> {
+    match r.rtype {
+        R_RISCV_NONE | R_RISCV_RELAX | R_RISCV_ALIGN => {}
+        R_RISCV_32 => wr32(d, o, value(r)?),
+        R_RISCV_ADD32 => {
+            let v = value(r)?;
+            upd(d, o, |w| w.wrapping_add(v));
+        }
+        R_RISCV_SUB32 => {
+            let v = value(r)?;
+            upd(d, o, |w| w.wrapping_sub(v));
+        }
+        R_RISCV_BRANCH | R_RISCV_JAL => {
+            let off = value(r)?.wrapping_sub(p) as i32;
+            let (lim, kind) = if r.rtype == R_RISCV_BRANCH { (4096, ImmKind::B) } else { (1 << 20, ImmKind::J) };
+            if off < -lim || off >= lim || off % 2 != 0 {
+                return Err(format!(
+                    "{} at {here}: target is {off} bytes away, beyond the +-{lim} bytes this instruction reaches",
+                    reloc_name(r.rtype)
+                ));
+            }
+            upd(d, o, |w| place_imm(kind, w, off));
+        }
+        R_RISCV_CALL | R_RISCV_CALL_PLT => {
+            let off = value(r)?.wrapping_sub(p);
+            upd(d, o, |w| place_imm(ImmKind::U, w, hi20(off)));
+            upd(d, o + 4, |w| place_imm(ImmKind::I, w, lo12(off)));
+        }
+        R_RISCV_PCREL_HI20 => {
+            let off = value(r)?.wrapping_sub(p);
+            hi_sites.insert(p, off);
+            upd(d, o, |w| place_imm(ImmKind::U, w, hi20(off)));
+        }
+        R_RISCV_PCREL_LO12_I | R_RISCV_PCREL_LO12_S => {
+            let label = value(r)?;
+            let off = *hi_sites.get(&label).ok_or_else(|| {
+                format!("{} at {here} names an address with no R_RISCV_PCREL_HI20", reloc_name(r.rtype))
+            })?;
+            let kind = if r.rtype == R_RISCV_PCREL_LO12_I { ImmKind::I } else { ImmKind::S };
+            upd(d, o, |w| place_imm(kind, w, lo12(off)));
+        }
+        R_RISCV_HI20 => {
+            let v = value(r)?;
+            upd(d, o, |w| place_imm(ImmKind::U, w, hi20(v)));
+        }
+        R_RISCV_LO12_I | R_RISCV_LO12_S => {
+            let v = value(r)?;
+            let kind = if r.rtype == R_RISCV_LO12_I { ImmKind::I } else { ImmKind::S };
+            upd(d, o, |w| place_imm(kind, w, lo12(v)));
+        }
+        t => return Err(format!("unsupported relocation {} at {here}", reloc_name(t))),
+    }
+    Ok(())
+}
+
+/// The executable's symbol table: the inputs' named local symbols, then the resolved globals
+/// in name order.
+fn symbol_table(inputs: &[LinkInput], layout: &Layout, resolved: &HashMap<String, u32>) -> Vec<(String, u32, bool)> {
     let mut symbols: Vec<(String, u32, bool)> = Vec::new();
     for (ii, inp) in inputs.iter().enumerate() {
         for (si, s) in inp.object.symbols.iter().enumerate() {
@@ -497,7 +564,7 @@ pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnost
             if !matches!(s.section, SymSection::Section(_)) {
                 continue;
             }
-            if let Some(a) = sym_addr(ii, si) {
+            if let Some(a) = layout.symbol_address(inputs, ii, si) {
                 symbols.push((s.name.clone(), a, false));
             }
         }
@@ -507,8 +574,7 @@ pub fn link(inputs: &[LinkInput], opts: &LinkOptions) -> Result<Linked, Diagnost
     for (n, a) in gl {
         symbols.push((n.clone(), *a, true));
     }
-    let elf = write_executable(&outs, &symbols, entry, flags);
-    Ok(Linked { elf, entry, sections: outs, symbols, section_addrs: addr })
+    symbols
 }
 
 fn section_index_for(outs: &[OutSection], present: &[usize], a: u32) -> Option<usize> {
