@@ -259,11 +259,11 @@ fn sect_dot(cur: usize, sects: &[Sect]) -> (usize, u64) {
     (cur, sects[cur].size)
 }
 
-/// Assembles parsed statements into an object.
 /// The most bytes of contents one section may hold (256 MiB); sections without contents may
 /// span the 32-bit address space.
 const MAX_CONTENTS: u64 = 256 << 20;
 
+/// Assembles parsed statements into an object, in two passes over them.
 pub fn assemble_stmts(stmts: &[Stmt], names: &[String]) -> Result<Assembled, Vec<Diagnostic>> {
     let mut a = Asm {
         sections: Vec::new(),
@@ -277,280 +277,286 @@ pub fn assemble_stmts(stmts: &[Stmt], names: &[String]) -> Result<Assembled, Vec
         a.new_symbol(n);
     }
     let text = a.section(&SectionSpec::named(".text"));
-
-    // ---- pass 1: layout ----
+    // Pass 1 lays out: section sizes, label offsets, alignment padding.
     let mut cursor = Cursor { cur: text, prev: text, stack: Vec::new() };
     let mut pads: Vec<u64> = Vec::with_capacity(stmts.len());
     for st in stmts {
-        let mut pad = 0;
-        let r: Result<(), Diagnostic> = (|| {
-            if cursor.apply(&mut a, &st.kind, &st.span)? {
-                return Ok(());
-            }
-            let cur = cursor.cur;
-            match &st.kind {
-                StmtKind::Label(n) => {
-                    let off = a.sections[cur].size;
-                    a.define(*n, Def::Label { section: cur, offset: off }, &st.span);
-                }
-                StmtKind::Section(_) | StmtKind::PushSection(_) | StmtKind::PopSection | StmtKind::Previous => {}
-                StmtKind::Data { width, values } => a.sections[cur].size += u64::from(*width) * values.len() as u64,
-                StmtKind::Bytes(b) => a.sections[cur].size += b.len() as u64,
-                StmtKind::Zero { size, .. } => {
-                    let n = a.eval_const(size, sect_dot(cur, &a.sections), "a `.zero`/`.space` size")?;
-                    if !(0..=1 << 26).contains(&n) {
-                        return Err(Diagnostic::error(
-                            size.span(),
-                            format!("size {n} is out of range: allowed 0..=67108864"),
-                        ));
-                    }
-                    a.sections[cur].size += n as u64;
-                }
-                StmtKind::Align { pow, bytes, .. } => {
-                    let v = a.eval_const(pow, sect_dot(cur, &a.sections), "an alignment")?;
-                    let align = if *bytes {
-                        if v <= 0 || v & (v - 1) != 0 || v > 1 << 16 {
-                            return Err(Diagnostic::error(
-                                pow.span(),
-                                format!("alignment {v} is not a power of two in 1..=65536"),
-                            ));
-                        }
-                        v as u64
-                    } else {
-                        if !(0..=16).contains(&v) {
-                            return Err(Diagnostic::error(
-                                pow.span(),
-                                format!("alignment exponent {v} is out of range: allowed 0..=16"),
-                            ));
-                        }
-                        1u64 << v
-                    };
-                    let s = &mut a.sections[cur];
-                    s.align = s.align.max(align);
-                    pad = s.size.next_multiple_of(align) - s.size;
-                    s.size += pad;
-                }
-                StmtKind::Equ(n, e) => {
-                    let def = match e {
-                        Expr::Num(v, _) => Def::Abs(*v),
-                        _ => Def::Deferred(e.clone()),
-                    };
-                    a.define(*n, def, &st.span);
-                }
-                StmtKind::Bind(n, b) => {
-                    let i = *n as usize;
-                    a.symbols[i].bind = Some(*b);
-                }
-                StmtKind::Type(n, t) => {
-                    let i = *n as usize;
-                    a.symbols[i].ty = *t;
-                }
-                StmtKind::Size(n, e) => {
-                    let i = *n as usize;
-                    a.symbols[i].size = Some(e.clone());
-                }
-                StmtKind::Comm { name, size, align, local } => {
-                    let n = a.eval_const(size, sect_dot(cur, &a.sections), "a common symbol's size")?;
-                    let al = match align {
-                        Some(e) => a.eval_const(e, sect_dot(cur, &a.sections), "an alignment")?,
-                        None => 4,
-                    };
-                    if n < 0 || al <= 0 || al & (al - 1) != 0 {
-                        return Err(Diagnostic::error(
-                            &st.span,
-                            "common symbols need a size >= 0 and a power-of-two alignment",
-                        ));
-                    }
-                    if *local {
-                        let bss = a.section(&SectionSpec::named(".bss"));
-                        let s = &mut a.sections[bss];
-                        s.align = s.align.max(al as u64);
-                        let off = s.size.next_multiple_of(al as u64);
-                        s.size = off + n as u64;
-                        a.define(*name, Def::Label { section: bss, offset: off }, &st.span);
-                    } else {
-                        a.define(*name, Def::Common { size: n as u64, align: al as u64 }, &st.span);
-                        let i = *name as usize;
-                        a.symbols[i].bind.get_or_insert(Binding::Global);
-                    }
-                }
-                StmtKind::Instr(_) => {
-                    let s = &mut a.sections[cur];
-                    if s.spec.nobits {
-                        return Err(Diagnostic::error(
-                            &st.span,
-                            format!("instructions cannot go into `{}`, a section without contents", s.spec.name),
-                        ));
-                    }
-                    s.size += 4;
-                }
-            }
-            Ok(())
-        })();
-        if let Err(d) = r {
+        let pad = match cursor.apply(&mut a, &st.kind, &st.span) {
+            Ok(true) => Ok(0),
+            Ok(false) => a.lay_out(st, cursor.cur),
+            Err(d) => Err(d),
+        };
+        pads.push(pad.unwrap_or_else(|d| {
             a.errors.push(d);
-        }
-        pads.push(pad);
+            0
+        }));
     }
-
-    // ---- pass 2: contents ----
+    // Pass 2 writes the contents, every symbol's value now known.
     for s in &mut a.sections {
         s.size = 0;
     }
     let mut cursor = Cursor { cur: text, prev: text, stack: Vec::new() };
     let mut lines = Vec::new();
     for (st, pad) in stmts.iter().zip(pads) {
-        let r: Result<(), Diagnostic> = (|| {
-            // Pass 1 reported any error of a section directive; follow the same path.
-            if cursor.apply(&mut a, &st.kind, &st.span).unwrap_or(true) {
-                return Ok(());
-            }
-            let cur = cursor.cur;
-            match &st.kind {
-                StmtKind::Section(_) | StmtKind::PushSection(_) | StmtKind::PopSection | StmtKind::Previous => {}
-                StmtKind::Data { width, values } => {
-                    if a.sections[cur].spec.nobits {
-                        // Zeros are fine in a section without contents (compilers emit `.word 0`
-                        // in .sbss); anything else has nowhere to go.
-                        a.sections[cur].size += u64::from(*width) * values.len() as u64;
-                        for v in values {
-                            if !matches!(a.eval(v, (cur, 0), 0)?, Val::Abs(0)) {
-                                return Err(Diagnostic::error(
-                                    v.span(),
-                                    format!(
-                                        "only zeros can go into `{}`, a section without contents",
-                                        a.sections[cur].spec.name
-                                    ),
-                                ));
-                            }
-                        }
-                        return Ok(());
-                    }
-                    for v in values {
-                        let off = a.sections[cur].size;
-                        let bytes: u64 = match a.eval(v, (cur, off), 0)? {
-                            Val::Abs(x) => {
-                                let bits = u32::from(*width) * 8;
-                                if bits < 64 && (x >= 1i64 << bits || x < -(1i64 << (bits - 1))) {
-                                    return Err(Diagnostic::error(
-                                        v.span(),
-                                        format!(
-                                            "value {x} does not fit in {width} byte{}",
-                                            if *width == 1 { "" } else { "s" }
-                                        ),
-                                    ));
-                                }
-                                x as u64
-                            }
-                            Val::Rel { sym, add } if *width == 4 => {
-                                a.reloc(cur, off, R_RISCV_32, Some((sym, add)));
-                                0
-                            }
-                            Val::Rel { .. } => {
-                                return Err(Diagnostic::error(
-                                    v.span(),
-                                    "only 4-byte data (.word) may hold a symbol address",
-                                ));
-                            }
-                        };
-                        let s = &mut a.sections[cur];
-                        s.data.extend_from_slice(&bytes.to_le_bytes()[..*width as usize]);
-                        s.size += u64::from(*width);
-                    }
-                }
-                StmtKind::Bytes(b) => {
-                    let s = &mut a.sections[cur];
-                    s.size += b.len() as u64;
-                    if s.spec.nobits {
-                        return Err(Diagnostic::error(
-                            &st.span,
-                            format!("data cannot go into `{}`, a section without contents", s.spec.name),
-                        ));
-                    }
-                    s.data.extend_from_slice(b);
-                }
-                StmtKind::Zero { size, fill } => {
-                    let n = a.eval_const(size, sect_dot(cur, &a.sections), "a size")?.max(0) as u64;
-                    let f = match fill {
-                        Some(e) => a.eval_const(e, sect_dot(cur, &a.sections), "a fill byte")?,
-                        None => 0,
-                    };
-                    let s = &mut a.sections[cur];
-                    // The address space is 32-bit; contents are held in memory while assembling.
-                    let limit = if s.spec.nobits { 1 << 32 } else { MAX_CONTENTS };
-                    if s.size + n > limit {
-                        return Err(Diagnostic::error(
-                            &st.span,
-                            format!(
-                                "`{}` would grow to {} bytes; at most {limit} bytes fit in this section",
-                                s.spec.name,
-                                s.size + n
-                            ),
-                        ));
-                    }
-                    s.size += n;
-                    if !s.spec.nobits {
-                        s.data.resize(s.size as usize, f as u8);
-                    } else if f != 0 {
-                        return Err(Diagnostic::error(&st.span, "a section without contents can only be zero-filled"));
-                    }
-                }
-                StmtKind::Align { fill, .. } => {
-                    let f = match fill {
-                        Some(e) => Some(a.eval_const(e, sect_dot(cur, &a.sections), "a fill value")?),
-                        None => None,
-                    };
-                    let s = &mut a.sections[cur];
-                    s.size += pad;
-                    if !s.spec.nobits {
-                        let start = s.data.len();
-                        match f {
-                            Some(f) => s.data.resize(start + pad as usize, f as u8),
-                            None if s.spec.exec => {
-                                // Zero bytes up to a word boundary, then nops, as GNU as pads code.
-                                let words_from = start.next_multiple_of(4);
-                                let end = start + pad as usize;
-                                s.data.resize(words_from.min(end), 0);
-                                while s.data.len() + 4 <= end {
-                                    s.data.extend_from_slice(&NOP.to_le_bytes());
-                                }
-                                s.data.resize(end, 0);
-                            }
-                            None => s.data.resize(start + pad as usize, 0),
-                        }
-                    }
-                }
-                StmtKind::Instr(mi) => {
-                    let off = a.sections[cur].size;
-                    a.sections[cur].size += 4;
-                    lines.push(LineEntry {
-                        section: cur,
-                        offset: off,
-                        file: mi.span.line.file.clone(),
-                        line: mi.span.line.line,
-                    });
-                    let w = a.encode_inst(mi, cur, off);
-                    let w = match w {
-                        Ok(w) => w,
-                        Err(e) => {
-                            a.sections[cur].data.extend_from_slice(&[0; 4]);
-                            return Err(e);
-                        }
-                    };
-                    a.sections[cur].data.extend_from_slice(&w.to_le_bytes());
-                }
-                StmtKind::Label(_)
-                | StmtKind::Equ(..)
-                | StmtKind::Bind(..)
-                | StmtKind::Type(..)
-                | StmtKind::Size(..)
-                | StmtKind::Comm { .. } => {}
-            }
-            Ok(())
-        })();
-        if let Err(d) = r {
+        // Pass 1 reported any error of a section directive; follow the same path.
+        if cursor.apply(&mut a, &st.kind, &st.span).unwrap_or(true) {
+            continue;
+        }
+        if let Err(d) = a.emit(st, cursor.cur, pad, &mut lines) {
             a.errors.push(d);
         }
     }
     finish(a, lines)
+}
+
+impl Asm {
+    /// Pass 1 for one statement in section `cur`: its size and the symbols it defines; returns
+    /// the alignment padding it adds.
+    fn lay_out(&mut self, st: &Stmt, cur: usize) -> Result<u64, Diagnostic> {
+        let mut pad = 0;
+        match &st.kind {
+            StmtKind::Label(n) => {
+                let off = self.sections[cur].size;
+                self.define(*n, Def::Label { section: cur, offset: off }, &st.span);
+            }
+            StmtKind::Section(_) | StmtKind::PushSection(_) | StmtKind::PopSection | StmtKind::Previous => {}
+            StmtKind::Data { width, values } => self.sections[cur].size += u64::from(*width) * values.len() as u64,
+            StmtKind::Bytes(b) => self.sections[cur].size += b.len() as u64,
+            StmtKind::Zero { size, .. } => {
+                let n = self.eval_const(size, sect_dot(cur, &self.sections), "a `.zero`/`.space` size")?;
+                if !(0..=1 << 26).contains(&n) {
+                    return Err(Diagnostic::error(
+                        size.span(),
+                        format!("size {n} is out of range: allowed 0..=67108864"),
+                    ));
+                }
+                self.sections[cur].size += n as u64;
+            }
+            StmtKind::Align { pow, bytes, .. } => {
+                let v = self.eval_const(pow, sect_dot(cur, &self.sections), "an alignment")?;
+                let align = if *bytes {
+                    if v <= 0 || v & (v - 1) != 0 || v > 1 << 16 {
+                        return Err(Diagnostic::error(
+                            pow.span(),
+                            format!("alignment {v} is not a power of two in 1..=65536"),
+                        ));
+                    }
+                    v as u64
+                } else {
+                    if !(0..=16).contains(&v) {
+                        return Err(Diagnostic::error(
+                            pow.span(),
+                            format!("alignment exponent {v} is out of range: allowed 0..=16"),
+                        ));
+                    }
+                    1u64 << v
+                };
+                let s = &mut self.sections[cur];
+                s.align = s.align.max(align);
+                pad = s.size.next_multiple_of(align) - s.size;
+                s.size += pad;
+            }
+            StmtKind::Equ(n, e) => {
+                let def = match e {
+                    Expr::Num(v, _) => Def::Abs(*v),
+                    _ => Def::Deferred(e.clone()),
+                };
+                self.define(*n, def, &st.span);
+            }
+            StmtKind::Bind(n, b) => {
+                let i = *n as usize;
+                self.symbols[i].bind = Some(*b);
+            }
+            StmtKind::Type(n, t) => {
+                let i = *n as usize;
+                self.symbols[i].ty = *t;
+            }
+            StmtKind::Size(n, e) => {
+                let i = *n as usize;
+                self.symbols[i].size = Some(e.clone());
+            }
+            StmtKind::Comm { name, size, align, local } => {
+                let n = self.eval_const(size, sect_dot(cur, &self.sections), "a common symbol's size")?;
+                let al = match align {
+                    Some(e) => self.eval_const(e, sect_dot(cur, &self.sections), "an alignment")?,
+                    None => 4,
+                };
+                if n < 0 || al <= 0 || al & (al - 1) != 0 {
+                    return Err(Diagnostic::error(
+                        &st.span,
+                        "common symbols need a size >= 0 and a power-of-two alignment",
+                    ));
+                }
+                if *local {
+                    let bss = self.section(&SectionSpec::named(".bss"));
+                    let s = &mut self.sections[bss];
+                    s.align = s.align.max(al as u64);
+                    let off = s.size.next_multiple_of(al as u64);
+                    s.size = off + n as u64;
+                    self.define(*name, Def::Label { section: bss, offset: off }, &st.span);
+                } else {
+                    self.define(*name, Def::Common { size: n as u64, align: al as u64 }, &st.span);
+                    let i = *name as usize;
+                    self.symbols[i].bind.get_or_insert(Binding::Global);
+                }
+            }
+            StmtKind::Instr(_) => {
+                let s = &mut self.sections[cur];
+                if s.spec.nobits {
+                    return Err(Diagnostic::error(
+                        &st.span,
+                        format!("instructions cannot go into `{}`, a section without contents", s.spec.name),
+                    ));
+                }
+                s.size += 4;
+            }
+        }
+        Ok(pad)
+    }
+
+    /// Pass 2 for one statement in section `cur` (`pad`: its padding from pass 1): its bytes
+    /// and relocations, and a line-table entry for an instruction.
+    fn emit(&mut self, st: &Stmt, cur: usize, pad: u64, lines: &mut Vec<LineEntry>) -> Result<(), Diagnostic> {
+        match &st.kind {
+            StmtKind::Section(_) | StmtKind::PushSection(_) | StmtKind::PopSection | StmtKind::Previous => {}
+            StmtKind::Data { width, values } => {
+                if self.sections[cur].spec.nobits {
+                    // Zeros are fine in a section without contents (compilers emit `.word 0`
+                    // in .sbss); anything else has nowhere to go.
+                    self.sections[cur].size += u64::from(*width) * values.len() as u64;
+                    for v in values {
+                        if !matches!(self.eval(v, (cur, 0), 0)?, Val::Abs(0)) {
+                            return Err(Diagnostic::error(
+                                v.span(),
+                                format!(
+                                    "only zeros can go into `{}`, a section without contents",
+                                    self.sections[cur].spec.name
+                                ),
+                            ));
+                        }
+                    }
+                    return Ok(());
+                }
+                for v in values {
+                    let off = self.sections[cur].size;
+                    let bytes: u64 = match self.eval(v, (cur, off), 0)? {
+                        Val::Abs(x) => {
+                            let bits = u32::from(*width) * 8;
+                            if bits < 64 && (x >= 1i64 << bits || x < -(1i64 << (bits - 1))) {
+                                return Err(Diagnostic::error(
+                                    v.span(),
+                                    format!(
+                                        "value {x} does not fit in {width} byte{}",
+                                        if *width == 1 { "" } else { "s" }
+                                    ),
+                                ));
+                            }
+                            x as u64
+                        }
+                        Val::Rel { sym, add } if *width == 4 => {
+                            self.reloc(cur, off, R_RISCV_32, Some((sym, add)));
+                            0
+                        }
+                        Val::Rel { .. } => {
+                            return Err(Diagnostic::error(
+                                v.span(),
+                                "only 4-byte data (.word) may hold a symbol address",
+                            ));
+                        }
+                    };
+                    let s = &mut self.sections[cur];
+                    s.data.extend_from_slice(&bytes.to_le_bytes()[..*width as usize]);
+                    s.size += u64::from(*width);
+                }
+            }
+            StmtKind::Bytes(b) => {
+                let s = &mut self.sections[cur];
+                s.size += b.len() as u64;
+                if s.spec.nobits {
+                    return Err(Diagnostic::error(
+                        &st.span,
+                        format!("data cannot go into `{}`, a section without contents", s.spec.name),
+                    ));
+                }
+                s.data.extend_from_slice(b);
+            }
+            StmtKind::Zero { size, fill } => {
+                let n = self.eval_const(size, sect_dot(cur, &self.sections), "a size")?.max(0) as u64;
+                let f = match fill {
+                    Some(e) => self.eval_const(e, sect_dot(cur, &self.sections), "a fill byte")?,
+                    None => 0,
+                };
+                let s = &mut self.sections[cur];
+                // The address space is 32-bit; contents are held in memory while assembling.
+                let limit = if s.spec.nobits { 1 << 32 } else { MAX_CONTENTS };
+                if s.size + n > limit {
+                    return Err(Diagnostic::error(
+                        &st.span,
+                        format!(
+                            "`{}` would grow to {} bytes; at most {limit} bytes fit in this section",
+                            s.spec.name,
+                            s.size + n
+                        ),
+                    ));
+                }
+                s.size += n;
+                if !s.spec.nobits {
+                    s.data.resize(s.size as usize, f as u8);
+                } else if f != 0 {
+                    return Err(Diagnostic::error(&st.span, "a section without contents can only be zero-filled"));
+                }
+            }
+            StmtKind::Align { fill, .. } => {
+                let f = match fill {
+                    Some(e) => Some(self.eval_const(e, sect_dot(cur, &self.sections), "a fill value")?),
+                    None => None,
+                };
+                let s = &mut self.sections[cur];
+                s.size += pad;
+                if !s.spec.nobits {
+                    let start = s.data.len();
+                    match f {
+                        Some(f) => s.data.resize(start + pad as usize, f as u8),
+                        None if s.spec.exec => {
+                            // Zero bytes up to a word boundary, then nops, as GNU as pads code.
+                            let words_from = start.next_multiple_of(4);
+                            let end = start + pad as usize;
+                            s.data.resize(words_from.min(end), 0);
+                            while s.data.len() + 4 <= end {
+                                s.data.extend_from_slice(&NOP.to_le_bytes());
+                            }
+                            s.data.resize(end, 0);
+                        }
+                        None => s.data.resize(start + pad as usize, 0),
+                    }
+                }
+            }
+            StmtKind::Instr(mi) => {
+                let off = self.sections[cur].size;
+                self.sections[cur].size += 4;
+                lines.push(LineEntry {
+                    section: cur,
+                    offset: off,
+                    file: mi.span.line.file.clone(),
+                    line: mi.span.line.line,
+                });
+                let w = self.encode_inst(mi, cur, off);
+                let w = match w {
+                    Ok(w) => w,
+                    Err(e) => {
+                        self.sections[cur].data.extend_from_slice(&[0; 4]);
+                        return Err(e);
+                    }
+                };
+                self.sections[cur].data.extend_from_slice(&w.to_le_bytes());
+            }
+            StmtKind::Label(_)
+            | StmtKind::Equ(..)
+            | StmtKind::Bind(..)
+            | StmtKind::Type(..)
+            | StmtKind::Size(..)
+            | StmtKind::Comm { .. } => {}
+        }
+        Ok(())
+    }
 }
