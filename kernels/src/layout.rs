@@ -290,22 +290,29 @@ fn u32s(v: &[u32]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
-/// A record of a fixed size filled field by field at the offsets of its module above.
-struct Record(Vec<u8>);
+/// A record of `N` bytes filled field by field at the offsets of its module above (on the
+/// stack: the scene has a record per node and per triangle).
+struct Record<const N: usize>([u8; N]);
 
-impl Record {
-    fn new(bytes: u32) -> Record {
-        Record(vec![0; bytes as usize])
+impl<const N: usize> Record<N> {
+    fn new() -> Record<N> {
+        Record([0; N])
     }
 
-    fn f32s(&mut self, at: u32, v: &[f32]) -> &mut Record {
-        put(&mut self.0, at as usize, &f32s(v));
+    fn put(&mut self, at: u32, words: impl IntoIterator<Item = [u8; 4]>) -> &mut Record<N> {
+        for (k, w) in words.into_iter().enumerate() {
+            let o = at as usize + 4 * k;
+            self.0[o..o + 4].copy_from_slice(&w);
+        }
         self
     }
 
-    fn u32s(&mut self, at: u32, v: &[u32]) -> &mut Record {
-        put(&mut self.0, at as usize, &u32s(v));
-        self
+    fn f32s(&mut self, at: u32, v: &[f32]) -> &mut Record<N> {
+        self.put(at, v.iter().map(|x| x.to_le_bytes()))
+    }
+
+    fn u32s(&mut self, at: u32, v: &[u32]) -> &mut Record<N> {
+        self.put(at, v.iter().map(|x| x.to_le_bytes()))
     }
 }
 
@@ -345,7 +352,7 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
         for &n in &t.nodes {
             let node = &bvh.nodes[n as usize];
             let at = (node_addr[n as usize] - base) as usize;
-            let mut rec = Record::new(NODE_BYTES);
+            let mut rec = Record::<{ NODE_BYTES as usize }>::new();
             for (k, b) in node.bounds.iter().enumerate() {
                 rec.f32s(node::BOX[k], &[b.min, b.max].concat());
             }
@@ -368,7 +375,7 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
                         for j in 0..count {
                             let prim = bvh.order[(first + j) as usize];
                             let tri = &mesh.triangles[prim as usize];
-                            let mut r = Record::new(TRIANGLE_BYTES);
+                            let mut r = Record::<{ TRIANGLE_BYTES as usize }>::new();
                             for (v, &o) in tri.iter().zip(&tri::V) {
                                 r.f32s(o, v);
                             }
@@ -389,7 +396,7 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
     let table = base + off;
     let mut children: Vec<u32> = Vec::new();
     for (i, t) in treelets.treelets.iter().enumerate() {
-        let mut e = Record::new(TREELET_ENTRY_BYTES);
+        let mut e = Record::<{ TREELET_ENTRY_BYTES as usize }>::new();
         e.u32s(treelet_entry::ADDR, &[treelet_addr[i]])
             .u32s(treelet_entry::SIZE, &[t.bytes])
             .u32s(treelet_entry::PARENT, &[t.parent.unwrap_or(u32::MAX)])
@@ -407,7 +414,7 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
     off = off.next_multiple_of(32);
     let materials = base + off;
     for (i, m) in mesh.materials.iter().enumerate() {
-        let mut r = Record::new(MATERIAL_BYTES);
+        let mut r = Record::<{ MATERIAL_BYTES as usize }>::new();
         r.f32s(material::KD, &m.kd).f32s(material::KE, &m.ke).u32s(material::FLAGS, &[u32::from(m.is_emitter())]);
         put(&mut img, (off + i as u32 * MATERIAL_BYTES) as usize, &r.0);
     }
@@ -424,7 +431,7 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
         }
         let a = triangle_area(tri);
         total += a;
-        let mut r = Record::new(LIGHT_BYTES);
+        let mut r = Record::<{ LIGHT_BYTES as usize }>::new();
         for (v, &o) in tri.iter().zip(&light::V) {
             r.f32s(o, v);
         }
