@@ -478,19 +478,7 @@ impl ChipTiming {
         }
         // A memory access: where, and (contention) whether its misses find MSHRs, which an
         // in-order TP needs before it can issue the load.
-        let shw = &self.shw;
-        let access = request(pre.mem, inst, h).map(|(addr, bytes, kind, stack)| {
-            let place = if stack && p.local_store.is_some() {
-                Place::LocalStore
-            } else if shw.in_frame_buffer(addr) {
-                Place::FrameBuffer
-            } else if shw.in_scene_buffer(addr) {
-                if kind == Kind::Load { Place::SceneBuffer } else { Place::Caches { admit: false } }
-            } else {
-                Place::Caches { admit: true }
-            };
-            (addr, bytes, kind, place)
-        });
+        let access = self.place(pre, inst, h);
         if let Some((addr, bytes, kind, Place::Caches { admit: true })) = access
             && self.fidelity == Fidelity::Contention
         {
@@ -508,58 +496,114 @@ impl ChipTiming {
                 }
             }
         }
-        let p = &*self.p;
         let unit = pre.unit;
-        let interval = p.unit_interval[unit as usize];
+        let interval = self.p.unit_interval[unit as usize];
         if self.fidelity == Fidelity::Contention {
-            // The issue slot: an instruction-cache bank and the shared unit's input slot, in
-            // one cycle.
-            let banked = p.icache_banks != 0;
-            let bank = (h.pc >> 2) as usize & p.icache_banks.saturating_sub(1);
-            let (lo, hi) = self.unit_lanes[unit as usize];
-            let cal = &mut self.slots[tm];
-            let t0 = t;
-            let (s, lane) = loop {
-                let s_i = if banked { cal.earliest(bank, t, 1) } else { t };
-                // Most instructions use the TP's own units: no lanes to look at.
-                let (s_u, lane) = if lo == hi { (s_i, None) } else { cal.earliest_lane(lo..hi, s_i, interval) };
-                if s_u == s_i {
-                    break (s_i, lane);
-                }
-                t = s_u;
-            };
-            let counts = &mut self.tm_counts[tm];
-            let mut slot_wait = None;
-            if s > t0 {
-                if banked && cal.earliest(bank, t0, 1) > t0 {
-                    counts.icache_wait += s - t0;
-                    slot_wait = Some(Reason::ICache);
-                } else {
-                    counts.unit_wait[unit as usize] += s - t0;
-                    slot_wait = Some(Reason::Unit);
-                }
-            }
-            if banked {
-                cal.take(bank, s, 1);
-            }
-            if let Some(lane) = lane {
-                cal.take(lane, s, interval);
-            }
-            if let Some(w) = slot_wait {
-                // The wait for operands goes to its own reason; the rest to the slot's.
-                self.book_stall(local, h.pc, t0, reason, blame);
-                (reason, blame) = (Some(w), None);
-            }
-            t = s;
+            (t, reason, blame) = self.take_issue_slot(local, h.pc, tm, unit, t, reason, blame);
         }
         let counts = &mut self.tm_counts[tm];
         if unit != Unit::Local {
             counts.unit_ops[unit as usize] += 1;
             counts.unit_busy[unit as usize] += u64::from(interval);
         }
-        let (local_store, l1_hit) = (self.p.local_store, u64::from(self.p.l1.hit_cycles));
-        // The result.
-        let (result, why) = match access {
+        let l1_hit = u64::from(self.p.l1.hit_cycles);
+        let (result, why) = self.result_of(tm, access, pre, inst, h, t);
+        self.write_result(local, h.pc, pre.dsts, result, why, t + l1_hit);
+        self.retire_at(local, h.pc, t, reason.map(|r| (r, blame)));
+        Issue::Go
+    }
+
+    /// Where the memory access of `inst` goes, if it makes one: the TP's local store, the
+    /// stream hardware's frame buffer or scene buffer, or the caches (and whether its misses
+    /// must find MSHRs before it issues).
+    #[inline(always)]
+    fn place(&self, pre: &Pre, inst: &Inst, h: &Hart) -> Option<(u32, u32, Kind, Place)> {
+        let (addr, bytes, kind, stack) = request(pre.mem, inst, h)?;
+        let shw = &self.shw;
+        let place = if stack && self.p.local_store.is_some() {
+            Place::LocalStore
+        } else if shw.in_frame_buffer(addr) {
+            Place::FrameBuffer
+        } else if shw.in_scene_buffer(addr) {
+            if kind == Kind::Load { Place::SceneBuffer } else { Place::Caches { admit: false } }
+        } else {
+            Place::Caches { admit: true }
+        };
+        Some((addr, bytes, kind, place))
+    }
+
+    /// Contention fidelity: the issue slot at or after `t`, an instruction-cache bank and the
+    /// shared unit's input slot in one cycle, reserved; a wait for them is booked to its own
+    /// reason. Returns the issue cycle and the reason and blame of what the TP waits for then.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn take_issue_slot(
+        &mut self,
+        local: usize,
+        pc: u32,
+        tm: usize,
+        unit: Unit,
+        mut t: u64,
+        mut reason: Option<Reason>,
+        mut blame: Option<u32>,
+    ) -> (u64, Option<Reason>, Option<u32>) {
+        let p = &*self.p;
+        let interval = p.unit_interval[unit as usize];
+        // The issue slot: an instruction-cache bank and the shared unit's input slot, in
+        // one cycle.
+        let banked = p.icache_banks != 0;
+        let bank = (pc >> 2) as usize & p.icache_banks.saturating_sub(1);
+        let (lo, hi) = self.unit_lanes[unit as usize];
+        let cal = &mut self.slots[tm];
+        let t0 = t;
+        let (s, lane) = loop {
+            let s_i = if banked { cal.earliest(bank, t, 1) } else { t };
+            // Most instructions use the TP's own units: no lanes to look at.
+            let (s_u, lane) = if lo == hi { (s_i, None) } else { cal.earliest_lane(lo..hi, s_i, interval) };
+            if s_u == s_i {
+                break (s_i, lane);
+            }
+            t = s_u;
+        };
+        let counts = &mut self.tm_counts[tm];
+        let mut slot_wait = None;
+        if s > t0 {
+            if banked && cal.earliest(bank, t0, 1) > t0 {
+                counts.icache_wait += s - t0;
+                slot_wait = Some(Reason::ICache);
+            } else {
+                counts.unit_wait[unit as usize] += s - t0;
+                slot_wait = Some(Reason::Unit);
+            }
+        }
+        if banked {
+            cal.take(bank, s, 1);
+        }
+        if let Some(lane) = lane {
+            cal.take(lane, s, interval);
+        }
+        if let Some(w) = slot_wait {
+            // The wait for operands goes to its own reason; the rest to the slot's.
+            self.book_stall(local, pc, t0, reason, blame);
+            (reason, blame) = (Some(w), None);
+        }
+        (s, reason, blame)
+    }
+
+    /// The cycle the result of `inst`, issued at `t`, is ready (or `PENDING | request`), and
+    /// the reason a wait for it is booked to.
+    #[inline(always)]
+    fn result_of(
+        &mut self,
+        tm: usize,
+        access: Option<(u32, u32, Kind, Place)>,
+        pre: &Pre,
+        inst: &Inst,
+        h: &Hart,
+        t: u64,
+    ) -> (u64, Reason) {
+        let local_store = self.p.local_store;
+        match access {
             None if pre.stream => self.stream_op(inst, h, t, pre.lat),
             None => (t + u64::from(pre.lat), Reason::Data),
             Some((_, _, _, Place::LocalStore)) => {
@@ -579,10 +623,7 @@ impl ChipTiming {
                 let r = if ready >= PENDING { ready } else { ready + u64::from(pre.lat) };
                 (r, Reason::of_level(level))
             }
-        };
-        self.write_result(local, h.pc, pre.dsts, result, why, t + l1_hit);
-        self.retire_at(local, h.pc, t, reason.map(|r| (r, blame)));
-        Issue::Go
+        }
     }
 
     /// Writes an instruction's result cycle (or `PENDING | request`) into its destination
