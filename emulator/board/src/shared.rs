@@ -21,6 +21,7 @@ use machrt_timing::cache::{Cache, Lookup, PENDING};
 use machrt_timing::calendar::Calendar;
 use machrt_timing::config::{DramConfig, Fidelity, L3, Link};
 use machrt_timing::dram::{Dram, ReqId};
+use machrt_timing::due::{is_pending, pending, request};
 use machrt_timing::link::Outgoing;
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
@@ -177,8 +178,8 @@ impl BoardMem {
         let lookup = l3.access(line, false, PENDING);
         let at = self.bank(line, at);
         match lookup {
-            Lookup::Hit { ready } if ready >= PENDING => {
-                if let Some(r) = self.reads.get_mut(&((ready & !PENDING) as ReqId)) {
+            Lookup::Hit { ready } if is_pending(ready) => {
+                if let Some(r) = self.reads.get_mut(&request(ready)) {
                     r.1.push((chip, id));
                 }
             }
@@ -218,7 +219,7 @@ impl BoardMem {
         self.counts.l3_dram_lines += 1;
         let id = self.dram.enqueue(line << self.line_shift, false, at).expect("reads have ids");
         if fills_l3 && let Some(l3) = self.l3.as_mut() {
-            l3.resolve(line, PENDING, PENDING | u64::from(id));
+            l3.resolve(line, PENDING, pending(id));
         }
         self.reads.insert(id, (if fills_l3 { line } else { NO_FILL }, vec![who]));
     }
@@ -228,7 +229,7 @@ impl BoardMem {
         if let Some(l3) = self.l3.as_mut()
             && line != NO_FILL
         {
-            l3.resolve(line, PENDING | u64::from(id), d);
+            l3.resolve(line, pending(id), d);
         }
         for (chip, rid) in waiting {
             self.answer(chip, rid, d);

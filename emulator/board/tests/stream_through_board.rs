@@ -3,7 +3,6 @@
 
 use machrt_board::shared::BoardMem;
 use machrt_core::stream::Event;
-use machrt_timing::cache::PENDING;
 use machrt_timing::config::Fidelity;
 use machrt_timing::memsys::MemSys;
 use machrt_timing::streamhw::StreamHwTiming;
@@ -24,13 +23,13 @@ fn a_treelet_streamed_through_the_board_at_contention_fidelity() {
     let mut s = StreamHwTiming::new(&c.stream_hw, 0, 1, 64, true);
     s.sync_log(&[admit(0, 0xA000_0000, 256)], 64, &mut mem, 0);
     let pending = s.fetch_ray(0, 0, 0, 5, &mut mem);
-    assert!(pending >= PENDING, "the treelet is still on its way");
+    assert!(machrt_timing::due::is_pending(pending), "the treelet is still on its way");
     board.accept(0, std::mem::take(&mut mem.link.out));
     for (id, d) in board.run_until(10_000).concat() {
         mem.resolve(id, d);
     }
     for (group, ready) in std::mem::take(&mut mem.groups_done) {
-        assert_eq!(group as u64, pending & !PENDING);
+        assert_eq!(group, machrt_timing::due::request(pending));
         s.prefetch_done(group, ready, &mut mem);
     }
     assert_eq!(s.fetch_ray(0, 0, 1, 5, &mut mem), 152);

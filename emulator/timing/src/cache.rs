@@ -3,8 +3,8 @@
 
 use crate::config::{CacheConfig, WritePolicy};
 
-/// A fill time that is not known yet: the DRAM request `ready & !PENDING` will tell.
-pub const PENDING: u64 = 1 << 63;
+/// A fill time that is not known yet (see [`crate::due`]).
+pub use crate::due::PENDING;
 
 /// What an access found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -9,6 +9,7 @@ pub mod cache;
 pub mod calendar;
 pub mod config;
 pub mod dram;
+pub mod due;
 pub mod engine;
 pub mod link;
 pub mod memsys;

@@ -2,9 +2,9 @@
 //! order of their cycle, one line per `line_cycles`, each arriving `latency` later. The board
 //! (the `machrt-board` crate) takes them in once a round and answers them.
 
-use crate::cache::PENDING;
 use crate::calendar::Calendar;
 use crate::config::{Fidelity, Link};
+use crate::due::pending;
 /// A line request a chip sends to the board.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Outgoing {
@@ -77,7 +77,7 @@ impl Uplink {
         id
     }
 
-    /// A line read sent at `at`: its data time at latency fidelity, else `PENDING | id` (the
+    /// A line read sent at `at`: its data time at latency fidelity, else a pending word (`due`) (the
     /// board answers with the id).
     pub fn read(&mut self, addr: u32, at: u64) -> u64 {
         self.read_via(addr, at, false)
@@ -87,7 +87,7 @@ impl Uplink {
     pub fn read_via(&mut self, addr: u32, at: u64, bypass_l3: bool) -> u64 {
         let id = self.send(addr, false, at, bypass_l3);
         if self.contention {
-            PENDING | u64::from(id)
+            pending(id)
         } else {
             self.lines_down += 1;
             at + self.expected

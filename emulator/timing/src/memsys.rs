@@ -7,6 +7,7 @@ use crate::cache::{Cache, CacheCounts, Lookup, PENDING};
 use crate::calendar::{Calendar, CalendarSet};
 use crate::config::{CacheConfig, Fidelity, Link, WritePolicy};
 use crate::dram::ReqId;
+use crate::due::{is_pending, pending, request};
 use crate::link::Uplink;
 use std::collections::HashMap;
 
@@ -23,7 +24,7 @@ pub enum Level {
 /// is bypassed).
 pub use machrt_core::exec::AccessKind as Kind;
 
-/// The answer to an access: data at `ready` (which may be `PENDING | request`), served by
+/// The answer to an access: data at `ready` (which may be a pending word (`due`)), served by
 /// `level`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Answer {
@@ -51,16 +52,16 @@ struct Mshrs {
 impl Mshrs {
     /// The cycle at or after `t` a new miss may start, or the request to wait for.
     fn admit(&mut self, t: u64) -> Result<u64, ReqId> {
-        self.busy.retain(|&r| r >= PENDING || r > t);
+        self.busy.retain(|&r| is_pending(r) || r > t);
         if self.busy.len() < self.cap {
             return Ok(t);
         }
-        match self.busy.iter().enumerate().filter(|(_, r)| **r < PENDING).min_by_key(|(_, r)| **r) {
+        match self.busy.iter().enumerate().filter(|(_, r)| !is_pending(**r)).min_by_key(|(_, r)| **r) {
             Some((i, &r)) => {
                 self.busy.swap_remove(i);
                 Ok(r)
             }
-            None => Err((self.busy[0] & !PENDING) as ReqId),
+            None => Err(request(self.busy[0])),
         }
     }
 
@@ -346,8 +347,8 @@ impl MemSys {
                 self.counts.l1_l2_lines += 1;
                 let (ready, level) = self.l2_read(line, at);
                 self.l1[tm].resolve(line, PENDING, ready);
-                if ready >= PENDING {
-                    let id = (ready & !PENDING) as ReqId;
+                if is_pending(ready) {
+                    let id = request(ready);
                     if let Some(r) = self.requests.get_mut(&id) {
                         r.l1s.push((tm as u16, line));
                     }
@@ -385,11 +386,11 @@ impl MemSys {
         self.counts.l2_l3_lines += 1;
         let ready = self.link.read(line << self.l2_line_shift, at);
         self.l2.resolve(line, PENDING, ready);
-        if ready < PENDING {
+        if !is_pending(ready) {
             // Latency fidelity: the answer is known now, nobody needs to wait for an event.
             return ready;
         }
-        let id = (ready & !PENDING) as ReqId;
+        let id = request(ready);
         self.requests.insert(id, Request { l2_line: line, group: None, l1s: Vec::new(), waiters: Vec::new() });
         if self.contention {
             self.l2_mshrs.busy.push(ready);
@@ -478,16 +479,16 @@ impl MemSys {
     }
 
     /// The stream hardware reads a line from the board at `at` (no cache is filled), maybe
-    /// as part of `group`: its data time, or `PENDING | id`.
+    /// as part of `group`: its data time, or a pending word (`due`).
     pub fn stream_read(&mut self, addr: u32, at: u64, group: Option<ReqId>, bypass_l3: bool) -> u64 {
         let ready = self.link.read_via(addr, at, bypass_l3);
-        if ready < PENDING {
+        if !is_pending(ready) {
             if let Some(g) = group.and_then(|g| self.groups.get_mut(&g)) {
                 g.ready = g.ready.max(ready);
             }
             return ready;
         }
-        let id = (ready & !PENDING) as ReqId;
+        let id = request(ready);
         self.requests.insert(id, Request { l2_line: NO_LINE, group, l1s: Vec::new(), waiters: Vec::new() });
         if let Some(g) = group.and_then(|g| self.groups.get_mut(&g)) {
             g.left += 1;
@@ -508,7 +509,7 @@ impl MemSys {
     }
 
     /// Every request of the group is sent: its ready cycle if all are answered, else
-    /// `PENDING | group`.
+    /// a pending word (`due`).
     pub fn close_group(&mut self, id: ReqId) -> u64 {
         match self.groups.get(&id) {
             Some(g) if g.left == 0 => {
@@ -516,7 +517,7 @@ impl MemSys {
                 self.groups.remove(&id);
                 ready
             }
-            Some(_) => PENDING | u64::from(id),
+            Some(_) => pending(id),
             None => 0,
         }
     }
@@ -532,16 +533,16 @@ impl MemSys {
     pub fn resolve(&mut self, id: ReqId, d: u64) -> Vec<(u64, u64, Waiter)> {
         let Some(r) = self.requests.remove(&id) else { return Vec::new() };
         self.link.lines_down += 1;
-        let pending = PENDING | u64::from(id);
+        let word = pending(id);
         if r.l2_line != NO_LINE {
-            self.l2.resolve(r.l2_line, pending, d);
-            self.l2_mshrs.resolve(pending, d);
+            self.l2.resolve(r.l2_line, word, d);
+            self.l2_mshrs.resolve(word, d);
         }
         for (tm, line) in r.l1s {
-            self.l1[tm as usize].resolve(line, pending, d);
-            self.l1_mshrs[tm as usize].resolve(pending, d);
+            self.l1[tm as usize].resolve(line, word, d);
+            self.l1_mshrs[tm as usize].resolve(word, d);
         }
-        let mut out: Vec<_> = r.waiters.into_iter().map(|w| (pending, d, w)).collect();
+        let mut out: Vec<_> = r.waiters.into_iter().map(|w| (word, d, w)).collect();
         if let Some(gid) = r.group
             && let Some(g) = self.groups.get_mut(&gid)
         {
@@ -549,7 +550,7 @@ impl MemSys {
             g.ready = g.ready.max(d);
             if g.left == 0 {
                 let g = self.groups.remove(&gid).expect("present");
-                let gp = PENDING | u64::from(gid);
+                let gp = pending(gid);
                 out.extend(g.waiters.into_iter().map(|w| (gp, g.ready, w)));
                 self.groups_done.push((gid, g.ready));
             }
@@ -569,9 +570,9 @@ impl MemSys {
 /// The later of two ready times; a pending one wins (it is later than anything known now).
 #[inline]
 pub fn merge(a: u64, b: u64) -> u64 {
-    if b >= PENDING {
+    if is_pending(b) {
         b
-    } else if a >= PENDING {
+    } else if is_pending(a) {
         a
     } else {
         a.max(b)

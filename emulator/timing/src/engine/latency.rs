@@ -57,7 +57,9 @@ impl ChipTiming {
     /// A memory access at latency fidelity: the local store, or the level the tags find.
     #[inline(always)]
     fn access_latency(&mut self, tm: usize, h: &Hart, inst: &Inst, op: Mem, t: u64, lat: u16) -> (u64, Reason) {
-        let Some((addr, bytes, kind, stack)) = request(op, inst, h) else { return (t + u64::from(lat), Reason::Data) };
+        let Some((addr, bytes, kind, stack)) = memory_request(op, inst, h) else {
+            return (t + u64::from(lat), Reason::Data);
+        };
         if let Some(ls) = self.p.local_store
             && stack
         {

@@ -4,9 +4,9 @@
 //! they can next issue (ties by thread), DRAM decisions are events, and a waiting thread costs
 //! nothing until it is woken. The functional core executes; this only says when.
 
-use crate::cache::PENDING;
 use crate::calendar::CalendarSet;
 use crate::config::Fidelity;
+use crate::due::{is_pending, later, request};
 use crate::link::Outgoing;
 use crate::memsys::{Answer, Kind, Level, LineAccess, MemSys, Waiter, merge};
 use crate::params::{Params, Pre, SINK, SLOTS, Unit};
@@ -118,7 +118,7 @@ struct Tp {
     /// Earliest cycle of the next issue.
     next: u64,
     /// Per register: the cycle its value is ready and why it takes that long ([`stamp`]), or
-    /// `PENDING | request` while DRAM has not answered.
+    /// a pending word (`due`) while DRAM has not answered.
     ready: [u64; SLOT_ROOM],
     /// Why the thread waits off the heap (DRAM or the stream hardware), if it does.
     waiting: Option<Reason>,
@@ -456,8 +456,8 @@ impl ChipTiming {
         ];
         // A tree, not a chain: three steps instead of five.
         let latest = ready[0].max(ready[1]).max(ready[2].max(ready[3])).max(ready[4].max(ready[5]));
-        if latest >= PENDING {
-            let id = (latest & !PENDING) as u32;
+        if is_pending(latest) {
+            let id = request(latest);
             tp.waiting = Some(Reason::MemBoard);
             self.mem.wait(id, Waiter::Wake { local: local as u32 });
             return Issue::Wait;
@@ -518,7 +518,7 @@ impl ChipTiming {
     /// must find MSHRs before it issues).
     #[inline(always)]
     fn place(&self, pre: &Pre, inst: &Inst, h: &Hart) -> Option<(u32, u32, Kind, Place)> {
-        let (addr, bytes, kind, stack) = request(pre.mem, inst, h)?;
+        let (addr, bytes, kind, stack) = memory_request(pre.mem, inst, h)?;
         let shw = &self.shw;
         let place = if stack && self.p.local_store.is_some() {
             Place::LocalStore
@@ -590,7 +590,7 @@ impl ChipTiming {
         (s, reason, blame)
     }
 
-    /// The cycle the result of `inst`, issued at `t`, is ready (or `PENDING | request`), and
+    /// The cycle the result of `inst`, issued at `t`, is ready (or a pending word (`due`)), and
     /// the reason a wait for it is booked to.
     #[inline(always)]
     fn result_of(
@@ -620,19 +620,19 @@ impl ChipTiming {
             Some((addr, bytes, kind, Place::Caches { .. })) => {
                 // Records (rt.box, rt.tri) go on through their unit's pipeline.
                 let Answer { ready, level } = self.mem.access(tm, addr, bytes, kind, t);
-                let r = if ready >= PENDING { ready } else { ready + u64::from(pre.lat) };
+                let r = later(ready, u64::from(pre.lat));
                 (r, Reason::of_level(level))
             }
         }
     }
 
-    /// Writes an instruction's result cycle (or `PENDING | request`) into its destination
+    /// Writes an instruction's result cycle (or a pending word (`due`)) into its destination
     /// slots, and for profiles who wrote them; a pending result registers the slots to hear
     /// the board's answer, ready no earlier than `at_least`.
     #[inline(always)]
     fn write_result(&mut self, local: usize, pc: u32, dsts: [u8; 2], result: u64, why: Reason, at_least: u64) {
         let tp = &mut self.tps[local];
-        let value = if result >= PENDING { result } else { stamp(result, why) };
+        let value = if is_pending(result) { result } else { stamp(result, why) };
         for d in dsts {
             tp.ready[slot(d)] = value;
         }
@@ -641,18 +641,18 @@ impl ChipTiming {
                 p[slot(d)] = pc;
             }
         }
-        if result >= PENDING {
+        if is_pending(result) {
             for d in dsts {
                 if d as usize != SINK {
                     let w = Waiter::Reg { local: local as u32, reg: d, at_least, stream: why == Reason::Stream };
-                    self.mem.wait((result & !PENDING) as u32, w);
+                    self.mem.wait(request(result), w);
                 }
             }
         }
     }
 
     /// What the stream hardware adds to a stream instruction other than rt.fetch / rt.sync
-    /// (timed before it runs, from its operands): its result cycle, maybe `PENDING | id`.
+    /// (timed before it runs, from its operands): its result cycle, maybe a pending word (`due`).
     #[inline(never)]
     pub(super) fn stream_op(&mut self, inst: &Inst, h: &Hart, t: u64, lat: u16) -> (u64, Reason) {
         let done = t + u64::from(lat);
@@ -693,7 +693,7 @@ impl ChipTiming {
         for r in pre.srcs.into_iter().chain(pre.waw) {
             let r = slot(r);
             let v = tp.ready[r];
-            if v < PENDING && v >> REASON_BITS > t {
+            if !is_pending(v) && v >> REASON_BITS > t {
                 t = v >> REASON_BITS;
                 let blame = self.producers.get(local).map(|p| p[r]);
                 reason = Some((Reason::from_bits(v), blame));
@@ -741,7 +741,7 @@ enum Place {
 /// A memory instruction's request as the core hands it over, and whether it is in the stack
 /// region.
 #[inline(always)]
-fn request(effect: Mem, inst: &Inst, h: &Hart) -> Option<(u32, u32, Kind, bool)> {
+fn memory_request(effect: Mem, inst: &Inst, h: &Hart) -> Option<(u32, u32, Kind, bool)> {
     let a = machrt_core::exec::access(effect, h, inst)?;
     let stack = (machrt_isa::memmap::STACK_BASE..machrt_isa::memmap::STACK_END).contains(&a.addr);
     Some((a.addr, a.bytes, a.kind, stack))

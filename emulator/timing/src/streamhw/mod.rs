@@ -3,10 +3,10 @@
 //! storage) and the frame buffer (hit records), or for Dual Streaming the ray stream in DRAM.
 //! The functional stream unit decides which ray goes where; this says when, and what it moves.
 
-use crate::cache::PENDING;
 use crate::calendar::Calendar;
 use crate::config::{RayHome, StreamHw};
 use crate::dram::ReqId;
+use crate::due::{is_pending, pending};
 use crate::memsys::{MemSys, merge};
 use machrt_core::stream::Event;
 use std::collections::{HashMap, VecDeque};
@@ -44,7 +44,7 @@ pub struct StreamHwCounts {
     pub hits_spilled: u64,
 }
 
-/// A treelet in the scene buffer: its block and when it is all there (or `PENDING | group`).
+/// A treelet in the scene buffer: its block and when it is all there (or a pending word (`due`)).
 #[derive(Clone, Copy, Debug)]
 struct Resident {
     start: u32,
@@ -265,7 +265,7 @@ impl StreamHwTiming {
         }
         self.counts.prefetch_lines += u64::from(last - first + 1);
         let ready = mem.close_group(group);
-        self.in_flight.push(if ready >= PENDING { (Some(group), 0) } else { (None, ready) });
+        self.in_flight.push(if is_pending(ready) { (Some(group), 0) } else { (None, ready) });
         if let Some(r) = self.resident.iter_mut().find(|r| r.treelet == treelet) {
             r.ready = ready;
         }
@@ -274,7 +274,7 @@ impl StreamHwTiming {
     /// A prefetch group's last line arrived at `d`: its treelet is ready, and a queued one
     /// may start.
     pub fn prefetch_done(&mut self, group: ReqId, d: u64, mem: &mut MemSys) {
-        let pending = PENDING | u64::from(group);
+        let pending = pending(group);
         for r in &mut self.resident {
             if r.ready == pending {
                 r.ready = d;
@@ -368,7 +368,7 @@ impl StreamHwTiming {
     }
 
     /// rt.fetch by a TP of TM `tm` answered at cycle `t` with a ray of `treelet` with index
-    /// `id`: when its ray state is ready (maybe `PENDING | request or group`).
+    /// `id`: when its ray state is ready (maybe pending on a request or group).
     pub fn fetch_ray(&mut self, tm: usize, treelet: u32, id: u32, t: u64, mem: &mut MemSys) -> u64 {
         let c = &self.cfg;
         let mut ready = t;
@@ -405,11 +405,11 @@ impl StreamHwTiming {
         }
         // The treelet must be in the scene buffer.
         if let Some(r) = self.resident.iter().find(|r| r.treelet == treelet) {
-            if r.ready >= PENDING {
+            if is_pending(r.ready) {
                 self.counts.fetches_waiting_for_treelet += 1;
                 return r.ready;
             }
-            if r.ready > ready && ready < PENDING {
+            if r.ready > ready && !is_pending(ready) {
                 self.counts.fetches_waiting_for_treelet += 1;
                 self.counts.treelet_wait_cycles += r.ready - ready;
                 ready = r.ready;
