@@ -5,7 +5,7 @@
 use machrt_core::stream::Order;
 use machrt_timing::config::{
     CacheConfig, ChipModels, ConfigError, DramConfig, Energy, Fidelity, ICache, L3, Latencies, Link, RayHome, StreamHw,
-    Timing, Units, default_l1, default_l2,
+    Timing, Units,
 };
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -83,21 +83,23 @@ pub struct BoardConfig {
 
 impl Default for BoardConfig {
     fn default() -> Self {
+        // The chip's models' sections take their defaults from `ChipModels`, the one list.
+        let m = ChipModels::default();
         BoardConfig {
             board: Board::default(),
             run: RunLimits::default(),
             stream: StreamConfig::default(),
-            stream_hw: StreamHw::default(),
-            timing: Timing::default(),
-            latency: Latencies::default(),
-            units: Units::default(),
-            icache: ICache::default(),
-            l1: default_l1(),
-            l2: default_l2(),
-            link: Link::default(),
+            stream_hw: m.stream_hw,
+            timing: m.timing,
+            latency: m.latency,
+            units: m.units,
+            icache: m.icache,
+            l1: m.l1,
+            l2: m.l2,
+            link: m.link,
             l3: L3::default(),
             dram: DramConfig::default(),
-            energy: Energy::default(),
+            energy: m.energy,
         }
     }
 }
