@@ -6,6 +6,7 @@
 //! widest axis. The build is deterministic: bins, axes and splits tie toward the lower index,
 //! and partitions are stable.
 
+use glam::Vec3;
 use machrt_isa::intersect::Aabb;
 use std::time::Instant;
 
@@ -49,11 +50,12 @@ pub struct Bvh {
     pub stats: BvhStats,
 }
 
+// Bounds and centroids need no particular order of operations (min, max and a midpoint per
+// axis), so glam does the vector work here.
 fn grow(b: &mut Aabb, p: [f32; 3]) {
-    for (i, v) in p.into_iter().enumerate() {
-        b.min[i] = b.min[i].min(v);
-        b.max[i] = b.max[i].max(v);
-    }
+    let p = Vec3::from_array(p);
+    b.min = Vec3::from_array(b.min).min(p).to_array();
+    b.max = Vec3::from_array(b.max).max(p).to_array();
 }
 
 fn union(a: &Aabb, b: &Aabb) -> Aabb {
@@ -85,7 +87,7 @@ pub fn build(triangles: &[[[f32; 3]; 3]], leaf_size: u32, bins: u32) -> Bvh {
             for p in t {
                 grow(&mut b, *p);
             }
-            let c = [(b.min[0] + b.max[0]) * 0.5, (b.min[1] + b.max[1]) * 0.5, (b.min[2] + b.max[2]) * 0.5];
+            let c = ((Vec3::from_array(b.min) + Vec3::from_array(b.max)) * 0.5).to_array();
             Prim { bounds: b, centroid: c }
         })
         .collect();

@@ -86,6 +86,7 @@
 use crate::bvh::{Bvh, Child};
 use crate::scene::Scene;
 use crate::treelet::{NODE_BYTES, TRIANGLE_BYTES, Treelets};
+use glam::{DVec3, Vec3};
 use machrt_isa::memmap::{LAUNCH_BLOCK_SIZE, SCENE_BASE, SCENE_END};
 
 pub const MAGIC: u32 = 0x4c54_524d;
@@ -230,26 +231,22 @@ pub struct CameraRays {
 
 impl CameraRays {
     pub fn new(scene: &Scene) -> CameraRays {
+        // The basis is computed once on the host in binary64 (glam's DVec3); the kernels only
+        // read its binary32 results. Normalising divides by the length, as it always has
+        // (glam's `normalize` multiplies by a reciprocal, which rounds differently).
         let c = &scene.camera;
-        let f64v = |v: [f32; 3]| [f64::from(v[0]), f64::from(v[1]), f64::from(v[2])];
-        let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-        let cross = |a: [f64; 3], b: [f64; 3]| {
-            [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-        };
-        let norm = |a: [f64; 3]| {
-            let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-            [a[0] / l, a[1] / l, a[2] / l]
-        };
-        let fwd = norm(sub(f64v(c.look_at), f64v(c.position)));
-        let right = norm(cross(fwd, f64v(c.up)));
-        let up = cross(right, fwd);
+        let v = |a: [f32; 3]| Vec3::from_array(a).as_dvec3();
+        let norm = |a: DVec3| a / a.length();
+        let fwd = norm(v(c.look_at) - v(c.position));
+        let right = norm(fwd.cross(v(c.up)));
+        let up = right.cross(fwd);
         let (w, h) = (f64::from(scene.image.width), f64::from(scene.image.height));
         let half_w = (f64::from(c.fov).to_radians() * 0.5).tan();
         let half_h = half_w * h / w;
-        let f = |v: [f64; 3]| [v[0] as f32, v[1] as f32, v[2] as f32];
-        let corner = [0, 1, 2].map(|i| fwd[i] - right[i] * half_w + up[i] * half_h);
-        let du = [0, 1, 2].map(|i| right[i] * 2.0 * half_w / w);
-        let dv = [0, 1, 2].map(|i| -up[i] * 2.0 * half_h / h);
+        let corner = fwd - right * half_w + up * half_h;
+        let du = right * 2.0 * half_w / w;
+        let dv = -up * 2.0 * half_h / h;
+        let f = |a: DVec3| a.as_vec3().to_array();
         CameraRays { position: c.position, corner: f(corner), du: f(du), dv: f(dv) }
     }
 }

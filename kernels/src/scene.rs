@@ -285,7 +285,8 @@ impl Scene {
             let base = mesh.materials.len() as u32;
             mesh.materials.extend(more.materials);
             for (tri, m) in more.triangles.iter().zip(&more.material) {
-                mesh.triangles.push(tri.map(|v| [0, 1, 2].map(|k| v[k] * o.scale + o.translate[k])));
+                let (scale, offset) = (o.scale, glam::Vec3::from_array(o.translate));
+                mesh.triangles.push(tri.map(|v| (glam::Vec3::from_array(v) * scale + offset).to_array()));
                 mesh.material.push(base + m);
             }
         }
