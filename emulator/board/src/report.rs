@@ -4,7 +4,6 @@
 use crate::shared::BoardMem;
 use machrt_timing::config::Energy;
 use machrt_timing::link::Uplink;
-use machrt_timing::report::accesses;
 use machrt_timing::stats::{
     BOARD_ENERGY_STATS, BoardEnergy, CacheView, DRAM_STATS, DramView, L3_STATS, LINK_STATS, LinkView, Registry,
 };
@@ -38,7 +37,7 @@ pub fn fill_board(
         let down_wait = b.counts.link_down_wait.get(c).copied().unwrap_or(0);
         reg.fill(g, &LinkView { lines_up: l.lines_up, lines_down: l.lines_down, up_wait: l.wait, down_wait });
     }
-    let l3 = b.l3.as_ref().map_or(0, |l3| accesses(&l3.counts)) as f64 * energy.l3_access;
+    let l3 = b.l3.as_ref().map_or(0, |l3| l3.counts.accesses()) as f64 * energy.l3_access;
     let [dram_background, dram_activate, dram_read_write, dram_refresh] = b.dram.energy_nj(cycles, clock_ghz);
     let e = BoardEnergy { l3, dram_background, dram_activate, dram_read_write, dram_refresh };
     let g = reg.group("board.energy", BOARD_ENERGY_STATS);

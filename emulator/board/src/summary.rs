@@ -93,7 +93,7 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
     let dram_bytes = (dram.reads + dram.writes) as f64 * line;
     let peak = stats.get("board.dram.peak_bandwidth").unwrap_or(0.0);
     let ratio = |a: u64, b: u64| if b == 0 { 0.0 } else { a as f64 / b as f64 };
-    let acc = |c: &machrt_timing::cache::CacheCounts| c.load_hits + c.load_misses + c.store_hits + c.store_misses;
+    let acc = machrt_timing::cache::CacheCounts::accesses;
     let mut stall_json = serde_json::Map::new();
     for r in REASONS {
         stall_json.insert(

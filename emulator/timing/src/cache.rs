@@ -31,6 +31,13 @@ pub struct CacheCounts {
     pub hits_in_flight: u64,
 }
 
+impl CacheCounts {
+    /// Loads and stores, hits and misses.
+    pub fn accesses(&self) -> u64 {
+        self.load_hits + self.load_misses + self.store_hits + self.store_misses
+    }
+}
+
 impl std::ops::AddAssign for CacheCounts {
     fn add_assign(&mut self, b: CacheCounts) {
         self.load_hits += b.load_hits;

@@ -1,7 +1,6 @@
 //! What a timed run reports: each chip's and the board's registered statistics filled from
 //! their models, and the energy by component.
 
-use crate::cache::CacheCounts;
 use crate::engine::{ChipTiming, REASONS};
 use crate::params::UNIT_NAMES;
 use crate::stats::{
@@ -54,11 +53,6 @@ pub fn register(reg: &mut Registry, chip: u32, tms: usize) -> Groups {
     }
 }
 
-/// Accesses of a cache: loads and stores, hits and misses.
-pub fn accesses(c: &CacheCounts) -> u64 {
-    c.load_hits + c.load_misses + c.store_hits + c.store_misses
-}
-
 /// Energy of one chip by component (nJ).
 pub fn energy(t: &ChipTiming, op_counts: &[u64]) -> ChipEnergy {
     let e = &t.p.energy;
@@ -85,8 +79,8 @@ pub fn energy(t: &ChipTiming, op_counts: &[u64]) -> ChipEnergy {
     }
     compute += regs as f64 * e.register_access;
     let fetches: u64 = t.thread_totals().iter().map(|x| x.0).sum();
-    let l1 = accesses(&t.mem.l1_counts()) as f64 * e.l1_access;
-    let l2 = accesses(&t.mem.l2.counts) as f64 * e.l2_access;
+    let l1 = t.mem.l1_counts().accesses() as f64 * e.l1_access;
+    let l2 = t.mem.l2.counts.accesses() as f64 * e.l2_access;
     let icache = fetches as f64 * e.icache_access;
     let c = &t.shw.counts;
     let big = c.scene_buffer_accesses + c.vector_buffer_accesses + c.frame_buffer_accesses;

@@ -148,12 +148,8 @@ pub struct CacheView {
 }
 
 impl CacheView {
-    pub fn accesses(&self) -> u64 {
-        let c = &self.counts;
-        c.load_hits + c.load_misses + c.store_hits + c.store_misses
-    }
     pub fn hit_rate(&self) -> f64 {
-        ratio(self.counts.load_hits + self.counts.store_hits, self.accesses())
+        ratio(self.counts.load_hits + self.counts.store_hits, self.counts.accesses())
     }
 }
 

@@ -499,7 +499,7 @@ impl ChipTiming {
         let unit = pre.unit;
         let interval = self.p.unit_interval[unit as usize];
         if self.fidelity == Fidelity::Contention {
-            (t, reason, blame) = self.take_issue_slot(local, h.pc, tm, unit, t, reason, blame);
+            (t, reason, blame) = self.take_issue_slot(local, h.pc, tm, unit, interval, t, reason, blame);
         }
         let counts = &mut self.tm_counts[tm];
         if unit != Unit::Local {
@@ -543,12 +543,12 @@ impl ChipTiming {
         pc: u32,
         tm: usize,
         unit: Unit,
+        interval: u32,
         mut t: u64,
         mut reason: Option<Reason>,
         mut blame: Option<u32>,
     ) -> (u64, Option<Reason>, Option<u32>) {
         let p = &*self.p;
-        let interval = p.unit_interval[unit as usize];
         // The issue slot: an instruction-cache bank and the shared unit's input slot, in
         // one cycle.
         let banked = p.icache_banks != 0;

@@ -274,9 +274,9 @@ impl StreamHwTiming {
     /// A prefetch group's last line arrived at `d`: its treelet is ready, and a queued one
     /// may start.
     pub fn prefetch_done(&mut self, group: ReqId, d: u64, mem: &mut MemSys) {
-        let pending = pending(group);
+        let word = pending(group);
         for r in &mut self.resident {
-            if r.ready == pending {
+            if r.ready == word {
                 r.ready = d;
             }
         }
