@@ -58,7 +58,7 @@ impl Profile {
                 }
             }
         }
-        let cycles = timings.iter().map(|t| t.finish_cycle()).max().unwrap_or(0);
+        let cycles = timings.iter().map(|t| t.finish_cycle().get()).max().unwrap_or(0);
         let mut entries = Vec::new();
         for (i, s) in merged.iter().enumerate() {
             if s.executions == 0 {

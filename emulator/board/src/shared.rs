@@ -17,12 +17,13 @@
 //! round's misses through the L3 tags in chip order at the round's end, so its counts of L3
 //! hits and DRAM traffic are those of the whole board.
 
-use machrt_timing::cache::{Cache, Lookup, PENDING};
+use machrt_core::memory::Addr;
+use machrt_timing::cache::{Cache, Lookup};
 use machrt_timing::calendar::Calendar;
 use machrt_timing::config::{DramConfig, Fidelity, L3, Link};
 use machrt_timing::dram::{Dram, ReqId};
-use machrt_timing::due::{is_pending, pending, request};
 use machrt_timing::link::Outgoing;
+use machrt_timing::time::{Cycle, Ready};
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 
@@ -36,12 +37,12 @@ pub struct BoardCounts {
     /// Per chip: cycles answers waited for the link down.
     pub link_down_wait: Vec<u64>,
     /// Latest cycle an answer reached a chip.
-    pub last_answer: u64,
+    pub last_answer: Cycle,
 }
 
 /// A request waiting to reach the board: (arrival, chip, order of acceptance, address,
 /// write, id), so that the heap takes them in arrival order, then chip, then sending order.
-type Arrival = (u64, u32, u64, u32, bool, u32, bool);
+type Arrival = (Cycle, u32, u64, Addr, bool, u32, bool);
 
 /// A DRAM read whose line fills no L3 line.
 const NO_FILL: u32 = u32::MAX;
@@ -60,7 +61,7 @@ pub struct BoardMem {
     /// DRAM reads in flight: the L3 line they fill (or `NO_FILL`), and the (chip, id) requests
     /// waiting for it.
     reads: HashMap<ReqId, (u32, Vec<(u32, u32)>)>,
-    answers: Vec<Vec<(u32, u64)>>,
+    answers: Vec<Vec<(u32, Cycle)>>,
     pub counts: BoardCounts,
 }
 
@@ -109,7 +110,7 @@ impl BoardMem {
     /// Contention: after the round that ended at `round_end`, simulates the board as far as
     /// the requests of that round allow (nothing sent later arrives before `round_end` plus
     /// a link crossing); returns, per chip, the reads answered.
-    pub fn run_round(&mut self, round_end: u64) -> Vec<Vec<(u32, u64)>> {
+    pub fn run_round(&mut self, round_end: Cycle) -> Vec<Vec<(u32, Cycle)>> {
         self.run_until(round_end + self.one_way())
     }
 
@@ -128,10 +129,10 @@ impl BoardMem {
 
     /// Contention: simulates the board up to (not including) cycle `until`; returns, per chip,
     /// the reads answered: (id, cycle the data reaches the chip).
-    pub fn run_until(&mut self, until: u64) -> Vec<Vec<(u32, u64)>> {
+    pub fn run_until(&mut self, until: Cycle) -> Vec<Vec<(u32, Cycle)>> {
         loop {
-            let ta = self.arrivals.peek().map_or(u64::MAX, |Reverse(a)| a.0);
-            let td = self.dram.next_event().unwrap_or(u64::MAX);
+            let ta = self.arrivals.peek().map_or(Cycle::NEVER, |Reverse(a)| a.0);
+            let td = self.dram.next_event().unwrap_or(Cycle::NEVER);
             if ta.min(td) >= until {
                 break;
             }
@@ -155,35 +156,35 @@ impl BoardMem {
                     self.counts.l3_dram_lines += 1;
                     self.dram.enqueue(addr, true, at);
                 }
-                (false, true) => self.dram_read(addr >> self.line_shift, at, (chip, id), false),
+                (false, true) => self.dram_read(addr.get() >> self.line_shift, at, (chip, id), false),
             }
         }
         let n = self.answers.len();
         std::mem::replace(&mut self.answers, vec![Vec::new(); n])
     }
 
-    fn bank(&mut self, line: u32, at: u64) -> u64 {
+    fn bank(&mut self, line: u32, at: Cycle) -> Cycle {
         let n = self.l3_banks.len() as u32;
         let s = self.l3_banks[(line % n) as usize].reserve(at, 1);
         self.counts.l3_bank_wait += s - at;
         s + self.l3_hit
     }
 
-    fn read(&mut self, chip: u32, id: u32, addr: u32, at: u64) {
-        let line = addr >> self.line_shift;
+    fn read(&mut self, chip: u32, id: u32, addr: Addr, at: Cycle) {
+        let line = addr.get() >> self.line_shift;
         let Some(l3) = self.l3.as_mut() else {
             self.dram_read(line, at, (chip, id), false);
             return;
         };
-        let lookup = l3.access(line, false, PENDING);
+        let lookup = l3.access(line, false, Ready::UNKNOWN);
         let at = self.bank(line, at);
         match lookup {
-            Lookup::Hit { ready } if is_pending(ready) => {
-                if let Some(r) = self.reads.get_mut(&request(ready)) {
+            Lookup::Hit { ready } if ready.is_pending() => {
+                if let Some(r) = self.reads.get_mut(&ready.request()) {
                     r.1.push((chip, id));
                 }
             }
-            Lookup::Hit { ready } => self.answer(chip, id, at.max(ready)),
+            Lookup::Hit { ready } => self.answer(chip, id, at.max(ready.known())),
             Lookup::Miss { evicted, .. } => {
                 self.write_back(evicted, at);
                 self.dram_read(line, at, (chip, id), true);
@@ -191,45 +192,45 @@ impl BoardMem {
         }
     }
 
-    fn write(&mut self, addr: u32, at: u64) {
-        let line = addr >> self.line_shift;
+    fn write(&mut self, addr: Addr, at: Cycle) {
+        let line = addr.get() >> self.line_shift;
         let Some(l3) = self.l3.as_mut() else {
             self.counts.l3_dram_lines += 1;
-            self.dram.enqueue(line << self.line_shift, true, at);
+            self.dram.enqueue(Addr(line << self.line_shift), true, at);
             return;
         };
         // A whole line: a miss allocates it without fetching.
-        let lookup = l3.access(line, true, at);
+        let lookup = l3.access(line, true, Ready::at(at));
         let at = self.bank(line, at);
         if let Lookup::Miss { evicted, .. } = lookup {
             self.write_back(evicted, at);
         }
     }
 
-    fn write_back(&mut self, evicted: Option<(u32, bool)>, at: u64) {
+    fn write_back(&mut self, evicted: Option<(u32, bool)>, at: Cycle) {
         if let Some((victim, true)) = evicted {
             self.counts.l3_dram_lines += 1;
-            self.dram.enqueue(victim << self.line_shift, true, at);
+            self.dram.enqueue(Addr(victim << self.line_shift), true, at);
         }
     }
 
     /// A line read from DRAM for (chip, id); `fills_l3`: the line was allocated in the L3 and
     /// is filled when DRAM answers (else the L3 is neither looked at nor filled).
-    fn dram_read(&mut self, line: u32, at: u64, who: (u32, u32), fills_l3: bool) {
+    fn dram_read(&mut self, line: u32, at: Cycle, who: (u32, u32), fills_l3: bool) {
         self.counts.l3_dram_lines += 1;
-        let id = self.dram.enqueue(line << self.line_shift, false, at).expect("reads have ids");
+        let id = self.dram.enqueue(Addr(line << self.line_shift), false, at).expect("reads have ids");
         if fills_l3 && let Some(l3) = self.l3.as_mut() {
-            l3.resolve(line, PENDING, pending(id));
+            l3.resolve(line, Ready::UNKNOWN, Ready::on(id));
         }
         self.reads.insert(id, (if fills_l3 { line } else { NO_FILL }, vec![who]));
     }
 
-    fn dram_answered(&mut self, id: ReqId, d: u64) {
+    fn dram_answered(&mut self, id: ReqId, d: Cycle) {
         let Some((line, waiting)) = self.reads.remove(&id) else { return };
         if let Some(l3) = self.l3.as_mut()
             && line != NO_FILL
         {
-            l3.resolve(line, pending(id), d);
+            l3.resolve(line, Ready::on(id), Ready::at(d));
         }
         for (chip, rid) in waiting {
             self.answer(chip, rid, d);
@@ -237,7 +238,7 @@ impl BoardMem {
     }
 
     /// Sends read `id`'s line down to `chip`, ready at the board at `t`.
-    fn answer(&mut self, chip: u32, id: u32, t: u64) {
+    fn answer(&mut self, chip: u32, id: u32, t: Cycle) {
         let c = chip as usize;
         let s = self.down[c].reserve(t, self.line_cycles);
         self.counts.link_down_wait[c] += s - t;
@@ -250,7 +251,7 @@ impl BoardMem {
     /// counts DRAM traffic at its fixed latency.
     pub fn replay(&mut self, out: &[Outgoing]) {
         for o in out {
-            let line = o.addr >> self.line_shift;
+            let line = o.addr.get() >> self.line_shift;
             let l3 = if o.bypass_l3 { None } else { self.l3.as_mut() };
             let Some(l3) = l3 else {
                 self.counts.l3_dram_lines += 1;
@@ -261,7 +262,7 @@ impl BoardMem {
                 }
                 continue;
             };
-            match l3.access(line, o.write, 0) {
+            match l3.access(line, o.write, Ready::ZERO) {
                 Lookup::Hit { .. } => {}
                 Lookup::Miss { evicted, .. } => {
                     self.write_back(evicted, o.arrive);

@@ -28,7 +28,7 @@ fn rebin(series: &[u16], buckets: usize, bins: usize) -> Vec<u32> {
 
 /// Fills and summarises the timing of a finished run (`None` for a functional run).
 pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
-    let cycles = m.chips.iter().filter_map(|c| c.timing.as_ref()).map(|t| t.finish_cycle()).max()?.max(1);
+    let cycles = m.chips.iter().filter_map(|c| c.timing.as_ref()).map(|t| t.finish_cycle().get()).max()?.max(1);
     let board = m.board.as_ref()?;
     let clock = m.config.timing.clock_ghz;
     let seconds = cycles as f64 / (clock * 1e9);

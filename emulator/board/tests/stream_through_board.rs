@@ -2,10 +2,16 @@
 //! fidelity: each answer derived in a comment.
 
 use machrt_board::shared::BoardMem;
+use machrt_core::memory::Addr;
 use machrt_core::stream::Event;
 use machrt_timing::config::Fidelity;
 use machrt_timing::memsys::MemSys;
 use machrt_timing::streamhw::StreamHwTiming;
+use machrt_timing::time::{Cycle, Ready};
+
+fn at(t: u64) -> Ready {
+    Ready::at(Cycle(t))
+}
 
 fn admit(treelet: u32, addr: u32, size: u32) -> Event {
     Event::Admitted { treelet, addr, size }
@@ -21,18 +27,21 @@ fn a_treelet_streamed_through_the_board_at_contention_fidelity() {
     let mut mem = MemSys::new(1, &c.l1, &c.l2, &c.link, Fidelity::Contention);
     let mut board = BoardMem::new(1, &c.l3, &c.link, &c.dram, 64, c.timing.clock_ghz, Fidelity::Contention);
     let mut s = StreamHwTiming::new(&c.stream_hw, 0, 1, 64, true);
-    s.sync_log(&[admit(0, 0xA000_0000, 256)], 64, &mut mem, 0);
-    let pending = s.fetch_ray(0, 0, 0, 5, &mut mem);
-    assert!(machrt_timing::due::is_pending(pending), "the treelet is still on its way");
+    s.sync_log(&[admit(0, 0xA000_0000, 256)], 64, &mut mem, Cycle(0));
+    let pending = s.fetch_ray(0, 0, 0, Cycle(5), &mut mem);
+    assert!(pending.is_pending(), "the treelet is still on its way");
     board.accept(0, std::mem::take(&mut mem.link.out));
-    for (id, d) in board.run_until(10_000).concat() {
+    for (id, d) in board.run_until(Cycle(10_000)).concat() {
         mem.resolve(id, d);
     }
     for (group, ready) in std::mem::take(&mut mem.groups_done) {
-        assert_eq!(group, machrt_timing::due::request(pending));
+        assert_eq!(group, pending.request());
         s.prefetch_done(group, ready, &mut mem);
     }
-    assert_eq!(s.fetch_ray(0, 0, 1, 5, &mut mem), 152);
+    assert_eq!(s.fetch_ray(0, 0, 1, Cycle(5), &mut mem), at(152));
     // Two accesses to one scene-buffer bank in a cycle: the second waits one.
-    assert_eq!((s.scene_access(0xA000_0000, 200), s.scene_access(0xA000_0000 + 64 * 32, 200)), (203, 204));
+    assert_eq!(
+        (s.scene_access(Addr(0xA000_0000), Cycle(200)), s.scene_access(Addr(0xA000_0000 + 64 * 32), Cycle(200))),
+        (Cycle(203), Cycle(204))
+    );
 }

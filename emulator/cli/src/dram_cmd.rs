@@ -1,12 +1,10 @@
-//! `machrt dram`: the DRAM model alone on a request trace (DRAMsim3's text format: `ADDRESS
-//! READ|WRITE CYCLE` per line, address in hex, cycle in DRAM clocks), for checking a DRAM
-//! configuration against other simulators. Reports reads, writes, average read latency,
-//! bandwidth and row-buffer hit rate.
+//! `machrt dram`: the DRAM model alone on a request trace (`machrt_timing::dram::trace`
+//! parses, replays and measures; this reads the file and prints).
 
 use crate::say::Say;
 use machrt::config::BoardConfig;
-use machrt::timing::dram::Dram;
-use std::path::{Path, PathBuf};
+use machrt::timing::dram::trace;
+use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct DramArgs {
@@ -24,48 +22,6 @@ pub struct DramArgs {
     pub json: bool,
 }
 
-/// One parsed request.
-struct Request {
-    addr: u32,
-    write: bool,
-    cycle: u64,
-}
-
-fn parse(path: &Path) -> Result<Vec<Request>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("error: cannot read `{}`: {e}", path.display()))?;
-    let mut out = Vec::new();
-    let mut last = 0;
-    for (i, line) in text.lines().enumerate() {
-        let at = |m: &str| format!("error: {}:{}: {m}", path.display(), i + 1);
-        let line = line.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split_whitespace().collect();
-        let [addr, op, cycle] = f[..] else {
-            return Err(at("expected `ADDRESS READ|WRITE CYCLE`"));
-        };
-        let digits = addr.strip_prefix("0x").or_else(|| addr.strip_prefix("0X")).unwrap_or(addr);
-        let addr = u64::from_str_radix(digits, 16).map_err(|_| at(&format!("`{addr}` is not a hex address")))?;
-        let addr = u32::try_from(addr).map_err(|_| at("address beyond 32 bits"))?;
-        let write = match op {
-            "READ" | "read" => false,
-            "WRITE" | "write" => true,
-            other => return Err(at(&format!("`{other}`: expected READ or WRITE"))),
-        };
-        let cycle: u64 = cycle.parse().map_err(|_| at(&format!("`{cycle}` is not a cycle number")))?;
-        if cycle < last {
-            return Err(at(&format!("cycle {cycle} is before the previous request's {last}")));
-        }
-        last = cycle;
-        out.push(Request { addr, write, cycle });
-    }
-    if out.is_empty() {
-        return Err(format!("error: {}: no requests", path.display()));
-    }
-    Ok(out)
-}
-
 pub fn dram(args: DramArgs) -> Result<(), String> {
     let config = match &args.config {
         Some(p) => BoardConfig::load(p).map_err(|e| e.say())?,
@@ -75,83 +31,30 @@ pub fn dram(args: DramArgs) -> Result<(), String> {
         return Err(format!("error: --request-bytes {}: a power of two, at least 4", args.request_bytes));
     }
     config.dram.validate(args.request_bytes).map_err(|e| format!("error: {e}"))?;
-    let requests = parse(&args.trace)?;
-    // Run the model at the DRAM clock: one core cycle is one DRAM cycle here.
-    let mut d = Dram::new(&config.dram, config.dram.clock_ghz, args.request_bytes, false);
-    let mut issued = std::collections::HashMap::new();
-    let mut next = 0;
-    let mut done = 0u64;
-    let mut read_latency = 0u64;
-    let mut waited = 0u64;
-    let mut reads = 0u64;
-    // Requests go in trace order; one that finds its channel's queue full waits (and so do
-    // the ones after it) until a decision makes room, as DRAMsim3's trace-driven CPU does.
-    // Latency counts from acceptance to data.
-    let mut blocked_since: Option<u64> = None;
-    loop {
-        let due = requests.get(next).map(|r| r.cycle);
-        let room = requests.get(next).is_some_and(|r| d.can_accept(r.addr, r.write));
-        match (d.next_event(), due) {
-            (Some(e), Some(c)) if e < c || !room => {}
-            (_, Some(c)) => {
-                let r = &requests[next];
-                let at = blocked_since.take().map_or(c, |_| c.max(d.last_decision));
-                waited += at - c;
-                if let Some(id) = d.enqueue(r.addr, r.write, at) {
-                    issued.insert(id, at);
-                }
-                next += 1;
-                continue;
-            }
-            (None, None) => break,
-            (Some(_), None) => {}
-        }
-        if !room && due.is_some() {
-            blocked_since.get_or_insert(d.last_decision);
-        }
-        if let Some((id, t)) = d.step() {
-            let arrival = issued.remove(&id).unwrap_or(t);
-            read_latency += t - arrival;
-            reads += 1;
-            done = done.max(t);
-        }
-    }
-    let c = d.counts;
-    let end = c.last_data.max(done).max(1);
-    let bytes = (c.reads + c.writes) * u64::from(args.request_bytes);
-    let seconds = end as f64 / (config.dram.clock_ghz * 1e9);
-    let accesses = (c.row_hits + c.row_misses + c.row_conflicts).max(1);
-    let report = serde_json::json!({
-        "requests": requests.len(),
-        "reads": c.reads,
-        "writes": c.writes,
-        "cycles": end,
-        "avg_read_latency_cycles": if reads == 0 { 0.0 } else { read_latency as f64 / reads as f64 },
-        "cycles_waiting_for_queue_room": waited,
-        "bandwidth_gbs": bytes as f64 / seconds / 1e9,
-        "row_hit_rate": c.row_hits as f64 / accesses as f64,
-        "row_hits": c.row_hits,
-        "row_misses": c.row_misses,
-        "row_conflicts": c.row_conflicts,
-        "refreshes": c.refreshes,
-    });
+    let path = args.trace.display();
+    let text = std::fs::read_to_string(&args.trace).map_err(|e| format!("error: cannot read `{path}`: {e}"))?;
+    let requests = trace::parse(&text).map_err(|e| match e.line {
+        0 => format!("error: {path}: {}", e.message),
+        n => format!("error: {path}:{n}: {}", e.message),
+    })?;
+    let r = trace::replay(&config.dram, args.request_bytes, &requests);
     if args.json {
-        println!("{report:#}");
+        println!("{:#}", serde_json::to_value(&r).map_err(|e| format!("error: {e}"))?);
     } else {
         println!(
             "{} requests ({} reads, {} writes) in {} DRAM cycles: average read latency {:.2} cycles, \
              bandwidth {:.2} GB/s, row-hit rate {:.1}% ({} hits, {} misses, {} conflicts), {} refreshes",
-            requests.len(),
-            c.reads,
-            c.writes,
-            end,
-            report["avg_read_latency_cycles"].as_f64().unwrap_or(0.0),
-            report["bandwidth_gbs"].as_f64().unwrap_or(0.0),
-            100.0 * report["row_hit_rate"].as_f64().unwrap_or(0.0),
-            c.row_hits,
-            c.row_misses,
-            c.row_conflicts,
-            c.refreshes
+            r.requests,
+            r.reads,
+            r.writes,
+            r.cycles,
+            r.avg_read_latency_cycles,
+            r.bandwidth_gbs,
+            100.0 * r.row_hit_rate,
+            r.row_hits,
+            r.row_misses,
+            r.row_conflicts,
+            r.refreshes
         );
     }
     Ok(())

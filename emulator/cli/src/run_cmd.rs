@@ -3,6 +3,7 @@
 
 use crate::say::Say;
 use machrt::config::BoardConfig;
+use machrt::hart::ThreadId;
 use machrt::load::load_program;
 use machrt::machine::{Machine, Outcome};
 use std::collections::BTreeSet;
@@ -58,7 +59,7 @@ pub struct RunArgs {
 const RUN_FAILED: u8 = 125;
 
 /// Parses a thread list such as `0,4-7`.
-pub fn parse_threads(s: &str, nthreads: u32) -> Result<BTreeSet<u32>, String> {
+pub fn parse_threads(s: &str, nthreads: u32) -> Result<BTreeSet<ThreadId>, String> {
     let mut out = BTreeSet::new();
     for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
         let (a, b) = match part.split_once('-') {
@@ -71,7 +72,7 @@ pub fn parse_threads(s: &str, nthreads: u32) -> Result<BTreeSet<u32>, String> {
         if a > b || b >= nthreads {
             return Err(format!("error: --trace `{s}`: `{part}` is not a range of threads 0..{}", nthreads - 1));
         }
-        out.extend(a..=b);
+        out.extend((a..=b).map(ThreadId));
     }
     Ok(out)
 }

@@ -27,7 +27,7 @@ fn text(trace: &[LineAccess]) -> String {
 fn replay(cfg: &CacheConfig, trace: &[LineAccess]) -> CacheCounts {
     let mut c = Cache::new(cfg);
     for a in trace {
-        c.access(a.line, a.store, 0);
+        c.access(a.line, a.store, machrt::timing::time::Ready::ZERO);
     }
     c.counts
 }

@@ -166,7 +166,7 @@ fn unhandled_traps_report_thread_pc_and_instruction() {
     let mut m = machine(src, 4);
     let (o, _) = run(&mut m);
     let Outcome::Fault(r) = o else { panic!("{o:?}") };
-    assert_eq!(r.tid, 2);
+    assert_eq!(r.tid.0, 2);
     assert_eq!(r.pc, 0x8000_000c);
     assert!(r.message.contains("illegal instruction"), "{}", r.message);
     assert!(r.instruction.contains("0xffffffff"), "{}", r.instruction);
@@ -510,5 +510,5 @@ fn misused_stream_instructions_stop_with_a_reason() {
     m.mem.write_bytes(LAUNCH_BLOCK + launch::HEIGHT, &16u32.to_le_bytes());
     let Outcome::Fault(r) = run(&mut m).0 else { panic!() };
     assert!(r.message.contains("belongs to chip 0, not chip 1"), "{}", r.message);
-    assert!(r.tid >= 512, "{r}");
+    assert!(r.tid.0 >= 512, "{r}");
 }

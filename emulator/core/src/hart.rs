@@ -7,10 +7,21 @@ use machrt_isa::csr as c;
 use machrt_isa::intersect::Ray;
 use std::sync::Arc;
 
+/// A thread's number on the board (`rt.tid`, `mhartid`): chip-major, then TM, then TP.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(transparent)]
+pub struct ThreadId(pub u32);
+
+impl std::fmt::Display for ThreadId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
 /// Where a thread sits on the board.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ThreadIds {
-    pub tid: u32,
+    pub tid: ThreadId,
     pub tp: u32,
     pub tm: u32,
     pub chip: u32,
@@ -207,7 +218,7 @@ impl Hart {
             // Functional mode counts no time: cycle and time read as instructions retired.
             c::CYCLE | c::TIME | c::INSTRET | c::MCYCLE | c::MINSTRET => self.instret as u32,
             c::CYCLEH | c::TIMEH | c::INSTRETH | c::MCYCLEH | c::MINSTRETH => (self.instret >> 32) as u32,
-            c::RT_TID | c::MHARTID => self.ids.tid,
+            c::RT_TID | c::MHARTID => self.ids.tid.0,
             c::RT_TP => self.ids.tp,
             c::RT_TM => self.ids.tm,
             c::RT_CHIP => self.ids.chip,

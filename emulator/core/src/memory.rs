@@ -6,6 +6,7 @@
 //! The LR/SC reservation set lives here too: `sc.w` succeeds only if no other thread has stored
 //! to the reserved word since the thread's `lr.w`.
 
+use crate::hart::ThreadId;
 use machrt_isa::memmap::{PAGE_SIZE, PROGRAM_BASE, STREAM_END};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicPtr, AtomicU32, AtomicUsize, Ordering::Acquire, Ordering::Relaxed, Ordering::SeqCst};
@@ -19,6 +20,25 @@ struct Page {
 
 struct Table {
     pages: [AtomicPtr<Page>; PAGES_PER_TABLE],
+}
+
+/// A byte address in the board's 32-bit physical space, as the core hands an access to the
+/// timing models (the interpreter itself computes with register values).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(transparent)]
+pub struct Addr(pub u32);
+
+impl Addr {
+    #[inline(always)]
+    pub const fn get(self) -> u32 {
+        self.0
+    }
+}
+
+impl std::fmt::Display for Addr {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:#010x}", self.0)
+    }
 }
 
 /// Why an access failed: the address lies outside the mapped regions.
@@ -45,7 +65,7 @@ pub struct Memory {
     pages_allocated: AtomicUsize,
     /// Reservations of `lr.w`: (word address, thread). Stores consult it only while it is
     /// non-empty, so programs without LR/SC pay one relaxed load per store.
-    reservations: Mutex<Vec<(u32, u32)>>,
+    reservations: Mutex<Vec<(u32, ThreadId)>>,
     reservation_count: AtomicUsize,
 }
 
@@ -200,7 +220,7 @@ impl Memory {
 
     /// Stores the low `size` bytes of `v`. Breaks other threads' reservations on the word.
     #[inline(always)]
-    pub fn store(&self, addr: u32, size: u32, v: u32, thread: u32) -> Result<(), AccessFault> {
+    pub fn store(&self, addr: u32, size: u32, v: u32, thread: ThreadId) -> Result<(), AccessFault> {
         let last = addr.wrapping_add(size - 1);
         if !mapped(addr) || !mapped(last) {
             return Err(AccessFault(addr));
@@ -234,7 +254,7 @@ impl Memory {
     }
 
     #[cold]
-    fn break_reservations(&self, first: u32, last: u32, thread: u32) {
+    fn break_reservations(&self, first: u32, last: u32, thread: ThreadId) {
         let mut r = self.reservations.lock().unwrap_or_else(|e| e.into_inner());
         let before = r.len();
         r.retain(|&(a, t)| t == thread || a > last || a + 3 < first);
@@ -265,7 +285,7 @@ impl Memory {
     }
 
     /// Atomic read-modify-write of an aligned word; returns the old value.
-    pub fn amo(&self, addr: u32, op: AmoOp, v: u32, thread: u32) -> Result<u32, AccessFault> {
+    pub fn amo(&self, addr: u32, op: AmoOp, v: u32, thread: ThreadId) -> Result<u32, AccessFault> {
         if !mapped(addr) {
             return Err(AccessFault(addr));
         }
@@ -288,7 +308,7 @@ impl Memory {
 
     /// `lr.w`: loads and registers a reservation of the word for `thread` (replacing the
     /// thread's previous one).
-    pub fn load_reserved(&self, addr: u32, thread: u32) -> Result<u32, AccessFault> {
+    pub fn load_reserved(&self, addr: u32, thread: ThreadId) -> Result<u32, AccessFault> {
         if !mapped(addr) {
             return Err(AccessFault(addr));
         }
@@ -307,7 +327,7 @@ impl Memory {
 
     /// `sc.w`: stores if `thread` still holds a reservation of the word; returns whether it
     /// did. Any SC ends the thread's reservation.
-    pub fn store_conditional(&self, addr: u32, v: u32, thread: u32) -> Result<bool, AccessFault> {
+    pub fn store_conditional(&self, addr: u32, v: u32, thread: ThreadId) -> Result<bool, AccessFault> {
         if !mapped(addr) {
             return Err(AccessFault(addr));
         }
@@ -323,7 +343,7 @@ impl Memory {
     }
 
     /// Drops `thread`'s reservation (taken traps and `mret` end it, as the spec allows).
-    pub fn clear_reservation(&self, thread: u32) {
+    pub fn clear_reservation(&self, thread: ThreadId) {
         if self.reservation_count.load(Relaxed) == 0 {
             return;
         }
@@ -362,33 +382,33 @@ mod tests {
         let m = Memory::new();
         assert_eq!(m.load(0x8000_0000, 4), Ok(0));
         assert_eq!(m.pages_allocated(), 0, "reads do not allocate");
-        m.store(0x8000_0ffe, 4, 0xaabb_ccdd, 0).unwrap();
+        m.store(0x8000_0ffe, 4, 0xaabb_ccdd, ThreadId(0)).unwrap();
         assert_eq!(m.pages_allocated(), 2, "a store across a page boundary touches two pages");
         assert_eq!(m.load(0x8000_0ffe, 4), Ok(0xaabb_ccdd));
         assert_eq!(m.load(0x8000_0fff, 2), Ok(0xbbcc));
         assert_eq!(m.load(0x8000_1000, 1), Ok(0xbb));
-        m.store(0x8000_1001, 1, 0x11, 0).unwrap();
+        m.store(0x8000_1001, 1, 0x11, ThreadId(0)).unwrap();
         assert_eq!(m.load(0x8000_1000, 4), Ok(0x0000_11bb));
         assert_eq!(m.load(0x7fff_fffc, 4), Err(AccessFault(0x7fff_fffc)));
-        assert_eq!(m.store(0xffff_fffe, 4, 0, 0), Err(AccessFault(0xffff_fffe)));
+        assert_eq!(m.store(0xffff_fffe, 4, 0, ThreadId(0)), Err(AccessFault(0xffff_fffe)));
     }
 
     #[test]
     fn reservations_break_on_other_threads_stores() {
         let m = Memory::new();
         let a = 0x8000_0100;
-        m.load_reserved(a, 1).unwrap();
-        assert_eq!(m.store_conditional(a, 5, 1), Ok(true));
-        assert_eq!(m.store_conditional(a, 6, 1), Ok(false), "an SC consumes the reservation");
-        m.load_reserved(a, 1).unwrap();
-        m.store(a + 2, 1, 9, 2).unwrap();
-        assert_eq!(m.store_conditional(a, 7, 1), Ok(false), "thread 2 stored into the word");
-        m.load_reserved(a, 1).unwrap();
-        m.store(a + 4, 4, 9, 2).unwrap();
-        assert_eq!(m.store_conditional(a, 8, 1), Ok(true), "a store to the next word does not break it");
+        m.load_reserved(a, ThreadId(1)).unwrap();
+        assert_eq!(m.store_conditional(a, 5, ThreadId(1)), Ok(true));
+        assert_eq!(m.store_conditional(a, 6, ThreadId(1)), Ok(false), "an SC consumes the reservation");
+        m.load_reserved(a, ThreadId(1)).unwrap();
+        m.store(a + 2, 1, 9, ThreadId(2)).unwrap();
+        assert_eq!(m.store_conditional(a, 7, ThreadId(1)), Ok(false), "thread 2 stored into the word");
+        m.load_reserved(a, ThreadId(1)).unwrap();
+        m.store(a + 4, 4, 9, ThreadId(2)).unwrap();
+        assert_eq!(m.store_conditional(a, 8, ThreadId(1)), Ok(true), "a store to the next word does not break it");
         assert_eq!(m.load(a, 4), Ok(8));
-        assert_eq!(m.amo(a, AmoOp::Min, (-3i32) as u32, 0), Ok(8));
-        assert_eq!(m.amo(a, AmoOp::MaxU, 2, 0), Ok((-3i32) as u32));
+        assert_eq!(m.amo(a, AmoOp::Min, (-3i32) as u32, ThreadId(0)), Ok(8));
+        assert_eq!(m.amo(a, AmoOp::MaxU, 2, ThreadId(0)), Ok((-3i32) as u32));
         assert_eq!(m.load(a, 4), Ok((-3i32) as u32));
     }
 }
@@ -401,7 +421,7 @@ mod record_tests {
     fn records_load_within_and_across_pages() {
         let m = Memory::new();
         for i in 0..16u32 {
-            m.store(0x8000_0ff0 + 4 * i, 4, i + 1, 0).unwrap();
+            m.store(0x8000_0ff0 + 4 * i, 4, i + 1, ThreadId(0)).unwrap();
         }
         let within: [u32; 4] = m.load_words(0x8000_0ff0).unwrap();
         assert_eq!(within, [1, 2, 3, 4]);

@@ -3,14 +3,13 @@
 
 use crate::config::{CacheConfig, WritePolicy};
 
-/// A fill time that is not known yet (see [`crate::due`]).
-pub use crate::due::PENDING;
+use crate::time::Ready;
 
 /// What an access found.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Lookup {
-    /// The line is present; its data is (or will be) there at `ready` (maybe [`PENDING`]).
-    Hit { ready: u64 },
+    /// The line is present; its data is (or will be) there at `ready` (maybe pending).
+    Hit { ready: Ready },
     /// The line is absent. If it was allocated, `evicted` is the line it replaced, with
     /// whether that line was dirty.
     Miss { allocated: bool, evicted: Option<(u32, bool)> },
@@ -59,7 +58,7 @@ pub struct Cache {
     /// Per set, `ways` slots in recency order (most recent first): line number + 1 (0 =
     /// invalid), shifted left one, with the dirty bit in bit 0.
     tags: Vec<u32>,
-    ready: Vec<u64>,
+    ready: Vec<Ready>,
     pub counts: CacheCounts,
 }
 
@@ -73,7 +72,7 @@ impl Cache {
             line_shift: c.line_bytes.trailing_zeros(),
             policy: c.write_policy,
             tags: vec![0; n],
-            ready: vec![0; n],
+            ready: vec![Ready::ZERO; n],
             counts: CacheCounts::default(),
         }
     }
@@ -95,7 +94,7 @@ impl Cache {
 
     /// Looks `line` up; a hit becomes most recent. A load miss allocates; a store miss
     /// allocates (and dirties) under write-back. `fill_ready` is the allocated line's ready time.
-    pub fn access(&mut self, line: u32, store: bool, fill_ready: u64) -> Lookup {
+    pub fn access(&mut self, line: u32, store: bool, fill_ready: Ready) -> Lookup {
         let set = (line & self.set_mask) as usize * self.ways;
         let key = (line + 1) << 1;
         let slots = &mut self.tags[set..set + self.ways];
@@ -160,7 +159,7 @@ impl Cache {
     }
 
     /// Sets the fill time of `line` if it is still present and still waits on `pending`.
-    pub fn resolve(&mut self, line: u32, pending: u64, ready: u64) {
+    pub fn resolve(&mut self, line: u32, pending: Ready, ready: Ready) {
         let set = (line & self.set_mask) as usize * self.ways;
         let key = (line + 1) << 1;
         for w in 0..self.ways {
@@ -184,6 +183,11 @@ impl Cache {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::time::Cycle;
+
+    fn r(t: u64) -> Ready {
+        Ready::at(Cycle(t))
+    }
 
     fn tiny(policy: WritePolicy) -> Cache {
         // 2 sets x 2 ways of 64 B.
@@ -202,13 +206,13 @@ mod tests {
     fn lru_replacement_and_write_back() {
         let mut c = tiny(WritePolicy::WriteBack);
         // Lines 0, 2, 4 map to set 0.
-        assert!(matches!(c.access(0, false, 5), Lookup::Miss { allocated: true, evicted: None }));
-        assert!(matches!(c.access(2, true, 6), Lookup::Miss { allocated: true, evicted: None }));
-        assert_eq!(c.access(0, false, 0), Lookup::Hit { ready: 5 });
+        assert!(matches!(c.access(0, false, r(5)), Lookup::Miss { allocated: true, evicted: None }));
+        assert!(matches!(c.access(2, true, r(6)), Lookup::Miss { allocated: true, evicted: None }));
+        assert_eq!(c.access(0, false, r(0)), Lookup::Hit { ready: r(5) });
         // Line 2 is least recent and dirty.
-        assert_eq!(c.access(4, false, 7), Lookup::Miss { allocated: true, evicted: Some((2, true)) });
-        assert_eq!(c.access(0, false, 0), Lookup::Hit { ready: 5 });
-        assert_eq!(c.access(6, false, 8), Lookup::Miss { allocated: true, evicted: Some((4, false)) });
+        assert_eq!(c.access(4, false, r(7)), Lookup::Miss { allocated: true, evicted: Some((2, true)) });
+        assert_eq!(c.access(0, false, r(0)), Lookup::Hit { ready: r(5) });
+        assert_eq!(c.access(6, false, r(8)), Lookup::Miss { allocated: true, evicted: Some((4, false)) });
         assert_eq!(c.counts.writebacks, 1);
         assert_eq!((c.counts.load_hits, c.counts.load_misses, c.counts.store_misses), (2, 3, 1));
     }
@@ -216,11 +220,11 @@ mod tests {
     #[test]
     fn write_through_does_not_allocate_on_a_store_miss() {
         let mut c = tiny(WritePolicy::WriteThrough);
-        assert_eq!(c.access(1, true, 0), Lookup::Miss { allocated: false, evicted: None });
-        assert!(matches!(c.access(1, false, 3), Lookup::Miss { allocated: true, .. }));
-        assert_eq!(c.access(1, true, 0), Lookup::Hit { ready: 3 });
+        assert_eq!(c.access(1, true, r(0)), Lookup::Miss { allocated: false, evicted: None });
+        assert!(matches!(c.access(1, false, r(3)), Lookup::Miss { allocated: true, .. }));
+        assert_eq!(c.access(1, true, r(0)), Lookup::Hit { ready: r(3) });
         assert_eq!(c.dirty_lines(), 0);
-        c.resolve(1, 3, 9);
-        assert_eq!(c.access(1, false, 0), Lookup::Hit { ready: 9 });
+        c.resolve(1, r(3), r(9));
+        assert_eq!(c.access(1, false, r(0)), Lookup::Hit { ready: r(9) });
     }
 }

@@ -3,6 +3,8 @@
 //! one it asks for, so requests that the engine simulates slightly out of time order (within
 //! its lookahead) still see each other exactly.
 
+use crate::time::Cycle;
+
 /// Cycles a calendar remembers past its base (a power of two). Requests further ahead are
 /// granted without being recorded, and counted.
 const HORIZON: u64 = 1 << 14;
@@ -44,7 +46,8 @@ impl CalendarSet {
     }
 
     /// Forgets cycles before `now` (monotone).
-    pub fn advance(&mut self, now: u64) {
+    pub fn advance(&mut self, now: Cycle) {
+        let now = now.get();
         if now <= self.base {
             return;
         }
@@ -87,17 +90,17 @@ impl CalendarSet {
     /// The earliest cycle `s >= t` at which resource `k` has cycles `s..s+len` all free,
     /// without taking it.
     #[inline(always)]
-    pub fn earliest(&self, k: usize, t: u64, len: u32) -> u64 {
-        let s = t.max(self.base);
+    pub fn earliest(&self, k: usize, t: Cycle, len: u32) -> Cycle {
+        let s = t.get().max(self.base);
         // The common case: the cycles asked for are free and lie in one word.
         let i = (s % HORIZON) as usize;
         if i % 64 + len as usize <= 64
             && s + u64::from(len) <= self.base + HORIZON
             && self.word(k, i / 64) >> (i % 64) & mask(len) == 0
         {
-            return s;
+            return Cycle(s);
         }
-        self.search(k, s, len)
+        Cycle(self.search(k, s, len))
     }
 
     #[inline(never)]
@@ -133,7 +136,8 @@ impl CalendarSet {
 
     /// Takes cycles `s..s+len` of resource `k` (found free by [`CalendarSet::earliest`]).
     #[inline]
-    pub fn take(&mut self, k: usize, s: u64, len: u32) {
+    pub fn take(&mut self, k: usize, s: Cycle, len: u32) {
+        let s = s.get();
         if s + u64::from(len) > self.base + HORIZON {
             self.beyond_horizon += 1;
             return;
@@ -151,7 +155,7 @@ impl CalendarSet {
 
     /// Takes the earliest `len` free cycles of resource `k` at or after `t`; returns the first.
     #[inline]
-    pub fn reserve(&mut self, k: usize, t: u64, len: u32) -> u64 {
+    pub fn reserve(&mut self, k: usize, t: Cycle, len: u32) -> Cycle {
         let s = self.earliest(k, t, len);
         self.take(k, s, len);
         s
@@ -161,7 +165,7 @@ impl CalendarSet {
     /// free cycles, and the lane that has it (the lowest-numbered on a tie; `None` for no
     /// lanes: a private unit, always free).
     #[inline]
-    pub fn earliest_lane(&self, lanes: std::ops::Range<usize>, t: u64, len: u32) -> (u64, Option<usize>) {
+    pub fn earliest_lane(&self, lanes: std::ops::Range<usize>, t: Cycle, len: u32) -> (Cycle, Option<usize>) {
         let mut best = (t, None);
         for k in lanes {
             let s = self.earliest(k, t, len);
@@ -193,23 +197,23 @@ impl Default for Calendar {
 
 impl Calendar {
     /// Forgets cycles before `now` (monotone).
-    pub fn advance(&mut self, now: u64) {
+    pub fn advance(&mut self, now: Cycle) {
         self.0.advance(now);
     }
 
     /// The earliest cycle `s >= t` with cycles `s..s+len` all free, without taking it.
     #[inline]
-    pub fn earliest(&self, t: u64, len: u32) -> u64 {
+    pub fn earliest(&self, t: Cycle, len: u32) -> Cycle {
         self.0.earliest(0, t, len)
     }
 
     /// Takes cycles `s..s+len` (found free by [`Calendar::earliest`]).
-    pub fn take(&mut self, s: u64, len: u32) {
+    pub fn take(&mut self, s: Cycle, len: u32) {
         self.0.take(0, s, len);
     }
 
     /// Takes the earliest `len` free cycles at or after `t`; returns the first.
-    pub fn reserve(&mut self, t: u64, len: u32) -> u64 {
+    pub fn reserve(&mut self, t: Cycle, len: u32) -> Cycle {
         self.0.reserve(0, t, len)
     }
 
@@ -226,18 +230,18 @@ mod tests {
     #[test]
     fn requests_take_the_first_free_cycles_in_any_order() {
         let mut c = Calendar::default();
-        assert_eq!(c.reserve(10, 1), 10);
-        assert_eq!(c.reserve(10, 1), 11);
+        assert_eq!(c.reserve(Cycle(10), 1).get(), 10);
+        assert_eq!(c.reserve(Cycle(10), 1).get(), 11);
         // An earlier request simulated later still gets its own earlier cycle.
-        assert_eq!(c.reserve(5, 1), 5);
-        assert_eq!(c.reserve(9, 3), 12);
-        assert_eq!(c.reserve(6, 3), 6);
-        c.advance(100);
-        assert_eq!(c.reserve(100, 1), 100);
-        assert_eq!(c.reserve(50, 1), 101);
+        assert_eq!(c.reserve(Cycle(5), 1).get(), 5);
+        assert_eq!(c.reserve(Cycle(9), 3).get(), 12);
+        assert_eq!(c.reserve(Cycle(6), 3).get(), 6);
+        c.advance(Cycle(100));
+        assert_eq!(c.reserve(Cycle(100), 1).get(), 100);
+        assert_eq!(c.reserve(Cycle(50), 1).get(), 101);
         // Wrapping around the ring forgets the past.
-        c.advance(100 + 3 * HORIZON);
-        assert_eq!(c.reserve(100 + 3 * HORIZON, 1), 100 + 3 * HORIZON);
+        c.advance(Cycle(100 + 3 * HORIZON));
+        assert_eq!(c.reserve(Cycle(100 + 3 * HORIZON), 1).get(), 100 + 3 * HORIZON);
     }
 
     #[test]
@@ -245,43 +249,43 @@ mod tests {
         let mut set = CalendarSet::new(3);
         // Resource 0 is something else; lanes 1 and 2 are a pool of two.
         let mut reserve = |t| {
-            let (s, lane) = set.earliest_lane(1..3, t, 8);
+            let (s, lane) = set.earliest_lane(1..3, Cycle(t), 8);
             set.take(lane.expect("two lanes"), s, 8);
-            s
+            s.get()
         };
         assert_eq!(reserve(0), 0);
         assert_eq!(reserve(0), 0);
         assert_eq!(reserve(0), 8);
         assert_eq!(reserve(3), 8);
         assert_eq!(reserve(3), 16);
-        assert_eq!(set.earliest(0, 0, 1), 0, "the other resource is untouched");
-        assert_eq!(set.earliest_lane(0..0, 7, 8), (7, None));
+        assert_eq!(set.earliest(0, Cycle(0), 1).get(), 0, "the other resource is untouched");
+        assert_eq!(set.earliest_lane(0..0, Cycle(7), 8), (Cycle(7), None));
     }
 
     #[test]
     fn forgetting_clears_every_resource_up_to_now_only() {
         let mut set = CalendarSet::new(2);
         for c in [100, 130, 163, 200] {
-            set.take(0, c, 1);
-            set.take(1, c, 1);
+            set.take(0, Cycle(c), 1);
+            set.take(1, Cycle(c), 1);
         }
         // Before forgetting, the ring's slot of 130 is taken for cycle 130 + HORIZON too.
-        set.advance(131);
-        assert_eq!(set.earliest(0, 130 + HORIZON, 1), 130 + HORIZON, "130 is forgotten");
-        assert_eq!(set.earliest(1, 163, 1), 164, "163 stays taken");
-        assert_eq!(set.earliest(0, 200, 1), 201);
-        set.advance(190);
-        assert_eq!(set.earliest(1, 190, 11), 201, "200 is still taken");
-        assert_eq!(set.earliest(0, 163 + HORIZON, 1), 163 + HORIZON, "163 was forgotten");
-        assert_eq!(set.earliest(1, 163 + HORIZON, 1), 163 + HORIZON, "in both resources");
+        set.advance(Cycle(131));
+        assert_eq!(set.earliest(0, Cycle(130 + HORIZON), 1).get(), 130 + HORIZON, "130 is forgotten");
+        assert_eq!(set.earliest(1, Cycle(163), 1).get(), 164, "163 stays taken");
+        assert_eq!(set.earliest(0, Cycle(200), 1).get(), 201);
+        set.advance(Cycle(190));
+        assert_eq!(set.earliest(1, Cycle(190), 11).get(), 201, "200 is still taken");
+        assert_eq!(set.earliest(0, Cycle(163 + HORIZON), 1).get(), 163 + HORIZON, "163 was forgotten");
+        assert_eq!(set.earliest(1, Cycle(163 + HORIZON), 1).get(), 163 + HORIZON, "in both resources");
     }
 
     #[test]
     fn long_requests_span_words() {
         let mut c = Calendar::default();
-        assert_eq!(c.reserve(60, 100), 60);
-        assert_eq!(c.reserve(0, 61), 160);
-        assert_eq!(c.reserve(0, 60), 0);
-        assert_eq!(c.reserve(0, 1), 221);
+        assert_eq!(c.reserve(Cycle(60), 100).get(), 60);
+        assert_eq!(c.reserve(Cycle(0), 61).get(), 160);
+        assert_eq!(c.reserve(Cycle(0), 60).get(), 0);
+        assert_eq!(c.reserve(Cycle(0), 1).get(), 221);
     }
 }

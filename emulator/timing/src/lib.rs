@@ -9,7 +9,6 @@ pub mod cache;
 pub mod calendar;
 pub mod config;
 pub mod dram;
-pub mod due;
 pub mod engine;
 pub mod link;
 pub mod memsys;
@@ -18,5 +17,6 @@ pub mod report;
 pub mod slice;
 pub mod stats;
 pub mod streamhw;
+pub mod time;
 
 pub use config::Fidelity;

@@ -4,13 +4,15 @@
 
 use crate::calendar::Calendar;
 use crate::config::{Fidelity, Link};
-use crate::due::pending;
+use crate::time::{Cycle, Ready};
+use machrt_core::memory::Addr;
+
 /// A line request a chip sends to the board.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Outgoing {
     /// The cycle it reaches the board.
-    pub arrive: u64,
-    pub addr: u32,
+    pub arrive: Cycle,
+    pub addr: Addr,
     pub write: bool,
     /// The chip's id for a read (answered with it); unused for a write.
     pub id: u32,
@@ -62,7 +64,7 @@ impl Uplink {
         id
     }
 
-    fn send(&mut self, addr: u32, write: bool, at: u64, bypass_l3: bool) -> u32 {
+    fn send(&mut self, addr: Addr, write: bool, at: Cycle, bypass_l3: bool) -> u32 {
         let s = if self.contention {
             let s = self.wire.reserve(at, self.line_cycles);
             self.wait += s - at;
@@ -77,35 +79,35 @@ impl Uplink {
         id
     }
 
-    /// A line read sent at `at`: its data time at latency fidelity, else a pending word (`due`) (the
-    /// board answers with the id).
-    pub fn read(&mut self, addr: u32, at: u64) -> u64 {
+    /// A line read sent at `at`: its data time at latency fidelity, else pending on the request (the
+    /// board answers with its id).
+    pub fn read(&mut self, addr: Addr, at: Cycle) -> Ready {
         self.read_via(addr, at, false)
     }
 
     /// [`Uplink::read`], maybe past the L3.
-    pub fn read_via(&mut self, addr: u32, at: u64, bypass_l3: bool) -> u64 {
+    pub fn read_via(&mut self, addr: Addr, at: Cycle, bypass_l3: bool) -> Ready {
         let id = self.send(addr, false, at, bypass_l3);
         if self.contention {
-            pending(id)
+            Ready::on(id)
         } else {
             self.lines_down += 1;
-            at + self.expected
+            Ready::at(at + self.expected)
         }
     }
 
     /// A dirty line written back at `at` (nobody waits for it).
-    pub fn write(&mut self, addr: u32, at: u64) {
+    pub fn write(&mut self, addr: Addr, at: Cycle) {
         self.send(addr, true, at, false);
     }
 
     /// [`Uplink::write`], maybe past the L3.
-    pub fn write_via(&mut self, addr: u32, at: u64, bypass_l3: bool) {
+    pub fn write_via(&mut self, addr: Addr, at: Cycle, bypass_l3: bool) {
         self.send(addr, true, at, bypass_l3);
     }
 
     /// Forgets link reservations before `now`.
-    pub fn advance(&mut self, now: u64) {
+    pub fn advance(&mut self, now: Cycle) {
         self.wire.advance(now);
     }
 }

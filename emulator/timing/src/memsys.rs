@@ -3,12 +3,13 @@
 //! its data is ready, or a board request it waits on; when the board answers, the lines and
 //! registers that waited learn their time.
 
-use crate::cache::{Cache, CacheCounts, Lookup, PENDING};
+use crate::cache::{Cache, CacheCounts, Lookup};
 use crate::calendar::{Calendar, CalendarSet};
 use crate::config::{CacheConfig, Fidelity, Link, WritePolicy};
 use crate::dram::ReqId;
-use crate::due::{is_pending, pending, request};
 use crate::link::Uplink;
+use crate::time::{Cycle, Ready};
+use machrt_core::memory::Addr;
 use std::collections::HashMap;
 
 /// Which level answered an access.
@@ -24,11 +25,10 @@ pub enum Level {
 /// is bypassed).
 pub use machrt_core::exec::AccessKind as Kind;
 
-/// The answer to an access: data at `ready` (which may be a pending word (`due`)), served by
-/// `level`.
+/// The answer to an access: data at `ready` (which may be pending), served by `level`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Answer {
-    pub ready: u64,
+    pub ready: Ready,
     pub level: Level,
 }
 
@@ -37,7 +37,7 @@ pub struct Answer {
 pub enum Waiter {
     /// A thread's register: ready at max(DRAM time, `at_least`); `stream` books a wait for it
     /// to the stream hardware rather than to memory.
-    Reg { local: u32, reg: u8, at_least: u64, stream: bool },
+    Reg { local: u32, reg: u8, at_least: Cycle, stream: bool },
     /// A blocked thread to run again.
     Wake { local: u32 },
 }
@@ -46,26 +46,26 @@ pub enum Waiter {
 #[derive(Clone, Debug, Default)]
 struct Mshrs {
     cap: usize,
-    busy: Vec<u64>,
+    busy: Vec<Ready>,
 }
 
 impl Mshrs {
     /// The cycle at or after `t` a new miss may start, or the request to wait for.
-    fn admit(&mut self, t: u64) -> Result<u64, ReqId> {
-        self.busy.retain(|&r| is_pending(r) || r > t);
+    fn admit(&mut self, t: Cycle) -> Result<Cycle, ReqId> {
+        self.busy.retain(|&r| r > Ready::at(t));
         if self.busy.len() < self.cap {
             return Ok(t);
         }
-        match self.busy.iter().enumerate().filter(|(_, r)| !is_pending(**r)).min_by_key(|(_, r)| **r) {
-            Some((i, &r)) => {
+        match self.busy.iter().enumerate().filter_map(|(i, r)| Some((i, r.cycle()?))).min_by_key(|&(_, r)| r) {
+            Some((i, r)) => {
                 self.busy.swap_remove(i);
                 Ok(r)
             }
-            None => Err(request(self.busy[0])),
+            None => Err(self.busy[0].request()),
         }
     }
 
-    fn resolve(&mut self, pending: u64, ready: u64) {
+    fn resolve(&mut self, pending: Ready, ready: Ready) {
         for r in &mut self.busy {
             if *r == pending {
                 *r = ready;
@@ -91,7 +91,7 @@ struct Request {
 #[derive(Default)]
 struct Group {
     left: u32,
-    ready: u64,
+    ready: Cycle,
     waiters: Vec<Waiter>,
 }
 
@@ -135,7 +135,7 @@ pub struct MemSys {
     requests: HashMap<ReqId, Request>,
     groups: HashMap<ReqId, Group>,
     /// Groups whose last request was answered: (group, ready cycle).
-    pub groups_done: Vec<(ReqId, u64)>,
+    pub groups_done: Vec<(ReqId, Cycle)>,
     pub counts: MemCounts,
     /// Line accesses reaching TM 0's L1 and the L2, when recording.
     pub trace: Option<(Vec<LineAccess>, Vec<LineAccess>)>,
@@ -167,7 +167,7 @@ impl MemSys {
     }
 
     /// Forgets reservations before `now` (monotone).
-    pub fn advance(&mut self, now: u64) {
+    pub fn advance(&mut self, now: Cycle) {
         if !self.contention {
             return;
         }
@@ -180,7 +180,7 @@ impl MemSys {
         self.link.advance(now);
     }
 
-    fn l1_bank(&mut self, tm: usize, line: u32, t: u64) -> u64 {
+    fn l1_bank(&mut self, tm: usize, line: u32, t: Cycle) -> Cycle {
         if !self.contention {
             return t;
         }
@@ -191,7 +191,7 @@ impl MemSys {
         s
     }
 
-    fn l2_bank(&mut self, line: u32, t: u64) -> u64 {
+    fn l2_bank(&mut self, line: u32, t: Cycle) -> Cycle {
         if !self.contention {
             return t;
         }
@@ -202,7 +202,8 @@ impl MemSys {
     }
 
     /// The lines an access touches (one, or two when it crosses a line).
-    fn lines(&self, addr: u32, bytes: u32) -> (u32, u32) {
+    fn lines(&self, addr: Addr, bytes: u32) -> (u32, u32) {
+        let addr = addr.get();
         let first = addr >> self.l1_line_shift;
         let last = (addr.wrapping_add(bytes.max(1) - 1)) >> self.l1_line_shift;
         (first, if last < first { first } else { last.min(first + 1) })
@@ -211,7 +212,7 @@ impl MemSys {
     /// Contention fidelity: the cycle at or after `t` at which a load's misses find free MSHRs
     /// (the TP cannot issue it before), or the DRAM request to wait for when every one waits on
     /// DRAM. Call before [`MemSys::access`]; it only retires MSHR entries that have finished.
-    pub fn admit(&mut self, tm: usize, addr: u32, bytes: u32, kind: Kind, t: u64) -> Result<u64, ReqId> {
+    pub fn admit(&mut self, tm: usize, addr: Addr, bytes: u32, kind: Kind, t: Cycle) -> Result<Cycle, ReqId> {
         let (first, last) = self.lines(addr, bytes);
         let mut t = t;
         if self.contention && kind == Kind::Store && self.l1_through && self.l2.allocates_stores() {
@@ -239,7 +240,7 @@ impl MemSys {
     }
 
     /// When a miss of L1 line `line` may take an L2 MSHR (at once if the L2 holds the line).
-    fn l2_mshr(&mut self, line: u32, t: u64) -> Result<u64, ReqId> {
+    fn l2_mshr(&mut self, line: u32, t: Cycle) -> Result<Cycle, ReqId> {
         if self.l2.contains(self.l2_line(line)) {
             return Ok(t);
         }
@@ -251,11 +252,11 @@ impl MemSys {
     /// [`MemSys::access`] at latency fidelity, with a short way for the common case: a load
     /// within one line that hits the L1 (unless a trace is being recorded).
     #[inline]
-    pub fn access_latency(&mut self, tm: usize, addr: u32, bytes: u32, kind: Kind, t: u64) -> Answer {
+    pub fn access_latency(&mut self, tm: usize, addr: Addr, bytes: u32, kind: Kind, t: Cycle) -> Answer {
         let (first, last) = self.lines(addr, bytes);
         if kind == Kind::Load && first == last && self.trace.is_none() && self.l1[tm].contains_mru(first) {
             self.l1[tm].counts.load_hits += 1;
-            return Answer { ready: t + self.l1_hit, level: Level::L1 };
+            return Answer { ready: Ready::at(t + self.l1_hit), level: Level::L1 };
         }
         self.access(tm, addr, bytes, kind, t)
     }
@@ -263,18 +264,18 @@ impl MemSys {
     /// An access of `bytes` at `addr` from TM `tm`, issued at cycle `t` (after [`MemSys::admit`]
     /// at contention fidelity). Stores answer when the L1 has taken them (the thread does not
     /// wait for them).
-    pub fn access(&mut self, tm: usize, addr: u32, bytes: u32, kind: Kind, t: u64) -> Answer {
+    pub fn access(&mut self, tm: usize, addr: Addr, bytes: u32, kind: Kind, t: Cycle) -> Answer {
         let (first, last) = self.lines(addr, bytes);
-        let mut ready = 0u64;
+        let mut ready = Ready::ZERO;
         let mut level = Level::L1;
         for line in first..=last {
             let (r, l) = match kind {
                 Kind::Load => self.load_line(tm, line, t),
-                Kind::Store => (self.store_line(tm, line, t), Level::L1),
+                Kind::Store => (Ready::at(self.store_line(tm, line, t)), Level::L1),
                 Kind::Atomic => self.atomic_line(tm, line, t),
             };
             level = level.max(l);
-            ready = merge(ready, r);
+            ready = ready.merge(r);
         }
         Answer { ready, level }
     }
@@ -284,27 +285,27 @@ impl MemSys {
     pub fn scene_load(
         &mut self,
         tm: usize,
-        addr: u32,
+        addr: Addr,
         bytes: u32,
-        t: u64,
+        t: Cycle,
         scene: &mut crate::streamhw::StreamHwTiming,
     ) -> Answer {
         let (first, last) = self.lines(addr, bytes);
-        let mut ready = 0u64;
+        let mut ready = Ready::ZERO;
         let mut level = Level::L1;
         for line in first..=last {
             let s = self.l1_bank(tm, line, t);
             let at = s + self.l1_hit;
-            let r = match self.l1[tm].access(line, false, PENDING) {
+            let r = match self.l1[tm].access(line, false, Ready::UNKNOWN) {
                 Lookup::Hit { ready } => self.hit_time(at, ready),
                 Lookup::Miss { .. } => {
-                    let r = scene.scene_access(line << self.l1_line_shift, at);
-                    self.l1[tm].resolve(line, PENDING, r);
+                    let r = Ready::at(scene.scene_access(Addr(line << self.l1_line_shift), at));
+                    self.l1[tm].resolve(line, Ready::UNKNOWN, r);
                     level = Level::L2;
                     r
                 }
             };
-            ready = merge(ready, r);
+            ready = ready.merge(r);
         }
         Answer { ready, level }
     }
@@ -313,8 +314,8 @@ impl MemSys {
     /// hit wait for the fill; at latency fidelity a hit takes the level's fixed latency (threads
     /// run on their own clocks there, so another thread's fill time means nothing here).
     #[inline]
-    fn hit_time(&self, at: u64, ready: u64) -> u64 {
-        if self.contention { merge(at, ready) } else { at }
+    fn hit_time(&self, at: Cycle, ready: Ready) -> Ready {
+        if self.contention { Ready::at(at).merge(ready) } else { Ready::at(at) }
     }
 
     fn l2_line(&self, l1_line: u32) -> u32 {
@@ -332,13 +333,13 @@ impl MemSys {
         }
     }
 
-    fn load_line(&mut self, tm: usize, line: u32, t: u64) -> (u64, Level) {
+    fn load_line(&mut self, tm: usize, line: u32, t: Cycle) -> (Ready, Level) {
         self.record(Some((tm, LineAccess { line, store: false })), None);
         let s = self.l1_bank(tm, line, t);
         let at = s + self.l1_hit;
-        match self.l1[tm].access(line, false, PENDING) {
+        match self.l1[tm].access(line, false, Ready::UNKNOWN) {
             Lookup::Hit { ready } => {
-                if ready > at {
+                if ready > Ready::at(at) {
                     self.l1[tm].note_in_flight();
                 }
                 (self.hit_time(at, ready), Level::L1)
@@ -346,9 +347,9 @@ impl MemSys {
             Lookup::Miss { .. } => {
                 self.counts.l1_l2_lines += 1;
                 let (ready, level) = self.l2_read(line, at);
-                self.l1[tm].resolve(line, PENDING, ready);
-                if is_pending(ready) {
-                    let id = request(ready);
+                self.l1[tm].resolve(line, Ready::UNKNOWN, ready);
+                if ready.is_pending() {
+                    let id = ready.request();
                     if let Some(r) = self.requests.get_mut(&id) {
                         r.l1s.push((tm as u16, line));
                     }
@@ -362,14 +363,14 @@ impl MemSys {
     }
 
     /// An L2 read of the line holding L1 line `l1_line`, arriving at `t`.
-    fn l2_read(&mut self, l1_line: u32, t: u64) -> (u64, Level) {
+    fn l2_read(&mut self, l1_line: u32, t: Cycle) -> (Ready, Level) {
         let line = self.l2_line(l1_line);
         self.record(None, Some(LineAccess { line, store: false }));
         let s = self.l2_bank(line, t);
         let at = s + self.l2_hit;
-        match self.l2.access(line, false, PENDING) {
+        match self.l2.access(line, false, Ready::UNKNOWN) {
             Lookup::Hit { ready } => {
-                if ready > at {
+                if ready > Ready::at(at) {
                     self.l2.note_in_flight();
                 }
                 (self.hit_time(at, ready), Level::L2)
@@ -382,15 +383,15 @@ impl MemSys {
         }
     }
 
-    fn board_read(&mut self, line: u32, at: u64) -> u64 {
+    fn board_read(&mut self, line: u32, at: Cycle) -> Ready {
         self.counts.l2_l3_lines += 1;
-        let ready = self.link.read(line << self.l2_line_shift, at);
-        self.l2.resolve(line, PENDING, ready);
-        if !is_pending(ready) {
+        let ready = self.link.read(Addr(line << self.l2_line_shift), at);
+        self.l2.resolve(line, Ready::UNKNOWN, ready);
+        if !ready.is_pending() {
             // Latency fidelity: the answer is known now, nobody needs to wait for an event.
             return ready;
         }
-        let id = request(ready);
+        let id = ready.request();
         self.requests.insert(id, Request { l2_line: line, group: None, l1s: Vec::new(), waiters: Vec::new() });
         if self.contention {
             self.l2_mshrs.busy.push(ready);
@@ -398,18 +399,18 @@ impl MemSys {
         ready
     }
 
-    fn write_back(&mut self, evicted: Option<(u32, bool)>, at: u64) {
+    fn write_back(&mut self, evicted: Option<(u32, bool)>, at: Cycle) {
         if let Some((victim, true)) = evicted {
             self.counts.l2_l3_lines += 1;
-            self.link.write(victim << self.l2_line_shift, at);
+            self.link.write(Addr(victim << self.l2_line_shift), at);
         }
     }
 
-    fn store_line(&mut self, tm: usize, line: u32, t: u64) -> u64 {
+    fn store_line(&mut self, tm: usize, line: u32, t: Cycle) -> Cycle {
         self.record(Some((tm, LineAccess { line, store: true })), None);
         let s = self.l1_bank(tm, line, t);
         let at = s + self.l1_hit;
-        let through = match self.l1[tm].access(line, true, at) {
+        let through = match self.l1[tm].access(line, true, Ready::at(at)) {
             Lookup::Hit { .. } => self.l1_through,
             Lookup::Miss { allocated, evicted } => {
                 if allocated {
@@ -418,7 +419,7 @@ impl MemSys {
                         self.l2_store(v, at);
                     }
                     let (ready, _) = self.l2_read(line, at);
-                    self.l1[tm].resolve(line, at, ready);
+                    self.l1[tm].resolve(line, Ready::at(at), ready);
                     false
                 } else {
                     true
@@ -432,25 +433,25 @@ impl MemSys {
     }
 
     /// A store (or dirty line) from an L1 arriving at the L2 at `t`.
-    fn l2_store(&mut self, l1_line: u32, t: u64) {
+    fn l2_store(&mut self, l1_line: u32, t: Cycle) {
         self.counts.l1_l2_lines += 1;
         let line = self.l2_line(l1_line);
         self.record(None, Some(LineAccess { line, store: true }));
         let s = self.l2_bank(line, t);
         let at = s + self.l2_hit;
-        if let Lookup::Miss { allocated, evicted } = self.l2.access(line, true, PENDING) {
+        if let Lookup::Miss { allocated, evicted } = self.l2.access(line, true, Ready::UNKNOWN) {
             if allocated {
                 self.write_back(evicted, at);
                 // (board_read takes the MSHR that `admit` found free.)
                 self.board_read(line, at);
             } else {
                 self.counts.l2_l3_lines += 1;
-                self.link.write(line << self.l2_line_shift, at);
+                self.link.write(Addr(line << self.l2_line_shift), at);
             }
         }
     }
 
-    fn atomic_line(&mut self, tm: usize, line: u32, t: u64) -> (u64, Level) {
+    fn atomic_line(&mut self, tm: usize, line: u32, t: Cycle) -> (Ready, Level) {
         self.counts.atomics += 1;
         self.record(None, Some(LineAccess { line: self.l2_line(line), store: true }));
         // Through the L1 (whose copy, if any, is updated in place) to the L2's atomic unit.
@@ -460,7 +461,7 @@ impl MemSys {
         let l2_line = self.l2_line(line);
         let s2 = self.l2_bank(l2_line, at);
         let at2 = s2 + self.l2_hit;
-        match self.l2.access(l2_line, true, PENDING) {
+        match self.l2.access(l2_line, true, Ready::UNKNOWN) {
             Lookup::Hit { ready } => (self.hit_time(at2, ready), Level::L2),
             Lookup::Miss { evicted, .. } => {
                 self.write_back(evicted, at2);
@@ -479,16 +480,16 @@ impl MemSys {
     }
 
     /// The stream hardware reads a line from the board at `at` (no cache is filled), maybe
-    /// as part of `group`: its data time, or a pending word (`due`).
-    pub fn stream_read(&mut self, addr: u32, at: u64, group: Option<ReqId>, bypass_l3: bool) -> u64 {
+    /// as part of `group`: its data time, or pending.
+    pub fn stream_read(&mut self, addr: Addr, at: Cycle, group: Option<ReqId>, bypass_l3: bool) -> Ready {
         let ready = self.link.read_via(addr, at, bypass_l3);
-        if !is_pending(ready) {
+        if let Some(t) = ready.cycle() {
             if let Some(g) = group.and_then(|g| self.groups.get_mut(&g)) {
-                g.ready = g.ready.max(ready);
+                g.ready = g.ready.max(t);
             }
             return ready;
         }
-        let id = request(ready);
+        let id = ready.request();
         self.requests.insert(id, Request { l2_line: NO_LINE, group, l1s: Vec::new(), waiters: Vec::new() });
         if let Some(g) = group.and_then(|g| self.groups.get_mut(&g)) {
             g.left += 1;
@@ -497,28 +498,28 @@ impl MemSys {
     }
 
     /// The stream hardware writes a line to the board at `at`.
-    pub fn stream_write(&mut self, addr: u32, at: u64, bypass_l3: bool) {
+    pub fn stream_write(&mut self, addr: Addr, at: Cycle, bypass_l3: bool) {
         self.link.write_via(addr, at, bypass_l3);
     }
 
     /// A new group of requests, ready from `at` at the earliest.
-    pub fn open_group(&mut self, at: u64) -> ReqId {
+    pub fn open_group(&mut self, at: Cycle) -> ReqId {
         let id = self.link.new_id();
         self.groups.insert(id, Group { left: 0, ready: at, waiters: Vec::new() });
         id
     }
 
     /// Every request of the group is sent: its ready cycle if all are answered, else
-    /// a pending word (`due`).
-    pub fn close_group(&mut self, id: ReqId) -> u64 {
+    /// pending on the group.
+    pub fn close_group(&mut self, id: ReqId) -> Ready {
         match self.groups.get(&id) {
             Some(g) if g.left == 0 => {
                 let ready = g.ready;
                 self.groups.remove(&id);
-                ready
+                Ready::at(ready)
             }
-            Some(_) => pending(id),
-            None => 0,
+            Some(_) => Ready::on(id),
+            None => Ready::ZERO,
         }
     }
 
@@ -530,17 +531,18 @@ impl MemSys {
     /// The board answered request `id`: its line is here at cycle `d`. Fills the lines and
     /// returns who waited, each with the pending value it waited on and the cycle it may go
     /// on (a group's waiters when its last request is answered).
-    pub fn resolve(&mut self, id: ReqId, d: u64) -> Vec<(u64, u64, Waiter)> {
+    pub fn resolve(&mut self, id: ReqId, d: Cycle) -> Vec<(Ready, Cycle, Waiter)> {
         let Some(r) = self.requests.remove(&id) else { return Vec::new() };
         self.link.lines_down += 1;
-        let word = pending(id);
+        let word = Ready::on(id);
+        let fill = Ready::at(d);
         if r.l2_line != NO_LINE {
-            self.l2.resolve(r.l2_line, word, d);
-            self.l2_mshrs.resolve(word, d);
+            self.l2.resolve(r.l2_line, word, fill);
+            self.l2_mshrs.resolve(word, fill);
         }
         for (tm, line) in r.l1s {
-            self.l1[tm as usize].resolve(line, word, d);
-            self.l1_mshrs[tm as usize].resolve(word, d);
+            self.l1[tm as usize].resolve(line, word, fill);
+            self.l1_mshrs[tm as usize].resolve(word, fill);
         }
         let mut out: Vec<_> = r.waiters.into_iter().map(|w| (word, d, w)).collect();
         if let Some(gid) = r.group
@@ -550,7 +552,7 @@ impl MemSys {
             g.ready = g.ready.max(d);
             if g.left == 0 {
                 let g = self.groups.remove(&gid).expect("present");
-                let gp = pending(gid);
+                let gp = Ready::on(gid);
                 out.extend(g.waiters.into_iter().map(|w| (gp, g.ready, w)));
                 self.groups_done.push((gid, g.ready));
             }
@@ -564,17 +566,5 @@ impl MemSys {
             c += l.counts;
         }
         c
-    }
-}
-
-/// The later of two ready times; a pending one wins (it is later than anything known now).
-#[inline]
-pub fn merge(a: u64, b: u64) -> u64 {
-    if is_pending(b) {
-        b
-    } else if is_pending(a) {
-        a
-    } else {
-        a.max(b)
     }
 }

@@ -92,7 +92,7 @@ pub fn energy(t: &ChipTiming, op_counts: &[u64]) -> ChipEnergy {
 
 /// Fills a chip's registered statistics at the end of a run; returns its energy by component.
 pub fn fill(reg: &mut Registry, g: &Groups, t: &ChipTiming, op_counts: &[u64]) -> ChipEnergy {
-    let cycles = t.finish_cycle().max(1);
+    let cycles = t.finish_cycle().get().max(1);
     let threads = t.thread_totals();
     let instructions: u64 = threads.iter().map(|x| x.0).sum();
     let per_tm = threads.len() / g.tms.len().max(1);

@@ -5,6 +5,7 @@
 
 use crate::engine::{ChipTiming, Issue};
 use crate::params::{Params, Pre};
+use crate::time::Cycle;
 use machrt_core::exec::{self, Env, Stop};
 use machrt_core::hart::Hart;
 use machrt_core::trace::run_traced;
@@ -77,7 +78,7 @@ pub enum Slice {
 struct Timed<'a> {
     t: &'a mut ChipTiming,
     local: usize,
-    slice_end: u64,
+    slice_end: Cycle,
     version: u64,
     end: Option<Slice>,
     /// The thread runs the program's code (not a copy of its own after fence.i), so the
@@ -137,7 +138,7 @@ impl ChipTiming {
         local: usize,
         h: &mut Hart,
         env: &mut Env,
-        slice_end: u64,
+        slice_end: Cycle,
         budget: u64,
         traced: bool,
     ) -> (u64, Slice) {

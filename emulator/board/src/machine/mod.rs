@@ -9,7 +9,7 @@ use crate::shared::BoardMem;
 use machrt_core::code::Code;
 use machrt_core::elf::Program;
 use machrt_core::exec::{self, Env, Stop};
-use machrt_core::hart::{Hart, HartState, ThreadIds};
+use machrt_core::hart::{Hart, HartState, ThreadId, ThreadIds};
 use machrt_core::memory::Memory;
 use machrt_core::stream::{StreamStats, StreamUnit};
 use machrt_core::trace::{instruction_text, run_traced};
@@ -20,6 +20,7 @@ use machrt_timing::config::ConfigError;
 use machrt_timing::engine::ChipTiming;
 use machrt_timing::params::Params;
 use machrt_timing::slice::Slice;
+use machrt_timing::time::Cycle;
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::sync::{Arc, Mutex};
@@ -60,7 +61,7 @@ pub enum Outcome {
 /// Where one thread stands, for error reports.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ThreadReport {
-    pub tid: u32,
+    pub tid: ThreadId,
     pub pc: u32,
     pub instruction: String,
     pub message: String,
@@ -139,10 +140,10 @@ pub struct Machine {
     code_range: (u32, u32),
     latest_code: Mutex<Arc<Code>>,
     /// Threads whose every instruction is traced.
-    pub trace: BTreeSet<u32>,
+    pub trace: BTreeSet<ThreadId>,
     total: u64,
     /// Timed runs: the cycle the chips have all reached.
-    epoch_end: u64,
+    epoch_end: Cycle,
     /// Timed runs: the board's L3 and DRAM, shared by the chips.
     pub board: Option<BoardMem>,
     /// The program's line table (address, file, line), for profiles.
@@ -188,7 +189,7 @@ impl Machine {
             for local in 0..per_chip as u32 {
                 let tid = chip * per_chip as u32 + local;
                 let ids = ThreadIds {
-                    tid,
+                    tid: ThreadId(tid),
                     tp: local % b.tps_per_tm,
                     tm: local / b.tps_per_tm,
                     chip,
@@ -250,7 +251,7 @@ impl Machine {
             latest_code: Mutex::new(code),
             trace: BTreeSet::new(),
             total: 0,
-            epoch_end: 0,
+            epoch_end: Cycle::ZERO,
             board,
             lines: program.lines.clone(),
         })
@@ -293,7 +294,7 @@ impl Machine {
             latest_code: &self.latest_code,
             trace: &self.trace,
             quantum,
-            until: 0,
+            until: Cycle::ZERO,
             budget: 0,
         };
         let work = |job: &mut ChipJob| {
@@ -403,8 +404,8 @@ impl Machine {
     }
 
     /// A thread by global id.
-    pub fn hart(&self, tid: u32) -> Option<&Hart> {
-        let per_chip = self.chips.first()?.harts.len() as u32;
+    pub fn hart(&self, tid: ThreadId) -> Option<&Hart> {
+        let (tid, per_chip) = (tid.0, self.chips.first()?.harts.len() as u32);
         self.chips.get((tid / per_chip) as usize)?.harts.get((tid % per_chip) as usize)
     }
 }
@@ -434,7 +435,7 @@ fn blocked_threads(chips: &[Chip], mem: &Memory) -> Vec<ThreadReport> {
 /// After a timed round: the board takes the requests every chip sent, in chip order, and
 /// (contention) answers those it can before any chip needs them, or (latency) replays them
 /// through the L3 and sets next round's fixed miss time.
-fn exchange_with_board(board: &mut Option<BoardMem>, chips: &mut [Chip], epoch_end: u64, fidelity: Fidelity) {
+fn exchange_with_board(board: &mut Option<BoardMem>, chips: &mut [Chip], epoch_end: Cycle, fidelity: Fidelity) {
     let Some(board) = board.as_mut() else { return };
     let contention = fidelity == Fidelity::Contention;
     for (c, chip) in chips.iter_mut().enumerate() {
@@ -466,7 +467,7 @@ fn run_round(
     chips: &mut Vec<Chip>,
     crew: Option<&Crew<ChipJob>>,
     work: &(dyn Fn(&mut ChipJob) + Sync),
-    until: u64,
+    until: Cycle,
     budget: u64,
 ) -> Vec<ChipResult> {
     let mut jobs: Vec<ChipJob> =
@@ -500,7 +501,7 @@ struct ChipJob {
     /// The chip's number.
     i: usize,
     chip: Chip,
-    until: u64,
+    until: Cycle,
     budget: u64,
     result: ChipResult,
 }
@@ -520,10 +521,10 @@ struct RoundCtx<'a> {
     tohost: u32,
     code_range: (u32, u32),
     latest_code: &'a Mutex<Arc<Code>>,
-    trace: &'a BTreeSet<u32>,
+    trace: &'a BTreeSet<ThreadId>,
     quantum: u64,
     /// Timed runs: run each chip up to this cycle.
-    until: u64,
+    until: Cycle,
     /// Instructions left before the limit.
     budget: u64,
 }

@@ -4,7 +4,7 @@
 use crate::code::Code;
 use crate::fpu::{self, Compare, Round};
 use crate::hart::{Cause, Hart};
-use crate::memory::{AmoOp, Memory};
+use crate::memory::{Addr, AmoOp, Memory};
 use crate::stream::{FETCH_DONE, FETCH_SHADE, Fetch, StreamUnit};
 use machrt_isa::encoding::{Inst, decode};
 use machrt_isa::table::Mem;
@@ -104,7 +104,7 @@ pub enum AccessKind {
 /// The memory access an instruction is about to make: what the timing models are handed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Access {
-    pub addr: u32,
+    pub addr: Addr,
     pub bytes: u32,
     pub kind: AccessKind,
 }
@@ -129,7 +129,7 @@ pub fn access(effect: Mem, h: &Hart, inst: &Inst) -> Option<Access> {
         Mem::Atomic => (base, 4, AccessKind::Atomic),
         Mem::Record(b) => (base, u32::from(b), AccessKind::Load),
     };
-    Some(Access { addr, bytes, kind })
+    Some(Access { addr: Addr(addr), bytes, kind })
 }
 
 fn stream_fault(e: crate::stream::StreamError) -> Flow {

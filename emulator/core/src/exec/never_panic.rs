@@ -1,7 +1,7 @@
 //! Tests of `exec`.
 
 use super::*;
-use crate::hart::ThreadIds;
+use crate::hart::{ThreadId, ThreadIds};
 use crate::stream::{Order, StreamUnit};
 use proptest::prelude::*;
 
@@ -17,7 +17,7 @@ proptest! {
         let mem = Memory::new();
         mem.write_bytes(0x8000_0000, &word.to_le_bytes());
         let code = Arc::new(Code::decode_from(&mem, 0x8000_0000, 4));
-        let ids = ThreadIds { tid: 0, tp: 0, tm: 0, chip: 0, ntp: 1, ntm: 1, nchips: 1 };
+        let ids = ThreadIds { tid: ThreadId(0), tp: 0, tm: 0, chip: 0, ntp: 1, ntm: 1, nchips: 1 };
         let mut h = Hart::new(ids, 0x8000_0000, 0xe000_0000, Arc::clone(&code));
         h.x = regs;
         h.x[0] = 0;

@@ -7,6 +7,8 @@
 //! All times here are core cycles: the DRAM clock's parameters are scaled at construction.
 
 use crate::config::{AddressMapping, DramConfig, DramModel};
+use crate::time::Cycle;
+use machrt_core::memory::Addr;
 
 /// A read's handle, returned when its data arrives.
 pub type ReqId = u32;
@@ -120,7 +122,7 @@ pub struct Dram {
     fixed: bool,
     pub counts: DramCounts,
     /// The cycle of the latest scheduling decision.
-    pub last_decision: u64,
+    pub last_decision: Cycle,
     /// Lines moved per `bucket_cycles` (by the cycle their data ended), for peak bandwidth.
     pub timeline: Vec<u32>,
     pub bucket_cycles: u64,
@@ -175,7 +177,7 @@ impl Dram {
             seq: 0,
             fixed,
             counts: DramCounts::default(),
-            last_decision: 0,
+            last_decision: Cycle::ZERO,
             timeline: Vec::new(),
             bucket_cycles: 20_000,
             ready: std::collections::VecDeque::new(),
@@ -199,8 +201,8 @@ impl Dram {
     }
 
     /// (channel, bank, row) of an address.
-    pub fn map(&self, addr: u32) -> (usize, u32, u32) {
-        let line = addr >> self.line_shift;
+    pub fn map(&self, addr: Addr) -> (usize, u32, u32) {
+        let line = addr.get() >> self.line_shift;
         let nch = self.cfg.channels;
         let ch = line % nch;
         let rest = line / nch;
@@ -224,7 +226,7 @@ impl Dram {
 
     /// At latency fidelity a read's data time is known when it is made: counts it and returns
     /// that time (`None` for the queued models).
-    pub fn answer_now(&mut self, addr: u32, at: u64) -> Option<u64> {
+    pub fn answer_now(&mut self, addr: Addr, at: Cycle) -> Option<Cycle> {
         if !self.fixed {
             return None;
         }
@@ -232,13 +234,14 @@ impl Dram {
         let done = at + self.closed_row_latency();
         self.counts.reads += 1;
         self.counts.read_latency_sum += done - at;
-        self.moved(done);
+        self.moved(done.get());
         Some(done)
     }
 
     /// Queues a line read (returns its id; [`Dram::step`] reports its data time) or a line
     /// write (fire and forget: `None`), arriving at cycle `at`.
-    pub fn enqueue(&mut self, addr: u32, write: bool, at: u64) -> Option<ReqId> {
+    pub fn enqueue(&mut self, addr: Addr, write: bool, at: Cycle) -> Option<ReqId> {
+        let at = at.get();
         let id = self.next_id;
         self.next_id = self.next_id.wrapping_add(1);
         let (ch, bank, row) = self.map(addr);
@@ -281,21 +284,24 @@ impl Dram {
     }
 
     /// The next cycle at which the controller has something to decide, if any.
-    pub fn next_event(&self) -> Option<u64> {
+    pub fn next_event(&self) -> Option<Cycle> {
         if !self.ready.is_empty() {
-            return Some(0);
+            return Some(Cycle::ZERO);
         }
-        self.channels.iter().map(|c| c.wake).min().filter(|&w| w != u64::MAX)
+        self.channels.iter().map(|c| c.wake).min().filter(|&w| w != u64::MAX).map(Cycle)
     }
 
     /// Advances the earliest channel by one decision; returns a read that was scheduled, with
     /// the cycle its data is back.
-    pub fn step(&mut self) -> Option<(ReqId, u64)> {
-        if !self.ready.is_empty() {
-            return self.ready.pop_front();
-        }
-        let (ci, _) = self.channels.iter().enumerate().min_by_key(|(i, c)| (c.wake, *i))?;
-        self.decide(ci)
+    pub fn step(&mut self) -> Option<(ReqId, Cycle)> {
+        let (id, done) = match self.ready.pop_front() {
+            Some(r) => r,
+            None => {
+                let (ci, _) = self.channels.iter().enumerate().min_by_key(|(i, c)| (c.wake, *i))?;
+                self.decide(ci)?
+            }
+        };
+        Some((id, Cycle(done)))
     }
 
     fn decide(&mut self, ci: usize) -> Option<(ReqId, u64)> {
@@ -304,7 +310,7 @@ impl Dram {
         let low = self.cfg.write_low as usize;
         let c = &mut self.channels[ci];
         let now = c.wake;
-        self.last_decision = now;
+        self.last_decision = Cycle(now);
         // Refreshes due by now: all banks precharge, then none may activate for tRFC.
         while c.next_refresh <= now {
             let mut start = c.next_refresh.max(c.cmd_free);
@@ -426,7 +432,7 @@ impl Dram {
     /// Whether the channel of `addr` has room for another read (or write): `read_queue` /
     /// `write_queue` requests wait there. The full simulation never fills it (the L2's MSHRs
     /// bound the reads); a trace-driven run waits for room, as a memory controller's client.
-    pub fn can_accept(&self, addr: u32, write: bool) -> bool {
+    pub fn can_accept(&self, addr: Addr, write: bool) -> bool {
         if self.fixed || self.cfg.model == DramModel::Simple {
             return true;
         }
@@ -486,6 +492,8 @@ fn act_time(b: &Bank, acts: &[u64; 4], t: &T) -> u64 {
     }
     a
 }
+
+pub mod trace;
 
 #[cfg(test)]
 mod tests;

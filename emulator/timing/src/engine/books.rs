@@ -5,9 +5,16 @@ use super::*;
 
 impl ChipTiming {
     /// Books the stall cycles from the TP's next free cycle up to `upto` (not an issue).
-    pub(super) fn book_stall(&mut self, local: usize, pc: u32, upto: u64, reason: Option<Reason>, blame: Option<u32>) {
+    pub(super) fn book_stall(
+        &mut self,
+        local: usize,
+        pc: u32,
+        upto: Cycle,
+        reason: Option<Reason>,
+        blame: Option<u32>,
+    ) {
         let tp = &mut self.tps[local];
-        let lost = upto.saturating_sub(tp.next);
+        let lost = upto.since(tp.next);
         if lost == 0 {
             return;
         }
@@ -31,7 +38,7 @@ impl ChipTiming {
     /// Books an issue at cycle `t`: stall cycles since the TP could last issue, profile,
     /// timelines.
     #[inline(always)]
-    pub(super) fn retire_at(&mut self, local: usize, pc: u32, t: u64, stall: Option<(Reason, Option<u32>)>) {
+    pub(super) fn retire_at(&mut self, local: usize, pc: u32, t: Cycle, stall: Option<(Reason, Option<u32>)>) {
         let tp = &mut self.tps[local];
         let lost = t - tp.next;
         let why = stall.map_or(Reason::Data, |s| s.0);
@@ -65,13 +72,13 @@ impl ChipTiming {
     /// Books the issues of a thread's finished timeline bucket and starts the one holding `t`;
     /// the last `carried` issues belong to the new one.
     #[cold]
-    pub(super) fn new_bucket(&mut self, local: usize, t: u64, carried: u64) {
+    pub(super) fn new_bucket(&mut self, local: usize, t: Cycle, carried: u64) {
         let tp = &mut self.tps[local];
         let n = tp.issued - carried - tp.bucket_start_issued;
         let (old, tm) = (tp.bucket, tp.tm);
         let sample = self.p.sample_cycles;
-        tp.bucket = (t / sample) as usize;
-        tp.bucket_end = (t / sample + 1) * sample;
+        tp.bucket = (t.get() / sample) as usize;
+        tp.bucket_end = Cycle((t.get() / sample + 1) * sample);
         tp.bucket_start_issued = tp.issued - carried;
         if n > 0 {
             add_at(&mut self.tm_timeline[tm], old, n as u32);
@@ -92,13 +99,13 @@ impl ChipTiming {
     }
 
     /// Per-thread totals: (issued, stalls by reason, finish cycle).
-    pub fn thread_totals(&self) -> Vec<(u64, [u64; 7], u64)> {
+    pub fn thread_totals(&self) -> Vec<(u64, [u64; 7], Cycle)> {
         self.tps.iter().map(|t| (t.issued, t.stalls, t.done_at.unwrap_or(t.next))).collect()
     }
 
     /// The cycle this chip finished: its last issue or memory answer.
-    pub fn finish_cycle(&self) -> u64 {
-        let last_issue = self.tps.iter().map(|t| t.done_at.unwrap_or(t.next)).max().unwrap_or(0);
+    pub fn finish_cycle(&self) -> Cycle {
+        let last_issue = self.tps.iter().map(|t| t.done_at.unwrap_or(t.next)).max().unwrap_or(Cycle::ZERO);
         last_issue.max(self.last_cycle)
     }
 

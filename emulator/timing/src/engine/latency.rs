@@ -16,7 +16,7 @@ impl ChipTiming {
         // A tree, not a chain: three steps instead of five.
         let latest = ready[0].max(ready[1]).max(ready[2].max(ready[3])).max(ready[4].max(ready[5]));
         let next = tp.next;
-        let t = (latest >> REASON_BITS).max(next);
+        let t = latest.cycle().max(next);
         let tm = tp.tm;
         // Profiles only: the instruction the wait is blamed on (read before the results land).
         let blame = if profile && t > next {
@@ -31,12 +31,15 @@ impl ChipTiming {
             c.unit_busy[pre.unit as usize] += u64::from(self.p.unit_interval[pre.unit as usize]);
         }
         let (result, why) = match pre.mem {
-            Mem::Nothing if pre.stream => self.stream_op(inst, h, t, pre.lat),
+            Mem::Nothing if pre.stream => {
+                let (r, why) = self.stream_op(inst, h, t, pre.lat);
+                (r.known(), why)
+            }
             Mem::Nothing => (t + u64::from(pre.lat), Reason::Data),
             op => self.access_latency(tm, h, inst, op, t, pre.lat),
         };
         let tp = &mut self.tps[local];
-        let value = stamp(result, why);
+        let value = Stamp::new(result, why);
         tp.ready[slot(pre.dsts[0])] = value;
         tp.ready[slot(pre.dsts[1])] = value;
         if t > next || profile || t >= tp.bucket_end {
@@ -46,7 +49,7 @@ impl ChipTiming {
                 p[slot(pre.dsts[0])] = h.pc;
                 p[slot(pre.dsts[1])] = h.pc;
             }
-            let reason = (t > next).then(|| Reason::from_bits(latest));
+            let reason = (t > next).then(|| latest.reason());
             self.retire_at(local, h.pc, t, reason.map(|r| (r, blame)));
         } else {
             tp.issued += 1;
@@ -56,7 +59,7 @@ impl ChipTiming {
 
     /// A memory access at latency fidelity: the local store, or the level the tags find.
     #[inline(always)]
-    fn access_latency(&mut self, tm: usize, h: &Hart, inst: &Inst, op: Mem, t: u64, lat: u16) -> (u64, Reason) {
+    fn access_latency(&mut self, tm: usize, h: &Hart, inst: &Inst, op: Mem, t: Cycle, lat: u16) -> (Cycle, Reason) {
         let Some((addr, bytes, kind, stack)) = memory_request(op, inst, h) else {
             return (t + u64::from(lat), Reason::Data);
         };
@@ -71,9 +74,9 @@ impl ChipTiming {
         }
         if kind == Kind::Load && self.shw.in_scene_buffer(addr) {
             let Answer { ready, level } = self.mem.scene_load(tm, addr, bytes, t, &mut self.shw);
-            return (ready + u64::from(lat), Reason::of_level(level));
+            return (ready.known() + u64::from(lat), Reason::of_level(level));
         }
         let Answer { ready, level } = self.mem.access_latency(tm, addr, bytes, kind, t);
-        (ready + u64::from(lat), Reason::of_level(level))
+        (ready.known() + u64::from(lat), Reason::of_level(level))
     }
 }

@@ -6,19 +6,20 @@
 
 use crate::calendar::CalendarSet;
 use crate::config::Fidelity;
-use crate::due::{is_pending, later, request};
 use crate::link::Outgoing;
-use crate::memsys::{Answer, Kind, Level, LineAccess, MemSys, Waiter, merge};
+use crate::memsys::{Answer, Kind, Level, LineAccess, MemSys, Waiter};
 use crate::params::{Params, Pre, SINK, SLOTS, Unit};
 use crate::report::{Groups, fill, register};
 use crate::stats::Registry;
 use crate::streamhw::StreamHwTiming;
+use crate::time::{Cycle, Ready};
 use machrt_isa::table::Mem;
 
 mod books;
 mod latency;
 use machrt_core::code::Code;
 use machrt_core::hart::Hart;
+use machrt_core::memory::Addr;
 use machrt_core::stream::StreamUnit;
 use machrt_isa::encoding::Inst;
 use machrt_isa::table::Opcode as O;
@@ -98,13 +99,56 @@ pub struct PcStat {
 const SLOT_ROOM: usize = 128;
 const _: () = assert!(SLOTS <= SLOT_ROOM);
 
-/// A ready time and the reason a wait for it is booked to, in one word that orders by time:
-/// `time << REASON_BITS | reason`, so the latest of several operands brings its reason along.
 const REASON_BITS: u32 = 3;
 
-#[inline(always)]
-fn stamp(t: u64, why: Reason) -> u64 {
-    t << REASON_BITS | why as u64
+/// A scoreboard slot: the cycle a register's value is ready and the reason a wait for it is
+/// booked to, in one word that orders by time (`cycle << REASON_BITS | reason`), so that the
+/// latest of several operands is a `max` and brings its reason along; or, while the board has
+/// not answered, the pending [`Ready`] word, which orders after every stamped cycle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+#[repr(transparent)]
+struct Stamp(u64);
+
+impl Stamp {
+    const ZERO: Stamp = Stamp(0);
+
+    #[inline(always)]
+    fn new(t: Cycle, why: Reason) -> Stamp {
+        Stamp(t.get() << REASON_BITS | why as u64)
+    }
+
+    /// `r` with reason `why`, or `r` itself when it is pending.
+    #[inline(always)]
+    fn of(r: Ready, why: Reason) -> Stamp {
+        match r.cycle() {
+            Some(t) => Stamp::new(t, why),
+            None => Stamp(r.word()),
+        }
+    }
+
+    /// The request a pending slot waits for.
+    #[inline(always)]
+    fn pending(self) -> Option<u32> {
+        let r = Ready::from_word(self.0);
+        r.is_pending().then(|| r.request())
+    }
+
+    /// Whether the slot still waits on the pending word `r`.
+    #[inline(always)]
+    fn waits_on(self, r: Ready) -> bool {
+        self.0 == r.word()
+    }
+
+    /// The ready cycle (of a slot not pending).
+    #[inline(always)]
+    fn cycle(self) -> Cycle {
+        Cycle(self.0 >> REASON_BITS)
+    }
+
+    #[inline(always)]
+    fn reason(self) -> Reason {
+        Reason::from_bits(self.0)
+    }
 }
 
 #[inline(always)]
@@ -116,22 +160,21 @@ fn slot(s: u8) -> usize {
 #[derive(Clone, Debug)]
 struct Tp {
     /// Earliest cycle of the next issue.
-    next: u64,
-    /// Per register: the cycle its value is ready and why it takes that long ([`stamp`]), or
-    /// a pending word (`due`) while DRAM has not answered.
-    ready: [u64; SLOT_ROOM],
+    next: Cycle,
+    /// Per register: when its value is ready and why it takes that long.
+    ready: [Stamp; SLOT_ROOM],
     /// Why the thread waits off the heap (DRAM or the stream hardware), if it does.
     waiting: Option<Reason>,
     issued: u64,
     stalls: [u64; 7],
-    done_at: Option<u64>,
+    done_at: Option<Cycle>,
     /// The timeline bucket of the last issue, and the first cycle past it.
     bucket: usize,
-    bucket_end: u64,
+    bucket_end: Cycle,
     /// This TP's TM (kept to spare a division per instruction).
     tm: usize,
     /// The cycle the stream hardware last woke this thread from rt.fetch / rt.sync.
-    stream_wake: u64,
+    stream_wake: Cycle,
     /// `issued` when the current timeline bucket began.
     bucket_start_issued: u64,
 }
@@ -139,17 +182,17 @@ struct Tp {
 impl Tp {
     fn new() -> Tp {
         Tp {
-            next: 0,
-            ready: [0; SLOT_ROOM],
+            next: Cycle::ZERO,
+            ready: [Stamp::ZERO; SLOT_ROOM],
             waiting: None,
             issued: 0,
             stalls: [0; 7],
             done_at: None,
             bucket: 0,
-            bucket_end: 0,
+            bucket_end: Cycle::ZERO,
             tm: 0,
             bucket_start_issued: 0,
-            stream_wake: 0,
+            stream_wake: Cycle::ZERO,
         }
     }
 }
@@ -204,14 +247,14 @@ pub struct ChipTiming {
     /// Instructions issued per TM and per thread in each `sample_cycles` bucket.
     pub tm_timeline: Vec<Vec<u32>>,
     pub thread_timeline: Vec<Vec<u16>>,
-    forgotten_before: u64,
+    forgotten_before: Cycle,
     /// Latest cycle anything finished.
-    pub last_cycle: u64,
+    pub last_cycle: Cycle,
     /// This chip's statistics, registered at construction.
     pub stats: Registry,
     pub groups: Groups,
     /// The board's answers to deliver at the start of the next round: (id, cycle).
-    inbox: Vec<(u32, u64)>,
+    inbox: Vec<(u32, Cycle)>,
 }
 
 /// A runnable thread in the heap: the cycle it can next issue above its index, in one word,
@@ -221,7 +264,8 @@ const LOCAL_BITS: u32 = 24;
 const LOCAL_MASK: u64 = (1 << LOCAL_BITS) - 1;
 
 #[inline(always)]
-fn queued(cycle: u64, local: u32) -> u64 {
+fn queued(cycle: Cycle, local: u32) -> u64 {
+    let cycle = cycle.get();
     debug_assert!(u64::from(local) <= LOCAL_MASK && cycle < 1 << (64 - LOCAL_BITS));
     cycle.min((1 << (64 - LOCAL_BITS)) - 1) << LOCAL_BITS | u64::from(local)
 }
@@ -259,7 +303,7 @@ impl ChipTiming {
         let mut heap = BinaryHeap::with_capacity(threads);
         if fidelity == Fidelity::Contention {
             for t in 0..threads as u32 {
-                heap.push(Reverse(queued(0, t)));
+                heap.push(Reverse(queued(Cycle::ZERO, t)));
             }
         }
         ChipTiming {
@@ -280,8 +324,8 @@ impl ChipTiming {
             code,
             tm_timeline: vec![Vec::new(); tms],
             thread_timeline: vec![Vec::new(); threads],
-            forgotten_before: 0,
-            last_cycle: 0,
+            forgotten_before: Cycle::ZERO,
+            last_cycle: Cycle::ZERO,
             stats,
             groups,
             inbox: Vec::new(),
@@ -290,24 +334,24 @@ impl ChipTiming {
 
     /// The next thread to run and the cycle its slice ends (`None`: no thread can run before
     /// `until`).
-    pub fn next_thread(&mut self, until: u64) -> Option<(usize, u64)> {
-        let tmin = self.heap.peek().map_or(u64::MAX, |Reverse(k)| k >> LOCAL_BITS);
+    pub fn next_thread(&mut self, until: Cycle) -> Option<(usize, Cycle)> {
+        let tmin = self.heap.peek().map_or(Cycle::NEVER, |Reverse(k)| Cycle(k >> LOCAL_BITS));
         if tmin >= until {
             return None;
         }
         let Reverse(k) = self.heap.pop().expect("peeked");
-        let (t, local) = (k >> LOCAL_BITS, k & LOCAL_MASK);
+        let (t, local) = (Cycle(k >> LOCAL_BITS), k & LOCAL_MASK);
         if t >= self.forgotten_before + 2 * KEEP_PAST {
-            self.forgotten_before = t - KEEP_PAST;
+            self.forgotten_before = Cycle(t.get() - KEEP_PAST);
             self.forget(self.forgotten_before);
         }
-        let second = self.heap.peek().map_or(t, |Reverse(k)| k >> LOCAL_BITS);
+        let second = self.heap.peek().map_or(t, |Reverse(k)| Cycle(k >> LOCAL_BITS));
         let end = second.max(t).saturating_add(self.p.lookahead).min(until);
         Some((local as usize, end))
     }
 
     /// The board's answers to this chip's reads: (id, cycle the line arrives).
-    pub fn deliver(&mut self, answers: &[(u32, u64)]) {
+    pub fn deliver(&mut self, answers: &[(u32, Cycle)]) {
         for &(id, d) in answers {
             self.board_answered(id, d);
         }
@@ -324,7 +368,7 @@ impl ChipTiming {
     }
 
     /// The board's answers for the next round (contention fidelity).
-    pub fn post_answers(&mut self, answers: Vec<(u32, u64)>) {
+    pub fn post_answers(&mut self, answers: Vec<(u32, Cycle)>) {
         self.inbox = answers;
     }
 
@@ -349,7 +393,7 @@ impl ChipTiming {
         self.mem.trace.take()
     }
 
-    fn forget(&mut self, before: u64) {
+    fn forget(&mut self, before: Cycle) {
         for s in &mut self.slots {
             s.advance(before);
         }
@@ -357,16 +401,16 @@ impl ChipTiming {
         self.shw.advance(before);
     }
 
-    fn board_answered(&mut self, id: u32, d: u64) {
+    fn board_answered(&mut self, id: u32, d: Cycle) {
         self.last_cycle = self.last_cycle.max(d);
         for (pending, d, w) in self.mem.resolve(id, d) {
             self.last_cycle = self.last_cycle.max(d);
             match w {
                 Waiter::Reg { local, reg, at_least, stream } => {
                     let tp = &mut self.tps[local as usize];
-                    if tp.ready[slot(reg)] == pending {
+                    if tp.ready[slot(reg)].waits_on(pending) {
                         let why = if stream { Reason::Stream } else { Reason::MemBoard };
-                        tp.ready[slot(reg)] = stamp(d.max(at_least), why);
+                        tp.ready[slot(reg)] = Stamp::new(d.max(at_least), why);
                     }
                 }
                 Waiter::Wake { local } => {
@@ -383,7 +427,7 @@ impl ChipTiming {
     }
 
     /// The cycle thread `local` can next issue.
-    pub fn next_cycle(&self, local: usize) -> u64 {
+    pub fn next_cycle(&self, local: usize) -> Cycle {
         self.tps[local].next
     }
 
@@ -401,7 +445,7 @@ impl ChipTiming {
 
     /// The stream state changed at cycle `t`: every waiting thread tries again from then.
     /// Returns them, so the machine can mark them runnable.
-    pub fn stream_changed(&mut self, t: u64) -> Vec<u32> {
+    pub fn stream_changed(&mut self, t: Cycle) -> Vec<u32> {
         let woken = std::mem::take(&mut self.stream_waiting);
         for &l in &woken {
             let tp = &mut self.tps[l as usize];
@@ -456,15 +500,14 @@ impl ChipTiming {
         ];
         // A tree, not a chain: three steps instead of five.
         let latest = ready[0].max(ready[1]).max(ready[2].max(ready[3])).max(ready[4].max(ready[5]));
-        if is_pending(latest) {
-            let id = request(latest);
+        if let Some(id) = latest.pending() {
             tp.waiting = Some(Reason::MemBoard);
             self.mem.wait(id, Waiter::Wake { local: local as u32 });
             return Issue::Wait;
         }
-        if latest >> REASON_BITS > t {
-            t = latest >> REASON_BITS;
-            reason = Some(Reason::from_bits(latest));
+        if latest.cycle() > t {
+            t = latest.cycle();
+            reason = Some(latest.reason());
             if p.profile {
                 let k = ready.iter().position(|&r| r == latest).unwrap_or(0);
                 blame = Some(self.producers[local][slot(slots[k])]);
@@ -517,7 +560,7 @@ impl ChipTiming {
     /// stream hardware's frame buffer or scene buffer, or the caches (and whether its misses
     /// must find MSHRs before it issues).
     #[inline(always)]
-    fn place(&self, pre: &Pre, inst: &Inst, h: &Hart) -> Option<(u32, u32, Kind, Place)> {
+    fn place(&self, pre: &Pre, inst: &Inst, h: &Hart) -> Option<(Addr, u32, Kind, Place)> {
         let (addr, bytes, kind, stack) = memory_request(pre.mem, inst, h)?;
         let shw = &self.shw;
         let place = if stack && self.p.local_store.is_some() {
@@ -544,10 +587,10 @@ impl ChipTiming {
         tm: usize,
         unit: Unit,
         interval: u32,
-        mut t: u64,
+        mut t: Cycle,
         mut reason: Option<Reason>,
         mut blame: Option<u32>,
-    ) -> (u64, Option<Reason>, Option<u32>) {
+    ) -> (Cycle, Option<Reason>, Option<u32>) {
         let p = &*self.p;
         // The issue slot: an instruction-cache bank and the shared unit's input slot, in
         // one cycle.
@@ -590,49 +633,49 @@ impl ChipTiming {
         (s, reason, blame)
     }
 
-    /// The cycle the result of `inst`, issued at `t`, is ready (or a pending word (`due`)), and
-    /// the reason a wait for it is booked to.
+    /// When the result of `inst`, issued at `t`, is ready, and the reason a wait for it is
+    /// booked to.
     #[inline(always)]
     fn result_of(
         &mut self,
         tm: usize,
-        access: Option<(u32, u32, Kind, Place)>,
+        access: Option<(Addr, u32, Kind, Place)>,
         pre: &Pre,
         inst: &Inst,
         h: &Hart,
-        t: u64,
-    ) -> (u64, Reason) {
+        t: Cycle,
+    ) -> (Ready, Reason) {
         let local_store = self.p.local_store;
         match access {
             None if pre.stream => self.stream_op(inst, h, t, pre.lat),
-            None => (t + u64::from(pre.lat), Reason::Data),
+            None => (Ready::at(t + u64::from(pre.lat)), Reason::Data),
             Some((_, _, _, Place::LocalStore)) => {
                 self.tm_counts[tm].local_store += 1;
-                (t + local_store.unwrap_or(1) + u64::from(pre.lat), Reason::MemL1)
+                (Ready::at(t + local_store.unwrap_or(1) + u64::from(pre.lat)), Reason::MemL1)
             }
             Some((addr, _, _, Place::FrameBuffer)) => {
-                (self.shw.frame_buffer_access(addr, t) + u64::from(pre.lat), Reason::MemL1)
+                (Ready::at(self.shw.frame_buffer_access(addr, t) + u64::from(pre.lat)), Reason::MemL1)
             }
             Some((addr, bytes, _, Place::SceneBuffer)) => {
                 let Answer { ready, level } = self.mem.scene_load(tm, addr, bytes, t, &mut self.shw);
-                (ready + u64::from(pre.lat), Reason::of_level(level))
+                (ready.later(u64::from(pre.lat)), Reason::of_level(level))
             }
             Some((addr, bytes, kind, Place::Caches { .. })) => {
                 // Records (rt.box, rt.tri) go on through their unit's pipeline.
                 let Answer { ready, level } = self.mem.access(tm, addr, bytes, kind, t);
-                let r = later(ready, u64::from(pre.lat));
+                let r = ready.later(u64::from(pre.lat));
                 (r, Reason::of_level(level))
             }
         }
     }
 
-    /// Writes an instruction's result cycle (or a pending word (`due`)) into its destination
-    /// slots, and for profiles who wrote them; a pending result registers the slots to hear
-    /// the board's answer, ready no earlier than `at_least`.
+    /// Writes when an instruction's result is ready into its destination slots, and for
+    /// profiles who wrote them; a pending result registers the slots to hear the board's
+    /// answer, ready no earlier than `at_least`.
     #[inline(always)]
-    fn write_result(&mut self, local: usize, pc: u32, dsts: [u8; 2], result: u64, why: Reason, at_least: u64) {
+    fn write_result(&mut self, local: usize, pc: u32, dsts: [u8; 2], result: Ready, why: Reason, at_least: Cycle) {
         let tp = &mut self.tps[local];
-        let value = if is_pending(result) { result } else { stamp(result, why) };
+        let value = Stamp::of(result, why);
         for d in dsts {
             tp.ready[slot(d)] = value;
         }
@@ -641,21 +684,21 @@ impl ChipTiming {
                 p[slot(d)] = pc;
             }
         }
-        if is_pending(result) {
+        if result.is_pending() {
             for d in dsts {
                 if d as usize != SINK {
                     let w = Waiter::Reg { local: local as u32, reg: d, at_least, stream: why == Reason::Stream };
-                    self.mem.wait(request(result), w);
+                    self.mem.wait(result.request(), w);
                 }
             }
         }
     }
 
     /// What the stream hardware adds to a stream instruction other than rt.fetch / rt.sync
-    /// (timed before it runs, from its operands): its result cycle, maybe a pending word (`due`).
+    /// (timed before it runs, from its operands): when its result is ready (maybe pending).
     #[inline(never)]
-    pub(super) fn stream_op(&mut self, inst: &Inst, h: &Hart, t: u64, lat: u16) -> (u64, Reason) {
-        let done = t + u64::from(lat);
+    pub(super) fn stream_op(&mut self, inst: &Inst, h: &Hart, t: Cycle, lat: u16) -> (Ready, Reason) {
+        let done = Ready::at(t + u64::from(lat));
         let id = h.ray.ray_id;
         if id < 0 {
             // No ray: the instruction faults.
@@ -668,8 +711,8 @@ impl ChipTiming {
                 self.shw.enqueue(h.x[(inst.rs1 & 31) as usize], t, mem);
                 done
             }
-            O::RtCommit => merge(done, self.shw.hit_record(id, true, t, mem)),
-            O::RtLdhit => merge(done, self.shw.hit_record(id, false, t, mem)),
+            O::RtCommit => done.merge(self.shw.hit_record(id, true, t, mem)),
+            O::RtLdhit => done.merge(self.shw.hit_record(id, false, t, mem)),
             O::RtEmit => {
                 self.shw.emit(h.ray.wave, t, mem);
                 done
@@ -693,10 +736,10 @@ impl ChipTiming {
         for r in pre.srcs.into_iter().chain(pre.waw) {
             let r = slot(r);
             let v = tp.ready[r];
-            if !is_pending(v) && v >> REASON_BITS > t {
-                t = v >> REASON_BITS;
+            if v.pending().is_none() && v.cycle() > t {
+                t = v.cycle();
                 let blame = self.producers.get(local).map(|p| p[r]);
-                reason = Some((Reason::from_bits(v), blame));
+                reason = Some((v.reason(), blame));
             }
         }
         if tp.stream_wake > t {
@@ -705,7 +748,8 @@ impl ChipTiming {
         }
         tp.waiting = None;
         let tm = tp.tm;
-        let mut ready = t + u64::from(pre.lat);
+        let issued = t + u64::from(pre.lat);
+        let mut ready = Ready::at(issued);
         let idx = (pc.wrapping_sub(self.code_base) >> 2) as usize;
         if let Some(Some(inst)) = self.code.insts.get(idx)
             && inst.op == O::RtFetch
@@ -714,9 +758,9 @@ impl ChipTiming {
             self.shw.sync_log(&stream.log, stream.working_set(), &mut self.mem, t);
             let (treelet, id) = (h.ray.treelet, h.ray.ray_id);
             if id >= 0 && treelet >= 0 {
-                ready = self.shw.fetch_ray(tm, treelet as u32, id as u32, ready, &mut self.mem);
+                ready = self.shw.fetch_ray(tm, treelet as u32, id as u32, issued, &mut self.mem);
             } else if id >= 0 {
-                ready = self.shw.fetch_for_shading(id as u32, ready, &mut self.mem);
+                ready = self.shw.fetch_for_shading(id as u32, issued, &mut self.mem);
             }
         }
         self.write_result(local, pc, pre.dsts, ready, Reason::Stream, t + 1);
@@ -741,9 +785,9 @@ enum Place {
 /// A memory instruction's request as the core hands it over, and whether it is in the stack
 /// region.
 #[inline(always)]
-fn memory_request(effect: Mem, inst: &Inst, h: &Hart) -> Option<(u32, u32, Kind, bool)> {
+fn memory_request(effect: Mem, inst: &Inst, h: &Hart) -> Option<(Addr, u32, Kind, bool)> {
     let a = machrt_core::exec::access(effect, h, inst)?;
-    let stack = (machrt_isa::memmap::STACK_BASE..machrt_isa::memmap::STACK_END).contains(&a.addr);
+    let stack = (machrt_isa::memmap::STACK_BASE..machrt_isa::memmap::STACK_END).contains(&a.addr.get());
     Some((a.addr, a.bytes, a.kind, stack))
 }
 

@@ -6,8 +6,9 @@
 use crate::calendar::Calendar;
 use crate::config::{RayHome, StreamHw};
 use crate::dram::ReqId;
-use crate::due::{is_pending, pending};
-use crate::memsys::{MemSys, merge};
+use crate::memsys::MemSys;
+use crate::time::{Cycle, Ready};
+use machrt_core::memory::Addr;
 use machrt_core::stream::Event;
 use std::collections::{HashMap, VecDeque};
 
@@ -44,13 +45,13 @@ pub struct StreamHwCounts {
     pub hits_spilled: u64,
 }
 
-/// A treelet in the scene buffer: its block and when it is all there (or a pending word (`due`)).
+/// A treelet in the scene buffer: its block and when it is all there (or pending).
 #[derive(Clone, Copy, Debug)]
 struct Resident {
     start: u32,
     end: u32,
     treelet: u32,
-    ready: u64,
+    ready: Ready,
 }
 
 pub struct StreamHwTiming {
@@ -63,9 +64,9 @@ pub struct StreamHwTiming {
     /// Sorted by start address.
     resident: Vec<Resident>,
     /// Treelets admitted while every prefetch slot was busy: (treelet, address, bytes, cycle).
-    queued: VecDeque<(u32, u32, u32, u64)>,
+    queued: VecDeque<(u32, u32, u32, Cycle)>,
     /// Prefetches in flight: group, or (latency fidelity) the cycle it ends.
-    in_flight: Vec<(Option<ReqId>, u64)>,
+    in_flight: Vec<(Option<ReqId>, Cycle)>,
     /// Per TM: the treelet staged and the rays left in the staged half.
     staging: Vec<(u32, u32)>,
     banks: Vec<Calendar>,
@@ -140,7 +141,8 @@ impl StreamHwTiming {
 
     /// Whether an access at `addr` is to a path state the frame buffer holds.
     #[inline]
-    pub fn in_frame_buffer(&self, addr: u32) -> bool {
+    pub fn in_frame_buffer(&self, addr: Addr) -> bool {
+        let addr = addr.get();
         let Some((start, end)) = self.paths else { return false };
         if addr < start || addr >= end || self.path_capacity == 0 {
             return false;
@@ -153,7 +155,7 @@ impl StreamHwTiming {
     }
 
     /// A frame buffer access at `t` to the 64 bytes numbered `chunk`: its data cycle.
-    fn fb(&mut self, chunk: u32, t: u64) -> u64 {
+    fn fb(&mut self, chunk: u32, t: Cycle) -> Cycle {
         self.counts.frame_buffer_accesses += 1;
         let s = if self.contention {
             let n = self.fb_banks.len() as u32;
@@ -167,7 +169,7 @@ impl StreamHwTiming {
     }
 
     /// A wide vector buffer access at `t` to ray `id`'s 64 bytes: its data cycle.
-    fn vb(&mut self, id: u32, t: u64) -> u64 {
+    fn vb(&mut self, id: u32, t: Cycle) -> Cycle {
         self.counts.vector_buffer_accesses += 1;
         let s = if self.contention {
             let n = self.vb_banks.len() as u32;
@@ -182,8 +184,8 @@ impl StreamHwTiming {
     }
 
     /// A TP's access at `addr` to a path state in the frame buffer at `t`: its data cycle.
-    pub fn frame_buffer_access(&mut self, addr: u32, t: u64) -> u64 {
-        self.fb(addr / 64, t)
+    pub fn frame_buffer_access(&mut self, addr: Addr, t: Cycle) -> Cycle {
+        self.fb(addr.get() / 64, t)
     }
 
     fn in_dram(&self) -> bool {
@@ -203,7 +205,7 @@ impl StreamHwTiming {
     /// streamed in (or waits for a prefetch slot) unless it already was; a treelet waiting for
     /// its parent is streamed in ahead while the scene buffer has a free slot of its
     /// `working_set`; an evicted one leaves.
-    pub fn sync_log(&mut self, log: &[Event], working_set: usize, mem: &mut MemSys, t: u64) {
+    pub fn sync_log(&mut self, log: &[Event], working_set: usize, mem: &mut MemSys, t: Cycle) {
         while self.log_seen < log.len() {
             match log[self.log_seen] {
                 Event::Admitted { treelet, addr, size } => {
@@ -223,16 +225,16 @@ impl StreamHwTiming {
         }
     }
 
-    fn bring_in(&mut self, treelet: u32, addr: u32, size: u32, t: u64, mem: &mut MemSys) {
+    fn bring_in(&mut self, treelet: u32, addr: u32, size: u32, t: Cycle, mem: &mut MemSys) {
         let end = addr.saturating_add(size.max(1));
         let at = self.resident.partition_point(|r| r.start < addr);
-        self.resident.insert(at, Resident { start: addr, end, treelet, ready: t });
+        self.resident.insert(at, Resident { start: addr, end, treelet, ready: Ready::at(t) });
         if size > 0 {
             self.prefetch_or_queue(treelet, addr, size, t, mem);
         }
     }
 
-    fn prefetch_or_queue(&mut self, treelet: u32, addr: u32, size: u32, t: u64, mem: &mut MemSys) {
+    fn prefetch_or_queue(&mut self, treelet: u32, addr: u32, size: u32, t: Cycle, mem: &mut MemSys) {
         if !self.contention {
             // Latency fidelity: a slot frees when the earliest prefetch in flight ends.
             self.in_flight.retain(|&(_, end)| end > t);
@@ -253,7 +255,7 @@ impl StreamHwTiming {
 
     /// Streams a treelet's block into the scene buffer from cycle `t`, line by line through
     /// the link and the L3.
-    fn prefetch(&mut self, treelet: u32, addr: u32, size: u32, t: u64, mem: &mut MemSys) {
+    fn prefetch(&mut self, treelet: u32, addr: u32, size: u32, t: Cycle, mem: &mut MemSys) {
         self.counts.treelet_prefetches += 1;
         let line = self.line_bytes;
         let first = addr / line;
@@ -261,11 +263,14 @@ impl StreamHwTiming {
         let group = mem.open_group(t);
         let pace = u64::from(self.cfg.prefetch_interval_cycles);
         for (k, l) in (first..=last).enumerate() {
-            mem.stream_read(l * line, t + k as u64 * pace, Some(group), false);
+            mem.stream_read(Addr(l * line), t + k as u64 * pace, Some(group), false);
         }
         self.counts.prefetch_lines += u64::from(last - first + 1);
         let ready = mem.close_group(group);
-        self.in_flight.push(if is_pending(ready) { (Some(group), 0) } else { (None, ready) });
+        self.in_flight.push(match ready.cycle() {
+            Some(end) => (None, end),
+            None => (Some(group), Cycle::ZERO),
+        });
         if let Some(r) = self.resident.iter_mut().find(|r| r.treelet == treelet) {
             r.ready = ready;
         }
@@ -273,11 +278,11 @@ impl StreamHwTiming {
 
     /// A prefetch group's last line arrived at `d`: its treelet is ready, and a queued one
     /// may start.
-    pub fn prefetch_done(&mut self, group: ReqId, d: u64, mem: &mut MemSys) {
-        let word = pending(group);
+    pub fn prefetch_done(&mut self, group: ReqId, d: Cycle, mem: &mut MemSys) {
+        let word = Ready::on(group);
         for r in &mut self.resident {
             if r.ready == word {
-                r.ready = d;
+                r.ready = Ready::at(d);
             }
         }
         self.in_flight.retain(|&(g, _)| g != Some(group));
@@ -289,7 +294,8 @@ impl StreamHwTiming {
     /// Whether a load at `addr` reads a treelet in the scene buffer (whose data is there: its
     /// rays are handed out only after it arrived).
     #[inline]
-    pub fn in_scene_buffer(&self, addr: u32) -> bool {
+    pub fn in_scene_buffer(&self, addr: Addr) -> bool {
+        let addr = addr.get();
         if self.resident.is_empty() {
             return false;
         }
@@ -298,7 +304,8 @@ impl StreamHwTiming {
     }
 
     /// A scene buffer load at `addr` issued at `t`: its data cycle.
-    pub fn scene_access(&mut self, addr: u32, t: u64) -> u64 {
+    pub fn scene_access(&mut self, addr: Addr, t: Cycle) -> Cycle {
+        let addr = addr.get();
         self.counts.scene_buffer_accesses += 1;
         let s = if self.contention {
             let n = self.banks.len() as u32;
@@ -312,7 +319,7 @@ impl StreamHwTiming {
     }
 
     /// Forgets bank reservations before `now`.
-    pub fn advance(&mut self, now: u64) {
+    pub fn advance(&mut self, now: Cycle) {
         for b in self.banks.iter_mut().chain(&mut self.vb_banks).chain(&mut self.fb_banks) {
             b.advance(now);
         }
@@ -320,24 +327,24 @@ impl StreamHwTiming {
 
     /// A line read of the ray stream at `offset`, sent at `t`: Dual Streaming's goes straight
     /// to DRAM; Mach-RT's spills go through the L3.
-    fn dram_read(&mut self, offset: u64, t: u64, mem: &mut MemSys) -> u64 {
+    fn dram_read(&mut self, offset: u64, t: Cycle, mem: &mut MemSys) -> Ready {
         self.counts.ray_lines_read += 1;
         let line = self.line_bytes;
         let a = self.addr(offset) / line * line;
         let past_l3 = self.in_dram();
-        mem.stream_read(a, t, None, past_l3)
+        mem.stream_read(Addr(a), t, None, past_l3)
     }
 
-    fn dram_write(&mut self, offset: u64, t: u64, mem: &mut MemSys) {
+    fn dram_write(&mut self, offset: u64, t: Cycle, mem: &mut MemSys) {
         self.counts.ray_lines_written += 1;
         let line = self.line_bytes;
         let a = self.addr(offset) / line * line;
         let past_l3 = self.in_dram();
-        mem.stream_write(a, t, past_l3);
+        mem.stream_write(Addr(a), t, past_l3);
     }
 
     /// Writes `bytes` appended at `*written` in a stream, a line each time one fills.
-    fn append(&mut self, base: u64, written: u32, bytes: u32, t: u64, mem: &mut MemSys) {
+    fn append(&mut self, base: u64, written: u32, bytes: u32, t: Cycle, mem: &mut MemSys) {
         let before = self.line_of(u64::from(written));
         let after = self.line_of(u64::from(written) + u64::from(bytes));
         for l in before..after {
@@ -369,9 +376,9 @@ impl StreamHwTiming {
 
     /// rt.fetch by a TP of TM `tm` answered at cycle `t` with a ray of `treelet` with index
     /// `id`: when its ray state is ready (maybe pending on a request or group).
-    pub fn fetch_ray(&mut self, tm: usize, treelet: u32, id: u32, t: u64, mem: &mut MemSys) -> u64 {
+    pub fn fetch_ray(&mut self, tm: usize, treelet: u32, id: u32, t: Cycle, mem: &mut MemSys) -> Ready {
         let c = &self.cfg;
-        let mut ready = t;
+        let mut start = t;
         let staged = &mut self.staging[tm];
         if staged.0 == treelet && staged.1 > 0 {
             staged.1 -= 1;
@@ -379,9 +386,9 @@ impl StreamHwTiming {
         } else {
             *staged = (treelet, (c.staging_bytes / c.ray_bytes).saturating_sub(1));
             self.counts.staging_fills += 1;
-            ready = self.vb(id, ready);
+            start = self.vb(id, start);
         }
-        ready += u64::from(self.cfg.staging_cycles);
+        let mut ready = Ready::at(start + u64::from(self.cfg.staging_cycles));
         if self.in_dram() {
             // The ray copy is read from the treelet's queue bucket in DRAM, a line at a time.
             let copy = self.cfg.ray_copy_bytes;
@@ -395,23 +402,25 @@ impl StreamHwTiming {
             for l in first..=last {
                 if l != last_read {
                     let r = self.dram_read(base + u64::from(l) * u64::from(self.line_bytes), t, mem);
-                    ready = merge(ready, r);
+                    ready = ready.merge(r);
                 }
             }
         } else if id >= self.ray_capacity {
             self.counts.rays_spilled += 1;
             let r = self.dram_read(self.ray_offset(id), t, mem);
-            ready = merge(ready, r);
+            ready = ready.merge(r);
         }
         // The treelet must be in the scene buffer.
         if let Some(r) = self.resident.iter().find(|r| r.treelet == treelet) {
-            if is_pending(r.ready) {
+            let Some(there) = r.ready.cycle() else {
                 self.counts.fetches_waiting_for_treelet += 1;
                 return r.ready;
-            }
-            if r.ready > ready && !is_pending(ready) {
+            };
+            if let Some(at) = ready.cycle()
+                && there > at
+            {
                 self.counts.fetches_waiting_for_treelet += 1;
-                self.counts.treelet_wait_cycles += r.ready - ready;
+                self.counts.treelet_wait_cycles += there - at;
                 ready = r.ready;
             }
         }
@@ -419,26 +428,26 @@ impl StreamHwTiming {
     }
 
     /// rt.fetch handed out ray `id` and its hit record for shading at cycle `t`.
-    pub fn fetch_for_shading(&mut self, id: u32, t: u64, mem: &mut MemSys) -> u64 {
-        let mut ready = t + u64::from(self.cfg.staging_cycles);
-        if self.in_dram() || id >= self.ray_capacity {
+    pub fn fetch_for_shading(&mut self, id: u32, t: Cycle, mem: &mut MemSys) -> Ready {
+        let staged = t + u64::from(self.cfg.staging_cycles);
+        let mut ready = if self.in_dram() || id >= self.ray_capacity {
             let r = self.dram_read(self.ray_offset(id), t, mem);
-            ready = merge(ready, r);
+            Ready::at(staged).merge(r)
         } else {
-            ready = self.vb(id, ready);
-        }
+            Ready::at(self.vb(id, staged))
+        };
         if self.hit_in_dram(id) {
             let r = self.dram_read(self.hit_offset(id), t, mem);
-            ready = merge(ready, r);
+            ready = ready.merge(r);
         } else {
             let r = self.fb(self.hit_chunk(id), t);
-            ready = merge(ready, r);
+            ready = ready.merge(Ready::at(r));
         }
         ready
     }
 
     /// rt.enq of the current ray into `treelet`'s queue at `t` (nothing waits for it).
-    pub fn enqueue(&mut self, treelet: u32, t: u64, mem: &mut MemSys) {
+    pub fn enqueue(&mut self, treelet: u32, t: Cycle, mem: &mut MemSys) {
         if self.in_dram() {
             let copy = self.cfg.ray_copy_bytes;
             let q = self.queues.entry(treelet).or_insert((0, 0, u32::MAX));
@@ -458,7 +467,7 @@ impl StreamHwTiming {
 
     /// rt.commit (read, compare, write) or rt.ldhit (read) of ray `id`'s hit record at `t`:
     /// when the result is ready.
-    pub fn hit_record(&mut self, id: u32, write: bool, t: u64, mem: &mut MemSys) -> u64 {
+    pub fn hit_record(&mut self, id: u32, write: bool, t: Cycle, mem: &mut MemSys) -> Ready {
         if self.hit_in_dram(id) {
             let r = self.dram_read(self.hit_offset(id), t, mem);
             if write {
@@ -472,12 +481,12 @@ impl StreamHwTiming {
             // The write follows the compare.
             self.fb(chunk, ready);
         }
-        ready
+        Ready::at(ready)
     }
 
     /// rt.emit at `t` of a ray into the next wavefront (whose rays are those of wave `wave`
     /// plus one).
-    pub fn emit(&mut self, wave: u64, t: u64, mem: &mut MemSys) {
+    pub fn emit(&mut self, wave: u64, t: Cycle, mem: &mut MemSys) {
         if self.emitted.0 != wave {
             self.emitted = (wave, 0);
         }
@@ -497,7 +506,7 @@ impl StreamHwTiming {
 
     /// rt.accum at `t` of ray `id`: a pixel contribution, one read-modify-write in the frame
     /// buffer (where it is applied at the wavefront's end).
-    pub fn accumulate(&mut self, id: u32, t: u64) {
+    pub fn accumulate(&mut self, id: u32, t: Cycle) {
         let at = self.fb(id, t);
         self.fb(id, at);
     }

@@ -3,6 +3,10 @@
 use super::*;
 use crate::config::{ChipModels, Fidelity};
 
+fn at(t: u64) -> Ready {
+    Ready::at(Cycle(t))
+}
+
 /// A chip of one TM at latency fidelity whose misses beyond the L2 take 100 cycles.
 fn latency(tweak: impl FnOnce(&mut StreamHw)) -> (StreamHwTiming, MemSys) {
     let c = ChipModels::default();
@@ -22,20 +26,20 @@ fn a_ray_waits_for_its_treelet_then_comes_from_the_staging_buffer() {
     let (mut s, mut mem) = latency(|_| {});
     // Treelet 0 (4 KB, 64 lines, one line every 2 cycles) enters at cycle 10: its last line
     // is asked for at 10 + 63 x 2 = 136 and is there at 236.
-    s.sync_log(&[admit(0, 0x9000_0000, 4096)], 64, &mut mem, 10);
+    s.sync_log(&[admit(0, 0x9000_0000, 4096)], 64, &mut mem, Cycle(10));
     assert_eq!((s.counts.treelet_prefetches, s.counts.prefetch_lines), (1, 64));
     // A fetch answered at 20 would be ready at 20 + 4 (staging half filled from the wide
     // vector buffer) + 1 (staging) = 25, but waits for the treelet: 236.
-    assert_eq!(s.fetch_ray(0, 0, 0, 20, &mut mem), 236);
+    assert_eq!(s.fetch_ray(0, 0, 0, Cycle(20), &mut mem), at(236));
     // The next ray of the same treelet is in the staging half: 300 + 1.
-    assert_eq!(s.fetch_ray(0, 0, 1, 300, &mut mem), 301);
+    assert_eq!(s.fetch_ray(0, 0, 1, Cycle(300), &mut mem), at(301));
     assert_eq!((s.counts.staging_fills, s.counts.staging_hits, s.counts.fetches_waiting_for_treelet), (1, 1, 1));
     // Loads of the treelet's data go to the scene buffer (through the L1); others do not.
-    assert!(s.in_scene_buffer(0x9000_0000) && s.in_scene_buffer(0x9000_0fff));
-    assert!(!s.in_scene_buffer(0x9000_1000) && !s.in_scene_buffer(0x8fff_ffff));
+    assert!(s.in_scene_buffer(Addr(0x9000_0000)) && s.in_scene_buffer(Addr(0x9000_0fff)));
+    assert!(!s.in_scene_buffer(Addr(0x9000_1000)) && !s.in_scene_buffer(Addr(0x8fff_ffff)));
     // Once evicted it is gone.
-    s.sync_log(&[admit(0, 0x9000_0000, 4096), Event::Evicted { treelet: 0 }], 64, &mut mem, 300);
-    assert!(!s.in_scene_buffer(0x9000_0000));
+    s.sync_log(&[admit(0, 0x9000_0000, 4096), Event::Evicted { treelet: 0 }], 64, &mut mem, Cycle(300));
+    assert!(!s.in_scene_buffer(Addr(0x9000_0000)));
 }
 
 #[test]
@@ -45,15 +49,15 @@ fn prefetches_in_flight_are_bounded() {
     // 500, starts at once: 600.
     let (mut s, mut mem) = latency(|h| h.prefetches = 2);
     let log = [admit(0, 0x9000_0000, 64), admit(1, 0x9000_1000, 64), admit(2, 0x9000_2000, 64)];
-    s.sync_log(&log, 64, &mut mem, 0);
+    s.sync_log(&log, 64, &mut mem, Cycle(0));
     assert_eq!(s.counts.prefetches_queued, 1);
-    assert_eq!(s.fetch_ray(0, 0, 0, 0, &mut mem), 100);
-    assert_eq!(s.fetch_ray(0, 1, 1, 0, &mut mem), 100);
-    assert_eq!(s.fetch_ray(0, 2, 2, 0, &mut mem), 200);
+    assert_eq!(s.fetch_ray(0, 0, 0, Cycle(0), &mut mem), at(100));
+    assert_eq!(s.fetch_ray(0, 1, 1, Cycle(0), &mut mem), at(100));
+    assert_eq!(s.fetch_ray(0, 2, 2, Cycle(0), &mut mem), at(200));
     let mut log = log.to_vec();
     log.push(admit(3, 0x9000_3000, 64));
-    s.sync_log(&log, 64, &mut mem, 500);
-    assert_eq!(s.fetch_ray(0, 3, 3, 500, &mut mem), 600);
+    s.sync_log(&log, 64, &mut mem, Cycle(500));
+    assert_eq!(s.fetch_ray(0, 3, 3, Cycle(500), &mut mem), at(600));
 }
 
 #[test]
@@ -63,35 +67,35 @@ fn rays_and_hit_records_beyond_the_buffers_spill_to_dram() {
         h.vector_buffer_bytes = 2 * h.ray_bytes;
         h.frame_buffer_bytes = h.hit_record_bytes;
     });
-    s.sync_log(&[admit(0, 0x9000_0000, 64)], 64, &mut mem, 0);
+    s.sync_log(&[admit(0, 0x9000_0000, 64)], 64, &mut mem, Cycle(0));
     // Ray 1 is on chip: 1000 + 4 + 1; ray 2 is not: a DRAM read, 1000 + 100.
-    assert_eq!(s.fetch_ray(0, 0, 1, 1000, &mut mem), 1005);
-    assert_eq!(s.fetch_ray(0, 0, 2, 2000, &mut mem), 2100);
+    assert_eq!(s.fetch_ray(0, 0, 1, Cycle(1000), &mut mem), at(1005));
+    assert_eq!(s.fetch_ray(0, 0, 2, Cycle(2000), &mut mem), at(2100));
     assert_eq!(s.counts.rays_spilled, 1);
     // Record 0 is in the frame buffer (2 cycles); record 1 is in DRAM.
-    assert_eq!(s.hit_record(0, true, 3000, &mut mem), 3002);
-    assert_eq!(s.hit_record(1, true, 4000, &mut mem), 4100);
+    assert_eq!(s.hit_record(0, true, Cycle(3000), &mut mem), at(3002));
+    assert_eq!(s.hit_record(1, true, Cycle(4000), &mut mem), at(4100));
     assert_eq!((s.counts.hits_spilled, s.counts.ray_lines_read, s.counts.ray_lines_written), (1, 2, 1));
 }
 
 #[test]
 fn dual_streaming_queues_are_dram_traffic() {
     let (mut s, mut mem) = latency(|h| h.rays = RayHome::Dram);
-    s.sync_log(&[admit(0, 0x9000_0000, 64)], 64, &mut mem, 0);
+    s.sync_log(&[admit(0, 0x9000_0000, 64)], 64, &mut mem, Cycle(0));
     // Four ray copies of 36 bytes into treelet 0's bucket: bytes 0..144 fill lines 0 and 1
     // (the third line is still open), so two line writes.
     for _ in 0..4 {
-        s.enqueue(0, 0, &mut mem);
+        s.enqueue(0, Cycle(0), &mut mem);
     }
     assert_eq!(s.counts.ray_lines_written, 2);
     // Reading them back: copy 0 (bytes 0..36) reads line 0; copy 1 (36..72) line 1 as well;
     // copy 2 (72..108) is in line 1, already read; copy 3 (108..144) reads line 2.
     for k in 0..4 {
-        s.fetch_ray(0, 0, k, 1000, &mut mem);
+        s.fetch_ray(0, 0, k, Cycle(1000), &mut mem);
     }
     assert_eq!(s.counts.ray_lines_read, 3);
     // A hit record is read and written in DRAM.
-    assert_eq!(s.hit_record(0, true, 5000, &mut mem), 5100);
+    assert_eq!(s.hit_record(0, true, Cycle(5000), &mut mem), at(5100));
     assert_eq!((s.counts.ray_lines_read, s.counts.ray_lines_written, s.counts.frame_buffer_accesses), (4, 3, 0));
 }
 
@@ -102,13 +106,13 @@ fn a_waiting_treelet_is_streamed_in_ahead_where_the_scene_buffer_has_room() {
     // Working set of 2: treelet 0 is admitted at 0; its child 1 gets rays at 50 and is
     // streamed in then (there at 150); child 2 finds no free slot and waits for admission.
     let mut log = vec![admit(0, 0x9000_0000, 64), waiting(1, 0x9000_1000), waiting(2, 0x9000_2000)];
-    s.sync_log(&log[..1], 2, &mut mem, 0);
-    s.sync_log(&log, 2, &mut mem, 50);
+    s.sync_log(&log[..1], 2, &mut mem, Cycle(0));
+    s.sync_log(&log, 2, &mut mem, Cycle(50));
     assert_eq!((s.counts.treelet_prefetches, s.counts.early_prefetches), (2, 1));
     // Treelet 0 drains at 500; 1 and 2 are admitted: 1 is already there, 2 starts now.
     log.extend([Event::Evicted { treelet: 0 }, admit(1, 0x9000_1000, 64), admit(2, 0x9000_2000, 64)]);
-    s.sync_log(&log, 2, &mut mem, 500);
+    s.sync_log(&log, 2, &mut mem, Cycle(500));
     assert_eq!(s.counts.treelet_prefetches, 3);
-    assert_eq!(s.fetch_ray(0, 1, 0, 500, &mut mem), 505);
-    assert_eq!(s.fetch_ray(0, 2, 1, 500, &mut mem), 600);
+    assert_eq!(s.fetch_ray(0, 1, 0, Cycle(500), &mut mem), at(505));
+    assert_eq!(s.fetch_ray(0, 2, 1, Cycle(500), &mut mem), at(600));
 }

@@ -1,0 +1,202 @@
+//! Time in the models: [`Cycle`], a point on a chip's clock, and [`Ready`], when a line or a
+//! result is ready: at a known cycle, or pending on a request (a DRAM read, a board answer, a
+//! group of line requests) whose answer will tell. A duration (cycles waited, cycles of
+//! latency) is a plain `u64`; a point in time is a `Cycle`, so the two cannot be mixed up.
+//!
+//! `Ready` is one word, so that the latest of several operands is a `max` (a pending word
+//! orders after every cycle) and a scoreboard slot stays eight bytes; the encoding lives here
+//! and every model asks these methods instead of testing bits.
+
+use std::fmt;
+use std::ops::{Add, AddAssign, Sub};
+
+/// A point on a chip's clock (core cycles since the run began).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(transparent)]
+pub struct Cycle(pub u64);
+
+impl Cycle {
+    pub const ZERO: Cycle = Cycle(0);
+    /// Later than any cycle a run reaches ("never", or "no bound").
+    pub const NEVER: Cycle = Cycle(u64::MAX);
+
+    #[inline(always)]
+    pub const fn get(self) -> u64 {
+        self.0
+    }
+
+    /// `cycles` later, or [`Cycle::NEVER`] past the end of the clock.
+    #[inline(always)]
+    pub const fn saturating_add(self, cycles: u64) -> Cycle {
+        Cycle(self.0.saturating_add(cycles))
+    }
+
+    /// Cycles from `earlier` to `self`, or 0 if `earlier` is later.
+    #[inline(always)]
+    pub fn since(self, earlier: Cycle) -> u64 {
+        self.0.saturating_sub(earlier.0)
+    }
+}
+
+impl Add<u64> for Cycle {
+    type Output = Cycle;
+    #[inline(always)]
+    fn add(self, cycles: u64) -> Cycle {
+        Cycle(self.0 + cycles)
+    }
+}
+
+impl AddAssign<u64> for Cycle {
+    #[inline(always)]
+    fn add_assign(&mut self, cycles: u64) {
+        self.0 += cycles;
+    }
+}
+
+/// The cycles between two points (the later first).
+impl Sub for Cycle {
+    type Output = u64;
+    #[inline(always)]
+    fn sub(self, earlier: Cycle) -> u64 {
+        self.0 - earlier.0
+    }
+}
+
+impl fmt::Display for Cycle {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+/// The high bit marks a pending word; the low 32 bits then name the request.
+const PENDING_BIT: u64 = 1 << 63;
+
+/// When something is ready: at a cycle, or pending on a request. Orders by time, and a
+/// pending word after every cycle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(transparent)]
+pub struct Ready(u64);
+
+/// What a [`Ready`] says.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Due {
+    /// Ready at this cycle.
+    At(Cycle),
+    /// Waiting for the answer to this request.
+    Pending(u32),
+}
+
+impl Ready {
+    /// A fill time not known yet, before any request is named (what a cache records for a
+    /// line whose fill is on its way until the request's id is known).
+    pub const UNKNOWN: Ready = Ready(PENDING_BIT);
+    pub const ZERO: Ready = Ready(0);
+
+    /// Ready at cycle `t`.
+    #[inline(always)]
+    pub const fn at(t: Cycle) -> Ready {
+        Ready(t.0)
+    }
+
+    /// Waiting for request `id`.
+    #[inline(always)]
+    pub const fn on(id: u32) -> Ready {
+        Ready(PENDING_BIT | id as u64)
+    }
+
+    /// Whether it waits for a request (else it is a cycle).
+    #[inline(always)]
+    pub const fn is_pending(self) -> bool {
+        self.0 >= PENDING_BIT
+    }
+
+    /// The request a pending word waits for.
+    #[inline(always)]
+    pub fn request(self) -> u32 {
+        debug_assert!(self.is_pending(), "a cycle names no request");
+        (self.0 & !PENDING_BIT) as u32
+    }
+
+    /// The cycle, if it is one.
+    #[inline(always)]
+    pub fn cycle(self) -> Option<Cycle> {
+        (!self.is_pending()).then_some(Cycle(self.0))
+    }
+
+    /// The cycle of a word known not to be pending (latency fidelity, where every time is
+    /// known when it is made).
+    #[inline(always)]
+    pub fn known(self) -> Cycle {
+        debug_assert!(!self.is_pending(), "latency fidelity knows every time");
+        Cycle(self.0)
+    }
+
+    #[inline(always)]
+    pub fn due(self) -> Due {
+        if self.is_pending() { Due::Pending(self.request()) } else { Due::At(Cycle(self.0)) }
+    }
+
+    /// `cycles` later when it is a cycle; a pending word stays as it is.
+    #[inline(always)]
+    pub fn later(self, cycles: u64) -> Ready {
+        if self.is_pending() { self } else { Ready(self.0 + cycles) }
+    }
+
+    /// The later of two; a pending one wins (it is later than anything known now), `other`
+    /// when both are.
+    #[inline(always)]
+    pub fn merge(self, other: Ready) -> Ready {
+        if other.is_pending() {
+            other
+        } else if self.is_pending() {
+            self
+        } else {
+            self.max(other)
+        }
+    }
+
+    /// The raw word, for a packed store that keeps the order (the engine's scoreboard).
+    #[inline(always)]
+    pub(crate) const fn word(self) -> u64 {
+        self.0
+    }
+
+    #[inline(always)]
+    pub(crate) const fn from_word(w: u64) -> Ready {
+        Ready(w)
+    }
+}
+
+impl From<Cycle> for Ready {
+    #[inline(always)]
+    fn from(t: Cycle) -> Ready {
+        Ready::at(t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_pending_word_orders_after_every_cycle_and_names_its_request() {
+        let p = Ready::on(7);
+        assert!(p.is_pending() && !Ready::at(Cycle(u64::MAX >> 1)).is_pending());
+        assert_eq!((p.due(), Ready::at(Cycle(42)).due()), (Due::Pending(7), Due::At(Cycle(42))));
+        assert_eq!(p.request(), 7);
+        assert_eq!(p.max(Ready::at(Cycle(1 << 40))), p);
+        assert_eq!((p.later(5), Ready::at(Cycle(10)).later(5)), (p, Ready::at(Cycle(15))));
+        assert_eq!(Ready::at(Cycle(3)).merge(Ready::at(Cycle(9))), Ready::at(Cycle(9)));
+        assert_eq!(Ready::at(Cycle(3)).merge(p), p);
+        assert_eq!(Ready::on(9).merge(p), p, "the later of two pending words is the second");
+        assert_eq!(Ready::UNKNOWN.cycle(), None);
+    }
+
+    #[test]
+    fn durations_are_differences_of_cycles() {
+        let t = Cycle(10) + 5;
+        assert_eq!(t - Cycle(10), 5);
+        assert_eq!(Cycle(3).since(t), 0);
+        assert_eq!(t.to_string(), "15");
+    }
+}
