@@ -10,24 +10,78 @@ use machrt_kernels::Prepared;
 use machrt_timing::Fidelity;
 use serde_json::{Value, json};
 
-/// The table's columns: (header, which is also the key in a run's row, unit).
-pub const COLUMNS: [(&str, &str); 16] = [
-    ("arch", ""),
-    ("chips", ""),
-    ("frame_time_ms", "ms"),
-    ("rays_per_second", "rays/s"),
-    ("energy_compute_mj", "mJ"),
-    ("energy_on_chip_memory_mj", "mJ"),
-    ("energy_l3_mj", "mJ"),
-    ("energy_dram_mj", "mJ"),
-    ("energy_total_mj", "mJ"),
-    ("avg_bandwidth_gbs", "GB/s"),
-    ("lines_l1_l2", "lines"),
-    ("lines_l2_l3", "lines"),
-    ("lines_l3_dram", "lines"),
-    ("dram_bytes_per_ray", "B/ray"),
-    ("issue_rate", "instr/cycle/TP"),
-    ("image_identical", ""),
+/// Where a column's cells come from.
+#[derive(Clone, Copy, Debug)]
+pub enum Source {
+    Arch,
+    Chips,
+    /// Whether the image equals the reference's bit for bit.
+    Identical,
+    /// A figure of the run's timing section, by its path there, as it is.
+    Figure(&'static str),
+    /// A figure times a factor, in another unit.
+    Scaled {
+        path: &'static str,
+        by: f64,
+        unit: &'static str,
+    },
+}
+
+/// One column of the table.
+#[derive(Clone, Copy, Debug)]
+pub struct Column {
+    /// Its header, which is also its key in a run's row.
+    pub name: &'static str,
+    pub from: Source,
+}
+
+impl Column {
+    /// The unit: the figure's own (from its registered statistic), or the scaled one.
+    pub fn unit(&self) -> &'static str {
+        match self.from {
+            Source::Figure(path) => crate::timing_figure(path).map_or("", |(unit, _)| unit),
+            Source::Scaled { unit, .. } => unit,
+            Source::Arch | Source::Chips | Source::Identical => "",
+        }
+    }
+
+    /// What the column holds.
+    pub fn desc(&self) -> &'static str {
+        match self.from {
+            Source::Figure(path) | Source::Scaled { path, .. } => crate::timing_figure(path).map_or("", |(_, d)| d),
+            Source::Arch => "architecture",
+            Source::Chips => "chips on the board",
+            Source::Identical => "the image equals the host reference renderer's bit for bit",
+        }
+    }
+}
+
+const fn figure(name: &'static str, path: &'static str) -> Column {
+    Column { name, from: Source::Figure(path) }
+}
+
+const fn scaled(name: &'static str, path: &'static str, by: f64, unit: &'static str) -> Column {
+    Column { name, from: Source::Scaled { path, by, unit } }
+}
+
+/// The table's columns.
+pub const COLUMNS: [Column; 16] = [
+    Column { name: "arch", from: Source::Arch },
+    Column { name: "chips", from: Source::Chips },
+    scaled("frame_time_ms", "seconds", 1e3, "ms"),
+    figure("rays_per_second", "rays_per_second"),
+    scaled("energy_compute_mj", "energy_nj.compute", 1e-6, "mJ"),
+    scaled("energy_on_chip_memory_mj", "energy_nj.on_chip_memory", 1e-6, "mJ"),
+    scaled("energy_l3_mj", "energy_nj.l3", 1e-6, "mJ"),
+    scaled("energy_dram_mj", "energy_nj.dram", 1e-6, "mJ"),
+    scaled("energy_total_mj", "energy_nj.total", 1e-6, "mJ"),
+    figure("avg_bandwidth_gbs", "dram.avg_bandwidth_gbs"),
+    figure("lines_l1_l2", "lines.l1_l2"),
+    figure("lines_l2_l3", "lines.l2_l3"),
+    figure("lines_l3_dram", "lines.l3_dram"),
+    figure("dram_bytes_per_ray", "dram.bytes_per_ray"),
+    figure("issue_rate", "issue_rate"),
+    Column { name: "image_identical", from: Source::Identical },
 ];
 
 /// What to compare.
@@ -128,29 +182,26 @@ pub fn compare(
     Ok(Comparison { scene: scene.to_string(), fidelity: plan.fidelity, points })
 }
 
+/// A figure of a timing section by its dotted path.
+fn figure_of<'a>(timing: &'a Value, path: &str) -> &'a Value {
+    path.split('.').fold(timing, |v, k| &v[k])
+}
+
 /// One run's row of the table, from its report.
 fn row(arch: Arch, chips: u32, j: &Value, identical: bool) -> Value {
     let t = &j["timing"];
-    let f = |v: &Value| v.as_f64().unwrap_or(0.0);
-    let mj = |k: &str| f(&t["energy_nj"][k]) * 1e-6;
-    json!({
-        "arch": arch.name(),
-        "chips": chips,
-        "frame_time_ms": f(&t["seconds"]) * 1e3,
-        "rays_per_second": f(&t["rays_per_second"]),
-        "energy_compute_mj": mj("compute"),
-        "energy_on_chip_memory_mj": mj("on_chip_memory"),
-        "energy_l3_mj": mj("l3"),
-        "energy_dram_mj": mj("dram"),
-        "energy_total_mj": mj("total"),
-        "avg_bandwidth_gbs": f(&t["dram"]["avg_bandwidth_gbs"]),
-        "lines_l1_l2": t["lines"]["l1_l2"],
-        "lines_l2_l3": t["lines"]["l2_l3"],
-        "lines_l3_dram": t["lines"]["l3_dram"],
-        "dram_bytes_per_ray": f(&t["dram"]["bytes_per_ray"]),
-        "issue_rate": f(&t["issue_rate"]),
-        "image_identical": identical,
-    })
+    let mut row = serde_json::Map::new();
+    for c in COLUMNS {
+        let cell = match c.from {
+            Source::Arch => json!(arch.name()),
+            Source::Chips => json!(chips),
+            Source::Identical => json!(identical),
+            Source::Figure(path) => figure_of(t, path).clone(),
+            Source::Scaled { path, by, .. } => json!(figure_of(t, path).as_f64().unwrap_or(0.0) * by),
+        };
+        row.insert(c.name.to_string(), cell);
+    }
+    Value::Object(row)
 }
 
 fn cell(v: &Value) -> String {
@@ -172,8 +223,10 @@ impl Comparison {
 
     /// The table as markdown.
     pub fn markdown(&self) -> String {
-        let header: Vec<String> =
-            COLUMNS.iter().map(|(h, u)| if u.is_empty() { h.to_string() } else { format!("{h} ({u})") }).collect();
+        let header: Vec<String> = COLUMNS
+            .iter()
+            .map(|c| if c.unit().is_empty() { c.name.to_string() } else { format!("{} ({})", c.name, c.unit()) })
+            .collect();
         let mut md = format!(
             "# {} at {} fidelity\n\n| {} |\n|{}|\n",
             self.scene,
@@ -182,7 +235,7 @@ impl Comparison {
             vec!["---"; COLUMNS.len()].join("|")
         );
         for p in &self.points {
-            let cells: Vec<String> = COLUMNS.iter().map(|(h, _)| cell(&p.row[*h])).collect();
+            let cells: Vec<String> = COLUMNS.iter().map(|c| cell(&p.row[c.name])).collect();
             md += &format!("| {} |\n", cells.join(" | "));
         }
         md
@@ -190,11 +243,11 @@ impl Comparison {
 
     /// The table as CSV, unrounded.
     pub fn csv(&self) -> String {
-        let mut csv = format!("{}\n", COLUMNS.iter().map(|(h, _)| *h).collect::<Vec<_>>().join(","));
+        let mut csv = format!("{}\n", COLUMNS.iter().map(|c| c.name).collect::<Vec<_>>().join(","));
         for p in &self.points {
             let raw: Vec<String> = COLUMNS
                 .iter()
-                .map(|(h, _)| p.row[*h].as_str().map_or_else(|| p.row[*h].to_string(), str::to_string))
+                .map(|c| p.row[c.name].as_str().map_or_else(|| p.row[c.name].to_string(), str::to_string))
                 .collect();
             csv += &format!("{}\n", raw.join(","));
         }
@@ -207,8 +260,45 @@ impl Comparison {
         json!({
             "scene": self.scene,
             "fidelity": self.fidelity.name(),
-            "columns": COLUMNS.map(|(h, u)| json!({"name": h, "unit": u})),
+            "columns": COLUMNS.map(|c| json!({"name": c.name, "unit": c.unit(), "desc": c.desc()})),
             "rows": rows,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_column_reads_a_registered_figure_and_keeps_the_units_it_had() {
+        for c in COLUMNS {
+            if let Source::Figure(p) | Source::Scaled { path: p, .. } = c.from {
+                assert!(crate::timing_figure(p).is_some(), "column {} reads {p}, which is not a figure", c.name);
+            }
+            assert!(!c.desc().is_empty(), "{}", c.name);
+        }
+        let units: Vec<&str> = COLUMNS.iter().map(|c| c.unit()).collect();
+        assert_eq!(
+            units,
+            [
+                "",
+                "",
+                "ms",
+                "rays/s",
+                "mJ",
+                "mJ",
+                "mJ",
+                "mJ",
+                "mJ",
+                "GB/s",
+                "lines",
+                "lines",
+                "lines",
+                "B/ray",
+                "instr/cycle/TP",
+                ""
+            ]
+        );
     }
 }

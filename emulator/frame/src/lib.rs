@@ -21,6 +21,8 @@ use machrt_kernels::asm::Kernel;
 use machrt_kernels::layout::{self, WorkAreas};
 use machrt_kernels::render::Frame;
 use machrt_timing::memsys::LineAccess;
+use machrt_timing::stats::{Registry, Table};
+use serde_json::Value;
 use std::path::Path;
 
 /// The machine being modelled.
@@ -217,6 +219,26 @@ fn ratio(a: u64, b: u64) -> f64 {
     if b == 0 { 0.0 } else { a as f64 / b as f64 }
 }
 
+/// What the frame knows beyond the board: its rays.
+pub struct PerRay {
+    pub rays: u64,
+    pub seconds: f64,
+    pub dram_bytes: f64,
+}
+
+/// The timing section's figures per ray, beside the board's (`summary::SUMMARY_STATS`).
+pub const PER_RAY_STATS: Table<PerRay> = machrt_timing::table![PerRay:
+    ("rays_per_second", "rays/s", "rays traced (camera, bounce and shadow) over the frame time", |v| v.rays as f64 / v.seconds.max(1e-30)),
+    ("dram.bytes_per_ray", "B/ray", "DRAM bytes read and written per ray", |v| v.dram_bytes / v.rays.max(1) as f64),
+];
+
+/// The unit and description of a figure of `report.json`'s timing section, by its path
+/// there (`dram.avg_bandwidth_gbs`).
+pub fn timing_figure(path: &str) -> Option<(&'static str, &'static str)> {
+    let board = machrt_board::summary::SUMMARY_STATS.iter().find(|s| s.name == path).map(|s| (s.unit, s.desc));
+    board.or_else(|| PER_RAY_STATS.iter().find(|s| s.name == path).map(|s| (s.unit, s.desc)))
+}
+
 /// The report's numbers (README: "The render report").
 pub fn report(run: &FrameRun, prepared: &Prepared, arch: Arch, scene_name: &str) -> serde_json::Value {
     use serde_json::json;
@@ -258,8 +280,13 @@ pub fn report(run: &FrameRun, prepared: &Prepared, arch: Arch, scene_name: &str)
     });
     if let Some(t) = &run.timing {
         let mut summary = t.summary.clone();
-        summary["rays_per_second"] = json!(ratio(rays, 1) / t.seconds.max(1e-30));
-        summary["dram"]["bytes_per_ray"] = json!(summary["dram"]["bytes"].as_f64().unwrap_or(0.0) / rays.max(1) as f64);
+        let mut per_ray = Registry::default();
+        let g = per_ray.group("timing", PER_RAY_STATS);
+        let dram_bytes = t.summary_stats.get("timing.dram.bytes").unwrap_or(0.0);
+        per_ray.fill(g, &PerRay { rays, seconds: t.seconds, dram_bytes });
+        if let Value::Object(m) = &mut summary {
+            per_ray.tree_into("timing", m);
+        }
         out["timing"] = summary;
         out["stats"] = t.stats.json();
     }

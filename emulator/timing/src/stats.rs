@@ -16,6 +16,9 @@ pub struct Def {
     pub path: String,
     pub unit: &'static str,
     pub desc: &'static str,
+    /// A count (a whole number, written as an integer in [`Registry::tree`]), not a real.
+    #[serde(skip)]
+    pub count: bool,
 }
 
 /// One statistic of a kind of component: its name, unit and description, and how to read its
@@ -24,6 +27,8 @@ pub struct Stat<V> {
     pub name: &'static str,
     pub unit: &'static str,
     pub desc: &'static str,
+    /// A count (see [`Def::count`]).
+    pub count: bool,
     pub read: fn(&V) -> f64,
 }
 
@@ -50,10 +55,20 @@ impl<V> std::fmt::Debug for Group<V> {
     }
 }
 
-/// A table's rows: `(name, unit, description, |view| value)`; the value is cast to f64.
+/// A table's rows: `([count] name, unit, description, |view| value)`; the value is cast to
+/// f64, and `count` marks a whole number.
+#[macro_export]
 macro_rules! table {
-    ($v:ty: $( ($name:literal, $unit:literal, $desc:literal, |$x:ident| $e:expr) ),* $(,)?) => {
-        &[ $( Stat::<$v> { name: $name, unit: $unit, desc: $desc, read: |$x: &$v| ($e) as f64 } ),* ]
+    (@count) => { false };
+    (@count count) => { true };
+    ($v:ty: $( ($($count:ident)? $name:literal, $unit:literal, $desc:literal, |$x:ident| $e:expr) ),* $(,)?) => {
+        &[ $( $crate::stats::Stat::<$v> {
+            name: $name,
+            unit: $unit,
+            desc: $desc,
+            count: $crate::table!(@count $($count)?),
+            read: |$x: &$v| ($e) as f64,
+        } ),* ]
     };
 }
 
@@ -68,7 +83,7 @@ impl Registry {
     pub fn group<V>(&mut self, prefix: &str, table: Table<V>) -> Group<V> {
         let base = self.defs.len();
         for s in table {
-            self.defs.push(Def { path: format!("{prefix}.{}", s.name), unit: s.unit, desc: s.desc });
+            self.defs.push(Def { path: format!("{prefix}.{}", s.name), unit: s.unit, desc: s.desc, count: s.count });
             self.values.push(0.0);
         }
         Group { base, table }
@@ -100,6 +115,36 @@ impl Registry {
             s.push_str(&format!("{:<width$} {v:>20} {:<10} # {}\n", d.path, d.unit, d.desc));
         }
         s
+    }
+
+    /// The statistics under `prefix`, nested by the rest of their dotted paths
+    /// (`timing.l1.hit_rate` under `timing` is `{"l1": {"hit_rate": v}}`), counts as integers.
+    pub fn tree(&self, prefix: &str) -> serde_json::Map<String, serde_json::Value> {
+        let mut root = serde_json::Map::new();
+        self.tree_into(prefix, &mut root);
+        root
+    }
+
+    /// [`Registry::tree`] into an existing tree (whose groups it extends).
+    pub fn tree_into(&self, prefix: &str, root: &mut serde_json::Map<String, serde_json::Value>) {
+        for (d, &v) in self.defs.iter().zip(&self.values) {
+            let Some(rest) = d.path.strip_prefix(prefix).and_then(|r| r.strip_prefix('.')) else { continue };
+            let mut parts: Vec<&str> = rest.split('.').collect();
+            let leaf = parts.pop().unwrap_or(rest);
+            let mut node = &mut *root;
+            for p in parts {
+                let entry = node.entry(p).or_insert_with(|| serde_json::Value::Object(serde_json::Map::new()));
+                let serde_json::Value::Object(m) = entry else { panic!("statistic {} is also a group", d.path) };
+                node = m;
+            }
+            let value = if d.count { serde_json::json!(v as u64) } else { serde_json::json!(v) };
+            node.insert(leaf.to_string(), value);
+        }
+    }
+
+    /// The definition of the statistic at `path`.
+    pub fn def(&self, path: &str) -> Option<&Def> {
+        self.defs.iter().find(|d| d.path == path)
     }
 
     /// `{path: {value, unit, desc}}` in registration order.
@@ -391,5 +436,22 @@ mod tests {
         check(L3_STATS);
         check(CHIP_STATS);
         check(STREAM_HW_STATS);
+    }
+
+    #[test]
+    fn a_tree_nests_by_path_and_writes_counts_as_integers() {
+        struct V(u64);
+        const T: Table<V> = table![V:
+            (count "a.n", "things", "a count", |v| v.0),
+            ("a.half", "ratio", "a real", |v| v.0 as f64 / 2.0),
+            ("b", "ratio", "a real that is whole", |v| v.0),
+        ];
+        let mut reg = Registry::default();
+        let g = reg.group("top", T);
+        reg.group("other", T);
+        reg.fill(g, &V(3));
+        let tree = serde_json::Value::Object(reg.tree("top"));
+        assert_eq!(tree.to_string(), r#"{"a":{"half":1.5,"n":3},"b":3.0}"#);
+        assert_eq!(reg.def("top.a.n").map(|d| d.unit), Some("things"));
     }
 }
