@@ -97,13 +97,19 @@ impl Diagnostic {
 pub struct Diagnostics(pub Vec<Diagnostic>);
 
 impl Diagnostics {
+    /// The first [`MAX_SHOWN`] diagnostics and the count (a pathological file can have one
+    /// per line; nobody reads past the first screens).
     pub fn render(&self) -> String {
-        let mut s: String = self.0.iter().map(|d| d.render() + "\n\n").collect();
+        let mut s: String = self.0.iter().take(MAX_SHOWN).map(|d| d.render() + "\n\n").collect();
         let n = self.0.len();
-        let _ = writeln!(s, "error: {n} error{} found", if n == 1 { "" } else { "s" });
+        let shown = if n > MAX_SHOWN { format!(" (the first {MAX_SHOWN} shown)") } else { String::new() };
+        let _ = writeln!(s, "error: {n} error{} found{shown}", if n == 1 { "" } else { "s" });
         s
     }
 }
+
+/// How many diagnostics [`Diagnostics::render`] shows.
+pub const MAX_SHOWN: usize = 50;
 
 impl std::fmt::Display for Diagnostics {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {

@@ -167,6 +167,13 @@ pub fn parse_int(kind: Tok, text: &str) -> Option<i64> {
     Some(v as i64)
 }
 
+/// How deep an expression may nest (parentheses, unary and relocation operators) and how many
+/// binary operators it may hold. Parsing, folding and dropping an expression recurse on its
+/// tree, so without bounds a pathological line would overflow the host's stack instead of
+/// getting an error; real programs stay far below both.
+pub const MAX_EXPR_DEPTH: u32 = 64;
+pub const MAX_EXPR_OPERATORS: u32 = 256;
+
 /// A recursive-descent parser over `stmt.toks[pos..end]`.
 pub struct ExprParser<'a> {
     pub stmt: &'a RawStmt,
@@ -175,6 +182,8 @@ pub struct ExprParser<'a> {
     pub locals: Option<&'a LocalLabels>,
     /// Where symbol names go; `None` where only numbers are allowed.
     pub names: Option<&'a RefCell<Interner>>,
+    depth: u32,
+    operators: u32,
 }
 
 fn binop(t: Tok) -> Option<(BinOp, u8)> {
@@ -202,6 +211,25 @@ fn binop(t: Tok) -> Option<(BinOp, u8)> {
 }
 
 impl<'a> ExprParser<'a> {
+    pub fn new(
+        stmt: &'a RawStmt,
+        (pos, end): (usize, usize),
+        locals: Option<&'a LocalLabels>,
+        names: Option<&'a RefCell<Interner>>,
+    ) -> Self {
+        ExprParser { stmt, pos, end, locals, names, depth: 0, operators: 0 }
+    }
+
+    /// One level deeper (a parenthesis, a unary or relocation operator), or an error past
+    /// [`MAX_EXPR_DEPTH`].
+    fn descend(&mut self, span: &Span) -> Result<(), Diagnostic> {
+        self.depth += 1;
+        if self.depth > MAX_EXPR_DEPTH {
+            return Err(Diagnostic::error(span, format!("expression nested more than {MAX_EXPR_DEPTH} deep")));
+        }
+        Ok(())
+    }
+
     fn span_here(&self) -> Span {
         if self.pos < self.end {
             self.stmt.span(self.pos)
@@ -225,6 +253,14 @@ impl<'a> ExprParser<'a> {
             if prec < min_prec {
                 break;
             }
+            self.operators += 1;
+            if self.operators > MAX_EXPR_OPERATORS {
+                let span = self.stmt.span(self.pos);
+                return Err(Diagnostic::error(
+                    &span,
+                    format!("expression has more than {MAX_EXPR_OPERATORS} operators"),
+                ));
+            }
             self.pos += 1;
             let rhs = self.binary(prec + 1)?;
             let span = lhs.span().to(rhs.span());
@@ -245,13 +281,18 @@ impl<'a> ExprParser<'a> {
             Tok::Bang => Some(UnOp::LogNot),
             Tok::Plus => {
                 self.pos += 1;
-                return self.unary();
+                self.descend(&span)?;
+                let e = self.unary();
+                self.depth -= 1;
+                return e;
             }
             _ => None,
         };
         if let Some(op) = op {
             self.pos += 1;
+            self.descend(&span)?;
             let inner = self.unary()?;
+            self.depth -= 1;
             let s = span.to(inner.span());
             return Ok(Expr::Unary(op, Box::new(inner), s));
         }
@@ -291,7 +332,9 @@ impl<'a> ExprParser<'a> {
                 }
             }
             Tok::LParen => {
+                self.descend(&span)?;
                 let e = self.expr()?;
+                self.depth -= 1;
                 self.close_paren(&span)?;
                 Ok(e)
             }
@@ -311,7 +354,9 @@ impl<'a> ExprParser<'a> {
                 }
                 let open = self.stmt.span(self.pos);
                 self.pos += 1;
+                self.descend(&open)?;
                 let e = self.expr()?;
+                self.depth -= 1;
                 let close = self.close_paren(&open)?;
                 Ok(Expr::Reloc(op, Box::new(e), span.to(&close)))
             }
@@ -331,7 +376,7 @@ impl<'a> ExprParser<'a> {
 
 /// Parses `stmt.toks[start..]` as one expression over numbers only (for `.rept`).
 pub fn parse_const(stmt: &RawStmt, start: usize) -> Result<i64, Diagnostic> {
-    let mut p = ExprParser { stmt, pos: start, end: stmt.toks.len(), locals: None, names: None };
+    let mut p = ExprParser::new(stmt, (start, stmt.toks.len()), None, None);
     let e = p.expr()?;
     if p.pos != p.end {
         return Err(Diagnostic::error(&stmt.span(p.pos), "unexpected text after the expression"));

@@ -188,3 +188,36 @@ fn a_huge_zero_fill_is_an_error_not_an_allocation() {
     let e = err("\t.bss\n\t.zero 0x100000000\n\t.zero 1\n");
     assert!(e.contains(":3:") && e.contains("`.bss`"), "{e}");
 }
+
+#[test]
+fn pathological_expressions_are_errors_not_stack_overflows() {
+    // Each would recurse once per token in the parser, the folder or the tree's drop.
+    let parens = format!("{START}\tli a0, {}1{}\n", "(".repeat(10_000), ")".repeat(10_000));
+    assert!(err(&parens).contains("nested more than 64 deep"), "{}", err(&parens));
+    let minus = format!("{START}\tli a0, {}1\n", "-".repeat(100_000));
+    assert!(err(&minus).contains("nested more than 64 deep"));
+    let chain = format!("{START}\tli a0, 1{}\n", "+1".repeat(100_000));
+    assert!(err(&chain).contains("more than 256 operators"), "{}", err(&chain));
+    let rept = format!("\t.rept {}1{}\n\tnop\n\t.endr\n", "(".repeat(10_000), ")".repeat(10_000));
+    assert!(err(&rept).contains("nested more than 64 deep"));
+}
+
+#[test]
+fn expressions_at_the_limits_assemble_on_a_small_stack() {
+    // 1 + 256 ones, and 64 levels of parentheses, on a test thread's 2 MiB stack.
+    let l = exe(&format!("{START}\t.word 1{}\n\t.word {}7{}\n", "+1".repeat(256), "(".repeat(63), ")".repeat(63)));
+    assert_eq!(&words(&l, ".text")[..2], &[257, 7]);
+}
+
+#[test]
+fn deep_definition_chains_and_error_floods_stay_readable() {
+    let mut src = format!("{START}\t.set s0, later\n");
+    for i in 1..=2000 {
+        src += &format!("\t.set s{i}, s{}+1\n", i - 1);
+    }
+    src += "\tli a0, s2000\nlater:\tnop\n";
+    let e = err(&src);
+    assert!(e.contains("or nest more than 32 deep"), "{e}");
+    assert!(e.ends_with("(the first 50 shown)\n"), "{}", &e[e.len() - 200..]);
+    assert_eq!(e.matches("\nerror: ").count() + 1, 51, "fifty diagnostics and the count");
+}

@@ -26,8 +26,12 @@ run() {
     --res 128x128 -o "$out/dragonbox-dual-streaming-contention" >/dev/null
 }
 
-strip_host() {
-  python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); r.pop("host",None); print(json.dumps(r,indent=1,sort_keys=True))' "$1"
+# Exit 0 iff two reports are equal without their `host` sections.
+same_report() {
+  python3 -c 'import json,sys
+r=[json.load(open(p)) for p in sys.argv[1:]]
+[x.pop("host",None) for x in r]
+sys.exit(0 if r[0]==r[1] else 1)' "$1" "$2"
 }
 
 diff_dirs() {
@@ -40,8 +44,7 @@ diff_dirs() {
       cmp -s "$a/$name/$f" "$b/$name/$f" || { echo "differs: $name/$f"; bad=1; }
     done
     n=$((n + 1))
-    cmp -s <(strip_host "$a/$name/report.json") <(strip_host "$b/$name/report.json") \
-      || { echo "differs: $name/report.json"; bad=1; }
+    same_report "$a/$name/report.json" "$b/$name/report.json" || { echo "differs: $name/report.json"; bad=1; }
   done
   echo "$n files compared"
   [ "$bad" = 0 ] && echo "identical"

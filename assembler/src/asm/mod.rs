@@ -77,6 +77,10 @@ struct Asm {
 
 const NOP: u32 = 0x0000_0013;
 
+/// How many `.set` definitions an evaluation may go through: each level evaluates its own
+/// expression tree recursively, so this and the expression limits bound the host stack.
+const MAX_DEFINITION_DEPTH: u32 = 32;
+
 impl Asm {
     fn section(&mut self, spec: &SectionSpec) -> usize {
         if let Some(&i) = self.by_name.get(&spec.name) {
@@ -121,10 +125,16 @@ impl Asm {
         s.def_span = Some(span.clone());
     }
 
-    /// Evaluates an expression; `dot` is the current location.
+    /// Evaluates an expression; `dot` is the current location. `depth` counts the `.set`
+    /// definitions it has gone through.
     fn eval(&mut self, e: &Expr, dot: (usize, u64), depth: u32) -> Result<Val, Diagnostic> {
-        if depth > 100 {
-            return Err(Diagnostic::error(e.span(), "symbol definitions refer to each other in a cycle"));
+        if depth > MAX_DEFINITION_DEPTH {
+            return Err(Diagnostic::error(
+                e.span(),
+                format!(
+                    "symbol definitions refer to each other in a cycle, or nest more than {MAX_DEFINITION_DEPTH} deep"
+                ),
+            ));
         }
         Ok(match e {
             Expr::Num(v, _) => Val::Abs(*v),

@@ -241,7 +241,7 @@ impl Parser {
         if a >= b {
             return Err(Diagnostic::error(&group_span(s, (a, b)), "expected an expression"));
         }
-        let mut p = ExprParser { stmt: s, pos: a, end: b, locals: Some(&self.locals), names: Some(&self.names) };
+        let mut p = ExprParser::new(s, (a, b), Some(&self.locals), Some(&self.names));
         let mut e = p.expr()?;
         if p.pos != b {
             return Err(Diagnostic::error(&s.span(p.pos).to(&s.span(b - 1)), "unexpected text after the expression"));

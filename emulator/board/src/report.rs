@@ -27,9 +27,11 @@ pub fn fill_board(
     let d = &b.dram.counts;
     let bytes = (d.reads + d.writes) * u64::from(line_bytes);
     let seconds = cycles as f64 / (clock_ghz * 1e9);
-    let bucket_s = b.dram.bucket_cycles.max(1) as f64 / (clock_ghz * 1e9);
-    let peak_gbs =
-        b.dram.timeline.iter().map(|&n| f64::from(n) * f64::from(line_bytes) / bucket_s / 1e9).fold(0.0, f64::max);
+    let peak_gbs = b
+        .dram
+        .timeline_spans(cycles)
+        .map(|(n, span)| f64::from(n) * f64::from(line_bytes) / (span as f64 / (clock_ghz * 1e9)) / 1e9)
+        .fold(0.0, f64::max);
     let g = reg.group("board.dram", DRAM_STATS);
     reg.fill(g, &DramView { counts: *d, bytes, seconds, peak_gbs });
     for (c, l) in links.iter().enumerate() {

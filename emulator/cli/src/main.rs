@@ -237,6 +237,16 @@ fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
     std::fs::write(path, bytes).map_err(|e| format!("error: cannot write `{}`: {e}", path.display()))
 }
 
+/// An output must not be one of the inputs (`machrt asm x.s -o x.s` would replace the source
+/// with its own executable).
+fn not_an_input(out: &Path, inputs: &[PathBuf]) -> Result<(), String> {
+    let Ok(target) = out.canonicalize() else { return Ok(()) };
+    match inputs.iter().find(|p| p.canonicalize().is_ok_and(|p| p == target)) {
+        Some(p) => Err(format!("error: `-o {}` is the input `{}`: choose another output", out.display(), p.display())),
+        None => Ok(()),
+    }
+}
+
 fn link_to(inputs: Vec<LinkInput>, out: &Path, entry: String) -> Result<(), String> {
     let linked = link(&inputs, &LinkOptions { entry: Some(entry) }).map_err(|d| d.render())?;
     write(out, &linked.elf)
@@ -248,6 +258,7 @@ fn run(command: Command) -> Result<(), String> {
             if c && files.len() != 1 {
                 return Err("error: with -c, give exactly one source file per output object".into());
             }
+            not_an_input(&o, &files)?;
             let (inputs, _) = machrt::load::assemble_files(&files, &include).map_err(|e| e.say())?;
             if c {
                 return write(&o, &inputs[0].object.to_elf());
@@ -255,6 +266,7 @@ fn run(command: Command) -> Result<(), String> {
             link_to(inputs, &o, entry)
         }
         Command::Link { objects, o, entry } => {
+            not_an_input(&o, &objects)?;
             let mut inputs = Vec::new();
             for p in &objects {
                 let bytes = read(p)?;

@@ -159,7 +159,7 @@ fn run_inner(args: &RunArgs) -> Result<ExitCode, String> {
     let status = outcome.exit_status();
     let error = outcome.error_text();
     if !error.is_empty() {
-        eprintln!("error: {error}");
+        eprintln!("error: {error}{}", machine.limit_detail(&outcome));
     }
     Ok(match outcome {
         Outcome::Exited(_) | Outcome::Tohost(_) => {

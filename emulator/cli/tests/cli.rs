@@ -84,6 +84,15 @@ fn errors_exit_non_zero_with_a_located_message() {
     assert_eq!(o.status.code(), Some(1));
     let o = machrt(&["objdump", "-d", "-M", "bogus", "Cargo.toml"]);
     assert_eq!(o.status.code(), Some(1));
+    // An output that is an input is refused before anything is written.
+    let src = d.join("self.s");
+    std::fs::write(&src, ".globl _start\n_start:\n\tnop\n").unwrap();
+    let o = machrt(&["asm", src.to_str().unwrap(), "-o", src.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o).contains("is the input"), "{}", text(&o));
+    assert_eq!(std::fs::read_to_string(&src).unwrap(), ".globl _start\n_start:\n\tnop\n");
+    let o = machrt(&["link", "Cargo.toml", "-o", "./Cargo.toml"]);
+    assert!(text(&o).contains("is the input"), "{}", text(&o));
 }
 
 #[test]

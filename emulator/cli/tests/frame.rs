@@ -339,6 +339,10 @@ fn timed_runs_give_the_same_image_rays_and_hits() {
             }
             let t = run.timing.as_ref().expect("timed");
             assert!(t.cycles > 0 && t.summary["issue_rate"].as_f64().unwrap() > 0.0, "{arch:?} {fidelity:?}");
+            let dram = &t.summary["dram"];
+            let (avg, peak) =
+                (dram["avg_bandwidth_gbs"].as_f64().unwrap(), dram["peak_bandwidth_gbs"].as_f64().unwrap());
+            assert!(peak >= avg, "{arch:?} {fidelity:?}: peak bandwidth {peak} below the average {avg}");
         }
     }
 }

@@ -6,6 +6,7 @@ use machrt::config::BoardConfig;
 use machrt::load::program_from_source;
 use machrt::machine::{Machine, Outcome};
 use machrt::stream::Order;
+use machrt::timing::Fidelity;
 use machrt_isa::memmap::{LAUNCH_BLOCK, launch};
 
 fn machine(src: &str, threads: u32) -> Machine {
@@ -214,7 +215,19 @@ fn installed_handlers_see_mcause_mepc_and_mtval() {
 fn instruction_limit_and_parking() {
     let mut m = machine(".globl _start\n_start:\n1: addi a0, a0, 1\n j 1b\n", 2);
     m.config.run.max_instructions = 10_000;
-    assert!(matches!(run(&mut m).0, Outcome::InstructionLimit(n) if n >= 10_000));
+    assert_eq!(run(&mut m).0, Outcome::InstructionLimit(10_000), "the limit is dealt among the threads' turns");
+    // A handler address with no code behind it traps again at every fetch: the limit ends it.
+    let src = ".globl _start\n_start:\n li t0, 0x10\n csrw mtvec, t0\n .word 0\n";
+    for fidelity in [Fidelity::Functional, Fidelity::Latency, Fidelity::Contention] {
+        let program = program_from_source("test.s", src).unwrap_or_else(|e| panic!("{e}"));
+        let mut config = BoardConfig::default().with_threads(3).unwrap();
+        config.run.max_instructions = 1000;
+        config.run.fidelity = fidelity;
+        let mut m = Machine::new(config, &program).unwrap();
+        assert_eq!(run(&mut m).0, Outcome::InstructionLimit(1000), "{fidelity:?}");
+        let detail = m.limit_detail(&Outcome::InstructionLimit(1000));
+        assert!(detail.contains("thread 0 at pc 0x00000010 (0x00000000: not an instruction)"), "{detail}");
+    }
     // A jump to itself parks the thread: the run ends when the others have exited.
     let src = ".globl _start\n_start:\n csrr t0, rt.tid\n beqz t0, 1f\n li a7, SYS_EXIT\n li a0, 0\n ecall\n1: j 1b\n";
     let mut m = machine(src, 16);

@@ -163,16 +163,7 @@ pub fn simulate_observed(
     let outcome = m.run_observed(&mut sink, observe);
     let wall_seconds = start.elapsed().as_secs_f64();
     if outcome != Outcome::Exited(0) {
-        let mut detail = String::new();
-        if let Outcome::InstructionLimit(_) = outcome {
-            let threads = m.unfinished_threads();
-            for t in threads.iter().take(8) {
-                detail.push_str(&format!("\n  {t}"));
-            }
-            if threads.len() > 8 {
-                detail.push_str(&format!("\n  ... and {} more threads", threads.len() - 8));
-            }
-        }
+        let detail = m.limit_detail(&outcome);
         return Err(FrameError::Run { outcome, detail });
     }
     let (w, h) = (prepared.scene.image.width, prepared.scene.image.height);

@@ -359,6 +359,21 @@ impl Machine {
         })
     }
 
+    /// Where the threads stood when the run stopped at the instruction limit: up to eight
+    /// unfinished threads, one a line (empty for another outcome).
+    pub fn limit_detail(&self, outcome: &Outcome) -> String {
+        let Outcome::InstructionLimit(_) = outcome else { return String::new() };
+        let threads = self.unfinished_threads();
+        let mut detail = String::new();
+        for t in threads.iter().take(8) {
+            detail.push_str(&format!("\n  {t}"));
+        }
+        if threads.len() > 8 {
+            detail.push_str(&format!("\n  ... and {} more threads", threads.len() - 8));
+        }
+        detail
+    }
+
     /// Threads still running or waiting, with where they are (for a run stopped at the
     /// instruction limit).
     pub fn unfinished_threads(&self) -> Vec<ThreadReport> {
@@ -470,8 +485,16 @@ fn run_round(
     until: Cycle,
     budget: u64,
 ) -> Vec<ChipResult> {
-    let mut jobs: Vec<ChipJob> =
-        chips.drain(..).enumerate().map(|(i, chip)| ChipJob { i, chip, until, budget, result: (0, None) }).collect();
+    // A limited run deals what is left of the limit among the chips with live threads, each
+    // at least one instruction, so that the run ends within a few instructions of the limit
+    // however many chips run in parallel.
+    let live = chips.iter().filter(|c| c.live > 0).count().max(1) as u64;
+    let share = if budget == u64::MAX { budget } else { budget.div_ceil(live) };
+    let mut jobs: Vec<ChipJob> = chips
+        .drain(..)
+        .enumerate()
+        .map(|(i, chip)| ChipJob { i, chip, until, budget: share, result: (0, None) })
+        .collect();
     // Within the round each chip is run by exactly one thread, so results do not depend on
     // which.
     let jobs = match crew {
@@ -567,6 +590,12 @@ impl<'r> RoundCtx<'r> {
         let mut executed = 0;
         let prog = timing.as_deref().map(ChipTiming::predecoded);
         for local in 0..chip.harts.len() {
+            // The chip's share of the instruction limit bounds each turn, so a limited run
+            // stops within one round of the limit, not a quantum per thread past it.
+            let quantum = self.quantum.min(self.budget - executed);
+            if quantum == 0 {
+                break;
+            }
             match chip.harts[local].state {
                 HartState::Running => {}
                 HartState::Blocked if chip.harts[local].blocked_at != chip.stream.version => {
@@ -577,9 +606,9 @@ impl<'r> RoundCtx<'r> {
             let (h, mut env) = self.thread(chip, local);
             let traced = !self.trace.is_empty() && self.trace.contains(&h.ids.tid);
             let (n, stop) = match timing.as_deref_mut() {
-                Some(t) => t.run_turn(prog.as_ref().expect("timed"), local, h, &mut env, self.quantum, traced),
-                None if traced => run_traced(h, &mut env, self.quantum),
-                None => exec::run(h, &mut env, self.quantum),
+                Some(t) => t.run_turn(prog.as_ref().expect("timed"), local, h, &mut env, quantum, traced),
+                None if traced => run_traced(h, &mut env, quantum),
+                None => exec::run(h, &mut env, quantum),
             };
             executed += n;
             let ended = matches!(stop, Some(Stop::Exit(_) | Stop::Parked));

@@ -613,6 +613,9 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
                     continue;
                 }
                 Err(_) => {
+                    // Counted like an instruction (though none retires), so that a handler
+                    // address with no code behind it ends at the instruction limit, not never.
+                    n += 1;
                     if let Flow::Stop(s) = trap(h, env.mem, Cause::InstructionAccessFault, pc) {
                         return (n, Some(s));
                     }

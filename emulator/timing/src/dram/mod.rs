@@ -123,8 +123,10 @@ pub struct Dram {
     pub counts: DramCounts,
     /// The cycle of the latest scheduling decision.
     pub last_decision: Cycle,
-    /// Lines moved per `bucket_cycles` (by the cycle their data ended), for peak bandwidth.
-    pub timeline: Vec<u32>,
+    /// Lines moved per `bucket_cycles` (by the cycle their data ended), for peak bandwidth:
+    /// (bucket, lines) for the buckets that moved any, in order (sparse, so that a request far
+    /// in the future costs one entry, not the buckets between).
+    pub timeline: Vec<(u64, u32)>,
     pub bucket_cycles: u64,
     /// Reads finished by fixed-latency or simple models at enqueue, to hand out in order.
     ready: std::collections::VecDeque<(ReqId, u64)>,
@@ -151,7 +153,7 @@ impl Dram {
             rtp: c(cfg.t_rtp),
             ccd: c(cfg.t_ccd).max(1),
             rfc: c(cfg.t_rfc),
-            refi: c(cfg.t_refi),
+            refi: c(cfg.t_refi).max(1),
             burst,
             simple: c(cfg.simple_latency),
         };
@@ -217,11 +219,23 @@ impl Dram {
 
     fn moved(&mut self, end: u64) {
         self.counts.last_data = self.counts.last_data.max(end);
-        let b = (end / self.bucket_cycles.max(1)) as usize;
-        if self.timeline.len() <= b {
-            self.timeline.resize(b + 1, 0);
+        let b = end / self.bucket_cycles.max(1);
+        match self.timeline.last_mut() {
+            Some((last, n)) if *last == b => *n += 1,
+            Some((last, _)) if *last > b => match self.timeline.binary_search_by_key(&b, |e| e.0) {
+                Ok(i) => self.timeline[i].1 += 1,
+                Err(i) => self.timeline.insert(i, (b, 1)),
+            },
+            _ => self.timeline.push((b, 1)),
         }
-        self.timeline[b] += 1;
+    }
+
+    /// Each timeline bucket of a run of `cycles`: the lines it moved and the cycles it spans
+    /// (the last counts only its cycles within the run, so its rate is never below the
+    /// run's average).
+    pub fn timeline_spans(&self, cycles: u64) -> impl Iterator<Item = (u32, u64)> + '_ {
+        let bucket = self.bucket_cycles.max(1);
+        self.timeline.iter().map(move |&(b, n)| (n, bucket.min(cycles.saturating_sub(b * bucket)).max(1)))
     }
 
     /// At latency fidelity a read's data time is known when it is made: counts it and returns
@@ -323,6 +337,22 @@ impl Dram {
             }
             self.counts.refreshes += 1;
             c.next_refresh += t.refi;
+            // Every bank is closed now, so the refreshes still due each start at their own
+            // time (or when the command bus frees) and only the last one bounds the banks:
+            // take all but the last at once (a channel woken far in the future would
+            // otherwise step through each).
+            if c.next_refresh <= now {
+                let k = (now - c.next_refresh) / t.refi;
+                if k > 0 {
+                    let last = c.next_refresh + (k - 1) * t.refi;
+                    let start = last.max(c.cmd_free);
+                    for b in &mut c.banks {
+                        b.act_ready = b.act_ready.max(start + t.rfc);
+                    }
+                    self.counts.refreshes += k;
+                    c.next_refresh = last + t.refi;
+                }
+            }
         }
         let reads_waiting = c.reads.iter().any(|r| r.arrival <= now);
         let use_writes = c.draining || (!reads_waiting && c.writes.iter().any(|w| w.arrival <= now));

@@ -27,6 +27,10 @@ pub struct TraceError {
     pub message: String,
 }
 
+/// The latest arrival a trace may give: far beyond any real trace (39 hours at 2 GHz), and
+/// far enough below 2^64 that no time the model computes from it can overflow.
+pub const MAX_CYCLE: u64 = 1 << 48;
+
 /// The requests of a trace's text. Blank lines and `#` comments are skipped; cycles must not
 /// decrease.
 pub fn parse(text: &str) -> Result<Vec<TraceRequest>, TraceError> {
@@ -51,6 +55,9 @@ pub fn parse(text: &str) -> Result<Vec<TraceRequest>, TraceError> {
             other => return Err(at(format!("`{other}`: expected READ or WRITE"))),
         };
         let cycle: u64 = cycle.parse().map_err(|_| at(format!("`{cycle}` is not a cycle number")))?;
+        if cycle > MAX_CYCLE {
+            return Err(at(format!("cycle {cycle} is beyond the model's range (2^48 cycles)")));
+        }
         if cycle < last {
             return Err(at(format!("cycle {cycle} is before the previous request's {last}")));
         }
@@ -156,6 +163,10 @@ mod tests {
         assert_eq!(e("0x100000000 READ 1"), "1: address 0x100000000 is beyond 32 bits");
         assert_eq!(e("0x40 READ"), "1: expected `ADDRESS READ|WRITE CYCLE`");
         assert_eq!(e("# nothing\n"), "no requests");
+        assert_eq!(
+            e("0x40 READ 281474976710657"),
+            "1: cycle 281474976710657 is beyond the model's range (2^48 cycles)"
+        );
     }
 
     #[test]
@@ -167,5 +178,20 @@ mod tests {
         assert_eq!((r.reads, r.writes, r.requests, r.row_misses), (1, 0, 1, 1));
         assert_eq!(r.avg_read_latency_cycles, f64::from(cfg.t_rcd + cfg.t_cas + burst), "{r:?}");
         assert_eq!(r.cycles, 10 + u64::from(cfg.t_rcd + cfg.t_cas + burst));
+    }
+
+    #[test]
+    fn far_apart_requests_take_no_time_or_memory_for_the_gap() {
+        // Without refresh and with it: the idle channel's refreshes are taken at once, and
+        // the bandwidth timeline keeps the two buckets that moved data, not those between.
+        let mut cfg = DramConfig::default();
+        let requests = parse(&format!("0x0 READ 0\n0x40 READ {MAX_CYCLE}\n")).unwrap();
+        let with = replay(&cfg, 64, &requests);
+        let interval = u64::from(cfg.t_refi);
+        assert_eq!(with.refreshes, MAX_CYCLE / interval, "{with:?}");
+        cfg.t_refi = 0;
+        let without = replay(&cfg, 64, &requests);
+        assert_eq!((without.refreshes, without.reads), (0, 2));
+        assert!(without.cycles > MAX_CYCLE);
     }
 }
