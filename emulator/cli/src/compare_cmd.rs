@@ -6,6 +6,7 @@
 use crate::progress::Spinner;
 use crate::render_cmd::{HostArgs, SceneArgs};
 use crate::say::Say;
+use crate::status::{Failure, frame_failure, usage};
 use machrt::config::BoardConfig;
 use machrt::frame::Arch;
 use machrt::frame::compare::{Plan, Progress, compare as run_comparison};
@@ -45,28 +46,30 @@ fn parse_list<T: std::str::FromStr>(what: &str, s: &str) -> Result<Vec<T>, Strin
 }
 
 pub fn compare(args: CompareArgs) -> ExitCode {
-    match compare_inner(&args) {
-        Ok(code) => code,
-        Err(msg) => {
-            eprintln!("{msg}");
-            ExitCode::from(1)
-        }
-    }
+    crate::status::finish(compare_inner(&args))
 }
 
-fn compare_inner(args: &CompareArgs) -> Result<ExitCode, String> {
+fn compare_inner(args: &CompareArgs) -> Result<ExitCode, Failure> {
     let archs: Vec<Arch> = args
         .archs
         .split(',')
-        .map(|a| Arch::parse(a.trim()).map_err(|e| format!("error: --archs: {e}")))
+        .map(|a| Arch::parse(a.trim()).map_err(|e| usage(format!("error: --archs: {e}"))))
         .collect::<Result<_, _>>()?;
-    let chips: Option<Vec<u32>> = args.chips.as_deref().map(|c| parse_list("chips", c)).transpose()?;
-    if let Some(c) = chips.as_ref().and_then(|c| c.iter().find(|&&n| !(1..=16).contains(&n))) {
-        return Err(format!("error: --chips {c}: the board holds 1 to 16 chips"));
+    if let Some(a) = archs.iter().enumerate().find_map(|(i, a)| archs[..i].contains(a).then_some(a)) {
+        return Err(usage(format!("error: --archs names {} twice (each writes its own folder once)", a.name())));
     }
-    let fidelity = Fidelity::parse(&args.fidelity).map_err(|e| format!("error: --fidelity {e}"))?;
+    let chips: Option<Vec<u32>> = args.chips.as_deref().map(|c| parse_list("chips", c)).transpose().map_err(usage)?;
+    if let Some(c) = chips.as_ref().and_then(|c| c.iter().find(|&&n| !(1..=16).contains(&n))) {
+        return Err(usage(format!("error: --chips {c}: the board holds 1 to 16 chips")));
+    }
+    if let Some(c) =
+        chips.as_ref().and_then(|c| c.iter().enumerate().find_map(|(i, n)| c[..i].contains(n).then_some(n)))
+    {
+        return Err(usage(format!("error: --chips names {c} twice")));
+    }
+    let fidelity = Fidelity::parse(&args.fidelity).map_err(|e| usage(format!("error: --fidelity {e}")))?;
     if fidelity == Fidelity::Functional {
-        return Err("error: --fidelity functional: a comparison needs timing (latency or contention)".into());
+        return Err(usage("error: --fidelity functional: a comparison needs timing (latency or contention)"));
     }
     let base = args.config.as_ref().map(|p| BoardConfig::load(p)).transpose().map_err(|e| e.say())?;
     let scene = args.scene.load()?;
@@ -87,7 +90,7 @@ fn compare_inner(args: &CompareArgs) -> Result<ExitCode, String> {
         Progress::Instructions(n) => spinner.iter().for_each(|s| s.observe(n)),
         Progress::Done => spinner = None,
     })
-    .map_err(|e| e.say())?;
+    .map_err(frame_failure)?;
     let write = |path: PathBuf, text: &str| {
         std::fs::write(&path, text).map_err(|e| format!("error: cannot write `{}`: {e}", path.display()))
     };
@@ -104,7 +107,7 @@ fn compare_inner(args: &CompareArgs) -> Result<ExitCode, String> {
     println!("wrote {}/{{compare.json, compare.csv, compare.md}} and a report per run", args.o.display());
     if !result.all_identical() {
         eprintln!("error: a simulated image differs from the reference image (see image_identical)");
-        return Ok(ExitCode::from(crate::RUN_FAILED));
+        return Ok(ExitCode::from(crate::status::PROGRAM_FAILED));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -2,6 +2,7 @@
 //! parses, replays and measures; this reads the file and prints).
 
 use crate::say::Say;
+use crate::status::{Failure, usage};
 use machrt::config::BoardConfig;
 use machrt::timing::dram::trace;
 use std::path::PathBuf;
@@ -22,13 +23,13 @@ pub struct DramArgs {
     pub json: bool,
 }
 
-pub fn dram(args: DramArgs) -> Result<(), String> {
+pub fn dram(args: DramArgs) -> Result<(), Failure> {
     let config = match &args.config {
         Some(p) => BoardConfig::load(p).map_err(|e| e.say())?,
         None => BoardConfig::default(),
     };
     if !args.request_bytes.is_power_of_two() || args.request_bytes < 4 {
-        return Err(format!("error: --request-bytes {}: a power of two, at least 4", args.request_bytes));
+        return Err(usage(format!("error: --request-bytes {}: a power of two, at least 4", args.request_bytes)));
     }
     config.dram.validate(args.request_bytes).map_err(|e| format!("error: {e}"))?;
     let path = args.trace.display();

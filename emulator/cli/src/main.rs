@@ -2,16 +2,13 @@
 //! subcommands join it as they land.
 
 use crate::say::Say;
+use crate::status::{Failure, usage};
 use clap::{Parser, Subcommand};
 use machrt_asm::link::LinkInput;
 use machrt_asm::objdump::{DumpOptions, disassemble, reassemble};
 use machrt_asm::{LinkOptions, ObjectFile, link};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-
-/// Exit status of a simulation that ran and failed (trap, deadlock, instruction limit, an
-/// image that differs from the reference), for every command that runs one.
-const RUN_FAILED: u8 = 125;
 
 mod bench_cmd;
 mod compare_cmd;
@@ -21,6 +18,7 @@ mod progress;
 mod render_cmd;
 mod run_cmd;
 mod say;
+mod status;
 
 #[derive(Parser)]
 #[command(name = "machrt", version, about = "Toolchain and emulator for Mach-RT-style ray-tracing thread processors", long_about = None)]
@@ -224,11 +222,6 @@ enum Command {
     },
 }
 
-fn fail(msg: impl std::fmt::Display) -> ExitCode {
-    eprintln!("{msg}");
-    ExitCode::from(1)
-}
-
 fn read(path: &Path) -> Result<Vec<u8>, String> {
     std::fs::read(path).map_err(|e| format!("error: cannot read `{}`: {e}", path.display()))
 }
@@ -252,18 +245,18 @@ fn link_to(inputs: Vec<LinkInput>, out: &Path, entry: String) -> Result<(), Stri
     write(out, &linked.elf)
 }
 
-fn run(command: Command) -> Result<(), String> {
+fn run(command: Command) -> Result<(), Failure> {
     match command {
         Command::Asm { files, o, c, include, entry } => {
             if c && files.len() != 1 {
-                return Err("error: with -c, give exactly one source file per output object".into());
+                return Err(usage("error: with -c, give exactly one source file per output object"));
             }
             not_an_input(&o, &files)?;
             let (inputs, _) = machrt::load::assemble_files(&files, &include).map_err(|e| e.say())?;
             if c {
-                return write(&o, &inputs[0].object.to_elf());
+                return Ok(write(&o, &inputs[0].object.to_elf())?);
             }
-            link_to(inputs, &o, entry)
+            Ok(link_to(inputs, &o, entry)?)
         }
         Command::Link { objects, o, entry } => {
             not_an_input(&o, &objects)?;
@@ -273,7 +266,7 @@ fn run(command: Command) -> Result<(), String> {
                 let object = ObjectFile::from_elf(&bytes).map_err(|e| format!("error: {}: {e}", p.display()))?;
                 inputs.push(LinkInput { name: p.display().to_string(), object });
             }
-            link_to(inputs, &o, entry)
+            Ok(link_to(inputs, &o, entry)?)
         }
         Command::Objdump { file, disassemble: _, relocs, option, reassemble: re } => {
             let mut aliases = true;
@@ -281,7 +274,9 @@ fn run(command: Command) -> Result<(), String> {
                 match m.as_str() {
                     "no-aliases" => aliases = false,
                     other => {
-                        return Err(format!("error: unknown disassembler option `-M {other}` (known: no-aliases)"));
+                        return Err(usage(format!(
+                            "error: unknown disassembler option `-M {other}` (known: no-aliases)"
+                        )));
                     }
                 }
             }
@@ -322,7 +317,7 @@ fn run(command: Command) -> Result<(), String> {
         Command::Run(_) | Command::Render(_) | Command::Profile(_) | Command::Compare(_) => {
             unreachable!("main runs `machrt run` and `machrt render` itself: they have their own exit statuses")
         }
-        Command::Bench { scene, threads } => bench_cmd::bench(scene, threads),
+        Command::Bench { scene, threads } => Ok(bench_cmd::bench(scene, threads)?),
     }
 }
 
@@ -330,7 +325,7 @@ fn load_scene(
     scene: Option<PathBuf>,
     res: Option<String>,
     spp: Option<u32>,
-) -> Result<machrt_kernels::scene::Scene, String> {
+) -> Result<machrt_kernels::scene::Scene, Failure> {
     let mut scene = match scene {
         Some(p) => machrt_kernels::scene::Scene::load(&p).map_err(|e| e.to_string())?,
         None => machrt_kernels::scene::Scene::default_scene(),
@@ -344,13 +339,13 @@ fn load_scene(
             }
             _ => {
                 let max = machrt_kernels::scene::MAX_IMAGE_SIDE;
-                return Err(format!("error: --res `{r}`: expected WIDTHxHEIGHT, each 1..={max}, e.g. 512x512"));
+                return Err(usage(format!("error: --res `{r}`: expected WIDTHxHEIGHT, each 1..={max}, e.g. 512x512")));
             }
         }
     }
     if let Some(n) = spp {
         if n == 0 {
-            return Err("error: --spp must be at least 1".into());
+            return Err(usage("error: --spp must be at least 1"));
         }
         scene.image.spp = n;
     }
@@ -364,10 +359,10 @@ fn reference(
     threads: Option<usize>,
     walk: machrt_kernels::render::Walk,
     o: PathBuf,
-) -> Result<(), String> {
+) -> Result<(), Failure> {
     let ext = o.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     if ext != "png" && ext != "exr" {
-        return Err(format!("error: `{}`: the output must end in .png or .exr", o.display()));
+        return Err(usage(format!("error: `-o {}`: the output must end in .png or .exr", o.display())));
     }
     let scene = load_scene(scene, res, spp)?;
     let spp = scene.image.spp;
@@ -428,7 +423,7 @@ fn main() -> ExitCode {
         Command::Compare(args) => compare_cmd::compare(args),
         command => match run(command) {
             Ok(()) => ExitCode::SUCCESS,
-            Err(e) => fail(e),
+            Err(e) => e.exit(),
         },
     }
 }

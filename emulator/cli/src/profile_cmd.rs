@@ -13,7 +13,7 @@ use machrt::timing::Fidelity;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use crate::RUN_FAILED;
+use crate::status::{Failure, frame_failure, usage};
 
 #[derive(clap::Args)]
 pub struct ProfileArgs {
@@ -40,30 +40,32 @@ pub struct ProfileArgs {
 }
 
 pub fn profile(args: ProfileArgs) -> ExitCode {
-    match profile_inner(args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err((code, msg)) => {
-            eprintln!("{msg}");
-            ExitCode::from(code)
-        }
-    }
+    crate::status::finish(profile_inner(args).map(|()| ExitCode::SUCCESS))
 }
 
-fn profile_inner(mut args: ProfileArgs) -> Result<(), (u8, String)> {
-    let usage = |m: String| (1u8, m);
+fn profile_inner(mut args: ProfileArgs) -> Result<(), Failure> {
     if args.frame.fidelity.is_none() {
         args.frame.fidelity = Some("contention".into());
     }
     if args.frame.fidelity.as_deref() == Some("functional") {
-        return Err(usage("error: --fidelity functional has no timing to profile; use latency or contention".into()));
+        return Err(usage("error: --fidelity functional has no timing to profile; use latency or contention"));
     }
     let (profile, summary) = if !args.program.is_empty() && args.frame.scene.scene.is_none() {
+        let sc = &args.frame.scene;
+        let frame_only =
+            [("--res", sc.res.is_some()), ("--spp", sc.spp.is_some()), ("--chips", args.frame.chips.is_some())];
+        if let Some((flag, _)) = frame_only.iter().find(|(_, given)| *given) {
+            return Err(usage(format!(
+                "error: {flag} applies to a frame; a --program run takes --threads or --config"
+            )));
+        }
         let mut config = match &args.frame.config {
-            Some(p) => machrt::config::BoardConfig::load(p).map_err(|e| usage(e.say()))?,
-            None => machrt::config::BoardConfig::preset(&args.frame.arch).map_err(|e| usage(format!("error: {e}")))?,
+            Some(p) => machrt::config::BoardConfig::load(p).map_err(|e| e.say())?,
+            None => machrt::config::BoardConfig::preset(&args.frame.arch)
+                .map_err(|e| usage(format!("error: --arch: {e}")))?,
         };
         if let Some(n) = args.threads {
-            config = config.with_threads(n).map_err(|e| usage(format!("error: {e}")))?;
+            config = config.with_threads(n).map_err(|e| usage(format!("error: --threads {n}: {e}")))?;
         }
         let f = args.frame.fidelity.as_deref().unwrap_or("contention");
         config.run.fidelity = Fidelity::parse(f).map_err(|e| usage(format!("error: --fidelity {e}")))?;
@@ -74,37 +76,35 @@ fn profile_inner(mut args: ProfileArgs) -> Result<(), (u8, String)> {
         if let Some(n) = args.frame.max_instructions {
             config.run.max_instructions = n;
         }
-        config.validate().map_err(|e| usage(format!("error: {e}")))?;
-        let program = load_program(&args.program, &args.include).map_err(|e| usage(e.say()))?;
-        let mut m = Machine::new(config, &program).map_err(|e| usage(format!("error: {e}")))?;
+        config.validate().map_err(|e| format!("error: {e}"))?;
+        let program = load_program(&args.program, &args.include).map_err(|e| e.say())?;
+        let mut m = Machine::new(config, &program).map_err(|e| format!("error: {e}"))?;
         let outcome = m.run(&mut std::io::stdout().lock());
         let err = outcome.error_text();
         if !err.is_empty() {
-            return Err((RUN_FAILED, format!("error: {err}")));
+            return Err(Failure::Program(format!("error: {err}{}", m.limit_detail(&outcome))));
         }
         let t = machrt::summary::summarize(&mut m);
         (Profile::collect(&m), t.map(|t| t.summary))
     } else {
         if args.threads.is_some() {
-            return Err(usage(
-                "error: --threads is for --program runs without a scene; use --chips or --config".into(),
-            ));
+            return Err(usage("error: --threads is for --program runs without a scene; use --chips or --config"));
         }
-        let mut job = frame_job(&args.frame).map_err(usage)?;
+        let mut job = frame_job(&args.frame)?;
         job.opts.board.timing.profile = true;
         let program = if args.program.is_empty() {
-            machrt::frame::kernel_program(job.arch.kernel()).map_err(|e| (RUN_FAILED, e.say()))?
+            machrt::frame::kernel_program(job.arch.kernel()).map_err(|e| Failure::Program(e.say()))?
         } else {
-            load_program(&args.program, &args.include).map_err(|e| usage(e.say()))?
+            load_program(&args.program, &args.include).map_err(|e| e.say())?
         };
         let spinner = Spinner::new(true);
         let run = simulate_observed(&job.prepared, &program, &job.opts, &mut |n| spinner.observe(n))
-            .map_err(|e| (RUN_FAILED, e.say()))?;
+            .map_err(frame_failure)?;
         drop(spinner);
         (run.profile, run.timing.map(|t| t.summary))
     };
     let Some(mut profile) = profile else {
-        return Err((RUN_FAILED, "error: no timing recorded".to_string()));
+        return Err(Failure::Program("error: no timing recorded".to_string()));
     };
     if let Some(s) = &summary {
         eprint!("{}", machrt::summary::text(s));
@@ -116,8 +116,8 @@ fn profile_inner(mut args: ProfileArgs) -> Result<(), (u8, String)> {
     }
     print!("{}", profile.listing());
     if let Some(path) = &args.o {
-        let text = serde_json::to_string_pretty(&json).map_err(|e| usage(e.to_string()))?;
-        std::fs::write(path, text).map_err(|e| usage(format!("error: cannot write `{}`: {e}", path.display())))?;
+        let text = serde_json::to_string_pretty(&json).map_err(|e| format!("error: {e}"))?;
+        std::fs::write(path, text).map_err(|e| format!("error: cannot write `{}`: {e}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
     Ok(())

@@ -10,7 +10,7 @@ use machrt::timing::Fidelity;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use crate::RUN_FAILED;
+use crate::status::{Failure, frame_failure, usage};
 
 /// The scene and the frame's size (shared by `render`, `profile` and `compare`).
 #[derive(clap::Args, Clone)]
@@ -27,7 +27,7 @@ pub struct SceneArgs {
 
 impl SceneArgs {
     /// The scene with the overrides applied.
-    pub fn load(&self) -> Result<machrt_kernels::scene::Scene, String> {
+    pub fn load(&self) -> Result<machrt_kernels::scene::Scene, Failure> {
         crate::load_scene(self.scene.clone(), self.res.clone(), self.spp)
     }
 }
@@ -91,19 +91,19 @@ pub struct FrameJob {
     pub opts: FrameOptions,
 }
 
-/// Builds the board and the scene from the arguments (errors are usage errors: exit 1).
-pub fn frame_job(args: &FrameArgs) -> Result<FrameJob, String> {
-    let arch = Arch::parse(&args.arch).map_err(|e| format!("error: --arch: {e}"))?;
+/// Builds the board and the scene from the arguments.
+pub fn frame_job(args: &FrameArgs) -> Result<FrameJob, Failure> {
+    let arch = Arch::parse(&args.arch).map_err(|e| usage(format!("error: --arch: {e}")))?;
     let mut board = match &args.config {
         Some(p) => BoardConfig::load(p).map_err(|e| e.say())?,
         None => BoardConfig::preset(arch.name()).map_err(|e| e.say())?,
     };
     if let Some(f) = &args.fidelity {
-        board.run.fidelity = Fidelity::parse(f).map_err(|e| format!("error: --fidelity {e}"))?;
+        board.run.fidelity = Fidelity::parse(f).map_err(|e| usage(format!("error: --fidelity {e}")))?;
     }
     if let Some(c) = args.chips {
         if !(1..=256).contains(&c) {
-            return Err(format!("error: --chips {c}: allowed 1..=256"));
+            return Err(usage(format!("error: --chips {c}: allowed 1..=256")));
         }
         board.board.chips = c;
     }
@@ -125,27 +125,16 @@ pub fn frame_job(args: &FrameArgs) -> Result<FrameJob, String> {
 }
 
 pub fn render(args: RenderArgs) -> ExitCode {
-    match render_inner(&args) {
-        Ok(code) => code,
-        Err((code, msg)) => {
-            eprintln!("{msg}");
-            ExitCode::from(code)
-        }
-    }
+    crate::status::finish(render_inner(&args))
 }
 
-fn bad(msg: String) -> (u8, String) {
-    (1, msg)
-}
-
-fn render_inner(args: &RenderArgs) -> Result<ExitCode, (u8, String)> {
-    let job = frame_job(&args.frame).map_err(bad)?;
-    std::fs::create_dir_all(&args.o).map_err(|e| bad(format!("error: cannot create `{}`: {e}", args.o.display())))?;
+fn render_inner(args: &RenderArgs) -> Result<ExitCode, Failure> {
+    let job = frame_job(&args.frame)?;
+    std::fs::create_dir_all(&args.o).map_err(|e| format!("error: cannot create `{}`: {e}", args.o.display()))?;
     let (arch, prepared, scene_name) = (job.arch, &job.prepared, &job.scene_name);
-    let program = kernel_program(arch.kernel()).map_err(|e| (RUN_FAILED, e.say()))?;
+    let program = kernel_program(arch.kernel()).map_err(|e| Failure::Program(e.say()))?;
     let spinner = Spinner::new(true);
-    let run = simulate_observed(prepared, &program, &job.opts, &mut |n| spinner.observe(n))
-        .map_err(|e| (RUN_FAILED, e.say()))?;
+    let run = simulate_observed(prepared, &program, &job.opts, &mut |n| spinner.observe(n)).map_err(frame_failure)?;
     drop(spinner);
     let mut json = report(&run, prepared, arch, scene_name);
     if args.reference {
@@ -164,10 +153,10 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, (u8, String)> {
     }
     let write = |name: &str, bytes: &[u8]| {
         let p = args.o.join(name);
-        std::fs::write(&p, bytes).map_err(|e| bad(format!("error: cannot write `{}`: {e}", p.display())))
+        std::fs::write(&p, bytes).map_err(|e| Failure::Input(format!("error: cannot write `{}`: {e}", p.display())))
     };
     for name in ["image.png", "image.exr"] {
-        run.frame.save(&args.o.join(name)).map_err(|e| bad(format!("error: {e}")))?;
+        run.frame.save(&args.o.join(name)).map_err(|e| Failure::Input(format!("error: {e}")))?;
     }
     let text = machrt::frame::text_report(&json);
     write("report.json", format!("{:#}\n", json).as_bytes())?;
@@ -180,7 +169,7 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, (u8, String)> {
         println!("wrote {}/{{image.png, image.exr, report.json, report.txt}}", args.o.display());
     }
     if json["reference"]["identical"] == serde_json::json!(false) {
-        return Err((RUN_FAILED, "error: the simulated image differs from the reference image".into()));
+        return Err(Failure::Program("error: the simulated image differs from the reference image".into()));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -2,6 +2,7 @@
 //! reports how it ended.
 
 use crate::say::Say;
+use crate::status::{Failure, usage};
 use machrt::config::BoardConfig;
 use machrt::hart::ThreadId;
 use machrt::load::load_program;
@@ -55,9 +56,6 @@ pub struct RunArgs {
     pub stats_json: Option<PathBuf>,
 }
 
-/// Exit status when the run itself fails (trap, deadlock, limit, bad input).
-const RUN_FAILED: u8 = 125;
-
 /// Parses a thread list such as `0,4-7`.
 pub fn parse_threads(s: &str, nthreads: u32) -> Result<BTreeSet<ThreadId>, String> {
     let mut out = BTreeSet::new();
@@ -77,13 +75,13 @@ pub fn parse_threads(s: &str, nthreads: u32) -> Result<BTreeSet<ThreadId>, Strin
     Ok(out)
 }
 
-fn build(args: &RunArgs) -> Result<BoardConfig, String> {
+fn build(args: &RunArgs) -> Result<BoardConfig, Failure> {
     let mut config = match &args.config {
         Some(p) => BoardConfig::load(p).map_err(|e| e.say())?,
         None => BoardConfig::default(),
     };
     if let Some(n) = args.threads {
-        config = config.with_threads(n).map_err(|e| format!("error: {e}"))?;
+        config = config.with_threads(n).map_err(|e| usage(format!("error: --threads {n}: {e}")))?;
     }
     if let Some(n) = args.max_instructions {
         config.run.max_instructions = n;
@@ -95,23 +93,18 @@ fn build(args: &RunArgs) -> Result<BoardConfig, String> {
         config.run.host_threads = h;
     }
     if let Some(f) = &args.fidelity {
-        config.run.fidelity = machrt::timing::Fidelity::parse(f).map_err(|e| format!("error: --fidelity {e}"))?;
+        config.run.fidelity =
+            machrt::timing::Fidelity::parse(f).map_err(|e| usage(format!("error: --fidelity {e}")))?;
     }
     config.validate().map_err(|e| format!("error: {e}"))?;
     Ok(config)
 }
 
 pub fn run(args: RunArgs) -> ExitCode {
-    match run_inner(&args) {
-        Ok(code) => code,
-        Err(e) => {
-            eprintln!("{e}");
-            ExitCode::from(RUN_FAILED)
-        }
-    }
+    crate::status::finish(run_inner(&args))
 }
 
-fn run_inner(args: &RunArgs) -> Result<ExitCode, String> {
+fn run_inner(args: &RunArgs) -> Result<ExitCode, Failure> {
     let config = build(args)?;
     if args.print_config {
         print!("{}", machrt::config::annotated_toml(&config));
@@ -119,7 +112,7 @@ fn run_inner(args: &RunArgs) -> Result<ExitCode, String> {
     }
     let program = load_program(&args.program, &args.include).map_err(|e| e.say())?;
     let trace = match &args.trace {
-        Some(t) => parse_threads(t, config.threads())?,
+        Some(t) => parse_threads(t, config.threads()).map_err(usage)?,
         None => BTreeSet::new(),
     };
     let mut machine = Machine::new(config, &program).map_err(|e| format!("error: {e}"))?;
@@ -150,21 +143,17 @@ fn run_inner(args: &RunArgs) -> Result<ExitCode, String> {
         }
         if let Some(path) = &args.stats_json {
             let j = serde_json::json!({ "summary": t.summary, "stats": t.stats.json() });
-            let text = serde_json::to_string_pretty(&j).map_err(|e| e.to_string())?;
+            let text = serde_json::to_string_pretty(&j).map_err(|e| format!("error: {e}"))?;
             std::fs::write(path, text).map_err(|e| format!("error: cannot write `{}`: {e}", path.display()))?;
         }
     } else if args.stats_json.is_some() {
-        return Err("error: --stats-json needs a timed run (--fidelity latency or contention)".into());
+        return Err(usage("error: --stats-json needs a timed run (--fidelity latency or contention)"));
     }
     let status = outcome.exit_status();
-    let error = outcome.error_text();
-    if !error.is_empty() {
-        eprintln!("error: {error}{}", machine.limit_detail(&outcome));
-    }
-    Ok(match outcome {
+    match outcome {
         Outcome::Exited(_) | Outcome::Tohost(_) => {
-            ExitCode::from(if status != 0 && status & 0xff == 0 { 1 } else { status as u8 })
+            Ok(ExitCode::from(if status != 0 && status & 0xff == 0 { 1 } else { status as u8 }))
         }
-        _ => ExitCode::from(RUN_FAILED),
-    })
+        _ => Err(Failure::Program(format!("error: {}{}", outcome.error_text(), machine.limit_detail(&outcome)))),
+    }
 }

@@ -80,10 +80,13 @@ fn errors_exit_non_zero_with_a_located_message() {
     let o = machrt(&["asm", "no/such/file.s", "-o", d.join("z").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot read `no/such/file.s`"), "{}", text(&o));
+    // A bad command line exits 2, like clap's own errors.
     let o = machrt(&["asm", "-c", "a.s", "b.s", "-o", "x.o"]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     let o = machrt(&["objdump", "-d", "-M", "bogus", "Cargo.toml"]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
+    let o = machrt(&["asm", "--no-such-flag"]);
+    assert_eq!(o.status.code(), Some(2));
     // An output that is an input is refused before anything is written.
     let src = d.join("self.s");
     std::fs::write(&src, ".globl _start\n_start:\n\tnop\n").unwrap();
@@ -134,13 +137,13 @@ fn scene_and_reference_on_the_embedded_scene() {
     assert!(String::from_utf8_lossy(&o.stdout).contains("rays:"));
     let img = std::fs::read(&png).unwrap();
     assert_eq!(&img[1..4], b"PNG");
-    for bad in [
-        vec!["reference", "-o", "x.jpg"],
-        vec!["reference", "--res", "12", "-o", "x.png"],
-        vec!["scene", "no/such.toml"],
+    for (bad, status) in [
+        (vec!["reference", "-o", "x.jpg"], 2),
+        (vec!["reference", "--res", "12", "-o", "x.png"], 2),
+        (vec!["scene", "no/such.toml"], 1),
     ] {
         let o = machrt(&bad);
-        assert_eq!(o.status.code(), Some(1), "{bad:?}: {}", text(&o));
+        assert_eq!(o.status.code(), Some(status), "{bad:?}: {}", text(&o));
     }
 }
 
@@ -213,17 +216,22 @@ fn run_reports_bad_programs_configs_and_traps() {
         let p = d.join(name);
         std::fs::write(&p, b).unwrap();
         let o = machrt(&["run", p.to_str().unwrap(), "--threads", "1"]);
-        assert_eq!(o.status.code(), Some(125), "{name}: {}", text(&o));
+        assert_eq!(o.status.code(), Some(1), "{name}: {}", text(&o));
         assert!(text(&o).contains(want), "{name}: {}", text(&o));
         assert!(!text(&o).contains("panicked"), "{name}");
     }
     let cfg = d.join("board.toml");
     std::fs::write(&cfg, "[board]\nchips = 2\ncores = 3\n").unwrap();
     let o = machrt(&["run", good.to_str().unwrap(), "--config", cfg.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(125));
+    assert_eq!(o.status.code(), Some(1));
     assert!(text(&o).contains("cores"), "{}", text(&o));
     let o = machrt(&["run", good.to_str().unwrap(), "--threads", "4", "--trace", "9"]);
+    assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).contains("--trace"), "{}", text(&o));
+    let o = machrt(&["run", good.to_str().unwrap(), "--threads", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = machrt(&["run", "no/such/program.s"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     let trap = d.join("trap.s");
     std::fs::write(&trap, ".globl _start\n_start:\n nop\n sw zero, 0(zero)\n").unwrap();
     let o = machrt(&["run", trap.to_str().unwrap(), "--threads", "2"]);
@@ -275,16 +283,16 @@ fn render_rejects_bad_input_and_reports_a_stopped_kernel() {
     let d = scratch("render-bad");
     let out = d.join("x");
     let o = out.to_str().unwrap();
-    for (args, want) in [
-        (vec!["render", "--arch", "gpu", "-o", o], "unknown architecture `gpu`"),
-        (vec!["render", "--fidelity", "exact", "-o", o], "--fidelity `exact`"),
-        (vec!["render", "--chips", "0", "-o", o], "--chips 0"),
-        (vec!["render", "--res", "0x4", "-o", o], "--res `0x4`"),
-        (vec!["render", "no-such-scene.toml", "-o", o], "no-such-scene.toml"),
-        (vec!["render", "--res", "4096x4096", "-o", o], "use a smaller image"),
+    for (args, status, want) in [
+        (vec!["render", "--arch", "gpu", "-o", o], 2, "unknown architecture `gpu`"),
+        (vec!["render", "--fidelity", "exact", "-o", o], 2, "--fidelity `exact`"),
+        (vec!["render", "--chips", "0", "-o", o], 2, "--chips 0"),
+        (vec!["render", "--res", "0x4", "-o", o], 2, "--res `0x4`"),
+        (vec!["render", "no-such-scene.toml", "-o", o], 1, "no-such-scene.toml"),
+        (vec!["render", "--res", "4096x4096", "-o", o], 1, "use a smaller image"),
     ] {
         let r = machrt(&args);
-        assert_eq!(r.status.code(), Some(1), "{args:?}: {}", text(&r));
+        assert_eq!(r.status.code(), Some(status), "{args:?}: {}", text(&r));
         assert!(text(&r).contains(want), "{args:?}: {}", text(&r));
     }
     // A kernel run without a scene says what it needs.
@@ -348,7 +356,10 @@ fn timed_runs_profiles_configs_and_dram_traces_from_the_command_line() {
     assert!(listed[0].contains("fadd.s") && !listed[0].contains("100.00%"), "{listed:?}");
     // profile and config refuse what they cannot do.
     let o = machrt(&["profile", "--program", p, "--fidelity", "functional"]);
-    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = machrt(&["profile", "--program", p, "--res", "8x8"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("--res applies to a frame"), "{}", text(&o));
     let o = machrt(&["run", p, "--fidelity", "exact"]);
     assert_ne!(o.status.code(), Some(0));
     assert!(text(&o).contains("--fidelity `exact`"), "{}", text(&o));
@@ -423,12 +434,15 @@ fn compare_writes_the_table_for_each_architecture_and_chip_count() {
     assert!(out.join("conventional-2chips/report.json").is_file());
     // Refusals.
     let o = machrt(&["compare", "--archs", "gpu", "-o", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).contains("--archs"), "{}", text(&o));
+    let o = machrt(&["compare", "--archs", "mach-rt,mach-rt", "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("names mach-rt twice"), "{}", text(&o));
     let o = machrt(&["compare", "--fidelity", "functional", "-o", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).contains("needs timing"), "{}", text(&o));
     let o = machrt(&["compare", "--chips", "1,x", "-o", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).contains("--chips: `x`"), "{}", text(&o));
 }
