@@ -5,7 +5,7 @@
 use machrt_core::stream::Order;
 use machrt_timing::config::{
     CacheConfig, ChipModels, ConfigError, DramConfig, Energy, Fidelity, ICache, L3, Latencies, Link, RayHome, StreamHw,
-    Timing, Units,
+    Timing, Units, check_numbers,
 };
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -297,6 +297,11 @@ impl BoardConfig {
                 return Err(ConfigError::new(format!("{name}.interval = {}: must be 1 to 1024 cycles", u.interval)));
             }
         }
+        // Latencies live in 16 bits of the engine's predecoded instructions.
+        check_numbers("latency", &self.latency, Some(u64::from(u16::MAX)))?;
+        check_numbers("energy", &self.energy, None)?;
+        check_numbers("dram", &self.dram, None)?;
+        check_numbers("timing", &self.timing, None)?;
         self.l1.validate("l1")?;
         self.l2.validate("l2")?;
         if self.l1.line_bytes > self.l2.line_bytes {
@@ -477,6 +482,26 @@ mod tests {
         assert_eq!(BoardConfig::default().with_threads(64).unwrap().board.tms_per_chip, 4);
         assert_eq!(BoardConfig::default().with_threads(2048).unwrap().board.chips, 4);
         assert!(BoardConfig::default().with_threads(40).is_err());
+    }
+
+    #[test]
+    fn every_number_is_checked_finite_non_negative_and_in_range() {
+        let at = |text: &str| BoardConfig::parse("b.toml", text).unwrap_err().to_string();
+        assert_eq!(
+            at("[energy]\nl1_access = nan\n"),
+            "b.toml:2:13: error: energy.l1_access: must be a finite number, not NaN or infinite"
+        );
+        assert_eq!(
+            at("[energy]\nl2_access = -inf\n").lines().next(),
+            Some("b.toml:2:13: error: energy.l2_access: must be a finite number, not NaN or infinite")
+        );
+        assert_eq!(at("[energy]\nfp_add = -0.5\n"), "b.toml:2:10: error: energy.fp_add = -0.5: must not be negative");
+        assert_eq!(at("[dram]\nidd3n = -1.0\n").split(": ").nth(3), Some("must not be negative"));
+        assert_eq!(at("[latency]\nfp_div = 65536\n"), "b.toml:2:10: error: latency.fp_div = 65536: at most 65535");
+        // Every preset passes.
+        for p in PRESETS {
+            BoardConfig::preset(p).unwrap().validate().unwrap();
+        }
     }
 
     #[test]

@@ -50,12 +50,14 @@ pub struct FrameArgs {
     /// chip) or conventional (whole paths per thread, 1 chip).
     #[arg(long, value_name = "ARCH", default_value = "mach-rt")]
     pub arch: String,
-    /// Chips on the board (overrides the architecture's default and --config).
+    /// Chips on the board, 1..=256 (overrides the architecture's default and --config). Every
+    /// thread's stack must fit the 512 MiB stack region: at the default 64 KiB a thread, 16
+    /// chips of 512 threads; lower `run.stack_bytes` in a --config for more.
     #[arg(long, value_name = "N")]
     pub chips: Option<u32>,
     /// Simulation fidelity: `functional` (every instruction executed, no timing), `latency`
     /// (fixed latencies, no contention) or `contention` (the full models). Default: the
-    /// configuration's run.fidelity (functional).
+    /// configuration's run.fidelity (functional), except for `profile`, which times: contention.
     #[arg(long, value_name = "LEVEL")]
     pub fidelity: Option<String>,
     /// Board configuration (TOML, as `machrt run --config`; `machrt config --preset ARCH`

@@ -696,6 +696,34 @@ pub fn default_l2() -> CacheConfig {
     }
 }
 
+/// Checks every number of a section through its serialized form, so that a field added later
+/// is checked too: a real must be finite and at least 0 (a NaN or an infinity serializes as
+/// no number at all); a whole number at most `max_whole` when one is given.
+pub fn check_numbers<T: Serialize>(section: &str, value: &T, max_whole: Option<u64>) -> Result<(), ConfigError> {
+    let Ok(serde_json::Value::Object(fields)) = serde_json::to_value(value) else { return Ok(()) };
+    for (key, v) in fields {
+        let bad = |why: &str| ConfigError::new(format!("{section}.{key} = {v}: {why}"));
+        match v {
+            serde_json::Value::Null => {
+                return Err(ConfigError::new(format!("{section}.{key}: must be a finite number, not NaN or infinite")));
+            }
+            serde_json::Value::Number(ref n) if n.is_f64() && n.as_f64().is_some_and(|x| x < 0.0) => {
+                return Err(bad("must not be negative"));
+            }
+            serde_json::Value::Number(ref n) => {
+                if let (Some(max), Some(x)) = (max_whole, n.as_u64())
+                    && x > max
+                {
+                    return Err(bad(&format!("at most {max}")));
+                }
+            }
+            serde_json::Value::Object(_) => check_numbers(&format!("{section}.{key}"), &v, max_whole)?,
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 impl CacheConfig {
     pub fn validate(&self, name: &str) -> Result<(), ConfigError> {
         let p2 = |v: u32| v != 0 && v.is_power_of_two();
