@@ -40,6 +40,10 @@ pub const EM_RISCV: u16 = 243;
 pub const EF_RISCV_FLOAT_ABI_SINGLE: u32 = 0x0002;
 /// e_flags mask of the float ABI bits.
 pub const EF_RISCV_FLOAT_ABI_MASK: u32 = 0x0006;
+/// `e_flags`: the double-float ABI (ilp32d), which machrt does not implement.
+pub const EF_RISCV_FLOAT_ABI_DOUBLE: u32 = 0x0004;
+/// `e_flags`: the RV32E base (16 registers), which machrt does not implement.
+pub const EF_RISCV_RVE: u32 = 0x0008;
 /// e_flags: the compressed extension (not supported by machrt; rejected by the linker).
 pub const EF_RISCV_RVC: u32 = 0x0001;
 /// e_flags, machrt's own bit (outside the bits the RISC-V psABI assigns): the file uses Xrt

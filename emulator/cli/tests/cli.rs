@@ -211,7 +211,21 @@ fn run_reports_bad_programs_configs_and_traps() {
     let phoff = u32::from_le_bytes(bytes[28..32].try_into().unwrap()) as usize;
     let mut low = bytes.clone();
     low[phoff + 8..phoff + 12].copy_from_slice(&0x1000u32.to_le_bytes());
-    cases.push(("low", low, "outside the loadable part"));
+    cases.push(("low", low, "outside the program region"));
+    // A segment in the launch block, and one straddling the program region's end.
+    for (name, vaddr) in [("launch", 0x9000_0000u32), ("straddle", 0x8fff_fffc)] {
+        let mut b = bytes.clone();
+        b[phoff + 8..phoff + 12].copy_from_slice(&vaddr.to_le_bytes());
+        b[24..28].copy_from_slice(&vaddr.to_le_bytes());
+        cases.push((name, b, "outside the program region"));
+    }
+    // Built for the double-float ABI or for RV32E.
+    for (name, flag, want) in [("ilp32d", 0x4u32, "double-float (ilp32d) ABI"), ("rv32e", 0x8, "RV32E")] {
+        let mut b = bytes.clone();
+        let f = u32::from_le_bytes(b[36..40].try_into().unwrap()) & !0x6 | flag;
+        b[36..40].copy_from_slice(&f.to_le_bytes());
+        cases.push((name, b, want));
+    }
     for (name, b, want) in cases {
         let p = d.join(name);
         std::fs::write(&p, b).unwrap();

@@ -2,7 +2,10 @@
 //! returns its loadable segments, entry point and the symbols the run needs (`tohost`). Every
 //! defect is an error that says what and where; nothing here panics on any input.
 
-use machrt_isa::memmap::{EF_RISCV_RVC, EM_RISCV, PROGRAM_BASE, STACK_BASE};
+use machrt_isa::memmap::{
+    EF_RISCV_FLOAT_ABI_DOUBLE, EF_RISCV_FLOAT_ABI_MASK, EF_RISCV_FLOAT_ABI_SINGLE, EF_RISCV_RVC, EF_RISCV_RVE,
+    EM_RISCV, PROGRAM_BASE, PROGRAM_END,
+};
 
 /// A loadable segment.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -109,6 +112,20 @@ pub fn parse(data: &[u8]) -> Result<Program, ElfError> {
     if flags & EF_RISCV_RVC != 0 {
         return err("the executable uses the compressed (C) extension, which machrt does not implement");
     }
+    match flags & EF_RISCV_FLOAT_ABI_MASK {
+        0 | EF_RISCV_FLOAT_ABI_SINGLE => {}
+        abi => {
+            let name = if abi == EF_RISCV_FLOAT_ABI_DOUBLE { "double-float (ilp32d)" } else { "quad-float (ilp32q)" };
+            return err(format!(
+                "built for the {name} ABI; machrt implements RV32IMAF: compile with -mabi=ilp32f or -mabi=ilp32"
+            ));
+        }
+    }
+    if flags & EF_RISCV_RVE != 0 {
+        return err(
+            "built for RV32E (16 registers); machrt implements RV32I: compile with -mabi=ilp32f or -mabi=ilp32",
+        );
+    }
     let phentsize = r.u16(42, "e_phentsize")?;
     let phnum = r.u16(44, "e_phnum")?;
     let shentsize = r.u16(46, "e_shentsize")?;
@@ -142,10 +159,11 @@ pub fn parse(data: &[u8]) -> Result<Program, ElfError> {
             continue;
         }
         let end = u64::from(vaddr) + u64::from(memsz);
-        if vaddr < PROGRAM_BASE || end > u64::from(STACK_BASE) {
+        if vaddr < PROGRAM_BASE || end > u64::from(PROGRAM_END) {
             return err(format!(
-                "segment {i} at {vaddr:#010x}..{end:#010x} lies outside the loadable part of the memory map \
-                 ({PROGRAM_BASE:#010x}..{STACK_BASE:#010x})"
+                "segment {i} at {vaddr:#010x}..{end:#010x} lies outside the program region of the memory map \
+                 ({PROGRAM_BASE:#010x}..{PROGRAM_END:#010x}; the launch block, scene, stacks and stream \
+                 hardware above it are the host's)"
             ));
         }
         let bytes = r.bytes(offset, filesz, &format!("segment {i}"))?.to_vec();

@@ -665,9 +665,10 @@ mod tests {
 
     #[test]
     fn a_huge_code_segment_is_not_decoded_ahead_of_time() {
-        // `addi a0, zero, 0; ecall` in a 512 MiB executable segment (memsz, not file size).
+        // `addi a0, zero, 0; ecall` in a 256 MiB executable segment (memsz, not file size): the
+        // whole program region.
         let mut f = machrt_core::elf::minimal_executable(&[0x0000_0513, 0x05d0_0893, 0x0000_0073]);
-        f[52 + 20..52 + 24].copy_from_slice(&0x2000_0000u32.to_le_bytes());
+        f[52 + 20..52 + 24].copy_from_slice(&0x1000_0000u32.to_le_bytes());
         let program = machrt_core::elf::parse(&f).unwrap();
         let config = BoardConfig::default().with_threads(1).unwrap();
         let mut m = Machine::new(config, &program).unwrap();
