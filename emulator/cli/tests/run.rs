@@ -176,6 +176,18 @@ fn unhandled_traps_report_thread_pc_and_instruction() {
     let Outcome::Fault(r) = run(&mut m).0 else { panic!() };
     assert!(r.message.contains("load access fault") && r.message.contains("0x00000000"), "{}", r.message);
     assert!(r.instruction.contains("lw a0, 0x0(zero)"), "{}", r.instruction);
+    // The stream hardware's region is the stream units' own: a plain store or load there
+    // faults, as does an atomic; the top of the stack region below it is ordinary memory.
+    for (op, want) in [
+        ("sw a0, 0(t0)", "store/AMO access fault"),
+        ("lw a0, 8(t0)", "load access fault"),
+        ("amoadd.w a0, a0, (t0)", "store/AMO access fault"),
+    ] {
+        let src = format!(".globl _start\n_start:\n li t0, 0xe0000000\n sw a0, -4(t0)\n {op}\n");
+        let mut m = machine(&src, 1);
+        let Outcome::Fault(r) = run(&mut m).0 else { panic!("{op}") };
+        assert!(r.message.contains(want) && r.pc == 0x8000_0008, "{op}: {r}");
+    }
 }
 
 #[test]

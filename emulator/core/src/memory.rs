@@ -7,7 +7,7 @@
 //! to the reserved word since the thread's `lr.w`.
 
 use crate::hart::ThreadId;
-use machrt_isa::memmap::{PAGE_SIZE, PROGRAM_BASE, STREAM_END};
+use machrt_isa::memmap::{PAGE_SIZE, PROGRAM_BASE, STREAM_BASE};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicPtr, AtomicU32, AtomicUsize, Ordering::Acquire, Ordering::Relaxed, Ordering::SeqCst};
 
@@ -75,10 +75,13 @@ impl Default for Memory {
     }
 }
 
-/// Whether `addr` lies in a mapped region of the memory map.
+/// Whether a program's load or store may touch `addr`: the program, launch block, scene and
+/// stack regions. The stream hardware's region is the stream units' own (they keep rays,
+/// queues and hit records in their state, reached only through the Xrt stream
+/// instructions), so a plain access there faults like one outside the map.
 #[inline(always)]
 pub fn mapped(addr: u32) -> bool {
-    (PROGRAM_BASE..STREAM_END).contains(&addr)
+    (PROGRAM_BASE..STREAM_BASE).contains(&addr)
 }
 
 impl Memory {
@@ -429,6 +432,6 @@ mod record_tests {
         assert_eq!(across, [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14]);
         let untouched: [u32; 3] = m.load_words(0x9000_0000).unwrap();
         assert_eq!(untouched, [0; 3]);
-        assert_eq!(m.load_words::<3>(0xefff_fffc), Err(AccessFault(0xf000_0000)));
+        assert_eq!(m.load_words::<3>(0xdfff_fffc), Err(AccessFault(0xe000_0000)), "the stream region faults");
     }
 }
