@@ -96,6 +96,12 @@ pub fn load_obj(path: &Path, src: &dyn TextSource) -> Result<Mesh, MeshError> {
                 return Err(bad(path, format!("material `{}` has a negative or non-finite colour", m.name)));
             }
         }
+        if kd.iter().any(|&v| v > 1.0) {
+            return Err(bad(
+                path,
+                format!("material `{}` has a Kd above 1: a diffuse surface reflects at most what it receives", m.name),
+            ));
+        }
         mesh.materials.push(Material { name: m.name.clone(), kd, ke });
     }
     // Faces without a material get a default grey one.

@@ -160,6 +160,13 @@ pub struct SceneError {
     pub message: String,
 }
 
+/// A triangle's area (binary64, so that a tiny light is not taken for none).
+fn triangle_area(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> f64 {
+    let (a, b, c) =
+        (glam::DVec3::from(a.map(f64::from)), glam::DVec3::from(b.map(f64::from)), glam::DVec3::from(c.map(f64::from)));
+    0.5 * (b - a).cross(c - a).length()
+}
+
 fn err(location: impl Into<String>, message: impl Into<String>) -> SceneError {
     SceneError { location: location.into(), message: message.into() }
 }
@@ -305,6 +312,9 @@ impl Scene {
                 }
             }
             if let Some(kd) = o.kd {
+                if kd.iter().any(|&v| v > 1.0) {
+                    return Err(err(at(&key), "kd above 1: a diffuse surface reflects at most what it receives"));
+                }
                 m.kd = kd;
             }
             if let Some(ke) = o.ke {
@@ -321,15 +331,29 @@ impl Scene {
             {
                 return Err(err(here(), "light vertices must be finite and radiance not negative"));
             }
+            let v = &l.vertices;
+            let tris: &[[usize; 3]] = if v.len() == 4 { &[[0, 1, 2], [0, 2, 3]] } else { &[[0, 1, 2]] };
+            if tris.iter().any(|t| triangle_area(v[t[0]], v[t[1]], v[t[2]]) == 0.0) {
+                return Err(err(here(), "a light's vertices span no area (they coincide or lie on a line)"));
+            }
             let id = mesh.materials.len() as u32;
             mesh.materials.push(Material { name: format!("(light {})", i + 1), kd: [0.0; 3], ke: l.radiance });
-            let v = &l.vertices;
             mesh.triangles.push([v[0], v[1], v[2]]);
             mesh.material.push(id);
             if v.len() == 4 {
                 mesh.triangles.push([v[0], v[2], v[3]]);
                 mesh.material.push(id);
             }
+        }
+        let lit_area: f64 = mesh
+            .triangles
+            .iter()
+            .zip(&mesh.material)
+            .filter(|(_, m)| mesh.materials[**m as usize].is_emitter())
+            .map(|(t, _)| triangle_area(t[0], t[1], t[2]))
+            .sum();
+        if mesh.materials.iter().any(Material::is_emitter) && lit_area == 0.0 {
+            return Err(err(name, "the scene's emitting triangles span no area: no light can be sampled"));
         }
         if !mesh.materials.iter().any(Material::is_emitter) {
             return Err(err(

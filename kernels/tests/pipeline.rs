@@ -44,6 +44,20 @@ fn scene_files_are_strict() {
     assert!(e.contains("4096..=1048576"), "{e}");
     let e = scene_with("dark", TOML, CUBE_OBJ, "newmtl lamp\nKd 0.5 0.5 0.5\n").unwrap_err();
     assert!(e.contains("no light"), "{e}");
+    // Materials that gain energy, lights without area.
+    let e = scene_with("bright", TOML, CUBE_OBJ, "newmtl lamp\nKd 1.5 0.5 0.5\nKe 1 1 1\n").unwrap_err();
+    assert!(e.contains("m.mtl") || e.contains("m.obj"), "{e}");
+    assert!(e.contains("Kd above 1"), "{e}");
+    let e =
+        scene_with("brighter", &format!("{TOML}[materials.lamp]\nkd = [0.5, 1.01, 0.5]\n"), CUBE_OBJ, MTL).unwrap_err();
+    assert!(e.contains("kd above 1"), "{e}");
+    let line =
+        "[[light]]\nvertices = [[0.0, 2.0, 0.0], [1.0, 2.0, 0.0], [2.0, 2.0, 0.0]]\nradiance = [1.0, 1.0, 1.0]\n";
+    let e = scene_with("line-light", &format!("{TOML}{line}"), CUBE_OBJ, MTL).unwrap_err();
+    assert!(e.contains("light 1") && e.contains("span no area"), "{e}");
+    let flat = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 2 0 0\nusemtl lamp\nf 1 2 3\n";
+    let e = scene_with("flat-lamp", TOML, flat, MTL).unwrap_err();
+    assert!(e.contains("span no area"), "{e}");
 }
 
 #[test]
