@@ -48,7 +48,8 @@ fn bumpy(w: u32, h: u32) -> machrt_kernels::Prepared {
     // A folder per call: tests run in parallel and must not read each other's half-written files.
     static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../target/test-scratch/frame-bumpy-{n}"));
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../target/test-scratch/frame-bumpy-{n}"));
     std::fs::create_dir_all(&dir).unwrap();
     let mut obj = String::from("mtllib bumpy.mtl\nusemtl white\n");
     let (rings, segs) = (40, 90);
@@ -326,9 +327,14 @@ fn timed_runs_give_the_same_image_rays_and_hits() {
         o.hit_log = true;
         let functional = simulate(&p, &o).unwrap();
         assert!(functional.timing.is_none());
+        // The classes count each executed instruction once (an rt.fetch or rt.sync that waits
+        // and is retried is one).
+        let classes = |r: &machrt::frame::FrameRun| r.stats.by_class().iter().map(|(_, n)| n).sum::<u64>();
+        assert_eq!(classes(&functional), functional.stats.instructions, "{arch:?}");
         for fidelity in [Fidelity::Latency, Fidelity::Contention] {
             o.board.run.fidelity = fidelity;
             let run = simulate(&p, &o).unwrap_or_else(|e| panic!("{arch:?} {fidelity:?}: {e}"));
+            assert_eq!(classes(&run), run.stats.instructions, "{arch:?} {fidelity:?}");
             assert_eq!(first_difference(&run.frame.rgb, &want.rgb), None, "{arch:?} {fidelity:?}");
             assert_eq!(run.rays, functional.rays, "{arch:?} {fidelity:?}");
             assert_eq!(run.hit_log, functional.hit_log, "{arch:?} {fidelity:?}");

@@ -639,7 +639,15 @@ impl<'r> RoundCtx<'r> {
     fn settle(&self, chip: &mut Chip, local: usize, stop: Stop) -> Option<Outcome> {
         let h = &mut chip.harts[local];
         match stop {
-            Stop::Blocked => h.state = HartState::Blocked,
+            Stop::Blocked => {
+                h.state = HartState::Blocked;
+                // The waiting rt.fetch / rt.sync did not execute (it is retried): give back
+                // the opcode count the interpreter took when it began, so that the classes
+                // count executed instructions whatever the interleaving.
+                if let Some(Some(inst)) = h.code.get(h.pc) {
+                    chip.op_counts[inst.op as usize] -= 1;
+                }
+            }
             Stop::Exit(code) => h.state = HartState::Exited(code),
             Stop::Parked => h.state = HartState::Parked,
             Stop::Tohost(v) => return Some(Outcome::Tohost(v)),
