@@ -181,6 +181,17 @@ fn memory_latency_by_level_and_dram_row_state() {
 }
 
 #[test]
+fn a_load_nobody_reads_still_ends_the_frame_when_its_data_arrives() {
+    // `lui t0; lw t1, 0(t0)` then the exit's three instructions: the load issues at cycle 1
+    // and its data arrives 4 + 86 + 60 (closed row) = 150 cycles later, though the thread
+    // exits at cycle 5; the frame is the 151 cycles to the answer, at either fidelity.
+    let src = format!("    .globl _start\n_start:\n    lui t0, 0xa0000\n    lw t1, 0(t0){}", exit());
+    for fidelity in [Fidelity::Latency, Fidelity::Contention] {
+        assert_eq!(run(&src, 1, fidelity, |_| {}).cycles(), 151, "{fidelity:?}");
+    }
+}
+
+#[test]
 fn the_l3_is_shared_by_the_chips_of_the_board() {
     // Two chips of one thread each load the same line. Chip 0 loads it first (DRAM, bank
     // precharged: 149 stall cycles, as above); chip 1 spins 100 times round a 2-cycle loop,

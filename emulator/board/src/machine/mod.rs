@@ -337,7 +337,12 @@ impl Machine {
                 if limit != 0 && self.total >= limit {
                     return Outcome::InstructionLimit(self.total);
                 }
-                if self.chips.iter().all(|c| c.live == 0) {
+                let waiting_for_time = self.chips.iter().any(|c| c.timing.as_ref().is_some_and(|t| t.has_future()))
+                    || self.board.as_ref().is_some_and(|b| b.busy());
+                // Every thread is done, and no read a thread issued is still on its way (its
+                // answer ends the frame as late as it arrives).
+                let reads_out = self.chips.iter().any(|c| c.timing.as_ref().is_some_and(|t| t.awaits_reads()));
+                if self.chips.iter().all(|c| c.live == 0) && !reads_out {
                     let code = self
                         .chips
                         .iter()
@@ -350,9 +355,7 @@ impl Machine {
                     return Outcome::Exited(code);
                 }
                 let changed = self.chips.iter().zip(&versions).any(|(c, v)| c.stream.version != *v);
-                let waiting_for_time = self.chips.iter().any(|c| c.timing.as_ref().is_some_and(|t| t.has_future()))
-                    || self.board.as_ref().is_some_and(|b| b.busy());
-                if executed == 0 && !changed && !waiting_for_time {
+                if executed == 0 && !changed && !waiting_for_time && self.chips.iter().any(|c| c.live > 0) {
                     return Outcome::Deadlock(blocked_threads(&self.chips, &self.mem));
                 }
             }

@@ -402,7 +402,8 @@ impl ChipTiming {
     }
 
     fn board_answered(&mut self, id: u32, d: Cycle) {
-        self.last_cycle = self.last_cycle.max(d);
+        // Only answers a thread waits for end the frame: a prefetch the kernel never needed
+        // may still be on its way when the last thread exits.
         for (pending, d, w) in self.mem.resolve(id, d) {
             self.last_cycle = self.last_cycle.max(d);
             match w {
@@ -464,7 +465,17 @@ impl ChipTiming {
     pub fn finish(&mut self, local: usize) {
         let tp = &mut self.tps[local];
         tp.done_at = Some(tp.next);
-        self.last_cycle = self.last_cycle.max(tp.next);
+        // The chip is busy until the thread's last results land, read or not (a load whose
+        // value nobody uses still takes its DRAM read); results still pending on the board
+        // count when it answers.
+        let landed = tp.ready.iter().filter(|s| s.pending().is_none()).map(|s| s.cycle()).max();
+        self.last_cycle = self.last_cycle.max(tp.next).max(landed.unwrap_or(Cycle::ZERO));
+    }
+
+    /// Whether a thread's result still waits for the board (a read issued before the thread
+    /// ended counts: the frame ends when it arrives).
+    pub fn awaits_reads(&self) -> bool {
+        self.tps.iter().any(|t| t.ready.iter().any(|s| s.pending().is_some()))
     }
 
     /// Whether any thread can still run (now or after `until`), or waits for the board.
