@@ -37,6 +37,9 @@ pub struct CompareArgs {
     /// Output folder: compare.json, compare.csv, compare.md, and one report per run.
     #[arg(short, value_name = "OUTDIR")]
     pub o: PathBuf,
+    /// No progress on standard error (errors and the table are still printed).
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 fn parse_list<T: std::str::FromStr>(what: &str, s: &str) -> Result<Vec<T>, String> {
@@ -84,8 +87,8 @@ fn compare_inner(args: &CompareArgs) -> Result<ExitCode, Failure> {
     let mut spinner: Option<Spinner> = None;
     let result = run_comparison(&prepared, &scene_name, &want.rgb, &plan, &mut |p| match p {
         Progress::Start { arch, chips } => {
-            eprintln!("compare: {} on {} chip(s) at {} fidelity", arch.name(), chips, fidelity.name());
-            spinner = Some(Spinner::new(true));
+            let header = format!("compare: {} on {} chip(s) at {} fidelity", arch.name(), chips, fidelity.name());
+            spinner = Some(Spinner::new(&header, args.quiet));
         }
         Progress::Instructions(n) => spinner.iter().for_each(|s| s.observe(n)),
         Progress::Done => spinner = None,

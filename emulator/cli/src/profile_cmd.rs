@@ -97,7 +97,7 @@ fn profile_inner(mut args: ProfileArgs) -> Result<(), Failure> {
         } else {
             load_program(&args.program, &args.include).map_err(|e| e.say())?
         };
-        let spinner = Spinner::new(true);
+        let spinner = Spinner::new(&job.header(), args.frame.quiet);
         let run = simulate_observed(&job.prepared, &program, &job.opts, &mut |n| spinner.observe(n))
             .map_err(frame_failure)?;
         drop(spinner);

@@ -69,6 +69,9 @@ pub struct FrameArgs {
     /// Stop after this many simulated instructions in all (0: no limit).
     #[arg(long, value_name = "N")]
     pub max_instructions: Option<u64>,
+    /// No header line and no progress on standard error (errors are still printed).
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 #[derive(clap::Args)]
@@ -91,6 +94,25 @@ pub struct FrameJob {
     pub prepared: machrt_kernels::Prepared,
     pub scene_name: String,
     pub opts: FrameOptions,
+}
+
+impl FrameJob {
+    /// What is about to be simulated, in one line.
+    pub fn header(&self) -> String {
+        let (im, b) = (&self.prepared.scene.image, &self.opts.board);
+        format!(
+            "simulating {} at {}x{}, {} spp on {} ({} chips x {} TMs x {} TPs) at {} fidelity",
+            self.scene_name,
+            im.width,
+            im.height,
+            im.spp,
+            self.arch.name(),
+            b.board.chips,
+            b.board.tms_per_chip,
+            b.board.tps_per_tm,
+            b.run.fidelity.name()
+        )
+    }
 }
 
 /// Builds the board and the scene from the arguments.
@@ -135,7 +157,7 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, Failure> {
     std::fs::create_dir_all(&args.o).map_err(|e| format!("error: cannot create `{}`: {e}", args.o.display()))?;
     let (arch, prepared, scene_name) = (job.arch, &job.prepared, &job.scene_name);
     let program = kernel_program(arch.kernel()).map_err(|e| Failure::Program(e.say()))?;
-    let spinner = Spinner::new(true);
+    let spinner = Spinner::new(&job.header(), args.frame.quiet);
     let run = simulate_observed(prepared, &program, &job.opts, &mut |n| spinner.observe(n)).map_err(frame_failure)?;
     drop(spinner);
     let mut json = report(&run, prepared, arch, scene_name);

@@ -293,6 +293,27 @@ fn render_writes_the_image_and_the_report() {
 }
 
 #[test]
+fn long_work_shows_a_header_first_then_progress_lines_off_a_terminal() {
+    let d = scratch("progress");
+    let o = d.join("out");
+    let run = |quiet: bool| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_machrt"));
+        c.args(["render", "--res", "16x16", "-o", o.to_str().unwrap()]).current_dir(root());
+        if quiet {
+            c.arg("--quiet");
+        }
+        c.env("MACHRT_PROGRESS_EVERY", "0").output().expect("run machrt")
+    };
+    let r = run(false);
+    let err = String::from_utf8_lossy(&r.stderr);
+    let mut lines = err.lines();
+    assert!(lines.next().is_some_and(|l| l.starts_with("simulating (embedded) cornell-box.toml at 16x16")), "{err}");
+    assert!(lines.next().is_some_and(|l| l.contains("instructions simulated")), "{err}");
+    let r = run(true);
+    assert!(r.status.success() && r.stderr.is_empty(), "{}", text(&r));
+}
+
+#[test]
 fn render_rejects_bad_input_and_reports_a_stopped_kernel() {
     let d = scratch("render-bad");
     let out = d.join("x");
