@@ -118,7 +118,7 @@ fn soup() -> impl Strategy<Value = String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(3000))]
+    #![proptest_config(ProptestConfig::with_cases(machrt_isa::fuzz_cases(3000)))]
 
     #[test]
     fn disassembly_reassembles_to_the_same_word(word in any::<u32>()) {

@@ -21,3 +21,9 @@ pub use table::{Extension, Field, INSTRUCTIONS, InstrSpec, Opcode, Operand, Timi
 pub fn opcode_by_mnemonic(mnemonic: &str) -> Option<Opcode> {
     INSTRUCTIONS.iter().find(|r| r.mnemonic == mnemonic).map(|r| r.opcode)
 }
+
+/// Cases each never-panic harness of the workspace runs: `default`, or `MACHRT_FUZZ_CASES`
+/// for a long search (README, "How it is checked").
+pub fn fuzz_cases(default: u32) -> u32 {
+    std::env::var("MACHRT_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}

@@ -22,7 +22,7 @@ fn obj_line() -> impl Strategy<Value = String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
+    #![proptest_config(ProptestConfig::with_cases(machrt_isa::fuzz_cases(300)))]
 
     #[test]
     fn arbitrary_meshes_and_scene_files(lines in prop::collection::vec(obj_line(), 0..30), toml_junk in "[ -~\n]{0,80}", mtl in "[ -~\n]{0,60}") {

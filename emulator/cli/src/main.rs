@@ -427,3 +427,45 @@ fn main() -> ExitCode {
         },
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+    use proptest::prelude::*;
+
+    #[test]
+    fn the_command_line_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    /// Words a command line is made of: every subcommand and flag, values good and bad.
+    fn word() -> impl Strategy<Value = String> {
+        let mut words: Vec<String> = Vec::new();
+        for sub in Cli::command().get_subcommands() {
+            words.push(sub.get_name().to_string());
+            for a in sub.get_arguments() {
+                words.extend(a.get_long().map(|l| format!("--{l}")));
+                words.extend(a.get_short().map(|s| format!("-{s}")));
+            }
+        }
+        words.extend(["0", "1", "-1", "8x8", "0x4", "4096", "1,x", "mach-rt", "nan", "", "--", "-"].map(String::from));
+        prop_oneof![prop::sample::select(words), "[ -~]{0,8}"]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(machrt_isa::fuzz_cases(500)))]
+
+        /// Parsing any command line gives the arguments or clap's error (exit status 2),
+        /// never a panic.
+        #[test]
+        fn any_command_line_parses_or_is_refused(words in prop::collection::vec(word(), 0..8)) {
+            let args = std::iter::once("machrt".to_string()).chain(words);
+            if let Err(e) = Cli::try_parse_from(args) {
+                let help = matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+                    | clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand);
+                prop_assert!(help || e.exit_code() == i32::from(status::USAGE), "{e}");
+            }
+        }
+    }
+}

@@ -389,6 +389,8 @@ mod never_panic {
     use proptest::prelude::*;
 
     proptest! {
+        #![proptest_config(ProptestConfig::with_cases(machrt_isa::fuzz_cases(256)))]
+
         #[test]
         fn arbitrary_bytes_are_an_error_or_a_program(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
             let _ = parse(&bytes);

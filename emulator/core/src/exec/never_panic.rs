@@ -6,6 +6,8 @@ use crate::stream::{Order, StreamUnit};
 use proptest::prelude::*;
 
 proptest! {
+    #![proptest_config(ProptestConfig::with_cases(machrt_isa::fuzz_cases(256)))]
+
     /// Any decodable word, on any register values and with memory or without, executes
     /// to a next PC, a trap or a stop: never a panic.
     #[test]
