@@ -341,8 +341,8 @@ impl Machine {
                     || self.board.as_ref().is_some_and(|b| b.busy());
                 // Every thread is done, and no read a thread issued is still on its way (its
                 // answer ends the frame as late as it arrives).
-                let reads_out = self.chips.iter().any(|c| c.timing.as_ref().is_some_and(|t| t.awaits_reads()));
-                if self.chips.iter().all(|c| c.live == 0) && !reads_out {
+                let reads_out = || self.chips.iter().any(|c| c.timing.as_ref().is_some_and(|t| t.awaits_reads()));
+                if self.chips.iter().all(|c| c.live == 0) && !reads_out() {
                     let code = self
                         .chips
                         .iter()
