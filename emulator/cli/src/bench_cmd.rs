@@ -95,3 +95,67 @@ pub fn bench(scene: Option<PathBuf>, max_threads: u32) -> Result<(), String> {
     println!(" bytes/thread: thread state + touched pages (program, scene, stacks) / threads)");
     Ok(())
 }
+
+/// `machrt bench --fidelity all`: one frame at every fidelity (`machrt_frame::bench`).
+pub fn sweep(
+    scene: Option<PathBuf>,
+    arch: &str,
+    chips: u32,
+    res: String,
+    o: Option<PathBuf>,
+) -> Result<(), crate::status::Failure> {
+    use crate::status::usage;
+    use machrt::frame::bench::{Step, fidelity_sweep};
+    let arch = machrt::frame::Arch::parse(arch).map_err(|e| usage(format!("error: --arch: {e}")))?;
+    let path = scene.unwrap_or_else(|| {
+        let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../kernels/scenes/bunny.toml"));
+        p.canonicalize().unwrap_or(p)
+    });
+    let scene = crate::load_scene(Some(path), Some(res), None)?;
+    let name = scene.name.clone();
+    let prepared = machrt_kernels::prepare(scene).map_err(|e| e.say())?;
+    let mut board = BoardConfig::preset(arch.name()).map_err(|e| e.say())?;
+    if !(1..=256).contains(&chips) {
+        return Err(usage(format!("error: --chips {chips}: allowed 1..=256")));
+    }
+    board.board.chips = chips;
+    board.validate().map_err(|e| format!("error: {e}"))?;
+    let mut spinner: Option<crate::progress::Spinner> = None;
+    let report = fidelity_sweep(&prepared, &name, arch, &board, &mut |s| match s {
+        Step::Reference => eprintln!("bench: the host reference renderer on {name}"),
+        Step::Run { fidelity, workers } => {
+            spinner = None;
+            let header = format!("bench: {} at {} fidelity on {workers} host worker(s)", arch.name(), fidelity.name());
+            spinner = Some(crate::progress::Spinner::new(&header, false));
+        }
+        Step::Instructions(n) => spinner.iter().for_each(|s| s.observe(n)),
+    })
+    .map_err(crate::status::frame_failure)?;
+    drop(spinner);
+    println!(
+        "machrt bench --fidelity all: {} on {} ({} chips), {}x{}, {} host cores; reference renderer {:.2} s",
+        report.scene, report.arch, report.chips, report.width, report.height, report.cores, report.reference_seconds
+    );
+    println!(
+        "{:<11} {:>7} {:>14} {:>9} {:>9} {:>12} {:>14}",
+        "fidelity", "workers", "instructions", "seconds", "MIPS", "cycles", "cycles/s"
+    );
+    for r in &report.runs {
+        let cycles = r.cycles.map_or("-".to_string(), |c| c.to_string());
+        let rate = r.cycles_per_second.map_or("-".to_string(), |c| format!("{c:.0}"));
+        println!(
+            "{:<11} {:>7} {:>14} {:>9.2} {:>9.1} {:>12} {:>14}",
+            r.fidelity, r.workers, r.instructions, r.seconds, r.mips, cycles, rate
+        );
+    }
+    println!("emulation overhead against the reference (functional, all workers): {:.2}x", report.emulation_overhead);
+    println!("contention time over functional time: {:.2}x", report.contention_over_functional);
+    println!("latency faster than contention: {:.2}x", report.latency_speedup_over_contention);
+    let speedups: Vec<String> = report.worker_speedup.iter().map(|(f, x)| format!("{f} {x:.2}x")).collect();
+    println!("all workers against one: {}", speedups.join(", "));
+    if let Some(path) = o {
+        let text = serde_json::to_string_pretty(&report).map_err(|e| format!("error: {e}"))?;
+        std::fs::write(&path, text).map_err(|e| format!("error: cannot write `{}`: {e}", path.display()))?;
+    }
+    Ok(())
+}

@@ -137,14 +137,37 @@ enum Command {
         BVH-traversal microkernel (rt.box, rt.tri, a per-thread stack) on 1 thread and on a full \
         board, with one host worker and with all cores, checking the results are identical. \
         Prints simulated instructions per host second (MIPS) and memory per thread.\n\n\
-        Examples:\n  machrt bench\n  machrt bench --scene kernels/scenes/bunny.toml")]
+        With --fidelity all: one frame (by default the benchmark frame of BENCHMARKS.md, the \
+        conventional kernel on the bunny, 8 chips, 512x512) rendered by the host reference, then \
+        simulated functionally, at latency and at contention fidelity, each on one host worker \
+        and on all, every image checked against the reference; prints each run's MIPS and \
+        simulated cycles a second, and the ratios: emulation overhead, contention against \
+        functional, latency against contention, the workers' speed-up.\n\n\
+        Examples:\n  machrt bench\n  machrt bench --scene kernels/scenes/bunny.toml\n  \
+        machrt bench --fidelity all\n  machrt bench --fidelity all --scene kernels/scenes/sponza.toml --arch mach-rt --res 1024x1024")]
     Bench {
-        /// Scene for the traversal kernel (TOML); the embedded Cornell box when omitted.
+        /// Scene (TOML) for the traversal kernel, or the frame with --fidelity all; the
+        /// embedded Cornell box (kernels/scenes/bunny.toml with --fidelity all) when omitted.
         #[arg(long, value_name = "SCENE.toml")]
         scene: Option<PathBuf>,
         /// Threads of the full-board runs.
         #[arg(long, value_name = "N", default_value_t = 4096)]
         threads: u32,
+        /// `all`: the frame at every fidelity instead of the functional microkernels.
+        #[arg(long, value_name = "all")]
+        fidelity: Option<String>,
+        /// With --fidelity all: the architecture.
+        #[arg(long, value_name = "ARCH", default_value = "conventional")]
+        arch: String,
+        /// With --fidelity all: chips on the board.
+        #[arg(long, value_name = "N", default_value_t = 8)]
+        chips: u32,
+        /// With --fidelity all: the image size.
+        #[arg(long, value_name = "WxH", default_value = "512x512")]
+        res: String,
+        /// With --fidelity all: also write the runs and ratios as JSON.
+        #[arg(short, value_name = "FILE.json")]
+        o: Option<PathBuf>,
     },
     /// Run a program on the simulated board (functional: every thread, no timing).
     #[command(long_about = "Run one program on every thread processor of the board (SPMD: each \
@@ -317,11 +340,17 @@ fn run(command: Command) -> Result<(), Failure> {
         Command::Run(_) | Command::Render(_) | Command::Profile(_) | Command::Compare(_) => {
             unreachable!("main runs `machrt run` and `machrt render` itself: they have their own exit statuses")
         }
-        Command::Bench { scene, threads } => Ok(bench_cmd::bench(scene, threads)?),
+        Command::Bench { scene, threads, fidelity: None, .. } => Ok(bench_cmd::bench(scene, threads)?),
+        Command::Bench { scene, fidelity: Some(f), arch, chips, res, o, .. } => {
+            if f != "all" {
+                return Err(usage(format!("error: --fidelity `{f}`: bench takes `all` (or no --fidelity)")));
+            }
+            bench_cmd::sweep(scene, &arch, chips, res, o)
+        }
     }
 }
 
-fn load_scene(
+pub(crate) fn load_scene(
     scene: Option<PathBuf>,
     res: Option<String>,
     spp: Option<u32>,

@@ -53,7 +53,9 @@ pub fn usage(m: impl Into<String>) -> Failure {
 pub fn frame_failure(e: machrt::frame::FrameError) -> Failure {
     use crate::say::Say;
     match e {
-        machrt::frame::FrameError::Run { .. } | machrt::frame::FrameError::Kernel(_) => Failure::Program(e.say()),
+        machrt::frame::FrameError::Run { .. }
+        | machrt::frame::FrameError::Kernel(_)
+        | machrt::frame::FrameError::Differs { .. } => Failure::Program(e.say()),
         _ => Failure::Input(e.say()),
     }
 }

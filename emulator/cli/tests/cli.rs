@@ -293,6 +293,41 @@ fn render_writes_the_image_and_the_report() {
 }
 
 #[test]
+fn bench_runs_one_frame_at_every_fidelity_and_gives_the_ratios() {
+    let d = scratch("bench");
+    let j = d.join("bench.json");
+    let scene = "kernels/scenes/cornell-box/cornell-box.toml";
+    let o = machrt(&[
+        "bench",
+        "--fidelity",
+        "all",
+        "--scene",
+        scene,
+        "--res",
+        "8x8",
+        "--chips",
+        "1",
+        "-o",
+        j.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("latency faster than contention"), "{}", text(&o));
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&j).unwrap()).unwrap();
+    let runs = r["runs"].as_array().unwrap();
+    let fidelities: Vec<&str> = runs.iter().map(|x| x["fidelity"].as_str().unwrap()).collect();
+    assert!(
+        fidelities.contains(&"functional") && fidelities.contains(&"latency") && fidelities.contains(&"contention")
+    );
+    // Every run simulates the same instructions (the conventional kernel does the same work
+    // at every fidelity), and the timed ones say their cycles.
+    assert!(runs.iter().all(|x| x["instructions"] == runs[0]["instructions"]), "{runs:?}");
+    assert!(runs.iter().filter(|x| x["fidelity"] != "functional").all(|x| x["cycles"].as_u64().unwrap() > 0));
+    assert!(r["emulation_overhead"].as_f64().unwrap() > 0.0 && r["contention_over_functional"].as_f64().unwrap() > 0.0);
+    let o = machrt(&["bench", "--fidelity", "contention"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
+#[test]
 fn long_work_shows_a_header_first_then_progress_lines_off_a_terminal() {
     let d = scratch("progress");
     let o = d.join("out");

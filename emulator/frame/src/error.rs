@@ -59,6 +59,9 @@ pub enum FrameError {
     /// instruction limit, a non-zero exit); `detail` lists threads where that helps.
     #[error("{}{detail}", outcome_error(outcome))]
     Run { outcome: Outcome, detail: String },
+    /// A simulated image that differs from the host reference's.
+    #[error("the simulated image at {fidelity} fidelity on {workers} host workers differs from the reference image")]
+    Differs { fidelity: &'static str, workers: u32 },
 }
 
 /// A run that did not end with every thread exiting 0, in words (empty for one that did).

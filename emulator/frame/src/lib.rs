@@ -7,6 +7,7 @@ pub mod compare;
 pub mod error;
 pub mod load;
 
+pub mod bench;
 pub use error::{FrameError, LoadError, UnknownArch, outcome_error};
 
 use machrt_asm::link::LinkInput;
