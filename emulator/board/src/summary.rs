@@ -50,18 +50,6 @@ pub struct Totals {
     pub energy_total: f64,
 }
 
-fn ratio(a: u64, b: u64) -> f64 {
-    if b == 0 { 0.0 } else { a as f64 / b as f64 }
-}
-
-fn hit_rate(c: &CacheCounts) -> f64 {
-    ratio(c.load_hits + c.store_hits, c.accesses())
-}
-
-fn load_hit_rate(c: &CacheCounts) -> f64 {
-    ratio(c.load_hits, c.load_hits + c.load_misses)
-}
-
 impl Totals {
     fn stall(&self, r: Reason) -> u64 {
         self.stalls[r as usize]
@@ -104,21 +92,21 @@ pub const SUMMARY_STATS: Table<Totals> = machrt_timing::table![Totals:
     (count "units.int_mul_div.ops", "ops", "operations issued into the integer multiply / divide units", |v| v.unit_ops[3]),
     ("units.int_mul_div.utilisation", "ratio", "busy cycles / (cycles x pipelines x TMs)", |v| v.unit_utilisation[3]),
     (count "l1.accesses", "accesses", "L1 line loads and stores, every TM", |v| v.l1.accesses()),
-    ("l1.hit_rate", "ratio", "L1 hits / accesses", |v| hit_rate(&v.l1)),
-    ("l1.load_hit_rate", "ratio", "L1 load hits / loads", |v| load_hit_rate(&v.l1)),
+    ("l1.hit_rate", "ratio", "L1 hits / accesses", |v| v.l1.hit_rate()),
+    ("l1.load_hit_rate", "ratio", "L1 load hits / loads", |v| v.l1.load_hit_rate()),
     (count "l2.accesses", "accesses", "L2 line loads and stores, every chip", |v| v.l2.accesses()),
-    ("l2.hit_rate", "ratio", "L2 hits / accesses", |v| hit_rate(&v.l2)),
-    ("l2.load_hit_rate", "ratio", "L2 load hits / loads", |v| load_hit_rate(&v.l2)),
+    ("l2.hit_rate", "ratio", "L2 hits / accesses", |v| v.l2.hit_rate()),
+    ("l2.load_hit_rate", "ratio", "L2 load hits / loads", |v| v.l2.load_hit_rate()),
     (count "l2.writebacks", "lines", "dirty L2 lines written to the L3", |v| v.l2.writebacks),
     (count "l3.accesses", "accesses", "L3 line reads and write-backs", |v| v.l3.accesses()),
-    ("l3.hit_rate", "ratio", "L3 hits / accesses", |v| hit_rate(&v.l3)),
-    ("l3.load_hit_rate", "ratio", "L3 read hits / reads", |v| load_hit_rate(&v.l3)),
+    ("l3.hit_rate", "ratio", "L3 hits / accesses", |v| v.l3.hit_rate()),
+    ("l3.load_hit_rate", "ratio", "L3 read hits / reads", |v| v.l3.load_hit_rate()),
     (count "l3.writebacks", "lines", "dirty L3 lines written to DRAM", |v| v.l3.writebacks),
     (count "dram.reads", "lines", "DRAM line reads", |v| v.dram.reads),
     (count "dram.writes", "lines", "DRAM line writes", |v| v.dram.writes),
     ("dram.bytes", "bytes", "bytes read and written", |v| v.dram_bytes),
-    ("dram.row_hit_rate", "ratio", "row hits / accesses", |v| ratio(v.dram.row_hits, v.dram.row_hits + v.dram.row_misses + v.dram.row_conflicts)),
-    ("dram.avg_read_latency_cycles", "cycles", "mean cycles from a read's arrival to its data", |v| ratio(v.dram.read_latency_sum, v.dram.reads)),
+    ("dram.row_hit_rate", "ratio", "row hits / accesses", |v| v.dram.row_hit_rate()),
+    ("dram.avg_read_latency_cycles", "cycles", "mean cycles from a read's arrival to its data", |v| v.dram.avg_read_latency()),
     ("dram.avg_bandwidth_gbs", "GB/s", "bytes over the frame time", |v| v.dram_bytes / v.seconds / 1e9),
     ("dram.peak_bandwidth_gbs", "GB/s", "highest bandwidth over one timeline bucket", |v| v.dram_peak_gbs),
     (count "dram.refreshes", "commands", "all-bank refreshes", |v| v.dram.refreshes),

@@ -115,10 +115,7 @@ pub fn sweep(
     let name = scene.name.clone();
     let prepared = machrt_kernels::prepare(scene).map_err(|e| e.say())?;
     let mut board = BoardConfig::preset(arch.name()).map_err(|e| e.say())?;
-    if !(1..=256).contains(&chips) {
-        return Err(usage(format!("error: --chips {chips}: allowed 1..=256")));
-    }
-    board.board.chips = chips;
+    board.board.chips = crate::render_cmd::chips_arg(chips)?;
     board.validate().map_err(|e| format!("error: {e}"))?;
     let mut spinner: Option<crate::progress::Spinner> = None;
     let report = fidelity_sweep(&prepared, &name, arch, &board, &mut |s| match s {

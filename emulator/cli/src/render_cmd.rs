@@ -115,6 +115,11 @@ impl FrameJob {
     }
 }
 
+/// A `--chips` value: 1 to 256 (the stack region bounds it further; `validate` says so).
+pub fn chips_arg(c: u32) -> Result<u32, Failure> {
+    if (1..=256).contains(&c) { Ok(c) } else { Err(usage(format!("error: --chips {c}: allowed 1..=256"))) }
+}
+
 /// Builds the board and the scene from the arguments.
 pub fn frame_job(args: &FrameArgs) -> Result<FrameJob, Failure> {
     let arch = Arch::parse(&args.arch).map_err(|e| usage(format!("error: --arch: {e}")))?;
@@ -126,10 +131,7 @@ pub fn frame_job(args: &FrameArgs) -> Result<FrameJob, Failure> {
         board.run.fidelity = Fidelity::parse(f).map_err(|e| usage(format!("error: --fidelity {e}")))?;
     }
     if let Some(c) = args.chips {
-        if !(1..=256).contains(&c) {
-            return Err(usage(format!("error: --chips {c}: allowed 1..=256")));
-        }
-        board.board.chips = c;
+        board.board.chips = chips_arg(c)?;
     }
     if let Some(h) = args.host.host_threads {
         board.run.host_threads = h;

@@ -35,6 +35,21 @@ impl CacheCounts {
     pub fn accesses(&self) -> u64 {
         self.load_hits + self.load_misses + self.store_hits + self.store_misses
     }
+
+    /// Hits over accesses (0 for none).
+    pub fn hit_rate(&self) -> f64 {
+        ratio(self.load_hits + self.store_hits, self.accesses())
+    }
+
+    /// Load hits over loads (0 for none).
+    pub fn load_hit_rate(&self) -> f64 {
+        ratio(self.load_hits, self.load_hits + self.load_misses)
+    }
+}
+
+/// `a / b`, 0 when `b` is.
+pub fn ratio(a: u64, b: u64) -> f64 {
+    if b == 0 { 0.0 } else { a as f64 / b as f64 }
 }
 
 impl std::ops::AddAssign for CacheCounts {

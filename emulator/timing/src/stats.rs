@@ -157,10 +157,6 @@ impl Registry {
     }
 }
 
-fn ratio(a: u64, b: u64) -> f64 {
-    if b == 0 { 0.0 } else { a as f64 / b as f64 }
-}
-
 /// What a TM's thread processors report.
 pub struct TpView {
     pub issued: u64,
@@ -194,7 +190,7 @@ pub struct CacheView {
 
 impl CacheView {
     pub fn hit_rate(&self) -> f64 {
-        ratio(self.counts.load_hits + self.counts.store_hits, self.counts.accesses())
+        self.counts.hit_rate()
     }
 }
 
@@ -318,10 +314,10 @@ pub const DRAM_STATS: Table<DramView> = table![DramView:
     ("row_hits", "accesses", "accesses to the open row", |v| v.counts.row_hits),
     ("row_misses", "accesses", "accesses to a precharged bank", |v| v.counts.row_misses),
     ("row_conflicts", "accesses", "accesses that closed another row", |v| v.counts.row_conflicts),
-    ("row_hit_rate", "ratio", "row hits / accesses", |v| if v.counts.reads + v.counts.writes == 0 { 0.0 } else { ratio(v.counts.row_hits, v.counts.row_hits + v.counts.row_misses + v.counts.row_conflicts) }),
+    ("row_hit_rate", "ratio", "row hits / accesses", |v| v.counts.row_hit_rate()),
     ("activates", "commands", "ACT commands", |v| v.counts.activates),
     ("refreshes", "commands", "all-bank refreshes scheduled", |v| v.counts.refreshes),
-    ("avg_read_latency", "cycles", "mean cycles from a read's arrival to its data", |v| ratio(v.counts.read_latency_sum, v.counts.reads)),
+    ("avg_read_latency", "cycles", "mean cycles from a read's arrival to its data", |v| v.counts.avg_read_latency()),
     ("bytes", "bytes", "bytes read and written", |v| v.bytes),
     ("avg_bandwidth", "GB/s", "bytes over the frame time", |v| v.bytes as f64 / v.seconds / 1e9),
     ("peak_bandwidth", "GB/s", "highest bandwidth over one timeline bucket", |v| v.peak_gbs),

@@ -75,6 +75,18 @@ pub struct DramCounts {
     pub last_data: u64,
 }
 
+impl DramCounts {
+    /// Row hits over all row accesses (0 for none).
+    pub fn row_hit_rate(&self) -> f64 {
+        crate::cache::ratio(self.row_hits, self.row_hits + self.row_misses + self.row_conflicts)
+    }
+
+    /// Mean cycles from a read's arrival to its data (0 for no reads).
+    pub fn avg_read_latency(&self) -> f64 {
+        crate::cache::ratio(self.read_latency_sum, self.reads)
+    }
+}
+
 impl std::ops::AddAssign for DramCounts {
     fn add_assign(&mut self, b: DramCounts) {
         self.reads += b.reads;

@@ -132,7 +132,6 @@ pub fn replay(cfg: &DramConfig, request_bytes: u32, requests: &[TraceRequest]) -
     let end = c.last_data.max(done.get()).max(1);
     let bytes = (c.reads + c.writes) * u64::from(request_bytes);
     let seconds = end as f64 / (cfg.clock_ghz * 1e9);
-    let accesses = (c.row_hits + c.row_misses + c.row_conflicts).max(1);
     TraceReport {
         requests: requests.len(),
         reads: c.reads,
@@ -141,7 +140,7 @@ pub fn replay(cfg: &DramConfig, request_bytes: u32, requests: &[TraceRequest]) -
         avg_read_latency_cycles: if reads == 0 { 0.0 } else { read_latency as f64 / reads as f64 },
         cycles_waiting_for_queue_room: waited,
         bandwidth_gbs: bytes as f64 / seconds / 1e9,
-        row_hit_rate: c.row_hits as f64 / accesses as f64,
+        row_hit_rate: c.row_hit_rate(),
         row_hits: c.row_hits,
         row_misses: c.row_misses,
         row_conflicts: c.row_conflicts,
