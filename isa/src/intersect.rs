@@ -314,26 +314,53 @@ pub fn ray_triangle_any(ray: &Ray, v: &[[f32; 3]; 3]) -> bool {
     ray_triangle(ray, v).is_some()
 }
 
-/// The constants of [`offset_origin`] (Ray Tracing Gems, ch. 6).
+/// The constants of [`offset_origin`] and [`origin_step`].
 pub mod offset {
-    /// Below this magnitude a coordinate moves by a float offset instead of an integer one.
-    pub const ORIGIN: f32 = 1.0 / 32.0;
-    pub const FLOAT_SCALE: f32 = 1.0 / 65536.0;
-    pub const INT_SCALE: f32 = 256.0;
+    /// The offset per unit of a coordinate's power of two: 4 units in its last place (2^-23
+    /// each). A hit point's coordinate is rounded by up to half a unit and the offset point's
+    /// by another half, so this is twice the bound of both together.
+    pub const ULP_SCALE: f32 = 1.0 / 2_097_152.0;
+    /// The scene-relative step as a fraction of the scene's size (a power of two): 2^-17,
+    /// 64 units in the last place of the largest coordinate differences a hit point is computed
+    /// from, far above the error of a distance along a ray crossing the scene.
+    pub const SCENE_FRACTION: f64 = 1.0 / 131_072.0;
+    /// The largest power of two a scene size rounds to, either way (2^-100..2^100), so the
+    /// step stays a normal binary32 number.
+    pub const MAX_EXPONENT: i32 = 100;
+}
+
+/// The smallest power of two at least `size` (within 2^-100..2^100); a size that is zero,
+/// negative or not finite counts as 1. The unit the origin offset and the scene's recentring
+/// work in.
+pub fn size_power_of_two(size: f64) -> f64 {
+    let size = if size.is_finite() && size > 0.0 { size } else { 1.0 };
+    let k = (size.log2().ceil() as i32).clamp(-offset::MAX_EXPONENT, offset::MAX_EXPONENT);
+    // log2 can round down across a power of two; the next one up is always safe.
+    let pow2 = 2f64.powi(k);
+    if pow2 < size && k < offset::MAX_EXPONENT { pow2 * 2.0 } else { pow2 }
+}
+
+/// The scene-relative step of [`offset_origin`] for a scene `size` across (the largest extent
+/// of its geometry and camera): `SCENE_FRACTION` of [`size_power_of_two`]. A power of two, so
+/// scaling a scene by 2^k scales every offset exactly and the image does not change.
+pub fn origin_step(size: f64) -> f32 {
+    (size_power_of_two(size) * offset::SCENE_FRACTION) as f32
 }
 
 /// Offsets a secondary ray's origin along the geometric normal `n` (pointing to the side the
-/// ray leaves on) so it cannot re-hit the surface it starts on (Waechter and Binder, Ray
-/// Tracing Gems ch. 6): integer ULP steps away from the origin, a float step near it.
-pub fn offset_origin(p: [f32; 3], n: [f32; 3]) -> [f32; 3] {
-    use offset::{FLOAT_SCALE, INT_SCALE, ORIGIN};
-    let mut out = [0.0; 3];
-    for i in 0..3 {
-        // `as i32` saturates, so huge or non-finite normals give a defined result.
-        let of_i = (INT_SCALE * n[i]) as i32;
-        let bits = p[i].to_bits() as i32;
-        let moved = f32::from_bits(if p[i] < 0.0 { bits.wrapping_sub(of_i) } else { bits.wrapping_add(of_i) } as u32);
-        out[i] = if p[i].abs() < ORIGIN { p[i] + FLOAT_SCALE * n[i] } else { moved };
-    }
-    out
+/// ray leaves on) so it cannot re-hit the surface it starts on: `p + d n` with
+/// `d = step + ULP_SCALE * sum_i |n_i| 2^e(p_i)`, where `2^e(x)` is `x`'s power of two (its bits
+/// with the mantissa cleared; 0 for zero and subnormals).
+///
+/// The two terms are the two errors of a hit point `o + t dir`: its coordinates' own rounding,
+/// which grows with their magnitude (a scene far from the origin), and the error of the
+/// distance, which grows with the scene's size (`step`, from [`origin_step`]; it also covers
+/// the cancellation that leaves a coordinate near zero after a long ray). Moving along `n` by
+/// the projected error bound (as pbrt-v4 does) keeps tilted surfaces safe on every axis.
+/// Both terms are relative, so the offset follows the scene when it is scaled or moved.
+pub fn offset_origin(p: [f32; 3], n: [f32; 3], step: f32) -> [f32; 3] {
+    let magnitude = |x: f32| f32::from_bits(x.to_bits() & 0x7f80_0000);
+    let a = [n[0].abs() * magnitude(p[0]), n[1].abs() * magnitude(p[1]), n[2].abs() * magnitude(p[2])];
+    let d = step + offset::ULP_SCALE * ((a[0] + a[1]) + a[2]);
+    [p[0] + d * n[0], p[1] + d * n[1], p[2] + d * n[2]]
 }

@@ -372,14 +372,41 @@ fn closed_meshes_millions_of_rays() {
 #[test]
 fn origin_offset_moves_off_the_surface() {
     let n = [0.0, 0.0, 1.0];
+    let step = origin_step(2.0);
     for z in [0.0f32, 1e-3, -1e-3, 1.0, -1.0, 1e6, -1e6] {
         let p = [0.5, -0.5, z];
-        let q = offset_origin(p, n);
+        let q = offset_origin(p, n, step);
         assert!(q[2] > z, "z {z}: {}", q[2]);
         assert_eq!((q[0], q[1]), (0.5, -0.5), "no move across a zero normal component");
         // The new origin no longer hits the plane it sits on when leaving along n.
         let plane = [[-10.0, -10.0, z], [10.0, -10.0, z], [0.0, 10.0, z]];
         assert!(ray_triangle(&ray(q, [0.3, 0.2, 1.0]), &plane).is_none());
     }
-    let _ = offset_origin([f32::NAN, f32::INFINITY, 0.0], [f32::INFINITY, f32::NAN, -1.0]);
+    let _ = offset_origin([f32::NAN, f32::INFINITY, 0.0], [f32::INFINITY, f32::NAN, -1.0], step);
+}
+
+/// The offset is relative: a scene scaled by a power of two gets the offsets scaled by it,
+/// exactly, and a coordinate far from the origin moves by a few units in its last place.
+#[test]
+fn origin_offset_follows_scale_and_position() {
+    assert_eq!(origin_step(2.0), 1.0 / 65536.0);
+    assert_eq!(origin_step(1.5), 1.0 / 65536.0);
+    assert_eq!(origin_step(2.0001), 1.0 / 32768.0);
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        assert_eq!(origin_step(bad), origin_step(1.0), "{bad}");
+    }
+    assert!(origin_step(1e300).is_normal() && origin_step(1e-300).is_normal());
+    let n = [0.6f32, -0.48, 0.64];
+    let p = [0.3f32, -1.7, 0.01];
+    let base = offset_origin(p, n, origin_step(2.0));
+    for k in -40i32..=40 {
+        let s = 2f32.powi(k);
+        let q = offset_origin(p.map(|x| x * s), n, origin_step(2.0 * f64::from(s)));
+        assert_eq!(q, base.map(|x| x * s), "scale 2^{k}");
+    }
+    // Moved 2e4 along x: a step of 4 units in the last place of 2e4 (2^-9 each) along x.
+    let far = [20000.0f32, 0.0, 0.0];
+    let q = offset_origin(far, [1.0, 0.0, 0.0], origin_step(2.0));
+    let ulps = q[0].to_bits() - far[0].to_bits();
+    assert!((4..=5).contains(&ulps), "{ulps} ulps");
 }

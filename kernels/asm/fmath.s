@@ -23,16 +23,14 @@
 	.equ K_COS6, 60
 	.equ K_COS8, 64
 	.equ K_SHADOW_REACH, 68
-	.equ K_OFFSET_ORIGIN, 72
-	.equ K_OFFSET_FLOAT, 76
-	.equ K_OFFSET_INT, 80
+	.equ K_OFFSET_ULP, 72
 
 	.section .rodata
 	.p2align 2
 fconsts:
 	.word F_ONE, F_HALF, F_FOUR, F_MINUS_ONE, F_INF, F_UNIT_24, F_HALF_PI, F_INV_SQRT2
 	.word F_INV_PI, F_SIN3, F_SIN5, F_SIN7, F_SIN9, F_COS2, F_COS4, F_COS6, F_COS8
-	.word F_SHADOW_REACH, F_OFFSET_ORIGIN, F_OFFSET_FLOAT, F_OFFSET_INT
+	.word F_SHADOW_REACH, F_OFFSET_ULP
 	.text
 
 
@@ -90,3 +88,37 @@ fconsts:
 	NORMALIZE ft9, ft10, ft11, ft0, ft1
 .endm
 
+
+# (px, py, pz) += d (nx, ny, nz), d = step + ulp_scale ((a0 + a1) + a2), a_i = |n_i| 2^e(p_i):
+# a point moved off its surface by the projected bound of its rounding error
+# (machrt_isa::intersect::offset_origin). The step is the launch block's (s0), the scale the
+# constant table's (gp); mask holds 0x7f800000 (a binary32's exponent field); t, f1-f3 scratch.
+.macro OFFSET_ORIGIN px, py, pz, nx, ny, nz, mask, t, f1, f2, f3
+	fmv.x.w \t, \px
+	and \t, \t, \mask
+	fmv.w.x \f1, \t
+	fabs.s \f3, \nx
+	fmul.s \f1, \f3, \f1
+	fmv.x.w \t, \py
+	and \t, \t, \mask
+	fmv.w.x \f2, \t
+	fabs.s \f3, \ny
+	fmul.s \f2, \f3, \f2
+	fadd.s \f1, \f1, \f2
+	fmv.x.w \t, \pz
+	and \t, \t, \mask
+	fmv.w.x \f2, \t
+	fabs.s \f3, \nz
+	fmul.s \f2, \f3, \f2
+	fadd.s \f1, \f1, \f2
+	flw \f2, K_OFFSET_ULP(gp)
+	fmul.s \f1, \f2, \f1
+	flw \f2, LB_ORIGIN_STEP(s0)
+	fadd.s \f1, \f2, \f1
+	fmul.s \f2, \f1, \nx
+	fadd.s \px, \px, \f2
+	fmul.s \f2, \f1, \ny
+	fadd.s \py, \py, \f2
+	fmul.s \f2, \f1, \nz
+	fadd.s \pz, \pz, \f2
+.endm

@@ -3,7 +3,7 @@
 # compares it; MACHRT_BLESS=1 cargo test -p machrt-kernels rewrites it).
 	.equ LAUNCH_BLOCK,        0x90000000    # launch block address
 	.equ LAYOUT_MAGIC,        0x4c54524d    # launch block magic ("MRTL")
-	.equ LAYOUT_VERSION,      0x00000002    # launch block layout version
+	.equ LAYOUT_VERSION,      0x00000003    # launch block layout version
 	.equ LB_MAGIC,            0x00000000    # u32 magic
 	.equ LB_VERSION,          0x00000004    # u32 layout version
 	.equ LB_WIDTH,            0x00000008    # u32 image width
@@ -27,6 +27,7 @@
 	.equ LB_WORK_COUNTERS,    0x0000009c    # u32 per-chip work counters address
 	.equ LB_RAY_COUNTERS,     0x000000a0    # u32 per-thread ray counters address
 	.equ LB_HIT_LOG,          0x000000a4    # u32 hit log address (0: off)
+	.equ LB_ORIGIN_STEP,      0x000000a8    # f32 secondary-ray origin step
 	.equ NODE_REF0,           0x00000030    # node: child 0 ref
 	.equ NODE_REF1,           0x00000034    # node: child 1 ref
 	.equ NODE_META0,          0x00000038    # node: child 0 meta
@@ -79,6 +80,4 @@
 	.equ F_COS6,              0xbab60b61    # binary32 -1.3888889e-3
 	.equ F_COS8,              0x37d00d01    # binary32 2.4801588e-5
 	.equ F_SHADOW_REACH,      0x3f7ff000    # binary32 9.9975586e-1
-	.equ F_OFFSET_ORIGIN,     0x3d000000    # binary32 3.125e-2
-	.equ F_OFFSET_FLOAT,      0x37800000    # binary32 1.5258789e-5
-	.equ F_OFFSET_INT,        0x43800000    # binary32 2.56e2
+	.equ F_OFFSET_ULP,        0x35000000    # binary32 4.7683716e-7

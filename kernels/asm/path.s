@@ -226,33 +226,18 @@ surface:
 # when the point can light the vertex, with the shadow ray in V_WI / V_REACH and the light it
 # brings if unoccluded in V_NEE; else a0 = 0.
 vertex_lights:
-	# origin = offset_origin(p, n), per axis (Ray Tracing Gems ch. 6).
-	flw ft8, K_OFFSET_INT(gp)
-	flw ft9, K_OFFSET_ORIGIN(gp)
-	flw ft10, K_OFFSET_FLOAT(gp)
-	fmv.w.x ft11, zero
-	mv a1, s9
-	addi a2, s9, 12
-1:	flw ft0, V_P(a1)
-	flw ft1, V_N(a1)
-	fmul.s ft2, ft8, ft1
-	fcvt.w.s t0, ft2, rtz        # of_i, saturating
-	fmv.x.w t1, ft0
-	flt.s t2, ft0, ft11
-	beqz t2, 2f
-	sub t1, t1, t0
-	j 3f
-2:	add t1, t1, t0
-3:	fabs.s ft3, ft0
-	flt.s t2, ft3, ft9
-	beqz t2, 4f
-	fmul.s ft2, ft10, ft1        # near zero: p + float_scale n
-	fadd.s ft2, ft0, ft2
-	j 5f
-4:	fmv.w.x ft2, t1
-5:	fsw ft2, V_ORIGIN(a1)
-	addi a1, a1, 4
-	bne a1, a2, 1b
+	# origin = offset_origin(p, n): off the surface by its rounding error's bound.
+	flw ft0, V_P(s9)
+	flw ft1, V_P+4(s9)
+	flw ft2, V_P+8(s9)
+	flw ft3, V_N(s9)
+	flw ft4, V_N+4(s9)
+	flw ft5, V_N+8(s9)
+	lui t3, 0x7f800
+	OFFSET_ORIGIN ft0, ft1, ft2, ft3, ft4, ft5, t3, t0, ft6, ft7, ft8
+	fsw ft0, V_ORIGIN(s9)
+	fsw ft1, V_ORIGIN+4(s9)
+	fsw ft2, V_ORIGIN+8(s9)
 	# Choose the light: the first whose cumulative area exceeds u0 * total area.
 	li a0, 0
 	lw t1, LB_LIGHT_COUNT(s0)
@@ -269,7 +254,9 @@ vertex_lights:
 	addi t3, t3, 1
 	addi t2, t2, LIGHT_BYTES
 	j 6b
-7:	# t2: the light. Its point: barycentrics (1 - su, u2 su, (1 - b0) - b1), su = sqrt(u1).
+7:	# t2: the light; its normal nl (ft9-ft11). Its point: barycentrics (1 - su, u2 su,
+	# (1 - b0) - b1), su = sqrt(u1).
+	TRI_NORMAL t2, ft3, ft4, ft5, ft6, ft7, ft8
 	flw ft0, V_U+4(s9)
 	fsqrt.s ft0, ft0             # su
 	fsub.s ft1, fs11, ft0        # b0
@@ -277,7 +264,7 @@ vertex_lights:
 	fmul.s ft2, ft2, ft0         # b1
 	fsub.s ft3, fs11, ft1
 	fsub.s ft3, ft3, ft2         # b2
-	# q = (l0 b0 + l1 b1) + l2 b2, then d = q - origin, per axis into fa0-fa2.
+	# q = (l0 b0 + l1 b1) + l2 b2, per axis into V_WI for now.
 	mv a1, t2
 	mv a3, s9
 	addi a4, a1, 12
@@ -289,15 +276,22 @@ vertex_lights:
 	flw ft5, 24(a1)
 	fmul.s ft5, ft5, ft3
 	fadd.s ft4, ft4, ft5
-	flw ft5, V_ORIGIN(a3)
-	fsub.s ft4, ft4, ft5
-	fsw ft4, V_WI(a3)            # d, for now
+	fsw ft4, V_WI(a3)
 	addi a1, a1, 4
 	addi a3, a3, 4
 	bne a1, a4, 8b
 	flw fa0, V_WI(s9)
 	flw fa1, V_WI+4(s9)
 	flw fa2, V_WI+8(s9)
+	# q moved off the light toward the vertex by its rounding error's bound, then d = q - origin.
+	lui t3, 0x7f800
+	OFFSET_ORIGIN fa0, fa1, fa2, ft9, ft10, ft11, t3, t0, ft0, ft1, ft2
+	flw ft0, V_ORIGIN(s9)
+	fsub.s fa0, fa0, ft0
+	flw ft0, V_ORIGIN+4(s9)
+	fsub.s fa1, fa1, ft0
+	flw ft0, V_ORIGIN+8(s9)
+	fsub.s fa2, fa2, ft0
 	DOT fa3, fa0, fa1, fa2, fa0, fa1, fa2, ft4   # dist2
 	fsqrt.s fa4, fa3             # dist
 	fdiv.s ft4, fs11, fa4
@@ -308,8 +302,7 @@ vertex_lights:
 	flw ft1, V_N+4(s9)
 	flw ft2, V_N+8(s9)
 	DOT fa5, ft0, ft1, ft2, fa0, fa1, fa2, ft4   # cos_surf = n . wi
-	# The light's normal (ft9-ft11); cos_light = -(nl . wi).
-	TRI_NORMAL t2, ft3, ft4, ft5, ft6, ft7, ft8
+	# cos_light = -(nl . wi).
 	DOT fa6, ft9, ft10, ft11, fa0, fa1, fa2, ft0
 	fneg.s fa6, fa6              # cos_light
 	fmv.w.x ft0, zero

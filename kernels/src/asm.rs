@@ -89,6 +89,7 @@ pub fn header() -> String {
         ("LB_WORK_COUNTERS", lb::WORK_COUNTERS, "u32 per-chip work counters address"),
         ("LB_RAY_COUNTERS", lb::RAY_COUNTERS, "u32 per-thread ray counters address"),
         ("LB_HIT_LOG", lb::HIT_LOG, "u32 hit log address (0: off)"),
+        ("LB_ORIGIN_STEP", lb::ORIGIN_STEP, "f32 secondary-ray origin step"),
     ];
     for (n, v, w) in fields {
         equ(&format!("{n},"), *v, w);
@@ -151,9 +152,7 @@ pub fn header() -> String {
         ("F_COS6", consts::COS6),
         ("F_COS8", consts::COS8),
         ("F_SHADOW_REACH", consts::SHADOW_REACH),
-        ("F_OFFSET_ORIGIN", machrt_isa::intersect::offset::ORIGIN),
-        ("F_OFFSET_FLOAT", machrt_isa::intersect::offset::FLOAT_SCALE),
-        ("F_OFFSET_INT", machrt_isa::intersect::offset::INT_SCALE),
+        ("F_OFFSET_ULP", machrt_isa::intersect::offset::ULP_SCALE),
     ];
     for (n, v) in floats {
         equ(&format!("{n},"), v.to_bits(), &format!("binary32 {v:e}"));

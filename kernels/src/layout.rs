@@ -6,7 +6,7 @@
 //! | offset | type | field |
 //! |---|---|---|
 //! | 0x00 | u32 | magic `0x4c54524d` ("MRTL") |
-//! | 0x04 | u32 | layout version (2) |
+//! | 0x04 | u32 | layout version (3) |
 //! | 0x08 | u32 | image width in pixels |
 //! | 0x0c | u32 | image height in pixels |
 //! | 0x10 | u32 | samples per pixel (frames to accumulate) |
@@ -39,6 +39,7 @@
 //! | 0x9c | u32 | work area: address of the per-chip work counters (u32 per chip) |
 //! | 0xa0 | u32 | work area: address of the per-thread ray counters (`RAY_COUNTER_BYTES` per thread) |
 //! | 0xa4 | u32 | work area: address of the hit log (`HIT_LOG_BYTES` per ray slot), 0 when off |
+//! | 0xa8 | f32 | secondary-ray origin step: `machrt_isa::intersect::origin_step` of the scene's size |
 //!
 //! The work-area fields are 0 in a scene image; [`place_work_areas`] lays the areas out past the
 //! frame buffer for a given board (they are untouched memory until a kernel writes them).
@@ -90,7 +91,7 @@ use glam::{DVec3, Vec3};
 use machrt_isa::memmap::{LAUNCH_BLOCK_SIZE, SCENE_BASE, SCENE_END};
 
 pub const MAGIC: u32 = 0x4c54_524d;
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 pub const TREELET_ENTRY_BYTES: u32 = machrt_isa::memmap::launch::TREELET_ENTRY_BYTES;
 pub const MATERIAL_BYTES: u32 = 32;
 pub const LIGHT_BYTES: u32 = 64;
@@ -211,6 +212,7 @@ pub mod lb {
     pub const WORK_COUNTERS: u32 = 0x9c;
     pub const RAY_COUNTERS: u32 = 0xa0;
     pub const HIT_LOG: u32 = 0xa4;
+    pub const ORIGIN_STEP: u32 = 0xa8;
     // The fields the hardware reads are the hardware's constants.
     const _: () = assert!(WIDTH == machrt_isa::memmap::launch::WIDTH);
     const _: () = assert!(HEIGHT == machrt_isa::memmap::launch::HEIGHT);
@@ -499,6 +501,7 @@ pub fn build(scene: &Scene, bvh: &Bvh, treelets: &Treelets) -> Result<Image, Lay
     put(&mut lb, lb::CAMERA_DU as usize, &f32s(&cam.du));
     put(&mut lb, lb::CAMERA_DV as usize, &f32s(&cam.dv));
     put(&mut lb, lb::LIGHT_AREA as usize, &f32s(&[total]));
+    put(&mut lb, lb::ORIGIN_STEP as usize, &f32s(&[machrt_isa::intersect::origin_step(scene.size())]));
     lb.truncate(LAUNCH_BLOCK_SIZE as usize);
     Ok(Image { scene: img, launch: lb, framebuffer, framebuffer_bytes: fb_bytes as u32, treelet_addr, node_addr })
 }

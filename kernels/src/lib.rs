@@ -23,16 +23,21 @@ pub struct Prepared {
     pub image: layout::Image,
     /// Seconds spent forming treelets and laying out memory (the BVH records its own).
     pub layout_seconds: f64,
+    /// What [`scene::Scene::recentre`] subtracted from every position of the scene file (the
+    /// scene, its BVH and its image hold the moved coordinates).
+    pub origin_shift: [f64; 3],
 }
 
-/// BVH, treelets and memory image of a scene.
-pub fn prepare(scene: scene::Scene) -> Result<Prepared, layout::LayoutError> {
+/// BVH, treelets and memory image of a scene, moved to the origin first when it lies far from
+/// it (exactly: [`scene::Scene::recentre`]).
+pub fn prepare(mut scene: scene::Scene) -> Result<Prepared, layout::LayoutError> {
+    let origin_shift = scene.recentre();
     let b = &scene.build;
     let bvh = bvh::build(&scene.mesh.triangles, b.leaf_size, b.bins);
     let t = Instant::now();
     let treelets = treelet::form(&bvh, b.treelet_bytes);
     let image = layout::build(&scene, &bvh, &treelets)?;
-    Ok(Prepared { scene, bvh, treelets, image, layout_seconds: t.elapsed().as_secs_f64() })
+    Ok(Prepared { scene, bvh, treelets, image, layout_seconds: t.elapsed().as_secs_f64(), origin_shift })
 }
 
 impl Prepared {
@@ -54,6 +59,14 @@ impl Prepared {
             "bounds     ({:.4}, {:.4}, {:.4}) .. ({:.4}, {:.4}, {:.4})",
             b.min[0], b.min[1], b.min[2], b.max[0], b.max[1], b.max[2]
         );
+        if self.origin_shift != [0.0; 3] {
+            let o = self.origin_shift;
+            let _ = writeln!(
+                out,
+                "recentred  by ({}, {}, {}): the positions here are the file's minus it",
+                o[0], o[1], o[2]
+            );
+        }
         let c = &s.camera;
         let _ = writeln!(
             out,

@@ -315,6 +315,7 @@ impl<'a> View<'a> {
         counts.camera.fetch_add(1, Ordering::Relaxed);
         let (lights, nlights, total_area) =
             (self.lb_u(lb::LIGHTS), self.lb_u(lb::LIGHT_COUNT), self.lb_f(lb::LIGHT_AREA));
+        let origin_step = self.lb_f(lb::ORIGIN_STEP);
         let mut radiance = [0.0f32; 3];
         let mut throughput = [1.0f32; 3];
         // The BSDF pdf (solid angle) of the ray being traced, for MIS at an emitter it hits;
@@ -346,7 +347,7 @@ impl<'a> View<'a> {
             if segment == max_depth {
                 break;
             }
-            let origin = offset_origin(p, n);
+            let origin = offset_origin(p, n, origin_step);
             let albedo = mul(kd, consts::INV_PI);
             // Next-event estimation: a light triangle by area, a uniform point on it.
             if nlights > 0 {
@@ -365,13 +366,16 @@ impl<'a> View<'a> {
                 let b0 = 1.0 - su;
                 let b1 = u_p2 * su;
                 let b2 = 1.0 - b0 - b1;
-                let q = add(add(mul(l0, b0), mul(l1, b1)), mul(l2, b2));
+                let nl = normalize(cross(sub(l1, l0), sub(l2, l0)));
+                // The light's point, moved off the light toward the vertex by the bound of its
+                // rounding error, as the vertex is off its surface: the shadow ray between
+                // them crosses neither surface, however far the scene is from the origin.
+                let q = offset_origin(add(add(mul(l0, b0), mul(l1, b1)), mul(l2, b2)), nl, origin_step);
                 let d = sub(q, origin);
                 let dist2 = dot(d, d);
                 let dist = dist2.sqrt();
                 let wi = mul(d, 1.0 / dist);
                 let cos_surf = dot(n, wi);
-                let nl = normalize(cross(sub(l1, l0), sub(l2, l0)));
                 let cos_light = -dot(nl, wi);
                 if cos_surf > 0.0 && cos_light > 0.0 {
                     let shadow = Ray::new(origin, wi, 0.0, dist * consts::SHADOW_REACH);

@@ -152,6 +152,72 @@ pub struct Scene {
     pub build: BuildSettings,
 }
 
+impl Scene {
+    /// The box around the scene's triangles and camera, in binary64.
+    fn extent(&self) -> ([f64; 3], [f64; 3]) {
+        let mut lo = self.camera.position.map(f64::from);
+        let mut hi = lo;
+        for v in self.mesh.triangles.iter().flatten() {
+            for i in 0..3 {
+                lo[i] = lo[i].min(f64::from(v[i]));
+                hi[i] = hi[i].max(f64::from(v[i]));
+            }
+        }
+        (lo, hi)
+    }
+
+    /// How far the scene reaches across: the largest extent of the box around its triangles
+    /// and its camera. The secondary-ray origin offset is relative to it
+    /// (`machrt_isa::intersect::origin_step`).
+    pub fn size(&self) -> f64 {
+        let (lo, hi) = self.extent();
+        (0..3).map(|i| hi[i] - lo[i]).fold(0.0, f64::max)
+    }
+
+    /// Moves a scene that lies far from the origin back to it, exactly, and returns the shift
+    /// subtracted from every position (zero on an axis where the scene is near the origin).
+    ///
+    /// Far from the origin a binary32 coordinate is coarse: a hit point there is only known to
+    /// half a unit in its last place, and the offset that keeps secondary rays off their
+    /// surface must be that coarse too, which leaks light into fine detail. The shift is a
+    /// whole multiple of the scene's power-of-two size and is made only on an axis where the
+    /// scene's centre lies at least twice that size from the origin, so every shifted
+    /// coordinate is exact (each is a multiple of its old unit in the last place, and no larger
+    /// than the size): the scene is the same scene, only its coordinates gained precision.
+    /// The image is then the one the file's own coordinates give wherever the scene sits.
+    pub fn recentre(&mut self) -> [f64; 3] {
+        let (lo, hi) = self.extent();
+        let unit = machrt_isa::intersect::size_power_of_two(self.size());
+        let mut shift = [0.0f64; 3];
+        for i in 0..3 {
+            let centre = (lo[i] + hi[i]) / 2.0;
+            if centre.abs() >= 2.0 * unit {
+                shift[i] = (centre / unit).round() * unit;
+            }
+        }
+        // Exact by construction; checked anyway, axis by axis, so a shift can never round.
+        let exact = |x: f32, s: f64| f64::from((f64::from(x) - s) as f32) + s == f64::from(x);
+        for i in 0..3 {
+            let s = shift[i];
+            let fits = exact(self.camera.position[i], s)
+                && exact(self.camera.look_at[i], s)
+                && self.mesh.triangles.iter().flatten().all(|v| exact(v[i], s));
+            if !fits {
+                shift[i] = 0.0;
+            }
+        }
+        if shift != [0.0; 3] {
+            let moved = |v: [f32; 3]| [0, 1, 2].map(|i| (f64::from(v[i]) - shift[i]) as f32);
+            for t in &mut self.mesh.triangles {
+                *t = t.map(moved);
+            }
+            self.camera.position = moved(self.camera.position);
+            self.camera.look_at = moved(self.camera.look_at);
+        }
+        shift
+    }
+}
+
 /// A scene file problem, with where it is.
 #[derive(Debug, thiserror::Error)]
 #[error("{location}: error: {message}")]
@@ -243,17 +309,17 @@ impl Scene {
                 format!("`camera.fov` is {}; a horizontal field of view is in (0, 180) degrees", c.fov),
             ));
         }
-        let view = [c.look_at[0] - c.position[0], c.look_at[1] - c.position[1], c.look_at[2] - c.position[2]];
-        let cross = [
-            view[1] * c.up[2] - view[2] * c.up[1],
-            view[2] * c.up[0] - view[0] * c.up[2],
-            view[0] * c.up[1] - view[1] * c.up[0],
-        ];
+        // In binary64 and relative to the vectors' lengths, so a scene of any scale is judged
+        // alike: parallel means within a millionth of a radian.
+        let (p, l, u) = (c.position.map(f64::from), c.look_at.map(f64::from), c.up.map(f64::from));
+        let view = [l[0] - p[0], l[1] - p[1], l[2] - p[2]];
+        let cross = [view[1] * u[2] - view[2] * u[1], view[2] * u[0] - view[0] * u[2], view[0] * u[1] - view[1] * u[0]];
+        let len = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         if view.iter().all(|v| *v == 0.0) {
             return Err(err(at("camera.look_at"), "`camera.look_at` equals `camera.position`"));
         }
-        if cross.iter().all(|v| v.abs() < 1e-12) {
-            return Err(err(at("camera.up"), "`camera.up` is parallel to the view direction"));
+        if len(cross) <= 1e-6 * len(view) * len(u) {
+            return Err(err(at("camera.up"), "`camera.up` is zero or parallel to the view direction"));
         }
         let im = &file.image;
         if !ImageSettings::size_ok(im.width, im.height) {
@@ -372,5 +438,67 @@ impl Scene {
                 treelet_bytes: file.treelets.size,
             },
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Scene;
+    use proptest::prelude::*;
+
+    fn moved(by: [f32; 3]) -> Scene {
+        let mut s = Scene::default_scene();
+        let map = |v: [f32; 3]| [v[0] + by[0], v[1] + by[1], v[2] + by[2]];
+        for t in &mut s.mesh.triangles {
+            *t = t.map(map);
+        }
+        s.camera.position = map(s.camera.position);
+        s.camera.look_at = map(s.camera.look_at);
+        s
+    }
+
+    #[test]
+    fn a_scene_near_the_origin_stays_where_it_is() {
+        let mut s = Scene::default_scene();
+        let before = s.mesh.triangles.clone();
+        assert_eq!(s.recentre(), [0.0; 3]);
+        assert_eq!(s.mesh.triangles, before);
+    }
+
+    #[test]
+    fn a_far_scene_comes_back_to_the_origin() {
+        let mut s = moved([20_000.0, 0.0, -5_000.0]);
+        let shift = s.recentre();
+        assert!(shift[0] > 19_000.0 && shift[1] == 0.0 && shift[2] < -4_000.0, "{shift:?}");
+        assert!(s.mesh.triangles.iter().flatten().all(|v| v[0].abs() < 16.0 && v[2].abs() < 16.0));
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(machrt_isa::fuzz_cases(64)))]
+        /// Recentring never rounds: every moved coordinate plus the shift is the file's.
+        #[test]
+        fn recentring_is_exact(x in -1e7f32..1e7, y in -1e7f32..1e7, z in -1e7f32..1e7, k in -6i32..6) {
+            let mut s = moved([x, y, z]);
+            let scale = 2f32.powi(k) * 1.37;
+            for t in &mut s.mesh.triangles {
+                *t = t.map(|v| v.map(|c| c * scale));
+            }
+            s.camera.position = s.camera.position.map(|c| c * scale);
+            s.camera.look_at = s.camera.look_at.map(|c| c * scale);
+            let before = s.clone();
+            let shift = s.recentre();
+            // Exact by construction: far from the origin (the box is about 4.4 across with its
+            // camera) the shift is always made, never dropped by the check.
+            for (i, c) in [x, y, z].iter().enumerate() {
+                prop_assert!(c.abs() < 100.0 || shift[i] != 0.0, "axis {} not recentred: {:?}", i, shift);
+            }
+            let points = s.mesh.triangles.iter().flatten().chain([&s.camera.position]);
+            let was = before.mesh.triangles.iter().flatten().chain([&before.camera.position]);
+            for (a, b) in points.zip(was) {
+                for ((a, b), s) in a.iter().zip(b).zip(shift) {
+                    prop_assert_eq!(f64::from(*a) + s, f64::from(*b));
+                }
+            }
+        }
     }
 }

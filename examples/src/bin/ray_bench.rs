@@ -6,7 +6,7 @@
 //!
 //! Single thread. Writes the triangles and both ray sets (and our hits) for the Embree script.
 
-use machrt_isa::intersect::offset_origin;
+use machrt_isa::intersect::{offset_origin, origin_step};
 use machrt_kernels::pcg::Pcg32;
 use machrt_kernels::render::{RayCounts, View};
 use machrt_kernels::scene::Scene;
@@ -25,6 +25,7 @@ fn main() {
     scene.image.width = w;
     scene.image.height = h;
     let tris = scene.mesh.triangles.clone();
+    let step = origin_step(scene.size());
     let p = machrt_kernels::prepare(scene).unwrap_or_else(|e| panic!("{e}"));
     let view = View::new(&p.image);
     let counts = RayCounts::default();
@@ -45,7 +46,7 @@ fn main() {
             let pt = [r.origin[0] + r.dir[0] * t, r.origin[1] + r.dir[1] * t, r.origin[2] + r.dir[2] * t];
             let mut rng = Pcg32::for_pixel(i as u32, 0);
             let d = View::cosine_direction(n, rng.next_f32(), rng.next_f32());
-            bounce.push(machrt_isa::intersect::Ray::new(offset_origin(pt, n), d, 0.0, f32::INFINITY));
+            bounce.push(machrt_isa::intersect::Ray::new(offset_origin(pt, n, step), d, 0.0, f32::INFINITY));
         }
     }
     let t = Instant::now();
