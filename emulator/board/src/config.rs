@@ -3,9 +3,10 @@
 //! keys are errors); every field has a unit and a default.
 
 use machrt_core::stream::Order;
+use machrt_timing::bounds::{self, Bound, FieldBound, Rule};
 use machrt_timing::config::{
     CacheConfig, ChipModels, ConfigError, DramConfig, Energy, Fidelity, ICache, L3, Latencies, Link, RayHome, StreamHw,
-    Timing, Units, check_numbers,
+    Timing, Units,
 };
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -245,70 +246,26 @@ impl BoardConfig {
         }
     }
 
-    /// Checks values that parse but cannot run.
+    /// Checks values that parse but cannot run: every number against its bound ([`BOUNDS`]
+    /// and `machrt_timing::bounds::TIMING`), then the rules between fields.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        let value = serde_json::to_value(self).map_err(|e| ConfigError::new(format!("configuration: {e}")))?;
+        bounds::check(&value, &ALL_BOUNDS)?;
         let b = &self.board;
-        if b.chips == 0 || b.tms_per_chip == 0 || b.tps_per_tm == 0 {
-            return Err(ConfigError::new("board: chips, tms_per_chip and tps_per_tm must all be at least 1"));
-        }
         let threads = u64::from(b.chips) * u64::from(b.tms_per_chip) * u64::from(b.tps_per_tm);
         let stack_room = u64::from(machrt_isa::memmap::STACK_END - machrt_isa::memmap::STACK_BASE);
-        if self.run.stack_bytes < 256 || !self.run.stack_bytes.is_multiple_of(16) {
-            return Err(ConfigError::new(format!(
-                "run.stack_bytes = {}: must be a multiple of 16, at least 256",
-                self.run.stack_bytes
-            )));
-        }
         if threads * u64::from(self.run.stack_bytes) > stack_room {
             return Err(ConfigError::new(format!(
                 "{threads} threads x {} stack bytes exceed the {stack_room:#x}-byte stack region; lower run.stack_bytes",
                 self.run.stack_bytes
             )));
         }
-        if self.run.quantum == 0 {
-            return Err(ConfigError::new("run.quantum must be at least 1"));
-        }
-        if self.stream.max_rays == 0 {
-            return Err(ConfigError::new("stream.max_rays must be at least 1"));
-        }
-        if self.run.epoch_cycles == 0 {
-            return Err(ConfigError::new("run.epoch_cycles must be at least 1"));
-        }
-        let t = &self.timing;
-        if !(t.clock_ghz > 0.0 && t.clock_ghz.is_finite()) {
-            return Err(ConfigError::new(format!("timing.clock_ghz = {}: must be a positive number", t.clock_ghz)));
-        }
-        if t.lookahead_cycles > 4096 {
-            return Err(ConfigError::new(format!("timing.lookahead_cycles = {}: at most 4096", t.lookahead_cycles)));
-        }
-        if self.icache.banks != 0 && !self.icache.banks.is_power_of_two() {
-            return Err(ConfigError::new(format!(
-                "icache.banks = {}: must be a power of two (or 0)",
-                self.icache.banks
-            )));
-        }
-        for (name, u) in [
-            ("units.ray_box", &self.units.ray_box),
-            ("units.ray_tri", &self.units.ray_tri),
-            ("units.fp_div_sqrt", &self.units.fp_div_sqrt),
-            ("units.int_mul_div", &self.units.int_mul_div),
-        ] {
-            if u.interval == 0 || u.interval > 1024 {
-                return Err(ConfigError::new(format!("{name}.interval = {}: must be 1 to 1024 cycles", u.interval)));
-            }
-        }
-        // Latencies live in 16 bits of the engine's predecoded instructions.
-        check_numbers("latency", &self.latency, Some(u64::from(u16::MAX)))?;
-        check_numbers("energy", &self.energy, None)?;
-        check_numbers("dram", &self.dram, None)?;
-        check_numbers("timing", &self.timing, None)?;
         self.l1.validate("l1")?;
         self.l2.validate("l2")?;
         if self.l1.line_bytes > self.l2.line_bytes {
             return Err(ConfigError::new("l1.line_bytes must not exceed l2.line_bytes"));
         }
         self.stream_hw.validate()?;
-        self.link.validate()?;
         self.l3.validate(self.l2.line_bytes)?;
         self.dram.validate(self.l2.line_bytes)?;
         Ok(())
@@ -401,6 +358,37 @@ fn section_struct(section: &str) -> &'static str {
     }
 }
 
+/// The ranges of the board's own sections (the timing models' are in
+/// `machrt_timing::bounds::TIMING`).
+pub const BOUNDS: &[FieldBound] = &[
+    bounds::whole("board.chips", 1, 256),
+    bounds::whole("board.tms_per_chip", 1, 1024),
+    bounds::whole("board.tps_per_tm", 1, 1024),
+    bounds::whole("run.quantum", 1, 1_000_000_000),
+    bounds::whole("run.max_instructions", 0, u64::MAX),
+    bounds::whole("run.host_threads", 0, 1024),
+    FieldBound { key: "run.stack_bytes", bound: Bound::Whole { min: 256, max: 1 << 24, rule: Rule::MultipleOf(16) } },
+    bounds::whole("run.epoch_cycles", 1, 1_000_000_000),
+    bounds::whole("stream.working_set", 0, 65536),
+    bounds::whole("stream.max_rays", 1, 1 << 28),
+];
+
+/// Every bound a board configuration is checked against.
+pub const ALL_BOUNDS: [&[FieldBound]; 2] = [BOUNDS, bounds::TIMING];
+
+/// The bound of one field (by dotted key), for command-line options that set it.
+pub fn bound(key: &str) -> Option<Bound> {
+    bounds::find(&ALL_BOUNDS, key)
+}
+
+/// The range of a whole-number field, for command-line options that set it (`board.chips`).
+pub fn whole_range(key: &str) -> std::ops::RangeInclusive<u64> {
+    match bound(key) {
+        Some(Bound::Whole { min, max, .. }) => min..=max,
+        other => panic!("{key} has no whole-number bound: {other:?}"),
+    }
+}
+
 /// The configuration as TOML with every field, each preceded by its documentation.
 pub fn annotated_toml(c: &BoardConfig) -> String {
     // Every field is a number, a string, a bool or a table of them: always representable.
@@ -422,7 +410,9 @@ pub fn annotated_toml(c: &BoardConfig) -> String {
             out.push('\n');
         }
     };
-    let mut out = String::from("# machrt board configuration: every field with its value (units in the comments).\n");
+    let mut out = String::from(
+        "# machrt board configuration: every field with its value (units in the comments, then the\n# range the loader enforces).\n",
+    );
     let mut section = String::new();
     for line in text.lines() {
         if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
@@ -430,10 +420,14 @@ pub fn annotated_toml(c: &BoardConfig) -> String {
             if let Some(d) = docs.get(&(section_struct(&section).to_string(), String::new())) {
                 wrap(&mut out, d);
             }
-        } else if let Some((key, _)) = line.split_once(" = ")
-            && let Some(d) = docs.get(&(section_struct(&section).to_string(), key.trim().to_string()))
-        {
-            wrap(&mut out, d);
+        } else if let Some((key, _)) = line.split_once(" = ") {
+            let key = key.trim();
+            if let Some(d) = docs.get(&(section_struct(&section).to_string(), key.to_string())) {
+                wrap(&mut out, d);
+            }
+            if let Some(b) = bound(&format!("{section}.{key}")) {
+                wrap(&mut out, &format!("Range: {}.", b.describe()));
+            }
         }
         out.push_str(line);
         out.push('\n');
@@ -489,18 +483,55 @@ mod tests {
         let at = |text: &str| BoardConfig::parse("b.toml", text).unwrap_err().to_string();
         assert_eq!(
             at("[energy]\nl1_access = nan\n"),
-            "b.toml:2:13: error: energy.l1_access: must be a finite number, not NaN or infinite"
+            "b.toml:2:13: error: energy.l1_access = NaN or infinite: must be a number from 0 to 1e6"
         );
         assert_eq!(
             at("[energy]\nl2_access = -inf\n").lines().next(),
-            Some("b.toml:2:13: error: energy.l2_access: must be a finite number, not NaN or infinite")
+            Some("b.toml:2:13: error: energy.l2_access = NaN or infinite: must be a number from 0 to 1e6")
         );
-        assert_eq!(at("[energy]\nfp_add = -0.5\n"), "b.toml:2:10: error: energy.fp_add = -0.5: must not be negative");
-        assert_eq!(at("[dram]\nidd3n = -1.0\n").split(": ").nth(3), Some("must not be negative"));
-        assert_eq!(at("[latency]\nfp_div = 65536\n"), "b.toml:2:10: error: latency.fp_div = 65536: at most 65535");
+        assert_eq!(
+            at("[energy]\nfp_add = -0.5\n"),
+            "b.toml:2:10: error: energy.fp_add = -0.5: must be a number from 0 to 1e6"
+        );
+        assert_eq!(at("[dram]\nidd3n = -1.0\n").split(": ").nth(3), Some("must be a number from 0 to 1e6"));
+        assert_eq!(at("[latency]\nfp_div = 65536\n"), "b.toml:2:10: error: latency.fp_div = 65536: must be 0 to 65535");
+        assert_eq!(
+            at("[timing]\nclock_ghz = 0.0\n").split(": ").nth(3),
+            Some("must be a number above 0 and at most 100")
+        );
+        assert_eq!(at("[dram]\nbanks = 3\n").split(": ").nth(3), Some("must be a power of two, 1 to 1024"));
+        assert_eq!(at("[run]\nstack_bytes = 1000\n").split(": ").nth(3), Some("must be a multiple of 16, 256 to 2^24"));
         // Every preset passes.
         for p in PRESETS {
             BoardConfig::preset(p).unwrap().validate().unwrap();
+        }
+    }
+
+    /// Every number of every preset has a bound of its own (none falls back to the generic
+    /// check), and `machrt config` prints it.
+    #[test]
+    fn every_number_has_a_bound_and_config_prints_it() {
+        fn walk(v: &serde_json::Value, key: &str, out: &mut Vec<String>) {
+            match v {
+                serde_json::Value::Object(m) => {
+                    for (k, v) in m {
+                        walk(v, &if key.is_empty() { k.clone() } else { format!("{key}.{k}") }, out);
+                    }
+                }
+                serde_json::Value::Number(_) => out.push(key.to_string()),
+                _ => {}
+            }
+        }
+        for p in PRESETS {
+            let c = BoardConfig::preset(p).unwrap();
+            let mut keys = Vec::new();
+            walk(&serde_json::to_value(&c).unwrap(), "", &mut keys);
+            assert!(keys.len() > 100, "{}", keys.len());
+            for k in &keys {
+                assert!(bound(k).is_some(), "{k} has no bound");
+            }
+            let text = annotated_toml(&c);
+            assert_eq!(text.matches("# Range: ").count(), keys.len(), "one range line a number");
         }
     }
 
@@ -511,13 +542,15 @@ mod tests {
         let e = at("[board]\nchips = 2\n\n[link]\nbytes_per_cycle = 64\nlatency_cycles = 4\n");
         assert!(e.starts_with("b.toml:6:18: error: link.latency_cycles = 4:"), "{e}");
         // A message about a table (no one key of it): located at the table.
-        let e = at("[dram]\nread_queue = 0\n");
-        assert!(e.starts_with("b.toml:1:1: error: dram: read_queue"), "{e}");
+        let e = at(
+            "[l1]\nsize_bytes = 1000\nline_bytes = 64\nways = 4\nbanks = 8\nhit_cycles = 1\nmshrs = 16\nwrite_policy = \"write-through\"\n",
+        );
+        assert!(e.starts_with("b.toml:1:1: error: l1: size_bytes 1000 must be a multiple"), "{e}");
         // A parse error: toml's own span.
         let e = at("[board]\nchips = \"two\"\n");
         assert!(e.starts_with("b.toml:2:9: error: invalid type"), "{e}");
         let e = at("[stream_hw]\nprefetches = 0\n");
-        assert!(e.starts_with("b.toml:2:14: error: stream_hw.prefetches must be at least 1"), "{e}");
+        assert!(e.starts_with("b.toml:2:14: error: stream_hw.prefetches = 0: must be 1 to 64"), "{e}");
         // A message that names no key of the file: the file alone.
         let e = at("[board]\nchips = 16\n[run]\nstack_bytes = 1048576\n");
         assert!(e.starts_with("b.toml: error: 8192 threads x 1048576 stack bytes"), "{e}");

@@ -120,12 +120,12 @@ pub fn sweep(
     let mut spinner: Option<crate::progress::Spinner> = None;
     let report = fidelity_sweep(&prepared, &name, arch, &board, &mut |s| match s {
         Step::Reference => eprintln!("bench: the host reference renderer on {name}"),
-        Step::Run { fidelity, workers } => {
+        Step::Run { fidelity, workers, rays } => {
             spinner = None;
             let header = format!("bench: {} at {} fidelity on {workers} host worker(s)", arch.name(), fidelity.name());
-            spinner = Some(crate::progress::Spinner::new(&header, false));
+            spinner = Some(crate::progress::Spinner::new(&header, false, || Some(rays)));
         }
-        Step::Instructions(n) => spinner.iter().for_each(|s| s.observe(n)),
+        Step::Running(p) => spinner.iter().for_each(|s| s.observe(p.instructions, &|| p.rays())),
     })
     .map_err(crate::status::frame_failure)?;
     drop(spinner);

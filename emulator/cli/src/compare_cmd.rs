@@ -21,8 +21,9 @@ pub struct CompareArgs {
     /// Architectures, comma-separated: mach-rt, dual-streaming, conventional.
     #[arg(long, value_name = "A,B,..", default_value = "mach-rt,dual-streaming,conventional")]
     pub archs: String,
-    /// Chip counts, comma-separated (each architecture's preset when omitted). Dual Streaming
-    /// is one chip by definition and runs once whatever this says.
+    /// Chip counts, comma-separated, each 1..=256 (each architecture's preset when omitted; the
+    /// stack region bounds them further, as for render). Dual Streaming is one chip by
+    /// definition and runs once whatever this says.
     #[arg(long, value_name = "N,N,..")]
     pub chips: Option<String>,
     /// `latency` or `contention` (a comparison needs timing).
@@ -62,8 +63,8 @@ fn compare_inner(args: &CompareArgs) -> Result<ExitCode, Failure> {
         return Err(usage(format!("error: --archs names {} twice (each writes its own folder once)", a.name())));
     }
     let chips: Option<Vec<u32>> = args.chips.as_deref().map(|c| parse_list("chips", c)).transpose().map_err(usage)?;
-    if let Some(c) = chips.as_ref().and_then(|c| c.iter().find(|&&n| !(1..=16).contains(&n))) {
-        return Err(usage(format!("error: --chips {c}: the board holds 1 to 16 chips")));
+    for &c in chips.iter().flatten() {
+        crate::render_cmd::chips_arg(c)?;
     }
     if let Some(c) =
         chips.as_ref().and_then(|c| c.iter().enumerate().find_map(|(i, n)| c[..i].contains(n).then_some(n)))
@@ -83,14 +84,19 @@ fn compare_inner(args: &CompareArgs) -> Result<ExitCode, Failure> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let counts = machrt_kernels::render::RayCounts::default();
     let want = machrt_kernels::render::render(&prepared.image, prepared.scene.image.spp, threads, &counts, None);
+    // Every architecture traces the reference's rays: the yardstick of each run's progress.
+    let rays = {
+        use std::sync::atomic::Ordering::Relaxed;
+        counts.camera.load(Relaxed) + counts.bounce.load(Relaxed) + counts.shadow.load(Relaxed)
+    };
     let plan = Plan { archs, chips, fidelity, base, host_threads: args.host.host_threads };
     let mut spinner: Option<Spinner> = None;
     let result = run_comparison(&prepared, &scene_name, &want.rgb, &plan, &mut |p| match p {
         Progress::Start { arch, chips } => {
             let header = format!("compare: {} on {} chip(s) at {} fidelity", arch.name(), chips, fidelity.name());
-            spinner = Some(Spinner::new(&header, args.quiet));
+            spinner = Some(Spinner::new(&header, args.quiet, || Some(rays)));
         }
-        Progress::Instructions(n) => spinner.iter().for_each(|s| s.observe(n)),
+        Progress::Running(p) => spinner.iter().for_each(|s| s.observe(p.instructions, &|| p.rays())),
         Progress::Done => spinner = None,
     })
     .map_err(frame_failure)?;

@@ -159,7 +159,7 @@ enum Command {
         /// With --fidelity all: the architecture.
         #[arg(long, value_name = "ARCH", default_value = "conventional")]
         arch: String,
-        /// With --fidelity all: chips on the board.
+        /// With --fidelity all: chips on the board, 1..=256.
         #[arg(long, value_name = "N", default_value_t = 8)]
         chips: u32,
         /// With --fidelity all: the image size.
@@ -466,6 +466,23 @@ mod tests {
     #[test]
     fn the_command_line_is_consistent() {
         Cli::command().debug_assert();
+    }
+
+    /// Help texts state the limits the code enforces: every subcommand's `--chips` says the
+    /// bound of `board.chips`.
+    #[test]
+    fn help_texts_give_the_enforced_chip_range() {
+        let range = machrt_board::config::whole_range("board.chips");
+        let want = format!("{}..={}", range.start(), range.end());
+        let mut seen = 0;
+        for sub in Cli::command().get_subcommands() {
+            for a in sub.get_arguments().filter(|a| a.get_long() == Some("chips")) {
+                let help = a.get_help().map(|h| h.to_string()).unwrap_or_default();
+                assert!(help.contains(&want), "{} --chips: {help}", sub.get_name());
+                seen += 1;
+            }
+        }
+        assert!(seen >= 2, "render, profile and bench take --chips");
     }
 
     /// Words a command line is made of: every subcommand and flag, values good and bad.

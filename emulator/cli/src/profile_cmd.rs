@@ -97,9 +97,13 @@ fn profile_inner(mut args: ProfileArgs) -> Result<(), Failure> {
         } else {
             load_program(&args.program, &args.include).map_err(|e| e.say())?
         };
-        let spinner = Spinner::new(&job.header(), args.frame.quiet);
-        let run = simulate_observed(&job.prepared, &program, &job.opts, &mut |n| spinner.observe(n))
-            .map_err(frame_failure)?;
+        // A program of the user's own traces whatever rays it likes: no yardstick then.
+        let kernel = args.program.is_empty();
+        let spinner = Spinner::new(&job.header(), args.frame.quiet, || kernel.then(|| job.expected_rays()));
+        let run = simulate_observed(&job.prepared, &program, &job.opts, &mut |p| {
+            spinner.observe(p.instructions, &|| p.rays())
+        })
+        .map_err(frame_failure)?;
         drop(spinner);
         (run.profile, run.timing.map(|t| t.summary))
     };

@@ -97,6 +97,13 @@ pub struct FrameJob {
 }
 
 impl FrameJob {
+    /// The rays the frame will trace (the host reference's wide walk counts them), for the
+    /// progress estimate.
+    pub fn expected_rays(&self) -> u64 {
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        machrt::frame::expected_rays(&self.prepared, threads)
+    }
+
     /// What is about to be simulated, in one line.
     pub fn header(&self) -> String {
         let (im, b) = (&self.prepared.scene.image, &self.opts.board);
@@ -115,9 +122,15 @@ impl FrameJob {
     }
 }
 
-/// A `--chips` value: 1 to 256 (the stack region bounds it further; `validate` says so).
+/// A `--chips` value: within `board.chips`'s bound (the stack region bounds it further;
+/// `validate` says so).
 pub fn chips_arg(c: u32) -> Result<u32, Failure> {
-    if (1..=256).contains(&c) { Ok(c) } else { Err(usage(format!("error: --chips {c}: allowed 1..=256"))) }
+    let range = machrt_board::config::whole_range("board.chips");
+    if range.contains(&u64::from(c)) {
+        Ok(c)
+    } else {
+        Err(usage(format!("error: --chips {c}: allowed {}..={}", range.start(), range.end())))
+    }
 }
 
 /// Builds the board and the scene from the arguments.
@@ -159,8 +172,9 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, Failure> {
     std::fs::create_dir_all(&args.o).map_err(|e| format!("error: cannot create `{}`: {e}", args.o.display()))?;
     let (arch, prepared, scene_name) = (job.arch, &job.prepared, &job.scene_name);
     let program = kernel_program(arch.kernel()).map_err(|e| Failure::Program(e.say()))?;
-    let spinner = Spinner::new(&job.header(), args.frame.quiet);
-    let run = simulate_observed(prepared, &program, &job.opts, &mut |n| spinner.observe(n)).map_err(frame_failure)?;
+    let spinner = Spinner::new(&job.header(), args.frame.quiet, || Some(job.expected_rays()));
+    let run = simulate_observed(prepared, &program, &job.opts, &mut |p| spinner.observe(p.instructions, &|| p.rays()))
+        .map_err(frame_failure)?;
     drop(spinner);
     let mut json = report(&run, prepared, arch, scene_name);
     if args.reference {

@@ -50,14 +50,16 @@ pub struct BenchReport {
 }
 
 /// What the sweep is doing, for progress displays.
-pub enum Step {
+pub enum Step<'a> {
     Reference,
+    /// A run starts; the frame traces `rays` rays in all (the reference's count).
     Run {
         fidelity: Fidelity,
         workers: u32,
+        rays: u64,
     },
-    /// The current run has simulated this many instructions.
-    Instructions(u64),
+    /// How far the current run has come.
+    Running(&'a crate::SoFar<'a>),
 }
 
 /// Renders the reference and simulates `prepared` at every fidelity on `board` (its fidelity
@@ -73,7 +75,12 @@ pub fn fidelity_sweep(
     progress(Step::Reference);
     let t = std::time::Instant::now();
     let spp = prepared.scene.image.spp;
-    let want = render(&prepared.image, spp, cores as usize, &RayCounts::default(), None);
+    let counts = RayCounts::default();
+    let want = render(&prepared.image, spp, cores as usize, &counts, None);
+    let rays = {
+        use std::sync::atomic::Ordering::Relaxed;
+        counts.camera.load(Relaxed) + counts.bounce.load(Relaxed) + counts.shadow.load(Relaxed)
+    };
     let reference_seconds = t.elapsed().as_secs_f64();
     let program = kernel_program(arch.kernel())?;
     let mut runs = Vec::new();
@@ -81,12 +88,12 @@ pub fn fidelity_sweep(
     let workers: Vec<u32> = if cores > 1 { vec![1, cores] } else { vec![1] };
     for fidelity in fidelities {
         for &w in &workers {
-            progress(Step::Run { fidelity, workers: w });
+            progress(Step::Run { fidelity, workers: w, rays });
             let mut b = board.clone();
             b.run.fidelity = fidelity;
             b.run.host_threads = w;
             let opts = FrameOptions { arch, board: b, hit_log: false, cache_trace: false };
-            let run = simulate_observed(prepared, &program, &opts, &mut |n| progress(Step::Instructions(n)))?;
+            let run = simulate_observed(prepared, &program, &opts, &mut |p| progress(Step::Running(p)))?;
             if want.rgb.iter().zip(&run.frame.rgb).any(|(a, b)| a.to_bits() != b.to_bits()) {
                 return Err(FrameError::Differs { fidelity: fidelity.name(), workers: w });
             }

@@ -117,11 +117,11 @@ pub struct Comparison {
 }
 
 /// What the comparison is doing, for progress displays.
-pub enum Progress {
+pub enum Progress<'a> {
     /// A run starts.
     Start { arch: Arch, chips: u32 },
-    /// The current run has simulated this many instructions.
-    Instructions(u64),
+    /// How far the current run has come.
+    Running(&'a crate::SoFar<'a>),
     /// The current run has ended.
     Done,
 }
@@ -169,8 +169,8 @@ pub fn compare(
         let chips = board.board.chips;
         progress(Progress::Start { arch, chips });
         let opts = FrameOptions { arch, board, hit_log: false, cache_trace: false };
-        let run = simulate_observed(prepared, &kernel_program(arch.kernel())?, &opts, &mut |n| {
-            progress(Progress::Instructions(n))
+        let run = simulate_observed(prepared, &kernel_program(arch.kernel())?, &opts, &mut |p| {
+            progress(Progress::Running(p))
         });
         progress(Progress::Done);
         let run = run?;

@@ -139,13 +139,59 @@ pub fn simulate_with(prepared: &Prepared, program: &Program, opts: &FrameOptions
     simulate_observed(prepared, program, opts, &mut |_| {})
 }
 
-/// [`simulate_with`], calling `observe` with the instructions simulated so far after every
-/// round of the board (for progress displays).
+/// How far a frame's simulation has come, after a round of the board: what a progress display
+/// reads (the rays only when it asks, since summing every thread's counters is not free).
+pub struct SoFar<'a> {
+    pub instructions: u64,
+    mem: &'a machrt_core::memory::Memory,
+    ray_counters: u32,
+    threads: u32,
+    unfinished: u64,
+}
+
+impl SoFar<'_> {
+    /// Rays the kernel has finished so far, of every kind: its ray counters (which count a
+    /// ray when it is traced, or on stream hardware when it is emitted) less the rays the
+    /// stream units hold unfinished.
+    pub fn rays(&self) -> u64 {
+        let counted: u64 = (0..self.threads)
+            .map(|t| {
+                let a = self.ray_counters + t * layout::RAY_COUNTER_BYTES;
+                [layout::counters::CAMERA, layout::counters::BOUNCE, layout::counters::SHADOW]
+                    .iter()
+                    .map(|&c| u64::from(self.mem.peek_word(a + c)))
+                    .sum::<u64>()
+            })
+            .sum();
+        counted.saturating_sub(self.unfinished)
+    }
+}
+
+/// The rays the frame will trace in all, counted by the host reference renderer's wide walk
+/// (a small fraction of the simulation's time): the yardstick for a progress estimate, since
+/// the kernels trace exactly the reference's rays.
+pub fn expected_rays(prepared: &Prepared, host_threads: usize) -> u64 {
+    let counts = machrt_kernels::render::RayCounts::default();
+    let spp = prepared.scene.image.spp;
+    machrt_kernels::render::render_with(
+        &prepared.image,
+        spp,
+        host_threads.max(1),
+        &counts,
+        None,
+        machrt_kernels::render::Walk::Wide,
+    );
+    use std::sync::atomic::Ordering::Relaxed;
+    counts.camera.load(Relaxed) + counts.bounce.load(Relaxed) + counts.shadow.load(Relaxed)
+}
+
+/// [`simulate_with`], calling `observe` with how far the frame has come after every round of
+/// the board (for progress displays).
 pub fn simulate_observed(
     prepared: &Prepared,
     program: &Program,
     opts: &FrameOptions,
-    observe: &mut dyn FnMut(u64),
+    observe: &mut dyn FnMut(&SoFar),
 ) -> Result<FrameRun, FrameError> {
     let board = opts.board.clone();
     let (chips, threads) = (board.board.chips, board.threads());
@@ -161,7 +207,9 @@ pub fn simulate_observed(
     }
     let start = std::time::Instant::now();
     let mut sink = std::io::sink();
-    let outcome = m.run_observed(&mut sink, observe);
+    let outcome = m.run_observed(&mut sink, &mut |instructions, mem, unfinished| {
+        observe(&SoFar { instructions, mem, ray_counters: areas.ray_counters, threads, unfinished })
+    });
     let wall_seconds = start.elapsed().as_secs_f64();
     if outcome != Outcome::Exited(0) {
         let detail = m.limit_detail(&outcome);

@@ -524,29 +524,8 @@ impl Default for StreamHw {
 }
 
 impl StreamHw {
+    /// The rules between fields (each field's own range is in `bounds::TIMING`).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        for (name, v) in [
-            ("scene_buffer_banks", self.scene_buffer_banks),
-            ("vector_buffer_banks", self.vector_buffer_banks),
-            ("frame_buffer_banks", self.frame_buffer_banks),
-        ] {
-            if v == 0 || !v.is_power_of_two() {
-                return Err(ConfigError::new(format!("stream_hw.{name} = {v}: must be a power of two")));
-            }
-        }
-        if self.prefetches == 0 {
-            return Err(ConfigError::new("stream_hw.prefetches must be at least 1"));
-        }
-        for (name, v) in [
-            ("ray_bytes", self.ray_bytes),
-            ("ray_copy_bytes", self.ray_copy_bytes),
-            ("hit_record_bytes", self.hit_record_bytes),
-            ("scene_buffer_bytes", self.scene_buffer_bytes),
-        ] {
-            if v == 0 {
-                return Err(ConfigError::new(format!("stream_hw.{name} must be at least 1")));
-            }
-        }
         if self.staging_bytes < self.ray_bytes {
             return Err(ConfigError::new(format!(
                 "stream_hw.staging_bytes = {}: must hold at least one ray ({} bytes)",
@@ -613,26 +592,10 @@ impl L3 {
         }
     }
 
+    /// The rules between fields (each field's own range is in `bounds::TIMING`).
     pub fn validate(&self, line_bytes: u32) -> Result<(), ConfigError> {
         if self.size_bytes != 0 {
             self.cache(line_bytes).validate("l3")?;
-        } else if self.banks == 0 || !self.banks.is_power_of_two() {
-            return Err(ConfigError::new(format!("l3.banks = {}: must be a power of two", self.banks)));
-        }
-        Ok(())
-    }
-}
-
-impl Link {
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        if self.latency_cycles < 8 || self.latency_cycles > 4096 {
-            return Err(ConfigError::new(format!(
-                "link.latency_cycles = {}: must be 8 to 4096 (rounds last twice the link latency)",
-                self.latency_cycles
-            )));
-        }
-        if self.bytes_per_cycle == 0 {
-            return Err(ConfigError::new("link.bytes_per_cycle must be at least 1"));
         }
         Ok(())
     }
@@ -696,35 +659,9 @@ pub fn default_l2() -> CacheConfig {
     }
 }
 
-/// Checks every number of a section through its serialized form, so that a field added later
-/// is checked too: a real must be finite and at least 0 (a NaN or an infinity serializes as
-/// no number at all); a whole number at most `max_whole` when one is given.
-pub fn check_numbers<T: Serialize>(section: &str, value: &T, max_whole: Option<u64>) -> Result<(), ConfigError> {
-    let Ok(serde_json::Value::Object(fields)) = serde_json::to_value(value) else { return Ok(()) };
-    for (key, v) in fields {
-        let bad = |why: &str| ConfigError::new(format!("{section}.{key} = {v}: {why}"));
-        match v {
-            serde_json::Value::Null => {
-                return Err(ConfigError::new(format!("{section}.{key}: must be a finite number, not NaN or infinite")));
-            }
-            serde_json::Value::Number(ref n) if n.is_f64() && n.as_f64().is_some_and(|x| x < 0.0) => {
-                return Err(bad("must not be negative"));
-            }
-            serde_json::Value::Number(ref n) => {
-                if let (Some(max), Some(x)) = (max_whole, n.as_u64())
-                    && x > max
-                {
-                    return Err(bad(&format!("at most {max}")));
-                }
-            }
-            serde_json::Value::Object(_) => check_numbers(&format!("{section}.{key}"), &v, max_whole)?,
-            _ => {}
-        }
-    }
-    Ok(())
-}
-
 impl CacheConfig {
+    /// The rules between fields (each field's own range is in `bounds::TIMING`; the L3's
+    /// cache view is checked here alone).
     pub fn validate(&self, name: &str) -> Result<(), ConfigError> {
         let p2 = |v: u32| v != 0 && v.is_power_of_two();
         if !p2(self.line_bytes) || self.line_bytes < 4 {
@@ -743,35 +680,21 @@ impl CacheConfig {
         if !p2(sets) {
             return Err(ConfigError::new(format!("{name}: {sets} sets (size / line / ways) must be a power of two")));
         }
-        if !p2(self.banks) {
-            return Err(ConfigError::new(format!("{name}.banks = {}: must be a power of two", self.banks)));
-        }
-        if self.mshrs == 0 || self.hit_cycles == 0 {
-            return Err(ConfigError::new(format!("{name}: mshrs and hit_cycles must be at least 1")));
-        }
         Ok(())
     }
 }
 
 impl DramConfig {
+    /// The rules between fields (each field's own range is in `bounds::TIMING`).
     pub fn validate(&self, line_bytes: u32) -> Result<(), ConfigError> {
-        let p2 = |v: u32| v != 0 && v.is_power_of_two();
-        if !p2(self.channels) || !p2(self.banks) {
-            return Err(ConfigError::new("dram.channels and dram.banks must be powers of two"));
-        }
-        if !p2(self.row_bytes) || self.row_bytes < line_bytes {
+        if self.row_bytes < line_bytes {
             return Err(ConfigError::new(format!(
-                "dram.row_bytes = {}: a power of two, at least one L2 line",
+                "dram.row_bytes = {}: at least one L2 line ({line_bytes} bytes)",
                 self.row_bytes
             )));
         }
-        if self.bytes_per_clock == 0 || self.clock_ghz.is_nan() || self.clock_ghz <= 0.0 {
-            return Err(ConfigError::new("dram.bytes_per_clock and dram.clock_ghz must be positive"));
-        }
-        if self.read_queue == 0 || self.write_queue == 0 || self.write_low >= self.write_high {
-            return Err(ConfigError::new(
-                "dram: read_queue and write_queue must be at least 1, write_low below write_high",
-            ));
+        if self.write_low >= self.write_high {
+            return Err(ConfigError::new("dram.write_low must be below dram.write_high"));
         }
         if self.write_high > self.write_queue {
             return Err(ConfigError::new("dram.write_high must not exceed dram.write_queue"));

@@ -5,6 +5,7 @@
 //! when. Nothing here knows the board or its configuration type: the board (`machrt-board`)
 //! builds these models from their own config sections and exchanges the link's requests.
 
+pub mod bounds;
 pub mod cache;
 pub mod calendar;
 pub mod config;

@@ -259,12 +259,14 @@ impl Machine {
 
     /// Runs until the program ends; host-service output goes to `out`, chip by chip each round.
     pub fn run(&mut self, out: &mut dyn Write) -> Outcome {
-        self.run_observed(out, &mut |_| {})
+        self.run_observed(out, &mut |_, _, _| {})
     }
 
-    /// [`Machine::run`], calling `observe` with the instructions executed so far after every
-    /// round (for progress displays).
-    pub fn run_observed(&mut self, out: &mut dyn Write, observe: &mut dyn FnMut(u64)) -> Outcome {
+    /// [`Machine::run`], calling `observe` with the instructions executed so far, the memory
+    /// and the rays the stream units hold unfinished ([`StreamUnit::unfinished_rays`]) after
+    /// every round, while no chip runs (for progress displays, which may read the program's
+    /// own counters).
+    pub fn run_observed(&mut self, out: &mut dyn Write, observe: &mut dyn FnMut(u64, &Memory, u64)) -> Outcome {
         let workers = match self.config.run.host_threads {
             0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
             n => n as usize,
@@ -330,7 +332,8 @@ impl Machine {
                 }
                 let _ = out.flush();
                 self.total += executed;
-                observe(self.total);
+                let unfinished = self.chips.iter().map(|c| c.stream.unfinished_rays()).sum();
+                observe(self.total, &self.mem, unfinished);
                 if let Some(o) = end {
                     return o;
                 }

@@ -601,6 +601,15 @@ impl StreamUnit {
         self.pending.clear();
     }
 
+    /// Rays emitted and not finished, for a progress estimate: the next wavefront's so far, and
+    /// of the current one those still to shade, or half of them while it is being traversed
+    /// (how far a traversal has come is not known, only that it is between none and all). A
+    /// kernel's ray counters count a ray when it is emitted; minus these, the rays done.
+    pub fn unfinished_rays(&self) -> u64 {
+        let current = if self.shading { self.rays.len().saturating_sub(self.next_shade) } else { self.rays.len() / 2 };
+        (current + self.next.len()) as u64
+    }
+
     /// Rays queued anywhere (for deadlock reports).
     pub fn queued_rays(&self) -> usize {
         self.queues.values().map(|q| q.len()).sum()
