@@ -380,3 +380,26 @@ fn timed_runs_do_not_depend_on_host_workers() {
         assert_eq!(a.stats.per_thread, b.stats.per_thread, "{arch:?} {fidelity:?}");
     }
 }
+
+/// The figures' rules hold on a timed frame, and a figure that breaks one is reported.
+#[test]
+fn the_figures_rules_catch_a_broken_figure() {
+    use machrt::frame::invariants::violations;
+    use machrt::timing::Fidelity;
+    let p = cornell(8, 8, 1);
+    let mut o = options(Arch::MachRt, 1);
+    o.board.board.tms_per_chip = 2;
+    o.board.run.fidelity = Fidelity::Contention;
+    let mut run = simulate(&p, &o).unwrap();
+    assert_eq!(violations(&run), Vec::<String>::new());
+    let t = run.timing.as_mut().unwrap();
+    let s = &mut t.summary;
+    s["issue_rate"] = serde_json::json!(s["issue_rate"].as_f64().unwrap() + 0.1);
+    s["dram"]["peak_bandwidth_gbs"] = serde_json::json!(s["dram"]["avg_bandwidth_gbs"].as_f64().unwrap() / 2.0);
+    s["energy_nj"]["l1"] = serde_json::json!(-1.0);
+    s["l2"]["hit_rate"] = serde_json::json!(1.5);
+    let bad = violations(&run).join("\n");
+    for what in ["issue_rate", "peak_bandwidth", "energy_nj.l1 = -1", "energy_nj.on_chip_memory", "l2.hit_rate"] {
+        assert!(bad.contains(what), "{what} not reported in:\n{bad}");
+    }
+}

@@ -5,6 +5,7 @@
 
 pub mod compare;
 pub mod error;
+pub mod invariants;
 pub mod load;
 
 pub mod bench;
@@ -229,7 +230,7 @@ pub fn simulate_observed(
     let cache_trace = m.chips[0].timing.as_mut().and_then(|t| t.take_line_trace());
     let timing = machrt_board::summary::summarize(&mut m);
     let profile = machrt_board::profile::Profile::collect(&m);
-    Ok(FrameRun {
+    let run = FrameRun {
         timing,
         profile,
         cache_trace,
@@ -242,7 +243,14 @@ pub fn simulate_observed(
         threads,
         chips,
         board,
-    })
+    };
+    // Every frame the tests render is held to the figures' rules.
+    #[cfg(debug_assertions)]
+    {
+        let bad = invariants::violations(&run);
+        assert!(bad.is_empty(), "a frame's figures break their rules:\n{}", bad.join("\n"));
+    }
+    Ok(run)
 }
 
 /// [`simulate_with`] the architecture's own kernel.
