@@ -107,13 +107,18 @@ fn compare_inner(args: &CompareArgs) -> Result<ExitCode, Failure> {
         let dir = args.o.join(format!("{}-{}chips", p.arch.name(), p.chips));
         std::fs::create_dir_all(&dir).map_err(|e| format!("error: cannot create `{}`: {e}", dir.display()))?;
         write(dir.join("report.json"), &format!("{:#}\n", p.report))?;
+        let title = format!("machrt compare: {} on {} chip(s)", p.arch.name(), p.chips);
+        crate::render_cmd::write_pictures(&dir, &p.report, &machrt::frame::text_report(&p.report), &title, None)?;
     }
     let md = result.markdown();
     write(args.o.join("compare.json"), &format!("{:#}\n", result.json()))?;
     write(args.o.join("compare.csv"), &result.csv())?;
     write(args.o.join("compare.md"), &md)?;
     print!("{md}");
-    println!("wrote {}/{{compare.json, compare.csv, compare.md}} and a report per run", args.o.display());
+    println!(
+        "wrote {}/{{compare.json, compare.csv, compare.md}} and a report, its charts and report.html per run",
+        args.o.display()
+    );
     if !result.all_identical() {
         eprintln!("error: a simulated image differs from the reference image (see image_identical)");
         return Ok(ExitCode::from(crate::status::PROGRAM_FAILED));

@@ -122,6 +122,27 @@ impl FrameJob {
     }
 }
 
+/// Writes the charts a report has the figures for and `report.html` into `dir`; returns the
+/// files' names.
+pub fn write_pictures(
+    dir: &std::path::Path,
+    report: &serde_json::Value,
+    text: &str,
+    title: &str,
+    image_png: Option<&[u8]>,
+) -> Result<Vec<String>, Failure> {
+    let write = |name: &str, bytes: &[u8]| {
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).map_err(|e| Failure::Input(format!("error: cannot write `{}`: {e}", p.display())))
+    };
+    let plots = machrt_plots::frame_plots(report).map_err(|e| Failure::Program(format!("error: {e}")))?;
+    for p in &plots {
+        write(&p.name, p.svg.as_bytes())?;
+    }
+    write("report.html", machrt_plots::report_html(title, image_png, &plots, text).as_bytes())?;
+    Ok(plots.iter().map(|p| p.name.clone()).chain(["report.html".to_string()]).collect())
+}
+
 /// A `--chips` value: within `board.chips`'s bound (the stack region bounds it further;
 /// `validate` says so).
 pub fn chips_arg(c: u32) -> Result<u32, Failure> {
@@ -202,12 +223,15 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, Failure> {
     write("report.json", format!("{:#}\n", json).as_bytes())?;
     write("report.txt", text.as_bytes())?;
     print!("{text}");
+    let mut wrote: Vec<String> = ["image.png", "image.exr", "report.json", "report.txt"].map(String::from).to_vec();
     if let Some(t) = &run.timing {
         write("stats.txt", t.stats.text().as_bytes())?;
-        println!("wrote {}/{{image.png, image.exr, report.json, report.txt, stats.txt}}", args.o.display());
-    } else {
-        println!("wrote {}/{{image.png, image.exr, report.json, report.txt}}", args.o.display());
+        wrote.push("stats.txt".into());
     }
+    let png = std::fs::read(args.o.join("image.png")).map_err(|e| Failure::Input(format!("error: {e}")))?;
+    let title = format!("machrt render: {} on {}", scene_name, arch.name());
+    wrote.extend(write_pictures(&args.o, &json, &text, &title, Some(&png))?);
+    println!("wrote {}/{{{}}}", args.o.display(), wrote.join(", "));
     if json["reference"]["identical"] == serde_json::json!(false) {
         return Err(Failure::Program("error: the simulated image differs from the reference image".into()));
     }
