@@ -111,13 +111,22 @@ fn compare_inner(args: &CompareArgs) -> Result<ExitCode, Failure> {
         crate::render_cmd::write_pictures(&dir, &p.report, &machrt::frame::text_report(&p.report), &title, None)?;
     }
     let md = result.markdown();
-    write(args.o.join("compare.json"), &format!("{:#}\n", result.json()))?;
+    let json = result.json();
+    write(args.o.join("compare.json"), &format!("{:#}\n", json))?;
     write(args.o.join("compare.csv"), &result.csv())?;
     write(args.o.join("compare.md"), &md)?;
+    let plots = machrt_plots::compare_plots(&json).map_err(|e| Failure::Program(format!("error: {e}")))?;
+    for p in &plots {
+        write(args.o.join(&p.name), &p.svg)?;
+    }
+    let title = format!("machrt compare: {scene_name}");
+    write(args.o.join("report.html"), &machrt_plots::report_html(&title, None, &plots, &md))?;
     print!("{md}");
+    let names: Vec<&str> = plots.iter().map(|p| p.name.as_str()).collect();
     println!(
-        "wrote {}/{{compare.json, compare.csv, compare.md}} and a report, its charts and report.html per run",
-        args.o.display()
+        "wrote {}/{{compare.json, compare.csv, compare.md, {}, report.html}} and a report, its charts and report.html per run",
+        args.o.display(),
+        names.join(", ")
     );
     if !result.all_identical() {
         eprintln!("error: a simulated image differs from the reference image (see image_identical)");

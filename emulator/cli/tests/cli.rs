@@ -502,6 +502,15 @@ fn compare_writes_the_table_for_each_architecture_and_chip_count() {
     let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
     assert!(md.contains("| dual-streaming | 1 |"), "{md}");
     assert!(out.join("conventional-2chips/report.json").is_file());
+    // The pictures: the comparison's bars and chip sweep, and each run's charts and page.
+    for f in ["frame-time.svg", "energy.svg", "dram-bytes-per-ray.svg", "chips.svg", "report.html"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert_eq!(page.matches("<svg").count(), 4, "the page holds the four charts");
+    for f in ["stalls.svg", "tm-issue-rate.svg", "wavefronts.svg", "report.html"] {
+        assert!(out.join("mach-rt-2chips").join(f).is_file(), "mach-rt-2chips/{f}");
+    }
     // Refusals.
     let o = machrt(&["compare", "--archs", "gpu", "-o", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));

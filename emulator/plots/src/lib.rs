@@ -168,6 +168,141 @@ pub fn frame_plots(report: &Value) -> Result<Vec<Plot>, String> {
     Ok(out)
 }
 
+/// One bar per run (`labels`), stacked from `parts` (name, one value per run) bottom up.
+fn stacked_bars(
+    name: &str,
+    title: &str,
+    unit: &str,
+    labels: &[String],
+    parts: &[(String, Vec<f64>)],
+) -> Result<Plot, Error> {
+    let n = labels.len();
+    let top = (0..n).map(|i| parts.iter().map(|(_, v)| v[i]).sum::<f64>()).fold(0.0f64, f64::max).max(1e-12);
+    let text = svg(160 + 90 * n as u32, 400, |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            // Headroom for the legend above the tallest bar.
+            .build_cartesian_2d(-0.5f64..n as f64 - 0.5, 0f64..top * if parts.len() > 1 { 1.45 } else { 1.1 })?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(n)
+            .x_label_formatter(&|x| {
+                let i = x.round();
+                if (x - i).abs() < 1e-6 && i >= 0.0 {
+                    labels.get(i as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc(unit)
+            .draw()?;
+        for (k, (part, values)) in parts.iter().enumerate() {
+            let color = Palette99::pick(k).mix(0.85);
+            let below: Vec<f64> = (0..n).map(|i| parts[..k].iter().map(|(_, v)| v[i]).sum()).collect();
+            let series = chart.draw_series(values.iter().enumerate().map(|(i, v)| {
+                Rectangle::new([(i as f64 - 0.35, below[i]), (i as f64 + 0.35, below[i] + v)], color.filled())
+            }))?;
+            if parts.len() > 1 {
+                series
+                    .label(part.clone())
+                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled()));
+            }
+        }
+        if parts.len() > 1 {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.9))
+                .border_style(BLACK)
+                .draw()?;
+        }
+        Ok(())
+    })?;
+    Ok(Plot { name: name.into(), title: title.into(), svg: text })
+}
+
+/// The charts of `machrt compare` from its `compare.json`: frame time, energy by component and
+/// DRAM bytes per ray for every run, and frame time against chips for each architecture run
+/// on more than one chip count.
+pub fn compare_plots(compare: &Value) -> Result<Vec<Plot>, String> {
+    let rows = compare["rows"].as_array().cloned().unwrap_or_default();
+    if rows.is_empty() {
+        return Ok(Vec::new());
+    }
+    let f = |r: &Value, k: &str| r[k].as_f64().unwrap_or(0.0);
+    let labels: Vec<String> = rows
+        .iter()
+        .map(|r| format!("{} x{}", r["arch"].as_str().unwrap_or("?"), r["chips"].as_u64().unwrap_or(0)))
+        .collect();
+    let column = |k: &str| rows.iter().map(|r| f(r, k)).collect::<Vec<_>>();
+    let bad = |e: Error| format!("drawing a chart: {e}");
+    let mut out = vec![
+        stacked_bars("frame-time.svg", "Frame time", "ms", &labels, &[("frame time".into(), column("frame_time_ms"))])
+            .map_err(bad)?,
+        stacked_bars(
+            "energy.svg",
+            "Energy by component",
+            "mJ",
+            &labels,
+            &[
+                ("compute".into(), column("energy_compute_mj")),
+                ("on-chip memory".into(), column("energy_on_chip_memory_mj")),
+                ("L3".into(), column("energy_l3_mj")),
+                ("DRAM".into(), column("energy_dram_mj")),
+            ],
+        )
+        .map_err(bad)?,
+        stacked_bars(
+            "dram-bytes-per-ray.svg",
+            "DRAM bytes per ray",
+            "B/ray",
+            &labels,
+            &[("DRAM bytes per ray".into(), column("dram_bytes_per_ray"))],
+        )
+        .map_err(bad)?,
+    ];
+    // Frame time against chips, one line per architecture with more than one chip count.
+    let mut archs: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for r in &rows {
+        let a = r["arch"].as_str().unwrap_or("?").to_string();
+        let point = (f(r, "chips"), f(r, "frame_time_ms"));
+        match archs.iter_mut().find(|(name, _)| *name == a) {
+            Some((_, pts)) => pts.push(point),
+            None => archs.push((a, vec![point])),
+        }
+    }
+    archs.retain(|(_, pts)| pts.len() > 1);
+    if !archs.is_empty() {
+        let max_chips = archs.iter().flat_map(|(_, p)| p.iter().map(|q| q.0)).fold(1.0f64, f64::max);
+        let top = archs.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)).fold(0.0f64, f64::max).max(1e-12);
+        let text = svg(720, 380, |root| {
+            let mut chart = ChartBuilder::on(root)
+                .caption("Frame time against chips", ("sans-serif", 18))
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(70)
+                .build_cartesian_2d(1f64..max_chips.max(2.0), 0f64..top * 1.1)?;
+            chart.configure_mesh().x_desc("chips").y_desc("ms").draw()?;
+            for (k, (a, pts)) in archs.iter().enumerate() {
+                let color = Palette99::pick(k);
+                chart
+                    .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))?
+                    .label(a.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
+            }
+            chart.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).draw()?;
+            Ok(())
+        })
+        .map_err(bad)?;
+        out.push(Plot { name: "chips.svg".into(), title: "Chip sweep".into(), svg: text });
+    }
+    Ok(out)
+}
+
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
@@ -228,6 +363,22 @@ mod tests {
         // A functional report without timing has only what it has.
         let functional = serde_json::json!({ "timing": null, "stream": { "per_chip": [] } });
         assert!(frame_plots(&functional).unwrap().is_empty());
+    }
+
+    #[test]
+    fn a_comparison_has_its_bars_and_a_chip_sweep_line() {
+        let row = |arch: &str, chips: u32, t: f64| {
+            serde_json::json!({ "arch": arch, "chips": chips, "frame_time_ms": t, "energy_compute_mj": 1.0,
+                "energy_on_chip_memory_mj": 2.0, "energy_l3_mj": 0.5, "energy_dram_mj": 3.0, "dram_bytes_per_ray": 8.0 })
+        };
+        let c = serde_json::json!({ "rows": [row("mach-rt", 1, 2.0), row("mach-rt", 2, 1.1), row("conventional", 1, 3.0)] });
+        let plots = compare_plots(&c).unwrap();
+        let names: Vec<_> = plots.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(names, ["frame-time.svg", "energy.svg", "dram-bytes-per-ray.svg", "chips.svg"]);
+        // Four components stacked on three runs, and their legend.
+        assert!(plots[1].svg.matches("<rect").count() >= 12 && plots[1].svg.contains("on-chip memory"));
+        assert!(plots[0].svg.contains("mach-rt x2") && plots[3].svg.contains("<polyline"));
+        assert!(compare_plots(&serde_json::json!({ "rows": [] })).unwrap().is_empty());
     }
 
     #[test]
