@@ -118,11 +118,14 @@ fn compare_inner(args: &CompareArgs) -> Result<ExitCode, Failure> {
     let plots = machrt_plots::compare_plots(&json).map_err(|e| Failure::Program(format!("error: {e}")))?;
     for p in &plots {
         write(args.o.join(&p.name), &p.svg)?;
+        let png = machrt_plots::png(&p.svg).map_err(|e| Failure::Program(format!("error: {e}")))?;
+        let path = args.o.join(p.png_name());
+        std::fs::write(&path, png).map_err(|e| format!("error: cannot write `{}`: {e}", path.display()))?;
     }
     let title = format!("machrt compare: {scene_name}");
     write(args.o.join("report.html"), &machrt_plots::report_html(&title, None, &plots, &md))?;
     print!("{md}");
-    let names: Vec<&str> = plots.iter().map(|p| p.name.as_str()).collect();
+    let names: Vec<String> = plots.iter().flat_map(|p| [p.name.clone(), p.png_name()]).collect();
     println!(
         "wrote {}/{{compare.json, compare.csv, compare.md, {}, report.html}} and a report, its charts and report.html per run",
         args.o.display(),

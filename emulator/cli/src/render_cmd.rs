@@ -122,8 +122,8 @@ impl FrameJob {
     }
 }
 
-/// Writes the charts a report has the figures for and `report.html` into `dir`; returns the
-/// files' names.
+/// Writes the charts a report has the figures for (SVG and PNG) and `report.html` into `dir`;
+/// returns the files' names.
 pub fn write_pictures(
     dir: &std::path::Path,
     report: &serde_json::Value,
@@ -136,11 +136,15 @@ pub fn write_pictures(
         std::fs::write(&p, bytes).map_err(|e| Failure::Input(format!("error: cannot write `{}`: {e}", p.display())))
     };
     let plots = machrt_plots::frame_plots(report).map_err(|e| Failure::Program(format!("error: {e}")))?;
+    let mut names = Vec::new();
     for p in &plots {
         write(&p.name, p.svg.as_bytes())?;
+        write(&p.png_name(), &machrt_plots::png(&p.svg).map_err(|e| Failure::Program(format!("error: {e}")))?)?;
+        names.extend([p.name.clone(), p.png_name()]);
     }
     write("report.html", machrt_plots::report_html(title, image_png, &plots, text).as_bytes())?;
-    Ok(plots.iter().map(|p| p.name.clone()).chain(["report.html".to_string()]).collect())
+    names.push("report.html".into());
+    Ok(names)
 }
 
 /// A `--chips` value: within `board.chips`'s bound (the stack region bounds it further;

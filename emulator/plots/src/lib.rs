@@ -1,5 +1,5 @@
 //! machrt-plots: pictures of a simulated frame, drawn from its report (`report.json`) with
-//! plotters as SVG, and `report.html`, one self-contained page (the image inline, the charts
+//! plotters as SVG (and rasterised to PNG with resvg), and `report.html`, one self-contained page (the image inline, the charts
 //! as inline SVG, the figures as text; nothing fetched from a network). Reads the report
 //! only, so a report written earlier can be drawn again.
 
@@ -303,6 +303,44 @@ pub fn compare_plots(compare: &Value) -> Result<Vec<Plot>, String> {
     Ok(out)
 }
 
+/// The host's fonts, loaded once, with `sans-serif` (what the charts ask for) mapped to a
+/// face the host has.
+fn fonts() -> &'static std::sync::Arc<resvg::usvg::fontdb::Database> {
+    static FONTS: std::sync::OnceLock<std::sync::Arc<resvg::usvg::fontdb::Database>> = std::sync::OnceLock::new();
+    FONTS.get_or_init(|| {
+        let mut db = resvg::usvg::fontdb::Database::new();
+        db.load_system_fonts();
+        let has = |name: &str| db.faces().any(|f| f.families.iter().any(|(n, _)| n == name));
+        let pick = ["DejaVu Sans", "Liberation Sans", "Noto Sans", "FreeSans", "Arial"]
+            .into_iter()
+            .find(|n| has(n))
+            .map(str::to_string)
+            .or_else(|| db.faces().next().and_then(|f| f.families.first()).map(|(n, _)| n.clone()));
+        if let Some(p) = pick {
+            db.set_sans_serif_family(p);
+        }
+        std::sync::Arc::new(db)
+    })
+}
+
+/// A chart as PNG: the SVG rasterised at its own size. Text needs a font on the host (any
+/// will do); a host without fonts gets the charts without their words.
+pub fn png(svg: &str) -> Result<Vec<u8>, String> {
+    let opt = resvg::usvg::Options { fontdb: std::sync::Arc::clone(fonts()), ..Default::default() };
+    let tree = resvg::usvg::Tree::from_str(svg, &opt).map_err(|e| format!("reading a chart: {e}"))?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).ok_or("a chart of no size")?;
+    resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
+    pixmap.encode_png().map_err(|e| format!("encoding a chart: {e}"))
+}
+
+impl Plot {
+    /// The PNG file's name beside the SVG (`stalls.png`).
+    pub fn png_name(&self) -> String {
+        self.name.strip_suffix(".svg").unwrap_or(&self.name).to_string() + ".png"
+    }
+}
+
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
@@ -354,7 +392,10 @@ mod tests {
         assert_eq!(names, ["stalls.svg", "tm-issue-rate.svg", "wavefronts.svg"]);
         for p in &plots {
             assert!(p.svg.starts_with("<svg") && p.svg.trim_end().ends_with("</svg>"), "{}", p.name);
+            let png = png(&p.svg).unwrap();
+            assert_eq!(&png[..4], b"\x89PNG", "{}", p.png_name());
         }
+        assert_eq!(plots[0].png_name(), "stalls.png");
         // The stall chart labels its bars; the heat map has a cell per TM and bucket.
         for label in ["issue", "data", "stream"] {
             assert!(plots[0].svg.contains(&format!("\n{label}\n")), "the bar {label} has no label");
