@@ -211,6 +211,22 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
     let mut summary = summary_stats.tree("timing");
     summary.insert("fidelity".into(), json!(m.config.run.fidelity.name()));
     summary.insert("clock_ghz".into(), json!(clock));
+    // The DRAM's bandwidth over time, bucket by bucket (its own buckets; the last counts only
+    // its cycles within the frame, as the peak does).
+    let (dram_bucket, dram_gbs) = match &m.board {
+        Some(b) => {
+            let bc = b.dram.bucket_cycles.max(1);
+            let line = f64::from(m.config.l2.line_bytes);
+            let mut gbs = vec![0.0f64; cycles.div_ceil(bc) as usize];
+            for (&(bucket, _), (lines, span)) in b.dram.timeline.iter().zip(b.dram.timeline_spans(cycles)) {
+                if let Some(g) = gbs.get_mut(bucket as usize) {
+                    *g = f64::from(lines) * line / (span as f64 / (clock * 1e9)) / 1e9;
+                }
+            }
+            (bc, gbs)
+        }
+        None => (bucket, Vec::new()),
+    };
     summary.insert(
         "timeline".into(),
         json!({
@@ -218,6 +234,8 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
             "tm_issue_rate": tm_lines,
             "thread_issue_rate_bins": 32.min(buckets.max(1)),
             "thread_issue_rate": thread_lines,
+            "dram_bucket_cycles": dram_bucket,
+            "dram_bandwidth_gbs": dram_gbs,
         }),
     );
     Some(BoardTiming { cycles, seconds, stats, summary: Value::Object(summary), summary_stats })

@@ -82,8 +82,13 @@ pub struct RenderArgs {
     /// report its time (the ratio of the two is the emulation overhead).
     #[arg(long)]
     pub reference: bool,
-    /// Output folder: image.png, image.exr, report.json, report.txt (and stats.txt for timed
-    /// runs).
+    /// Also write the run as Chrome trace events (load it in ui.perfetto.dev or
+    /// chrome://tracing): each chip's TMs' issue rates and the board's DRAM bandwidth as
+    /// counters over simulated time. Timed fidelities only.
+    #[arg(long, value_name = "FILE.json")]
+    pub trace_events: Option<PathBuf>,
+    /// Output folder: image.png, image.exr, report.json, report.txt, report.html and the
+    /// charts (and stats.txt for timed runs).
     #[arg(short, value_name = "OUTDIR")]
     pub o: PathBuf,
 }
@@ -194,6 +199,11 @@ pub fn render(args: RenderArgs) -> ExitCode {
 
 fn render_inner(args: &RenderArgs) -> Result<ExitCode, Failure> {
     let job = frame_job(&args.frame)?;
+    if args.trace_events.is_some() && job.opts.board.run.fidelity == machrt::timing::Fidelity::Functional {
+        return Err(usage(
+            "error: --trace-events needs a timed run: add --fidelity latency or --fidelity contention".to_string(),
+        ));
+    }
     std::fs::create_dir_all(&args.o).map_err(|e| format!("error: cannot create `{}`: {e}", args.o.display()))?;
     let (arch, prepared, scene_name) = (job.arch, &job.prepared, &job.scene_name);
     let program = kernel_program(arch.kernel()).map_err(|e| Failure::Program(e.say()))?;
@@ -231,6 +241,12 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, Failure> {
     if let Some(t) = &run.timing {
         write("stats.txt", t.stats.text().as_bytes())?;
         wrote.push("stats.txt".into());
+    }
+    if let Some(path) = &args.trace_events {
+        let events = machrt_plots::trace_events(&json);
+        std::fs::write(path, format!("{events}\n"))
+            .map_err(|e| Failure::Input(format!("error: cannot write `{}`: {e}", path.display())))?;
+        println!("wrote the trace events to {}", path.display());
     }
     let png = std::fs::read(args.o.join("image.png")).map_err(|e| Failure::Input(format!("error: {e}")))?;
     let title = format!("machrt render: {} on {}", scene_name, arch.name());

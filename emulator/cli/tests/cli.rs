@@ -525,3 +525,36 @@ fn compare_writes_the_table_for_each_architecture_and_chip_count() {
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).contains("--chips: `x`"), "{}", text(&o));
 }
+
+/// `--trace-events` writes the run as Chrome trace events (counters per chip and the board's
+/// DRAM), and is refused (exit 2) where there is no time to show.
+#[test]
+fn render_writes_trace_events_of_a_timed_run() {
+    let d = scratch("trace-events");
+    let (out, trace) = (d.join("out"), d.join("trace.json"));
+    let o = machrt(&[
+        "render",
+        "--fidelity",
+        "latency",
+        "--chips",
+        "2",
+        "--res",
+        "16x16",
+        "-q",
+        "--trace-events",
+        trace.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let t: serde_json::Value = serde_json::from_slice(&std::fs::read(&trace).unwrap()).unwrap();
+    let events = t["traceEvents"].as_array().unwrap();
+    let names: Vec<&str> =
+        events.iter().filter(|e| e["ph"] == "M").filter_map(|e| e["args"]["name"].as_str()).collect();
+    assert_eq!(names, ["chip 0", "chip 1", "board"]);
+    assert!(events.iter().any(|e| e["ph"] == "C" && e["args"]["TM 31"].is_number()), "a counter per TM");
+    assert!(out.join("dram-bandwidth.svg").is_file() && out.join("dram-bandwidth.png").is_file());
+    let o = machrt(&["render", "--res", "8x8", "--trace-events", trace.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("--trace-events needs a timed run"), "{}", text(&o));
+}

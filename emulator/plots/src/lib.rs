@@ -114,6 +114,92 @@ fn tm_heat_map(timing: &Value) -> Result<Option<Plot>, Error> {
     Ok(Some(Plot { name: "tm-issue-rate.svg".into(), title: "Per-TM issue rate over time".into(), svg: text }))
 }
 
+/// The board's DRAM bandwidth over time, with its average.
+fn dram_bandwidth(timing: &Value) -> Result<Option<Plot>, Error> {
+    let t = &timing["timeline"];
+    let Some(gbs) = t["dram_bandwidth_gbs"].as_array() else { return Ok(None) };
+    let gbs: Vec<f64> = gbs.iter().filter_map(Value::as_f64).collect();
+    let bucket = t["dram_bucket_cycles"].as_f64().unwrap_or(1.0);
+    let top = gbs.iter().copied().fold(0.0f64, f64::max);
+    if gbs.is_empty() || top <= 0.0 {
+        return Ok(None);
+    }
+    let avg = timing["dram"]["avg_bandwidth_gbs"].as_f64();
+    let end = timing["cycles"].as_f64().unwrap_or(gbs.len() as f64 * bucket).max(1.0);
+    let text = svg(720, 360, |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption("DRAM bandwidth over time", ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0f64..end, 0f64..top * 1.1)?;
+        chart.configure_mesh().x_desc("cycle").y_desc("GB/s").x_label_formatter(&|x| format!("{x:.0}")).draw()?;
+        // Each bucket's rate, drawn across its cycles.
+        let steps = gbs.iter().enumerate().flat_map(|(i, g)| {
+            let (a, b) = (i as f64 * bucket, ((i + 1) as f64 * bucket).min(end));
+            [(a, *g), (b, *g)]
+        });
+        chart
+            .draw_series(LineSeries::new(steps, BLUE.stroke_width(2)))?
+            .label("per bucket")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLUE.stroke_width(2)));
+        if let Some(a) = avg {
+            chart
+                .draw_series(LineSeries::new([(0.0, a), (end, a)], RED.stroke_width(1)))?
+                .label("frame average")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], RED.stroke_width(1)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })?;
+    Ok(Some(Plot { name: "dram-bandwidth.svg".into(), title: "DRAM bandwidth over time".into(), svg: text }))
+}
+
+/// The run as Chrome trace events (the JSON that ui.perfetto.dev and chrome://tracing load):
+/// one process per chip with its TMs' issue rates as counters over time, and one for the
+/// board with the DRAM's bandwidth; timestamps in microseconds of simulated time.
+pub fn trace_events(report: &Value) -> Value {
+    let t = &report["timing"];
+    let clock_ghz = t["clock_ghz"].as_f64().filter(|c| *c > 0.0).unwrap_or(1.0);
+    let us = |cycle: f64| cycle / (clock_ghz * 1e3);
+    let mut events = Vec::new();
+    let tms_per_chip = report["board"]["tms_per_chip"].as_u64().unwrap_or(1).max(1) as usize;
+    let bucket = t["timeline"]["bucket_cycles"].as_f64().unwrap_or(1.0);
+    let rows = t["timeline"]["tm_issue_rate"].as_array().cloned().unwrap_or_default();
+    let chips = rows.len().div_ceil(tms_per_chip);
+    for chip in 0..chips {
+        events.push(serde_json::json!({ "name": "process_name", "ph": "M", "pid": chip, "tid": 0,
+            "args": { "name": format!("chip {chip}") } }));
+        let tms = &rows[chip * tms_per_chip..((chip + 1) * tms_per_chip).min(rows.len())];
+        let buckets = tms.iter().filter_map(Value::as_array).map(Vec::len).max().unwrap_or(0);
+        for b in 0..buckets {
+            let mut args = serde_json::Map::new();
+            for (k, tm) in tms.iter().enumerate() {
+                let v = tm.get(b).and_then(Value::as_f64).unwrap_or(0.0);
+                args.insert(format!("TM {k}"), serde_json::json!(v));
+            }
+            events.push(serde_json::json!({ "name": "issue rate per TP", "ph": "C", "pid": chip, "tid": 0,
+                "ts": us(b as f64 * bucket), "args": args }));
+        }
+    }
+    let board = chips;
+    events.push(
+        serde_json::json!({ "name": "process_name", "ph": "M", "pid": board, "tid": 0, "args": { "name": "board" } }),
+    );
+    let dram_bucket = t["timeline"]["dram_bucket_cycles"].as_f64().unwrap_or(1.0);
+    for (b, g) in t["timeline"]["dram_bandwidth_gbs"].as_array().into_iter().flatten().enumerate() {
+        events.push(serde_json::json!({ "name": "DRAM bandwidth (GB/s)", "ph": "C", "pid": board, "tid": 0,
+            "ts": us(b as f64 * dram_bucket), "args": { "GB/s": g.as_f64().unwrap_or(0.0) } }));
+    }
+    serde_json::json!({ "traceEvents": events, "displayTimeUnit": "ns",
+        "otherData": { "clock_ghz": clock_ghz, "source": "machrt" } })
+}
+
 /// Stream hardware: each chip's wavefront sizes, wavefront by wavefront.
 fn wavefronts(report: &Value) -> Result<Option<Plot>, Error> {
     let Some(chips) = report["stream"]["per_chip"].as_array() else { return Ok(None) };
@@ -155,12 +241,12 @@ fn wavefronts(report: &Value) -> Result<Option<Plot>, Error> {
     Ok(Some(Plot { name: "wavefronts.svg".into(), title: "Wavefront sizes".into(), svg: text }))
 }
 
-/// Every chart the report has the figures for: the stall breakdown and the per-TM heat map
-/// of a timed run, the wavefront sizes of a stream kernel.
+/// Every chart the report has the figures for: the stall breakdown, the per-TM heat map and
+/// the DRAM bandwidth of a timed run, the wavefront sizes of a stream kernel.
 pub fn frame_plots(report: &Value) -> Result<Vec<Plot>, String> {
     let timing = &report["timing"];
     let mut out = Vec::new();
-    for p in [stalls(timing), tm_heat_map(timing), wavefronts(report)] {
+    for p in [stalls(timing), tm_heat_map(timing), dram_bandwidth(timing), wavefronts(report)] {
         if let Some(p) = p.map_err(|e| format!("drawing a chart: {e}"))? {
             out.push(p);
         }
@@ -379,8 +465,11 @@ mod tests {
             "timing": {
                 "issue_rate": 0.25,
                 "stalls": { "data": { "fraction": 0.5 }, "stream": { "fraction": 0.25 } },
-                "timeline": { "bucket_cycles": 100, "tm_issue_rate": [[0.1, 0.2], [0.3, 0.0]] }
+                "cycles": 150, "clock_ghz": 2.0, "dram": { "avg_bandwidth_gbs": 3.0 },
+                "timeline": { "bucket_cycles": 100, "tm_issue_rate": [[0.1, 0.2], [0.3, 0.0]],
+                    "dram_bucket_cycles": 100, "dram_bandwidth_gbs": [2.0, 5.0] }
             },
+            "board": { "tms_per_chip": 1 },
             "stream": { "per_chip": [ { "wavefront_sizes": [64, 30, 5] } ] }
         })
     }
@@ -389,7 +478,7 @@ mod tests {
     fn every_chart_the_figures_allow_is_drawn() {
         let plots = frame_plots(&report()).unwrap();
         let names: Vec<_> = plots.iter().map(|p| p.name.as_str()).collect();
-        assert_eq!(names, ["stalls.svg", "tm-issue-rate.svg", "wavefronts.svg"]);
+        assert_eq!(names, ["stalls.svg", "tm-issue-rate.svg", "dram-bandwidth.svg", "wavefronts.svg"]);
         for p in &plots {
             assert!(p.svg.starts_with("<svg") && p.svg.trim_end().ends_with("</svg>"), "{}", p.name);
             let png = png(&p.svg).unwrap();
@@ -404,6 +493,35 @@ mod tests {
         // A functional report without timing has only what it has.
         let functional = serde_json::json!({ "timing": null, "stream": { "per_chip": [] } });
         assert!(frame_plots(&functional).unwrap().is_empty());
+    }
+
+    /// The trace-event schema: a `traceEvents` array of metadata (`M`) and counter (`C`)
+    /// events, each with a name, a process and thread id, counters with a timestamp in
+    /// microseconds and numeric series.
+    #[test]
+    fn trace_events_follow_the_schema() {
+        let t = trace_events(&report());
+        let events = t["traceEvents"].as_array().unwrap();
+        assert!(!events.is_empty());
+        for e in events {
+            let ph = e["ph"].as_str().unwrap();
+            assert!(e["name"].is_string() && e["pid"].is_u64() && e["tid"].is_u64(), "{e}");
+            match ph {
+                "M" => assert!(e["args"]["name"].is_string(), "{e}"),
+                "C" => {
+                    assert!(e["ts"].as_f64().is_some_and(|ts| ts >= 0.0), "{e}");
+                    let args = e["args"].as_object().unwrap();
+                    assert!(!args.is_empty() && args.values().all(Value::is_number), "{e}");
+                }
+                other => panic!("unexpected phase {other}"),
+            }
+        }
+        // Two chips of one TM, two buckets each; the DRAM's two buckets; at 2 GHz a bucket
+        // of 100 cycles is 0.05 us.
+        let counters = |name: &str| events.iter().filter(|e| e["name"] == name).count();
+        assert_eq!(counters("issue rate per TP"), 4);
+        assert_eq!(counters("DRAM bandwidth (GB/s)"), 2);
+        assert!(events.iter().any(|e| e["ts"].as_f64() == Some(0.05)));
     }
 
     #[test]
@@ -427,7 +545,7 @@ mod tests {
         let plots = frame_plots(&report()).unwrap();
         let html = report_html("a <frame>", Some(&[0x89, b'P', b'N', b'G']), &plots, "cycles  100 & more");
         assert!(html.contains("data:image/png;base64,iVBORw=="));
-        assert_eq!(html.matches("<svg").count(), 3);
+        assert_eq!(html.matches("<svg").count(), 4);
         assert!(html.contains("a &lt;frame&gt;") && html.contains("100 &amp; more"));
         assert!(!report_html("x", None, &[], "").contains("<img"));
         assert!(
