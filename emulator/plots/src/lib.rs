@@ -31,6 +31,19 @@ fn svg(
     Ok(out)
 }
 
+/// The legend of a chart's labelled series, in its upper right corner.
+fn legend<'a, 'b: 'a, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
+    chart: &mut ChartContext<'a, SVGBackend<'b>, Cartesian2d<X, Y>>,
+) -> Result<(), Error> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
+}
+
 /// Where the TP-cycles went: issuing, and each kind of stall, as fractions.
 fn stalls(timing: &Value) -> Result<Option<Plot>, Error> {
     let (Some(issue), Some(Value::Object(st))) = (timing["issue_rate"].as_f64(), timing.get("stalls")) else {
@@ -149,12 +162,7 @@ fn dram_bandwidth(timing: &Value) -> Result<Option<Plot>, Error> {
                 .label("frame average")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], RED.stroke_width(1)));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .draw()?;
+        legend(&mut chart)?;
         Ok(())
     })?;
     Ok(Some(Plot { name: "dram-bandwidth.svg".into(), title: "DRAM bandwidth over time".into(), svg: text }))
@@ -299,12 +307,7 @@ fn stacked_bars(
             }
         }
         if parts.len() > 1 {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.9))
-                .border_style(BLACK)
-                .draw()?;
+            legend(&mut chart)?;
         }
         Ok(())
     })?;
@@ -380,7 +383,7 @@ pub fn compare_plots(compare: &Value) -> Result<Vec<Plot>, String> {
                     .label(a.clone())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
             }
-            chart.configure_series_labels().background_style(WHITE.mix(0.9)).border_style(BLACK).draw()?;
+            legend(&mut chart)?;
             Ok(())
         })
         .map_err(bad)?;
