@@ -19,6 +19,7 @@ mod render_cmd;
 mod run_cmd;
 mod say;
 mod status;
+mod sweep_cmd;
 
 #[derive(Parser)]
 #[command(name = "machrt", version, about = "Toolchain and emulator for Mach-RT-style ray-tracing thread processors", long_about = None)]
@@ -210,6 +211,22 @@ enum Command {
         Examples:\n  machrt compare kernels/scenes/bunny.toml --res 256x256 -o cmp\n  \
         machrt compare kernels/scenes/bunny.toml --archs mach-rt --chips 1,2,4,8,16 -o scaling")]
     Compare(compare_cmd::CompareArgs),
+    /// Sweep a design space: a sweep file's points run locally (resumable) into SQLite, CSV
+    /// and charts.
+    #[command(long_about = "Run every point of a sweep file: a base frame ([base]: scene, arch, \
+        res, spp, fidelity, config, chips) and axes ([[axis]] key = any board configuration key \
+        as `machrt config` prints it, or scene, arch, chips, res, spp, fidelity; values = [...]) \
+        taken as a grid (every combination, the default) or a list (mode = \"list\": the axes' \
+        values side by side). Points run on --jobs workers, one host worker each; each writes \
+        DIR/points/NNNNNN.json when done, and a point with a result is never run again, so an \
+        interrupted sweep resumes where it stopped. A point that fails is recorded with its \
+        error. At the end DIR gets sweep.db (SQLite: table points, a row per point with its \
+        axes and figures; table figures, every number of each report), sweep.csv and a chart of \
+        each figure (figures = [...], default frame_time_ms, energy_total_mj, \
+        dram_bytes_per_ray) against each axis.\n\n\
+        Examples:\n  machrt sweep l3.toml -o l3-sweep\n  machrt sweep l3.toml -o l3-sweep --point 3\n  \
+        machrt sweep --collect l3-sweep")]
+    Sweep(sweep_cmd::SweepArgs),
     /// Profile a timed run per instruction: source line, executions, issue rate, stalls.
     #[command(long_about = "Run a frame (as `machrt render`: SCENE, --arch, --chips, --res, --spp, \
         --config) or a program (--program, as `machrt run`: --threads, --config) with timing \
@@ -337,7 +354,7 @@ fn run(command: Command) -> Result<(), Failure> {
             print!("{}", machrt::config::annotated_toml(&c));
             Ok(())
         }
-        Command::Run(_) | Command::Render(_) | Command::Profile(_) | Command::Compare(_) => {
+        Command::Run(_) | Command::Render(_) | Command::Profile(_) | Command::Compare(_) | Command::Sweep(_) => {
             unreachable!("main runs `machrt run` and `machrt render` itself: they have their own exit statuses")
         }
         Command::Bench { scene, threads, fidelity: None, .. } => Ok(bench_cmd::bench(scene, threads)?),
@@ -450,6 +467,7 @@ fn main() -> ExitCode {
         Command::Render(args) => render_cmd::render(args),
         Command::Profile(args) => profile_cmd::profile(args),
         Command::Compare(args) => compare_cmd::compare(args),
+        Command::Sweep(args) => sweep_cmd::sweep(args),
         command => match run(command) {
             Ok(()) => ExitCode::SUCCESS,
             Err(e) => e.exit(),

@@ -558,3 +558,38 @@ fn render_writes_trace_events_of_a_timed_run() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("--trace-events needs a timed run"), "{}", text(&o));
 }
+
+/// `machrt sweep`: a sweep run, resumed, one point alone and a merge; bad sweep files and
+/// options with their exit statuses.
+#[test]
+fn sweep_runs_resumes_and_collects() {
+    let d = scratch("sweep-cli");
+    let file = d.join("s.toml");
+    std::fs::write(
+        &file,
+        "[base]\nres = \"8x8\"\nfidelity = \"latency\"\n[[axis]]\nkey = \"l3.size_bytes\"\nvalues = [0, 1048576]\n",
+    )
+    .unwrap();
+    let out = d.join("out");
+    let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+    let r = machrt(&["sweep", f, "-o", o, "--jobs", "2"]);
+    assert!(r.status.success(), "{}", text(&r));
+    assert!(text(&r).contains("2 points: 2 done, 0 failed, 0 not run yet"), "{}", text(&r));
+    let r = machrt(&["sweep", f, "-o", o]);
+    assert!(text(&r).contains("2 point(s) were done already"), "{}", text(&r));
+    // One point alone, into another folder, then merged.
+    let one = d.join("one");
+    let r = machrt(&["sweep", f, "-o", one.to_str().unwrap(), "--point", "1"]);
+    assert!(r.status.success() && text(&r).contains("point 1: done"), "{}", text(&r));
+    let r = machrt(&["sweep", "--collect", one.to_str().unwrap()]);
+    assert!(text(&r).contains("2 points: 1 done, 0 failed, 1 not run yet"), "{}", text(&r));
+    // Refusals: a point out of range (2), a bad file with its line (1).
+    let r = machrt(&["sweep", f, "-o", o, "--point", "9"]);
+    assert_eq!(r.status.code(), Some(2), "{}", text(&r));
+    std::fs::write(&file, "[base]\n[[axis]]\nkey = \"l3.size\"\nvalues = [1]\n").unwrap();
+    let r = machrt(&["sweep", f, "-o", o]);
+    assert_eq!(r.status.code(), Some(1), "{}", text(&r));
+    assert!(text(&r).contains("(axis 1, `l3.size`)") && text(&r).contains("no such key"), "{}", text(&r));
+    let r = machrt(&["sweep", "--collect", d.join("nothing").to_str().unwrap()]);
+    assert_eq!(r.status.code(), Some(1), "{}", text(&r));
+}

@@ -188,7 +188,7 @@ fn figure_of<'a>(timing: &'a Value, path: &str) -> &'a Value {
 }
 
 /// One run's row of the table, from its report.
-fn row(arch: Arch, chips: u32, j: &Value, identical: bool) -> Value {
+pub fn row(arch: Arch, chips: u32, j: &Value, identical: bool) -> Value {
     let t = &j["timing"];
     let mut row = serde_json::Map::new();
     for c in COLUMNS {

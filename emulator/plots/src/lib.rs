@@ -430,6 +430,56 @@ impl Plot {
     }
 }
 
+/// A figure against an axis whose values are `xs` (in order, as labels): one line per series
+/// (label, points by x label), drawn at the x values' positions.
+pub fn lines(
+    name: &str,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    xs: &[String],
+    series: &[(String, Vec<(String, f64)>)],
+) -> Result<Plot, String> {
+    let top = series.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)).fold(0.0f64, f64::max).max(1e-12);
+    let n = xs.len().max(1);
+    let text = svg(760, 400, |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(-0.25f64..n as f64 - 0.75, 0f64..top * 1.3)?;
+        chart
+            .configure_mesh()
+            .x_labels(n)
+            .x_label_formatter(&|x| {
+                let i = x.round();
+                if (x - i).abs() < 1e-6 && i >= 0.0 {
+                    xs.get(i as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .draw()?;
+        for (k, (label, pts)) in series.iter().enumerate() {
+            let color = Palette99::pick(k).to_rgba();
+            let at: Vec<(f64, f64)> =
+                pts.iter().filter_map(|(x, y)| xs.iter().position(|v| v == x).map(|i| (i as f64, *y))).collect();
+            chart
+                .draw_series(LineSeries::new(at.iter().copied(), color.stroke_width(2)))?
+                .label(label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
+            chart.draw_series(at.iter().map(|p| Circle::new(*p, 3, color.filled())))?;
+        }
+        legend(&mut chart)?;
+        Ok(())
+    })
+    .map_err(|e| format!("drawing a chart: {e}"))?;
+    Ok(Plot { name: name.into(), title: title.into(), svg: text })
+}
+
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
