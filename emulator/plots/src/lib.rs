@@ -62,6 +62,7 @@ fn stalls(timing: &Value) -> Result<Option<Plot>, Error> {
             .build_cartesian_2d(0f64..1f64, -0.5f64..n as f64 - 0.5)?;
         chart
             .configure_mesh()
+            .light_line_style(TRANSPARENT)
             .disable_y_mesh()
             .y_labels(n)
             .y_label_formatter(&|y| {
@@ -109,6 +110,7 @@ fn tm_heat_map(timing: &Value) -> Result<Option<Plot>, Error> {
             .build_cartesian_2d(0f64..end, 0f64..tms as f64)?;
         chart
             .configure_mesh()
+            .light_line_style(TRANSPARENT)
             .disable_mesh()
             .x_desc("cycle")
             .y_desc("TM")
@@ -146,7 +148,13 @@ fn dram_bandwidth(timing: &Value) -> Result<Option<Plot>, Error> {
             .x_label_area_size(35)
             .y_label_area_size(60)
             .build_cartesian_2d(0f64..end, 0f64..top * 1.1)?;
-        chart.configure_mesh().x_desc("cycle").y_desc("GB/s").x_label_formatter(&|x| format!("{x:.0}")).draw()?;
+        chart
+            .configure_mesh()
+            .light_line_style(TRANSPARENT)
+            .x_desc("cycle")
+            .y_desc("GB/s")
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .draw()?;
         // Each bucket's rate, drawn across its cycles.
         let steps = gbs.iter().enumerate().flat_map(|(i, g)| {
             let (a, b) = (i as f64 * bucket, ((i + 1) as f64 * bucket).min(end));
@@ -231,6 +239,7 @@ fn wavefronts(report: &Value) -> Result<Option<Plot>, Error> {
             .build_cartesian_2d(1f64..longest.max(2) as f64, 0f64..top * 1.05)?;
         chart
             .configure_mesh()
+            .light_line_style(TRANSPARENT)
             .x_desc("wavefront")
             .y_desc("rays")
             .x_labels(longest.max(2))
@@ -282,6 +291,7 @@ fn stacked_bars(
             .build_cartesian_2d(-0.5f64..n as f64 - 0.5, 0f64..top * if parts.len() > 1 { 1.45 } else { 1.1 })?;
         chart
             .configure_mesh()
+            .light_line_style(TRANSPARENT)
             .disable_x_mesh()
             .x_labels(n)
             .x_label_formatter(&|x| {
@@ -375,7 +385,7 @@ pub fn compare_plots(compare: &Value) -> Result<Vec<Plot>, String> {
                 .x_label_area_size(35)
                 .y_label_area_size(70)
                 .build_cartesian_2d(1f64..max_chips.max(2.0), 0f64..top * 1.1)?;
-            chart.configure_mesh().x_desc("chips").y_desc("ms").draw()?;
+            chart.configure_mesh().light_line_style(TRANSPARENT).x_desc("chips").y_desc("ms").draw()?;
             for (k, (a, pts)) in archs.iter().enumerate() {
                 let color = Palette99::pick(k);
                 chart
@@ -451,6 +461,7 @@ pub fn lines(
             .build_cartesian_2d(-0.25f64..n as f64 - 0.75, 0f64..top * 1.3)?;
         chart
             .configure_mesh()
+            .light_line_style(TRANSPARENT)
             .x_labels(n)
             .x_label_formatter(&|x| {
                 let i = x.round();
