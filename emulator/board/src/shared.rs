@@ -40,9 +40,59 @@ pub struct BoardCounts {
     pub last_answer: Cycle,
 }
 
+/// Sums per bucket of simulated time, sparse (a bucket appears once something happens in it):
+/// the board's L3 accesses and hits, and each chip's down link's busy cycles, for the
+/// report's timelines.
+#[derive(Clone, Debug)]
+pub struct Timeline {
+    pub bucket_cycles: u64,
+    /// (bucket, sums), in bucket order.
+    pub buckets: Vec<(u64, [u64; 2])>,
+}
+
+impl Timeline {
+    fn new(bucket_cycles: u64) -> Timeline {
+        Timeline { bucket_cycles: bucket_cycles.max(1), buckets: Vec::new() }
+    }
+
+    /// Adds `n` to sum `k` of the bucket holding `at`.
+    fn add(&mut self, at: Cycle, k: usize, n: u64) {
+        let b = at.0 / self.bucket_cycles;
+        let i = match self.buckets.last() {
+            Some((last, _)) if *last == b => self.buckets.len() - 1,
+            Some((last, _)) if *last > b => match self.buckets.binary_search_by_key(&b, |e| e.0) {
+                Ok(i) => i,
+                Err(i) => {
+                    self.buckets.insert(i, (b, [0; 2]));
+                    i
+                }
+            },
+            _ => {
+                self.buckets.push((b, [0; 2]));
+                self.buckets.len() - 1
+            }
+        };
+        self.buckets[i].1[k] += n;
+    }
+
+    /// Every bucket of a run of `cycles`, empty ones included.
+    pub fn dense(&self, cycles: u64) -> Vec<[u64; 2]> {
+        let mut out = vec![[0; 2]; cycles.div_ceil(self.bucket_cycles) as usize];
+        for &(b, v) in &self.buckets {
+            if let Some(o) = out.get_mut(b as usize) {
+                *o = v;
+            }
+        }
+        out
+    }
+}
+
 /// A request waiting to reach the board: (arrival, chip, order of acceptance, address,
 /// write, id), so that the heap takes them in arrival order, then chip, then sending order.
 type Arrival = (Cycle, u32, u64, Addr, bool, u32, bool);
+
+/// The board's timelines' bucket (cycles): the DRAM's, so the board's series line up.
+const TIMELINE_BUCKET: u64 = 20_000;
 
 /// A DRAM read whose line fills no L3 line.
 const NO_FILL: u32 = u32::MAX;
@@ -63,6 +113,10 @@ pub struct BoardMem {
     reads: HashMap<ReqId, (u32, Vec<(u32, u32)>)>,
     answers: Vec<Vec<(u32, Cycle)>>,
     pub counts: BoardCounts,
+    /// Contention fidelity: the L3's accesses and hits (sums 0 and 1) over time.
+    pub l3_timeline: Timeline,
+    /// Contention fidelity: per chip, the cycles its down link was busy (sum 0) over time.
+    pub link_timeline: Vec<Timeline>,
 }
 
 impl BoardMem {
@@ -90,6 +144,8 @@ impl BoardMem {
             reads: HashMap::new(),
             answers: vec![Vec::new(); chips],
             counts: BoardCounts { link_down_wait: vec![0; chips], ..BoardCounts::default() },
+            l3_timeline: Timeline::new(TIMELINE_BUCKET),
+            link_timeline: vec![Timeline::new(TIMELINE_BUCKET); chips],
         }
     }
 
@@ -177,6 +233,10 @@ impl BoardMem {
             return;
         };
         let lookup = l3.access(line, false, Ready::UNKNOWN);
+        self.l3_timeline.add(at, 0, 1);
+        if matches!(lookup, Lookup::Hit { .. }) {
+            self.l3_timeline.add(at, 1, 1);
+        }
         let at = self.bank(line, at);
         match lookup {
             Lookup::Hit { ready } if ready.is_pending() => {
@@ -201,6 +261,10 @@ impl BoardMem {
         };
         // A whole line: a miss allocates it without fetching.
         let lookup = l3.access(line, true, Ready::at(at));
+        self.l3_timeline.add(at, 0, 1);
+        if matches!(lookup, Lookup::Hit { .. }) {
+            self.l3_timeline.add(at, 1, 1);
+        }
         let at = self.bank(line, at);
         if let Lookup::Miss { evicted, .. } = lookup {
             self.write_back(evicted, at);
@@ -242,6 +306,7 @@ impl BoardMem {
         let c = chip as usize;
         let s = self.down[c].reserve(t, self.line_cycles);
         self.counts.link_down_wait[c] += s - t;
+        self.link_timeline[c].add(s, 0, u64::from(self.line_cycles));
         let at = s + u64::from(self.line_cycles) + self.link_latency;
         self.counts.last_answer = self.counts.last_answer.max(at);
         self.answers[c].push((id, at));

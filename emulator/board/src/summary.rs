@@ -4,6 +4,7 @@
 
 use crate::machine::Machine;
 use machrt_timing::cache::CacheCounts;
+use machrt_timing::config::Fidelity;
 use machrt_timing::dram::DramCounts;
 use machrt_timing::engine::{REASONS, Reason};
 use machrt_timing::params::UNIT_NAMES;
@@ -227,6 +228,30 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
         }
         None => (bucket, Vec::new()),
     };
+    // The L3's hit rate and each chip's down link's utilisation over time (contention only;
+    // a bucket without L3 accesses has no hit rate).
+    let board_bucket = m.board.as_ref().map_or(bucket, |b| b.l3_timeline.bucket_cycles);
+    let (l3_hit_rate, link_use): (Vec<Value>, Vec<Vec<f64>>) = match &m.board {
+        Some(b) if m.config.run.fidelity == Fidelity::Contention => {
+            let bc = b.l3_timeline.bucket_cycles;
+            // Answers nobody waited for may cross the links after the frame's last result.
+            let end = cycles.max(b.counts.last_answer.0);
+            let span = |i: usize| bc.min(end.saturating_sub(i as u64 * bc)).max(1) as f64;
+            let hits = b
+                .l3_timeline
+                .dense(cycles)
+                .iter()
+                .map(|[a, h]| if *a == 0 { Value::Null } else { json!(*h as f64 / *a as f64) })
+                .collect();
+            let links = b
+                .link_timeline
+                .iter()
+                .map(|t| t.dense(end).iter().enumerate().map(|(i, [busy, _])| *busy as f64 / span(i)).collect())
+                .collect();
+            (hits, links)
+        }
+        _ => (Vec::new(), Vec::new()),
+    };
     summary.insert(
         "timeline".into(),
         json!({
@@ -236,6 +261,9 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
             "thread_issue_rate": thread_lines,
             "dram_bucket_cycles": dram_bucket,
             "dram_bandwidth_gbs": dram_gbs,
+            "board_bucket_cycles": board_bucket,
+            "l3_hit_rate": l3_hit_rate,
+            "link_down_utilisation": link_use,
         }),
     );
     Some(BoardTiming { cycles, seconds, stats, summary: Value::Object(summary), summary_stats })

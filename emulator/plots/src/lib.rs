@@ -129,56 +129,133 @@ fn tm_heat_map(timing: &Value) -> Result<Option<Plot>, Error> {
     Ok(Some(Plot { name: "tm-issue-rate.svg".into(), title: "Per-TM issue rate over time".into(), svg: text }))
 }
 
+/// Series over simulated time, each a value per bucket (`None`: nothing to show there),
+/// drawn as steps across each bucket's cycles.
+struct TimeSeries<'a> {
+    name: &'a str,
+    title: &'a str,
+    y_desc: &'a str,
+    bucket: f64,
+    /// Where the x axis ends (cycles).
+    end: f64,
+    /// The y axis's top (the data's highest when `None`).
+    y_max: Option<f64>,
+    series: Vec<(String, Vec<Option<f64>>)>,
+}
+
+impl TimeSeries<'_> {
+    fn draw(self) -> Result<Option<Plot>, Error> {
+        let top = self.series.iter().flat_map(|(_, v)| v.iter().flatten()).copied().fold(0.0f64, f64::max);
+        if self.series.is_empty() || top <= 0.0 || self.end <= 0.0 {
+            return Ok(None);
+        }
+        let y_max = self.y_max.unwrap_or(top * 1.1);
+        let (bucket, end) = (self.bucket.max(1.0), self.end);
+        let text = svg(720, 360, |root| {
+            let mut chart = ChartBuilder::on(root)
+                .caption(self.title, ("sans-serif", 18))
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(60)
+                .build_cartesian_2d(0f64..end, 0f64..y_max)?;
+            chart
+                .configure_mesh()
+                .light_line_style(TRANSPARENT)
+                .x_desc("cycle")
+                .y_desc(self.y_desc)
+                .x_label_formatter(&|x| format!("{x:.0}"))
+                .draw()?;
+            for (k, (label, values)) in self.series.iter().enumerate() {
+                let color = Palette99::pick(k).to_rgba();
+                // A step per bucket; a gap where a bucket has no value.
+                let mut runs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+                for (i, v) in values.iter().enumerate() {
+                    let (a, b) = (i as f64 * bucket, ((i + 1) as f64 * bucket).min(end));
+                    match v {
+                        Some(y) if a < end => runs.last_mut().expect("a run").extend([(a, *y), (b, *y)]),
+                        _ => runs.push(Vec::new()),
+                    }
+                }
+                let mut first = true;
+                for run in runs.into_iter().filter(|r| !r.is_empty()) {
+                    let s = chart.draw_series(LineSeries::new(run, color.stroke_width(2)))?;
+                    if first && self.series.len() > 1 {
+                        s.label(label.clone())
+                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
+                    }
+                    first = false;
+                }
+            }
+            if self.series.len() > 1 {
+                legend(&mut chart)?;
+            }
+            Ok(())
+        })?;
+        Ok(Some(Plot { name: self.name.into(), title: self.title.into(), svg: text }))
+    }
+}
+
+fn numbers(v: &Value) -> Vec<Option<f64>> {
+    v.as_array().map(|a| a.iter().map(Value::as_f64).collect()).unwrap_or_default()
+}
+
 /// The board's DRAM bandwidth over time, with its average.
 fn dram_bandwidth(timing: &Value) -> Result<Option<Plot>, Error> {
     let t = &timing["timeline"];
-    let Some(gbs) = t["dram_bandwidth_gbs"].as_array() else { return Ok(None) };
-    let gbs: Vec<f64> = gbs.iter().filter_map(Value::as_f64).collect();
-    let bucket = t["dram_bucket_cycles"].as_f64().unwrap_or(1.0);
-    let top = gbs.iter().copied().fold(0.0f64, f64::max);
-    if gbs.is_empty() || top <= 0.0 {
-        return Ok(None);
+    let gbs = numbers(&t["dram_bandwidth_gbs"]);
+    let mut series = vec![("per bucket".to_string(), gbs.clone())];
+    if let Some(a) = timing["dram"]["avg_bandwidth_gbs"].as_f64() {
+        series.push(("frame average".into(), vec![Some(a); gbs.len()]));
     }
-    let avg = timing["dram"]["avg_bandwidth_gbs"].as_f64();
-    let end = timing["cycles"].as_f64().unwrap_or(gbs.len() as f64 * bucket).max(1.0);
-    let text = svg(720, 360, |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption("DRAM bandwidth over time", ("sans-serif", 18))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0f64..end, 0f64..top * 1.1)?;
-        chart
-            .configure_mesh()
-            .light_line_style(TRANSPARENT)
-            .x_desc("cycle")
-            .y_desc("GB/s")
-            .x_label_formatter(&|x| format!("{x:.0}"))
-            .draw()?;
-        // Each bucket's rate, drawn across its cycles.
-        let steps = gbs.iter().enumerate().flat_map(|(i, g)| {
-            let (a, b) = (i as f64 * bucket, ((i + 1) as f64 * bucket).min(end));
-            [(a, *g), (b, *g)]
-        });
-        chart
-            .draw_series(LineSeries::new(steps, BLUE.stroke_width(2)))?
-            .label("per bucket")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLUE.stroke_width(2)));
-        if let Some(a) = avg {
-            chart
-                .draw_series(LineSeries::new([(0.0, a), (end, a)], RED.stroke_width(1)))?
-                .label("frame average")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], RED.stroke_width(1)));
-        }
-        legend(&mut chart)?;
-        Ok(())
-    })?;
-    Ok(Some(Plot { name: "dram-bandwidth.svg".into(), title: "DRAM bandwidth over time".into(), svg: text }))
+    let bucket = t["dram_bucket_cycles"].as_f64().unwrap_or(1.0);
+    TimeSeries {
+        name: "dram-bandwidth.svg",
+        title: "DRAM bandwidth over time",
+        y_desc: "GB/s",
+        bucket,
+        end: timing["cycles"].as_f64().unwrap_or(gbs.len() as f64 * bucket),
+        y_max: None,
+        series,
+    }
+    .draw()
+}
+
+/// The board's L3 hit rate and each chip's down link's utilisation over time.
+fn board_over_time(timing: &Value) -> Result<Vec<Plot>, Error> {
+    let t = &timing["timeline"];
+    let bucket = t["board_bucket_cycles"].as_f64().unwrap_or(1.0);
+    let end = timing["cycles"].as_f64().unwrap_or(0.0);
+    let l3 = TimeSeries {
+        name: "l3-hit-rate.svg",
+        title: "L3 hit rate over time",
+        y_desc: "hit rate",
+        bucket,
+        end,
+        y_max: Some(1.0),
+        series: vec![("L3".into(), numbers(&t["l3_hit_rate"]))],
+    }
+    .draw()?;
+    let links: Vec<(String, Vec<Option<f64>>)> = t["link_down_utilisation"]
+        .as_array()
+        .map(|a| a.iter().enumerate().map(|(c, v)| (format!("chip {c}"), numbers(v))).collect())
+        .unwrap_or_default();
+    let link = TimeSeries {
+        name: "link-utilisation.svg",
+        title: "Board-to-chip link utilisation over time",
+        y_desc: "busy fraction",
+        bucket,
+        end,
+        y_max: Some(1.05),
+        series: links,
+    }
+    .draw()?;
+    Ok(l3.into_iter().chain(link).collect())
 }
 
 /// The run as Chrome trace events (the JSON that ui.perfetto.dev and chrome://tracing load):
-/// one process per chip with its TMs' issue rates as counters over time, and one for the
-/// board with the DRAM's bandwidth; timestamps in microseconds of simulated time.
+/// one process per chip with its TMs' issue rates and its link's utilisation as counters over
+/// time, and one for the board with the DRAM's bandwidth and the L3's hit rate; timestamps in
+/// microseconds of simulated time.
 pub fn trace_events(report: &Value) -> Value {
     let t = &report["timing"];
     let clock_ghz = t["clock_ghz"].as_f64().filter(|c| *c > 0.0).unwrap_or(1.0);
@@ -211,6 +288,19 @@ pub fn trace_events(report: &Value) -> Value {
     for (b, g) in t["timeline"]["dram_bandwidth_gbs"].as_array().into_iter().flatten().enumerate() {
         events.push(serde_json::json!({ "name": "DRAM bandwidth (GB/s)", "ph": "C", "pid": board, "tid": 0,
             "ts": us(b as f64 * dram_bucket), "args": { "GB/s": g.as_f64().unwrap_or(0.0) } }));
+    }
+    let board_bucket = t["timeline"]["board_bucket_cycles"].as_f64().unwrap_or(1.0);
+    for (b, h) in t["timeline"]["l3_hit_rate"].as_array().into_iter().flatten().enumerate() {
+        if let Some(h) = h.as_f64() {
+            events.push(serde_json::json!({ "name": "L3 hit rate", "ph": "C", "pid": board, "tid": 0,
+                "ts": us(b as f64 * board_bucket), "args": { "hit rate": h } }));
+        }
+    }
+    for (chip, link) in t["timeline"]["link_down_utilisation"].as_array().into_iter().flatten().enumerate() {
+        for (b, u) in link.as_array().into_iter().flatten().enumerate() {
+            events.push(serde_json::json!({ "name": "link down utilisation", "ph": "C", "pid": chip, "tid": 0,
+                "ts": us(b as f64 * board_bucket), "args": { "busy": u.as_f64().unwrap_or(0.0) } }));
+        }
     }
     serde_json::json!({ "traceEvents": events, "displayTimeUnit": "ns",
         "otherData": { "clock_ghz": clock_ghz, "source": "machrt" } })
@@ -258,16 +348,18 @@ fn wavefronts(report: &Value) -> Result<Option<Plot>, Error> {
     Ok(Some(Plot { name: "wavefronts.svg".into(), title: "Wavefront sizes".into(), svg: text }))
 }
 
-/// Every chart the report has the figures for: the stall breakdown, the per-TM heat map and
-/// the DRAM bandwidth of a timed run, the wavefront sizes of a stream kernel.
+/// Every chart the report has the figures for: the stall breakdown, the per-TM heat map, the
+/// DRAM bandwidth, the L3 hit rate and the links' utilisation over time of a timed run, the
+/// wavefront sizes of a stream kernel.
 pub fn frame_plots(report: &Value) -> Result<Vec<Plot>, String> {
     let timing = &report["timing"];
     let mut out = Vec::new();
-    for p in [stalls(timing), tm_heat_map(timing), dram_bandwidth(timing), wavefronts(report)] {
-        if let Some(p) = p.map_err(|e| format!("drawing a chart: {e}"))? {
-            out.push(p);
-        }
+    let bad = |e: Error| format!("drawing a chart: {e}");
+    for p in [stalls(timing), tm_heat_map(timing), dram_bandwidth(timing)] {
+        out.extend(p.map_err(bad)?);
     }
+    out.extend(board_over_time(timing).map_err(bad)?);
+    out.extend(wavefronts(report).map_err(bad)?);
     Ok(out)
 }
 
@@ -531,7 +623,8 @@ mod tests {
                 "stalls": { "data": { "fraction": 0.5 }, "stream": { "fraction": 0.25 } },
                 "cycles": 150, "clock_ghz": 2.0, "dram": { "avg_bandwidth_gbs": 3.0 },
                 "timeline": { "bucket_cycles": 100, "tm_issue_rate": [[0.1, 0.2], [0.3, 0.0]],
-                    "dram_bucket_cycles": 100, "dram_bandwidth_gbs": [2.0, 5.0] }
+                    "dram_bucket_cycles": 100, "dram_bandwidth_gbs": [2.0, 5.0],
+                    "board_bucket_cycles": 100, "l3_hit_rate": [0.5, null], "link_down_utilisation": [[0.2, 0.9]] }
             },
             "board": { "tms_per_chip": 1 },
             "stream": { "per_chip": [ { "wavefront_sizes": [64, 30, 5] } ] }
@@ -542,7 +635,17 @@ mod tests {
     fn every_chart_the_figures_allow_is_drawn() {
         let plots = frame_plots(&report()).unwrap();
         let names: Vec<_> = plots.iter().map(|p| p.name.as_str()).collect();
-        assert_eq!(names, ["stalls.svg", "tm-issue-rate.svg", "dram-bandwidth.svg", "wavefronts.svg"]);
+        assert_eq!(
+            names,
+            [
+                "stalls.svg",
+                "tm-issue-rate.svg",
+                "dram-bandwidth.svg",
+                "l3-hit-rate.svg",
+                "link-utilisation.svg",
+                "wavefronts.svg"
+            ]
+        );
         for p in &plots {
             assert!(p.svg.starts_with("<svg") && p.svg.trim_end().ends_with("</svg>"), "{}", p.name);
             let png = png(&p.svg).unwrap();
@@ -585,6 +688,8 @@ mod tests {
         let counters = |name: &str| events.iter().filter(|e| e["name"] == name).count();
         assert_eq!(counters("issue rate per TP"), 4);
         assert_eq!(counters("DRAM bandwidth (GB/s)"), 2);
+        assert_eq!(counters("L3 hit rate"), 1, "a bucket without L3 accesses has no hit rate");
+        assert_eq!(counters("link down utilisation"), 2);
         assert!(events.iter().any(|e| e["ts"].as_f64() == Some(0.05)));
     }
 
@@ -609,7 +714,7 @@ mod tests {
         let plots = frame_plots(&report()).unwrap();
         let html = report_html("a <frame>", Some(&[0x89, b'P', b'N', b'G']), &plots, "cycles  100 & more");
         assert!(html.contains("data:image/png;base64,iVBORw=="));
-        assert_eq!(html.matches("<svg").count(), 4);
+        assert_eq!(html.matches("<svg").count(), 6);
         assert!(html.contains("a &lt;frame&gt;") && html.contains("100 &amp; more"));
         assert!(!report_html("x", None, &[], "").contains("<img"));
         assert!(
