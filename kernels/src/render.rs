@@ -110,6 +110,13 @@ pub struct RayCounts {
     pub treelet_bytes: AtomicU64,
 }
 
+impl RayCounts {
+    /// Rays of every kind (camera, bounce, shadow).
+    pub fn total(&self) -> u64 {
+        self.camera.load(Ordering::Relaxed) + self.bounce.load(Ordering::Relaxed) + self.shadow.load(Ordering::Relaxed)
+    }
+}
+
 /// How the renderer finds hits.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Walk {
@@ -411,6 +418,13 @@ pub struct Frame {
     pub width: u32,
     pub height: u32,
     pub rgb: Vec<f32>,
+}
+
+impl Frame {
+    /// Whether `rgb` is this frame's image bit for bit (the kernels' promise to the reference).
+    pub fn same_bits(&self, rgb: &[f32]) -> bool {
+        self.rgb.len() == rgb.len() && self.rgb.iter().zip(rgb).all(|(a, b)| a.to_bits() == b.to_bits())
+    }
 }
 
 /// Renders `spp` frames (samples per pixel) in fixed order and averages them, on `threads`

@@ -30,7 +30,7 @@ pub fn fill_board(
     let peak_gbs = b
         .dram
         .timeline_spans(cycles)
-        .map(|(n, span)| f64::from(n) * f64::from(line_bytes) / (span as f64 / (clock_ghz * 1e9)) / 1e9)
+        .map(|(_, n, span)| n as f64 * f64::from(line_bytes) / (span as f64 / (clock_ghz * 1e9)) / 1e9)
         .fold(0.0, f64::max);
     let g = reg.group("board.dram", DRAM_STATS);
     reg.fill(g, &DramView { counts: *d, bytes, seconds, peak_gbs });

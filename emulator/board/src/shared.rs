@@ -23,7 +23,7 @@ use machrt_timing::calendar::Calendar;
 use machrt_timing::config::{DramConfig, Fidelity, L3, Link};
 use machrt_timing::dram::{Dram, ReqId};
 use machrt_timing::link::Outgoing;
-use machrt_timing::time::{Cycle, Ready};
+use machrt_timing::time::{Cycle, Ready, Timeline};
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 
@@ -40,59 +40,9 @@ pub struct BoardCounts {
     pub last_answer: Cycle,
 }
 
-/// Sums per bucket of simulated time, sparse (a bucket appears once something happens in it):
-/// the board's L3 accesses and hits, and each chip's down link's busy cycles, for the
-/// report's timelines.
-#[derive(Clone, Debug)]
-pub struct Timeline {
-    pub bucket_cycles: u64,
-    /// (bucket, sums), in bucket order.
-    pub buckets: Vec<(u64, [u64; 2])>,
-}
-
-impl Timeline {
-    fn new(bucket_cycles: u64) -> Timeline {
-        Timeline { bucket_cycles: bucket_cycles.max(1), buckets: Vec::new() }
-    }
-
-    /// Adds `n` to sum `k` of the bucket holding `at`.
-    fn add(&mut self, at: Cycle, k: usize, n: u64) {
-        let b = at.0 / self.bucket_cycles;
-        let i = match self.buckets.last() {
-            Some((last, _)) if *last == b => self.buckets.len() - 1,
-            Some((last, _)) if *last > b => match self.buckets.binary_search_by_key(&b, |e| e.0) {
-                Ok(i) => i,
-                Err(i) => {
-                    self.buckets.insert(i, (b, [0; 2]));
-                    i
-                }
-            },
-            _ => {
-                self.buckets.push((b, [0; 2]));
-                self.buckets.len() - 1
-            }
-        };
-        self.buckets[i].1[k] += n;
-    }
-
-    /// Every bucket of a run of `cycles`, empty ones included.
-    pub fn dense(&self, cycles: u64) -> Vec<[u64; 2]> {
-        let mut out = vec![[0; 2]; cycles.div_ceil(self.bucket_cycles) as usize];
-        for &(b, v) in &self.buckets {
-            if let Some(o) = out.get_mut(b as usize) {
-                *o = v;
-            }
-        }
-        out
-    }
-}
-
 /// A request waiting to reach the board: (arrival, chip, order of acceptance, address,
 /// write, id), so that the heap takes them in arrival order, then chip, then sending order.
 type Arrival = (Cycle, u32, u64, Addr, bool, u32, bool);
-
-/// The board's timelines' bucket (cycles): the DRAM's, so the board's series line up.
-const TIMELINE_BUCKET: u64 = 20_000;
 
 /// A DRAM read whose line fills no L3 line.
 const NO_FILL: u32 = u32::MAX;
@@ -114,9 +64,9 @@ pub struct BoardMem {
     answers: Vec<Vec<(u32, Cycle)>>,
     pub counts: BoardCounts,
     /// Contention fidelity: the L3's accesses and hits (sums 0 and 1) over time.
-    pub l3_timeline: Timeline,
-    /// Contention fidelity: per chip, the cycles its down link was busy (sum 0) over time.
-    pub link_timeline: Vec<Timeline>,
+    pub l3_timeline: Timeline<2>,
+    /// Contention fidelity: per chip, the cycles its down link was busy over time.
+    pub link_timeline: Vec<Timeline<1>>,
 }
 
 impl BoardMem {
@@ -144,8 +94,8 @@ impl BoardMem {
             reads: HashMap::new(),
             answers: vec![Vec::new(); chips],
             counts: BoardCounts { link_down_wait: vec![0; chips], ..BoardCounts::default() },
-            l3_timeline: Timeline::new(TIMELINE_BUCKET),
-            link_timeline: vec![Timeline::new(TIMELINE_BUCKET); chips],
+            l3_timeline: Timeline::new(1),
+            link_timeline: vec![Timeline::new(1); chips],
         }
     }
 
@@ -219,6 +169,23 @@ impl BoardMem {
         std::mem::replace(&mut self.answers, vec![Vec::new(); n])
     }
 
+    /// Sets the bucket of every timeline of the board (the DRAM's, the L3's, the links').
+    pub fn set_timeline_bucket(&mut self, cycles: u64) {
+        self.dram.timeline = Timeline::new(cycles);
+        self.l3_timeline = Timeline::new(cycles);
+        for t in &mut self.link_timeline {
+            *t = Timeline::new(cycles);
+        }
+    }
+
+    /// An L3 access (and a hit) in the L3's timeline.
+    fn count_l3(&mut self, lookup: &Lookup, at: Cycle) {
+        self.l3_timeline.add(at.0, 0, 1);
+        if matches!(lookup, Lookup::Hit { .. }) {
+            self.l3_timeline.add(at.0, 1, 1);
+        }
+    }
+
     fn bank(&mut self, line: u32, at: Cycle) -> Cycle {
         let n = self.l3_banks.len() as u32;
         let s = self.l3_banks[(line % n) as usize].reserve(at, 1);
@@ -233,10 +200,7 @@ impl BoardMem {
             return;
         };
         let lookup = l3.access(line, false, Ready::UNKNOWN);
-        self.l3_timeline.add(at, 0, 1);
-        if matches!(lookup, Lookup::Hit { .. }) {
-            self.l3_timeline.add(at, 1, 1);
-        }
+        self.count_l3(&lookup, at);
         let at = self.bank(line, at);
         match lookup {
             Lookup::Hit { ready } if ready.is_pending() => {
@@ -261,10 +225,7 @@ impl BoardMem {
         };
         // A whole line: a miss allocates it without fetching.
         let lookup = l3.access(line, true, Ready::at(at));
-        self.l3_timeline.add(at, 0, 1);
-        if matches!(lookup, Lookup::Hit { .. }) {
-            self.l3_timeline.add(at, 1, 1);
-        }
+        self.count_l3(&lookup, at);
         let at = self.bank(line, at);
         if let Lookup::Miss { evicted, .. } = lookup {
             self.write_back(evicted, at);
@@ -306,7 +267,7 @@ impl BoardMem {
         let c = chip as usize;
         let s = self.down[c].reserve(t, self.line_cycles);
         self.counts.link_down_wait[c] += s - t;
-        self.link_timeline[c].add(s, 0, u64::from(self.line_cycles));
+        self.link_timeline[c].add(s.0, 0, u64::from(self.line_cycles));
         let at = s + u64::from(self.line_cycles) + self.link_latency;
         self.counts.last_answer = self.counts.last_answer.max(at);
         self.answers[c].push((id, at));

@@ -214,29 +214,26 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
     summary.insert("clock_ghz".into(), json!(clock));
     // The DRAM's bandwidth over time, bucket by bucket (its own buckets; the last counts only
     // its cycles within the frame, as the peak does).
-    let (dram_bucket, dram_gbs) = match &m.board {
+    let dram_gbs = match &m.board {
         Some(b) => {
-            let bc = b.dram.bucket_cycles.max(1);
+            let t = &b.dram.timeline;
             let line = f64::from(m.config.l2.line_bytes);
-            let mut gbs = vec![0.0f64; cycles.div_ceil(bc) as usize];
-            for (&(bucket, _), (lines, span)) in b.dram.timeline.iter().zip(b.dram.timeline_spans(cycles)) {
-                if let Some(g) = gbs.get_mut(bucket as usize) {
-                    *g = f64::from(lines) * line / (span as f64 / (clock * 1e9)) / 1e9;
-                }
-            }
-            (bc, gbs)
+            let gbs: Vec<f64> = t
+                .dense(cycles)
+                .iter()
+                .enumerate()
+                .map(|(i, [lines])| *lines as f64 * line / (t.span(i as u64, cycles) as f64 / (clock * 1e9)) / 1e9)
+                .collect();
+            gbs
         }
-        None => (bucket, Vec::new()),
+        None => Vec::new(),
     };
     // The L3's hit rate and each chip's down link's utilisation over time (contention only;
     // a bucket without L3 accesses has no hit rate).
-    let board_bucket = m.board.as_ref().map_or(bucket, |b| b.l3_timeline.bucket_cycles);
     let (l3_hit_rate, link_use): (Vec<Value>, Vec<Vec<f64>>) = match &m.board {
         Some(b) if m.config.run.fidelity == Fidelity::Contention => {
-            let bc = b.l3_timeline.bucket_cycles;
             // Answers nobody waited for may cross the links after the frame's last result.
             let end = cycles.max(b.counts.last_answer.0);
-            let span = |i: usize| bc.min(end.saturating_sub(i as u64 * bc)).max(1) as f64;
             let hits = b
                 .l3_timeline
                 .dense(cycles)
@@ -246,7 +243,13 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
             let links = b
                 .link_timeline
                 .iter()
-                .map(|t| t.dense(end).iter().enumerate().map(|(i, [busy, _])| *busy as f64 / span(i)).collect())
+                .map(|t| {
+                    t.dense(end)
+                        .iter()
+                        .enumerate()
+                        .map(|(i, [busy])| *busy as f64 / t.span(i as u64, end) as f64)
+                        .collect()
+                })
                 .collect();
             (hits, links)
         }
@@ -259,9 +262,7 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
             "tm_issue_rate": tm_lines,
             "thread_issue_rate_bins": 32.min(buckets.max(1)),
             "thread_issue_rate": thread_lines,
-            "dram_bucket_cycles": dram_bucket,
             "dram_bandwidth_gbs": dram_gbs,
-            "board_bucket_cycles": board_bucket,
             "l3_hit_rate": l3_hit_rate,
             "link_down_utilisation": link_use,
         }),

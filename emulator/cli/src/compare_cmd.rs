@@ -85,10 +85,7 @@ fn compare_inner(args: &CompareArgs) -> Result<ExitCode, Failure> {
     let counts = machrt_kernels::render::RayCounts::default();
     let want = machrt_kernels::render::render(&prepared.image, prepared.scene.image.spp, threads, &counts, None);
     // Every architecture traces the reference's rays: the yardstick of each run's progress.
-    let rays = {
-        use std::sync::atomic::Ordering::Relaxed;
-        counts.camera.load(Relaxed) + counts.bounce.load(Relaxed) + counts.shadow.load(Relaxed)
-    };
+    let rays = counts.total();
     let plan = Plan { archs, chips, fidelity, base, host_threads: args.host.host_threads };
     let mut spinner: Option<Spinner> = None;
     let result = run_comparison(&prepared, &scene_name, &want.rgb, &plan, &mut |p| match p {
@@ -116,16 +113,10 @@ fn compare_inner(args: &CompareArgs) -> Result<ExitCode, Failure> {
     write(args.o.join("compare.csv"), &result.csv())?;
     write(args.o.join("compare.md"), &md)?;
     let plots = machrt_plots::compare_plots(&json).map_err(|e| Failure::Program(format!("error: {e}")))?;
-    for p in &plots {
-        write(args.o.join(&p.name), &p.svg)?;
-        let png = machrt_plots::png(&p.svg).map_err(|e| Failure::Program(format!("error: {e}")))?;
-        let path = args.o.join(p.png_name());
-        std::fs::write(&path, png).map_err(|e| format!("error: cannot write `{}`: {e}", path.display()))?;
-    }
+    let names = machrt_plots::write_all(&args.o, &plots).map_err(|e| format!("error: {e}"))?;
     let title = format!("machrt compare: {scene_name}");
     write(args.o.join("report.html"), &machrt_plots::report_html(&title, None, &plots, &md))?;
     print!("{md}");
-    let names: Vec<String> = plots.iter().flat_map(|p| [p.name.clone(), p.png_name()]).collect();
     println!(
         "wrote {}/{{compare.json, compare.csv, compare.md, {}, report.html}} and a report, its charts and report.html per run",
         args.o.display(),

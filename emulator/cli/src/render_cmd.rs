@@ -141,12 +141,7 @@ pub fn write_pictures(
         std::fs::write(&p, bytes).map_err(|e| Failure::Input(format!("error: cannot write `{}`: {e}", p.display())))
     };
     let plots = machrt_plots::frame_plots(report).map_err(|e| Failure::Program(format!("error: {e}")))?;
-    let mut names = Vec::new();
-    for p in &plots {
-        write(&p.name, p.svg.as_bytes())?;
-        write(&p.png_name(), &machrt_plots::png(&p.svg).map_err(|e| Failure::Program(format!("error: {e}")))?)?;
-        names.extend([p.name.clone(), p.png_name()]);
-    }
+    let mut names = machrt_plots::write_all(dir, &plots).map_err(|e| Failure::Input(format!("error: {e}")))?;
     write("report.html", machrt_plots::report_html(title, image_png, &plots, text).as_bytes())?;
     names.push("report.html".into());
     Ok(names)
@@ -218,7 +213,7 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, Failure> {
         let counts = machrt_kernels::render::RayCounts::default();
         let want = machrt_kernels::render::render(&prepared.image, prepared.scene.image.spp, threads, &counts, None);
         let secs = t.elapsed().as_secs_f64();
-        let same = want.rgb.iter().zip(&run.frame.rgb).all(|(a, b)| a.to_bits() == b.to_bits());
+        let same = run.frame.same_bits(&want.rgb);
         json["reference"] = serde_json::json!({
             "wall_seconds": secs,
             "host_threads": threads,

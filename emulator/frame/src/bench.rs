@@ -77,10 +77,7 @@ pub fn fidelity_sweep(
     let spp = prepared.scene.image.spp;
     let counts = RayCounts::default();
     let want = render(&prepared.image, spp, cores as usize, &counts, None);
-    let rays = {
-        use std::sync::atomic::Ordering::Relaxed;
-        counts.camera.load(Relaxed) + counts.bounce.load(Relaxed) + counts.shadow.load(Relaxed)
-    };
+    let rays = counts.total();
     let reference_seconds = t.elapsed().as_secs_f64();
     let program = kernel_program(arch.kernel())?;
     let mut runs = Vec::new();

@@ -174,7 +174,7 @@ pub fn compare(
         });
         progress(Progress::Done);
         let run = run?;
-        let identical = want.iter().zip(&run.frame.rgb).all(|(a, b)| a.to_bits() == b.to_bits());
+        let identical = run.frame.same_bits(want);
         let report = report(&run, prepared, arch, scene);
         let row = row(arch, chips, &report, identical);
         points.push(Point { arch, chips, report, row, identical });

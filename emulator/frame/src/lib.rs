@@ -155,15 +155,7 @@ impl SoFar<'_> {
     /// ray when it is traced, or on stream hardware when it is emitted) less the rays the
     /// stream units hold unfinished.
     pub fn rays(&self) -> u64 {
-        let counted: u64 = (0..self.threads)
-            .map(|t| {
-                let a = self.ray_counters + t * layout::RAY_COUNTER_BYTES;
-                [layout::counters::CAMERA, layout::counters::BOUNCE, layout::counters::SHADOW]
-                    .iter()
-                    .map(|&c| u64::from(self.mem.peek_word(a + c)))
-                    .sum::<u64>()
-            })
-            .sum();
+        let counted = ray_totals(self.mem, self.ray_counters, self.threads).total();
         counted.saturating_sub(self.unfinished)
     }
 }
@@ -182,8 +174,19 @@ pub fn expected_rays(prepared: &Prepared, host_threads: usize) -> u64 {
         None,
         machrt_kernels::render::Walk::Wide,
     );
-    use std::sync::atomic::Ordering::Relaxed;
-    counts.camera.load(Relaxed) + counts.bounce.load(Relaxed) + counts.shadow.load(Relaxed)
+    counts.total()
+}
+
+/// The threads' ray counters (`threads` of them from `ray_counters`), summed by kind.
+fn ray_totals(mem: &machrt_core::memory::Memory, ray_counters: u32, threads: u32) -> RayTotals {
+    let mut rays = RayTotals::default();
+    for t in 0..threads {
+        let a = ray_counters + t * layout::RAY_COUNTER_BYTES;
+        rays.camera += u64::from(mem.peek_word(a + layout::counters::CAMERA));
+        rays.bounce += u64::from(mem.peek_word(a + layout::counters::BOUNCE));
+        rays.shadow += u64::from(mem.peek_word(a + layout::counters::SHADOW));
+    }
+    rays
 }
 
 /// [`simulate_with`], calling `observe` with how far the frame has come after every round of
@@ -218,13 +221,7 @@ pub fn simulate_observed(
     }
     let (w, h) = (prepared.scene.image.width, prepared.scene.image.height);
     let rgb = (0..w * h * 3).map(|i| f32::from_bits(m.mem.peek_word(image.framebuffer + 4 * i))).collect();
-    let mut rays = RayTotals::default();
-    for t in 0..threads {
-        let a = areas.ray_counters + t * layout::RAY_COUNTER_BYTES;
-        rays.camera += u64::from(m.mem.peek_word(a + layout::counters::CAMERA));
-        rays.bounce += u64::from(m.mem.peek_word(a + layout::counters::BOUNCE));
-        rays.shadow += u64::from(m.mem.peek_word(a + layout::counters::SHADOW));
-    }
+    let rays = ray_totals(&m.mem, areas.ray_counters, threads);
     let hit_log =
         opts.hit_log.then(|| (0..areas.hit_log_bytes / 4).map(|i| m.mem.peek_word(areas.hit_log + 4 * i)).collect());
     let cache_trace = m.chips[0].timing.as_mut().and_then(|t| t.take_line_trace());

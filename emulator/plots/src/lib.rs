@@ -31,6 +31,13 @@ fn svg(
     Ok(out)
 }
 
+/// The label of a category axis at `at`: the category drawn there when `at` is a whole
+/// number (categories sit at 0, 1, 2, ...), else none.
+fn category(labels: &[String], at: f64) -> String {
+    let i = at.round();
+    if (at - i).abs() < 1e-6 && i >= 0.0 { labels.get(i as usize).cloned().unwrap_or_default() } else { String::new() }
+}
+
 /// The legend of a chart's labelled series, in its upper right corner.
 fn legend<'a, 'b: 'a, X: Ranged<ValueType = f64>, Y: Ranged<ValueType = f64>>(
     chart: &mut ChartContext<'a, SVGBackend<'b>, Cartesian2d<X, Y>>,
@@ -65,14 +72,7 @@ fn stalls(timing: &Value) -> Result<Option<Plot>, Error> {
             .light_line_style(TRANSPARENT)
             .disable_y_mesh()
             .y_labels(n)
-            .y_label_formatter(&|y| {
-                let i = y.round();
-                if (y - i).abs() < 1e-6 && i >= 0.0 {
-                    labels.get(i as usize).cloned().unwrap_or_default()
-                } else {
-                    String::new()
-                }
-            })
+            .y_label_formatter(&|y| category(&labels, *y))
             .x_desc("fraction of TP-cycles")
             .draw()?;
         chart.draw_series(rows.iter().enumerate().map(|(i, (k, f))| {
@@ -207,7 +207,7 @@ fn dram_bandwidth(timing: &Value) -> Result<Option<Plot>, Error> {
     if let Some(a) = timing["dram"]["avg_bandwidth_gbs"].as_f64() {
         series.push(("frame average".into(), vec![Some(a); gbs.len()]));
     }
-    let bucket = t["dram_bucket_cycles"].as_f64().unwrap_or(1.0);
+    let bucket = t["bucket_cycles"].as_f64().unwrap_or(1.0);
     TimeSeries {
         name: "dram-bandwidth.svg",
         title: "DRAM bandwidth over time",
@@ -223,7 +223,7 @@ fn dram_bandwidth(timing: &Value) -> Result<Option<Plot>, Error> {
 /// The board's L3 hit rate and each chip's down link's utilisation over time.
 fn board_over_time(timing: &Value) -> Result<Vec<Plot>, Error> {
     let t = &timing["timeline"];
-    let bucket = t["board_bucket_cycles"].as_f64().unwrap_or(1.0);
+    let bucket = t["bucket_cycles"].as_f64().unwrap_or(1.0);
     let end = timing["cycles"].as_f64().unwrap_or(0.0);
     let l3 = TimeSeries {
         name: "l3-hit-rate.svg",
@@ -284,22 +284,20 @@ pub fn trace_events(report: &Value) -> Value {
     events.push(
         serde_json::json!({ "name": "process_name", "ph": "M", "pid": board, "tid": 0, "args": { "name": "board" } }),
     );
-    let dram_bucket = t["timeline"]["dram_bucket_cycles"].as_f64().unwrap_or(1.0);
     for (b, g) in t["timeline"]["dram_bandwidth_gbs"].as_array().into_iter().flatten().enumerate() {
         events.push(serde_json::json!({ "name": "DRAM bandwidth (GB/s)", "ph": "C", "pid": board, "tid": 0,
-            "ts": us(b as f64 * dram_bucket), "args": { "GB/s": g.as_f64().unwrap_or(0.0) } }));
+            "ts": us(b as f64 * bucket), "args": { "GB/s": g.as_f64().unwrap_or(0.0) } }));
     }
-    let board_bucket = t["timeline"]["board_bucket_cycles"].as_f64().unwrap_or(1.0);
     for (b, h) in t["timeline"]["l3_hit_rate"].as_array().into_iter().flatten().enumerate() {
         if let Some(h) = h.as_f64() {
             events.push(serde_json::json!({ "name": "L3 hit rate", "ph": "C", "pid": board, "tid": 0,
-                "ts": us(b as f64 * board_bucket), "args": { "hit rate": h } }));
+                "ts": us(b as f64 * bucket), "args": { "hit rate": h } }));
         }
     }
     for (chip, link) in t["timeline"]["link_down_utilisation"].as_array().into_iter().flatten().enumerate() {
         for (b, u) in link.as_array().into_iter().flatten().enumerate() {
             events.push(serde_json::json!({ "name": "link down utilisation", "ph": "C", "pid": chip, "tid": 0,
-                "ts": us(b as f64 * board_bucket), "args": { "busy": u.as_f64().unwrap_or(0.0) } }));
+                "ts": us(b as f64 * bucket), "args": { "busy": u.as_f64().unwrap_or(0.0) } }));
         }
     }
     serde_json::json!({ "traceEvents": events, "displayTimeUnit": "ns",
@@ -386,14 +384,7 @@ fn stacked_bars(
             .light_line_style(TRANSPARENT)
             .disable_x_mesh()
             .x_labels(n)
-            .x_label_formatter(&|x| {
-                let i = x.round();
-                if (x - i).abs() < 1e-6 && i >= 0.0 {
-                    labels.get(i as usize).cloned().unwrap_or_default()
-                } else {
-                    String::new()
-                }
-            })
+            .x_label_formatter(&|x| category(labels, *x))
             .y_desc(unit)
             .draw()?;
         for (k, (part, values)) in parts.iter().enumerate() {
@@ -555,14 +546,7 @@ pub fn lines(
             .configure_mesh()
             .light_line_style(TRANSPARENT)
             .x_labels(n)
-            .x_label_formatter(&|x| {
-                let i = x.round();
-                if (x - i).abs() < 1e-6 && i >= 0.0 {
-                    xs.get(i as usize).cloned().unwrap_or_default()
-                } else {
-                    String::new()
-                }
-            })
+            .x_label_formatter(&|x| category(xs, *x))
             .x_desc(x_desc)
             .y_desc(y_desc)
             .draw()?;
@@ -581,6 +565,19 @@ pub fn lines(
     })
     .map_err(|e| format!("drawing a chart: {e}"))?;
     Ok(Plot { name: name.into(), title: title.into(), svg: text })
+}
+
+/// Writes each chart into `dir` as SVG and PNG; returns the files' names.
+pub fn write_all(dir: &std::path::Path, plots: &[Plot]) -> Result<Vec<String>, String> {
+    let mut names = Vec::new();
+    for p in plots {
+        for (name, bytes) in [(p.name.clone(), p.svg.clone().into_bytes()), (p.png_name(), png(&p.svg)?)] {
+            let path = dir.join(&name);
+            std::fs::write(&path, bytes).map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+            names.push(name);
+        }
+    }
+    Ok(names)
 }
 
 fn escape(s: &str) -> String {
@@ -623,8 +620,7 @@ mod tests {
                 "stalls": { "data": { "fraction": 0.5 }, "stream": { "fraction": 0.25 } },
                 "cycles": 150, "clock_ghz": 2.0, "dram": { "avg_bandwidth_gbs": 3.0 },
                 "timeline": { "bucket_cycles": 100, "tm_issue_rate": [[0.1, 0.2], [0.3, 0.0]],
-                    "dram_bucket_cycles": 100, "dram_bandwidth_gbs": [2.0, 5.0],
-                    "board_bucket_cycles": 100, "l3_hit_rate": [0.5, null], "link_down_utilisation": [[0.2, 0.9]] }
+                    "dram_bandwidth_gbs": [2.0, 5.0], "l3_hit_rate": [0.5, null], "link_down_utilisation": [[0.2, 0.9]] }
             },
             "board": { "tms_per_chip": 1 },
             "stream": { "per_chip": [ { "wavefront_sizes": [64, 30, 5] } ] }

@@ -176,10 +176,7 @@ pub fn collect(sweep: &Sweep, out: &Path) -> Result<Collected, String> {
         std::fs::write(&p, bytes).map_err(|e| format!("cannot write `{}`: {e}", p.display()))
     };
     write("sweep.csv", csv(sweep, &found).as_bytes())?;
-    for p in charts(sweep, &found)? {
-        write(&p.name, p.svg.as_bytes())?;
-        write(&p.png_name(), &machrt_plots::png(&p.svg)?)?;
-    }
+    machrt_plots::write_all(out, &charts(sweep, &found)?)?;
     let points = sweep.points().len();
     let failed = found.iter().filter(|r| r.error.is_some()).count();
     Ok(Collected { points, done: found.len() - failed, failed, missing: points.saturating_sub(found.len()) })

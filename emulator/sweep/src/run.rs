@@ -153,7 +153,7 @@ pub fn run_point(sweep: &Sweep, point: &Point) -> PointResult {
         let program = kernel_program(arch.kernel()).map_err(|e| e.to_string())?;
         let run = simulate_with(&prepared, &program, &opts).map_err(|e| e.to_string())?;
         let want = render(&prepared.image, prepared.scene.image.spp, 1, &RayCounts::default(), None);
-        let identical = want.rgb.iter().zip(&run.frame.rgb).all(|(a, b)| a.to_bits() == b.to_bits());
+        let identical = run.frame.same_bits(&want.rgb);
         let r = report(&run, &prepared, arch, &name);
         let row = machrt_frame::compare::row(arch, chips, &r, identical);
         let mut figures = serde_json::Map::new();

@@ -200,3 +200,74 @@ mod tests {
         assert_eq!(t.to_string(), "15");
     }
 }
+
+/// Sums per bucket of simulated time (`N` of them a bucket), sparse: a bucket appears once
+/// something happens in it, so an event far in the future costs one entry, not the buckets
+/// between. The DRAM's lines moved, the board's L3 accesses and hits and its links' busy
+/// cycles, for peak bandwidth and the report's timelines.
+#[derive(Clone, Debug)]
+pub struct Timeline<const N: usize> {
+    pub bucket_cycles: u64,
+    /// (bucket, sums), in bucket order.
+    pub buckets: Vec<(u64, [u64; N])>,
+}
+
+impl<const N: usize> Timeline<N> {
+    pub fn new(bucket_cycles: u64) -> Timeline<N> {
+        Timeline { bucket_cycles: bucket_cycles.max(1), buckets: Vec::new() }
+    }
+
+    /// Adds `n` to sum `k` of the bucket holding cycle `at`.
+    pub fn add(&mut self, at: u64, k: usize, n: u64) {
+        let b = at / self.bucket_cycles;
+        let i = match self.buckets.last() {
+            Some((last, _)) if *last == b => self.buckets.len() - 1,
+            Some((last, _)) if *last > b => match self.buckets.binary_search_by_key(&b, |e| e.0) {
+                Ok(i) => i,
+                Err(i) => {
+                    self.buckets.insert(i, (b, [0; N]));
+                    i
+                }
+            },
+            _ => {
+                self.buckets.push((b, [0; N]));
+                self.buckets.len() - 1
+            }
+        };
+        self.buckets[i].1[k] += n;
+    }
+
+    /// The cycles bucket `b` spans in a run of `cycles` (the last counts only its cycles
+    /// within the run, so its rate is never below the run's average; at least 1).
+    pub fn span(&self, b: u64, cycles: u64) -> u64 {
+        self.bucket_cycles.min(cycles.saturating_sub(b * self.bucket_cycles)).max(1)
+    }
+
+    /// Every bucket of a run of `cycles`, empty ones included.
+    pub fn dense(&self, cycles: u64) -> Vec<[u64; N]> {
+        let mut out = vec![[0; N]; cycles.div_ceil(self.bucket_cycles) as usize];
+        for &(b, v) in &self.buckets {
+            if let Some(o) = out.get_mut(b as usize) {
+                *o = v;
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod timeline_tests {
+    use super::Timeline;
+
+    #[test]
+    fn sums_land_in_their_buckets_in_any_order() {
+        let mut t = Timeline::<2>::new(10);
+        t.add(25, 0, 1);
+        t.add(5, 0, 2);
+        t.add(27, 1, 3);
+        t.add(1_000_000, 0, 1);
+        assert_eq!(t.buckets, vec![(0, [2, 0]), (2, [1, 3]), (100_000, [1, 0])]);
+        assert_eq!(t.dense(30), vec![[2, 0], [0, 0], [1, 3]]);
+        assert_eq!((t.span(0, 30), t.span(2, 25), t.span(5, 30)), (10, 5, 1));
+    }
+}

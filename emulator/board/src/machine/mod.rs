@@ -236,7 +236,7 @@ impl Machine {
                 config.timing.clock_ghz,
                 fidelity,
             );
-            board.dram.bucket_cycles = config.timing.sample_cycles;
+            board.set_timeline_bucket(config.timing.sample_cycles);
             board
         });
         if let Some(b) = &board {

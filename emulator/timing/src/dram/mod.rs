@@ -7,7 +7,7 @@
 //! All times here are core cycles: the DRAM clock's parameters are scaled at construction.
 
 use crate::config::{AddressMapping, DramConfig, DramModel};
-use crate::time::Cycle;
+use crate::time::{Cycle, Timeline};
 use machrt_core::memory::Addr;
 
 /// A read's handle, returned when its data arrives.
@@ -135,11 +135,9 @@ pub struct Dram {
     pub counts: DramCounts,
     /// The cycle of the latest scheduling decision.
     pub last_decision: Cycle,
-    /// Lines moved per `bucket_cycles` (by the cycle their data ended), for peak bandwidth:
-    /// (bucket, lines) for the buckets that moved any, in order (sparse, so that a request far
-    /// in the future costs one entry, not the buckets between).
-    pub timeline: Vec<(u64, u32)>,
-    pub bucket_cycles: u64,
+    /// Lines moved per bucket (by the cycle their data ended), for peak bandwidth and the
+    /// report's bandwidth over time.
+    pub timeline: Timeline<1>,
     /// Reads finished by fixed-latency or simple models at enqueue, to hand out in order.
     ready: std::collections::VecDeque<(ReqId, u64)>,
 }
@@ -192,8 +190,7 @@ impl Dram {
             fixed,
             counts: DramCounts::default(),
             last_decision: Cycle::ZERO,
-            timeline: Vec::new(),
-            bucket_cycles: 20_000,
+            timeline: Timeline::new(20_000),
             ready: std::collections::VecDeque::new(),
         }
     }
@@ -231,23 +228,13 @@ impl Dram {
 
     fn moved(&mut self, end: u64) {
         self.counts.last_data = self.counts.last_data.max(end);
-        let b = end / self.bucket_cycles.max(1);
-        match self.timeline.last_mut() {
-            Some((last, n)) if *last == b => *n += 1,
-            Some((last, _)) if *last > b => match self.timeline.binary_search_by_key(&b, |e| e.0) {
-                Ok(i) => self.timeline[i].1 += 1,
-                Err(i) => self.timeline.insert(i, (b, 1)),
-            },
-            _ => self.timeline.push((b, 1)),
-        }
+        self.timeline.add(end, 0, 1);
     }
 
-    /// Each timeline bucket of a run of `cycles`: the lines it moved and the cycles it spans
-    /// (the last counts only its cycles within the run, so its rate is never below the
-    /// run's average).
-    pub fn timeline_spans(&self, cycles: u64) -> impl Iterator<Item = (u32, u64)> + '_ {
-        let bucket = self.bucket_cycles.max(1);
-        self.timeline.iter().map(move |&(b, n)| (n, bucket.min(cycles.saturating_sub(b * bucket)).max(1)))
+    /// Each timeline bucket of a run of `cycles` that moved any lines: (bucket, lines, the
+    /// cycles it spans).
+    pub fn timeline_spans(&self, cycles: u64) -> impl Iterator<Item = (u64, u64, u64)> + '_ {
+        self.timeline.buckets.iter().map(move |&(b, [n])| (b, n, self.timeline.span(b, cycles)))
     }
 
     /// At latency fidelity a read's data time is known when it is made: counts it and returns
