@@ -47,7 +47,7 @@ fn row_md(out: &mut String, r: &InstrSpec) {
 }
 
 /// The row's effects beyond its registers, as a suffix of the timing-class line.
-fn effects_md(fx: &Effects) -> String {
+pub(crate) fn effects_md(fx: &Effects) -> String {
     let mut parts = Vec::new();
     match fx.mem {
         Mem::Nothing => {}

@@ -2,6 +2,7 @@
 //! machine mode + the Xrt ray-tracing extension) and everything derived from it.
 
 pub mod alias;
+pub mod cheader;
 pub mod csr;
 pub mod doc;
 pub mod encoding;

@@ -1,7 +1,8 @@
 //! The assembly kernels as data: their sources (kept in `kernels/asm/`), and the header
 //! `machrt.inc` they include, generated here from the layout's and the renderer's own constants
 //! so that no offset or float constant is written twice. `kernels/asm/machrt.inc` is that
-//! header committed for `machrt asm` users; a test keeps it equal (`MACHRT_BLESS=1` rewrites it).
+//! header committed for `machrt asm` users, and `kernels/include/machrt_layout.h` the same for
+//! C kernels; a test keeps both equal (`MACHRT_BLESS=1` rewrites them).
 
 use crate::layout::{self, lb};
 use crate::render::consts;
@@ -53,19 +54,21 @@ pub fn source(name: &str) -> Option<String> {
     SOURCES.iter().find(|(n, _)| *n == name).map(|(_, s)| s.to_string())
 }
 
-/// The text of `machrt.inc`.
-pub fn header() -> String {
-    let mut s = String::new();
-    s.push_str("# machrt.inc: the memory image's offsets and the path tracer's constants, for kernels.\n");
-    s.push_str("# Generated from kernels/src/layout.rs and kernels/src/render.rs; do not edit (a test\n");
-    s.push_str("# compares it; MACHRT_BLESS=1 cargo test -p machrt-kernels rewrites it).\n");
-    let mut equ = |name: &str, v: u32, what: &str| {
-        let _ = writeln!(s, "\t.equ {name:<20} 0x{v:08x}    # {what}");
-    };
-    equ("LAUNCH_BLOCK,", machrt_isa::memmap::LAUNCH_BLOCK, "launch block address");
-    equ("LAYOUT_MAGIC,", layout::MAGIC, "launch block magic (\"MRTL\")");
-    equ("LAYOUT_VERSION,", layout::VERSION, "launch block layout version");
-    let fields: &[(&str, u32, &str)] = &[
+/// One constant of the kernels' headers: an integer (offset, size, bit pattern) or a float.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Value {
+    Int(u32),
+    Float(f32),
+}
+
+/// Every constant the kernels' headers hold, in order: (name, value, what it is).
+pub fn constants() -> Vec<(&'static str, Value, String)> {
+    let mut out = Vec::new();
+    let mut int = |name: &'static str, v: u32, what: &str| out.push((name, Value::Int(v), what.to_string()));
+    int("LAUNCH_BLOCK", machrt_isa::memmap::LAUNCH_BLOCK, "launch block address");
+    int("LAYOUT_MAGIC", layout::MAGIC, "launch block magic (\"MRTL\")");
+    int("LAYOUT_VERSION", layout::VERSION, "launch block layout version");
+    let fields: &[(&'static str, u32, &str)] = &[
         ("LB_MAGIC", lb::MAGIC, "u32 magic"),
         ("LB_VERSION", lb::VERSION, "u32 layout version"),
         ("LB_WIDTH", lb::WIDTH, "u32 image width"),
@@ -92,9 +95,9 @@ pub fn header() -> String {
         ("LB_ORIGIN_STEP", lb::ORIGIN_STEP, "f32 secondary-ray origin step"),
     ];
     for (n, v, w) in fields {
-        equ(&format!("{n},"), *v, w);
+        int(n, *v, w);
     }
-    let records: &[(&str, u32, &str)] = &[
+    let records: &[(&'static str, u32, &str)] = &[
         ("NODE_REF0", layout::node::REF[0], "node: child 0 ref"),
         ("NODE_REF1", layout::node::REF[1], "node: child 1 ref"),
         ("NODE_META0", layout::node::META[0], "node: child 0 meta"),
@@ -131,9 +134,9 @@ pub fn header() -> String {
         ("PCG_MUL_HI", (crate::pcg::MULTIPLIER >> 32) as u32, "PCG32 multiplier, high word"),
     ];
     for (n, v, w) in records {
-        equ(&format!("{n},"), *v, w);
+        int(n, *v, w);
     }
-    let floats: &[(&str, f32)] = &[
+    let floats: &[(&'static str, f32)] = &[
         ("F_ONE", 1.0),
         ("F_HALF", 0.5),
         ("F_FOUR", 4.0),
@@ -155,13 +158,101 @@ pub fn header() -> String {
         ("F_OFFSET_ULP", machrt_isa::intersect::offset::ULP_SCALE),
     ];
     for (n, v) in floats {
-        equ(&format!("{n},"), v.to_bits(), &format!("binary32 {v:e}"));
+        out.push((n, Value::Float(*v), format!("binary32 {v:e}")));
+    }
+    out
+}
+
+/// The text of `machrt.inc`.
+pub fn header() -> String {
+    let mut s = String::new();
+    s.push_str("# machrt.inc: the memory image's offsets and the path tracer's constants, for kernels.\n");
+    s.push_str("# Generated from kernels/src/layout.rs and kernels/src/render.rs; do not edit (a test\n");
+    s.push_str("# compares it; MACHRT_BLESS=1 cargo test -p machrt-kernels rewrites it).\n");
+    for (name, v, what) in constants() {
+        let bits = match v {
+            Value::Int(v) => v,
+            Value::Float(f) => f.to_bits(),
+        };
+        let _ = writeln!(s, "\t.equ {:<20} 0x{bits:08x}    # {what}", format!("{name},"));
     }
     s
 }
 
+/// The text of `kernels/include/machrt_layout.h`: the same constants for C kernels, floats as
+/// exact hexadecimal literals.
+pub fn c_header() -> String {
+    let mut s = String::new();
+    s.push_str("/* machrt_layout.h: the memory image's offsets and the path tracer's constants, for C\n");
+    s.push_str(" * kernels (what kernels/asm/machrt.inc is for assembly ones). Generated from\n");
+    s.push_str(" * kernels/src/layout.rs and kernels/src/render.rs by kernels/src/asm.rs; do not edit\n");
+    s.push_str(" * (a test compares it; MACHRT_BLESS=1 cargo test -p machrt-kernels rewrites it). */\n");
+    s.push_str("#ifndef MACHRT_LAYOUT_H\n#define MACHRT_LAYOUT_H\n\n");
+    for (name, v, what) in constants() {
+        let text = match v {
+            Value::Int(v) => format!("0x{v:08x}u"),
+            Value::Float(f) => c_float(f),
+        };
+        let _ = writeln!(s, "#define {name:<20} {text:<18} /* {what} */");
+    }
+    s.push_str("\n#endif /* MACHRT_LAYOUT_H */\n");
+    s
+}
+
+/// A binary32 as a C literal that denotes exactly it (`0x1.921fb6p+0f`, `(1.0f / 0.0f)`).
+pub fn c_float(f: f32) -> String {
+    if f.is_infinite() {
+        return if f > 0.0 { "(1.0f / 0.0f)".into() } else { "(-1.0f / 0.0f)".into() };
+    }
+    if f == 0.0 {
+        return if f.is_sign_negative() { "(-0.0f)".into() } else { "0.0f".into() };
+    }
+    let bits = f.to_bits();
+    let negative = bits >> 31 == 1;
+    let exp = ((bits >> 23) & 0xff) as i32;
+    let frac = bits & 0x7f_ffff;
+    // 23 fraction bits, shifted left one to make six hex digits.
+    let (lead, e) = if exp == 0 { (0, -126) } else { (1, exp - 127) };
+    let text = format!("0x{lead}.{:06x}p{e:+}f", frac << 1);
+    // In parentheses when negative, so that the macro is one operand wherever it is used.
+    if negative { format!("(-{text})") } else { text }
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_committed_c_header_is_the_generated_one() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/include/machrt_layout.h");
+        let now = super::c_header();
+        if std::env::var_os("MACHRT_BLESS").is_some() {
+            std::fs::write(path, &now).unwrap();
+            return;
+        }
+        let have = std::fs::read_to_string(path).unwrap_or_default();
+        assert!(have == now, "kernels/include/machrt_layout.h is stale: MACHRT_BLESS=1 cargo test -p machrt-kernels");
+    }
+
+    #[test]
+    fn c_float_literals_are_exact() {
+        use super::c_float;
+        assert_eq!(c_float(1.0), "0x1.000000p+0f");
+        assert_eq!(c_float(-0.5), "(-0x1.000000p-1f)");
+        assert_eq!(c_float(std::f32::consts::FRAC_PI_2), "0x1.921fb6p+0f");
+        assert_eq!(c_float(f32::from_bits(1)), "0x0.000002p-126f");
+        assert_eq!(c_float(f32::INFINITY), "(1.0f / 0.0f)");
+        // Read back as Rust reads a C hex float: mantissa times a power of two.
+        for f in [1.0f32, 0.1, 3.4e38, 1.2e-38, 7.0710677e-1, -1.6666667e-1] {
+            let t = c_float(f);
+            let (m, e) =
+                t.trim_matches(['(', ')', '-']).trim_start_matches("0x").trim_end_matches('f').split_once('p').unwrap();
+            let (lead, frac) = m.split_once('.').unwrap();
+            let mant = f64::from(u32::from_str_radix(lead, 16).unwrap())
+                + f64::from(u32::from_str_radix(frac, 16).unwrap()) / 16f64.powi(6);
+            let back = (mant * 2f64.powi(e.parse().unwrap())) as f32;
+            assert_eq!(back.to_bits(), f.abs().to_bits(), "{t}");
+        }
+    }
+
     #[test]
     fn the_committed_header_is_the_generated_one() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/asm/machrt.inc");

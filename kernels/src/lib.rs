@@ -4,6 +4,7 @@
 
 pub mod asm;
 pub mod bvh;
+pub mod csrc;
 pub mod layout;
 pub mod mesh;
 pub mod pcg;

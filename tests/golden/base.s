@@ -226,3 +226,22 @@ _start:
 	addi a0, a0, %pcrel_lo(1b)
 	beq a0, a1, ext_func
 	jal ext_func
+	# .insn, every 32-bit format (the form C kernels' inline assembly takes)
+	.insn r OP, 0, 0, a0, a1, a2
+	.insn r 0x33, 0, 32, a0, a1, a2
+	.insn r CUSTOM_0, 3, 0, a0, a1, zero
+	.insn r4 MADD, 7, 0, fa0, fa1, fa2, fa3
+	.insn r 0x43, 7, 0, fa0, fa1, fa2, fa3
+	.insn r4 CUSTOM_1, 6, 0, zero, fa1, fa2, fa3
+	.insn i OP_IMM, 0, a0, a1, -1
+	.insn i CUSTOM_0, 6, fa0, zero, 4
+	.insn i LOAD, 2, a0, 8(sp)
+	.insn i LOAD, 2, a0, %lo(ext_data)(a0)
+	.insn s STORE, 2, a0, -4(sp)
+	.insn s STORE_FP, 2, fa0, %lo(ext_data)(a1)
+	.insn u LUI, a0, 0x12345
+	.insn u LUI, a0, %hi(ext_data)
+	.insn 0x00000013
+	.insn 4, 0x00100073
+	.insn b BRANCH, 0, a0, a1, ext_func
+	.insn j JAL, ra, ext_func

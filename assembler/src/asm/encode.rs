@@ -6,10 +6,10 @@ use super::*;
 impl Asm {
     /// Resolves an instruction's immediate to a value or a relocation; returns the encoded word.
     pub(super) fn encode_inst(&mut self, mi: &MachInst, section: usize, offset: u64) -> Result<u32, Diagnostic> {
-        let mut inst = mi.inst;
-        if inst.op.spec().ext == Extension::Xrt {
-            self.uses_xrt = true;
-        }
+        let mut imm = match mi.word {
+            Word::Inst(inst) => inst.imm,
+            Word::Raw(..) => 0,
+        };
         if let Some((usage, expr)) = &mi.imm {
             let span = expr.span().clone();
             let dot = (section, offset);
@@ -31,7 +31,7 @@ impl Asm {
                     let Expr::Reloc(_, inner, _) = expr else { unreachable!("reloc_op implies Reloc") };
                     let store = *usage == ImmUse::S;
                     match (op, self.eval(inner, dot, 0)?) {
-                        (RelocOp::Lo, Val::Abs(v)) => inst.imm = ((v as i32) << 20) >> 20,
+                        (RelocOp::Lo, Val::Abs(v)) => imm = ((v as i32) << 20) >> 20,
                         (RelocOp::Lo, Val::Rel { sym, add }) => self.reloc(
                             section,
                             offset,
@@ -65,7 +65,7 @@ impl Asm {
                     let Expr::Reloc(_, inner, _) = expr else { unreachable!("reloc_op implies Reloc") };
                     match (op, self.eval(inner, dot, 0)?) {
                         (RelocOp::Hi, Val::Abs(v)) => {
-                            inst.imm = ((v as i32).wrapping_add(0x800) as u32 & 0xffff_f000) as i32
+                            imm = ((v as i32).wrapping_add(0x800) as u32 & 0xffff_f000) as i32
                         }
                         (RelocOp::Hi, Val::Rel { sym, add }) => {
                             self.reloc(section, offset, R_RISCV_HI20, Some((sym, add)))
@@ -94,7 +94,7 @@ impl Asm {
                     return Err(Diagnostic::error(&span, format!("`{}` is not allowed in this operand", op.name())));
                 }
                 (ImmUse::I | ImmUse::S, None) => match self.eval(expr, dot, 0)? {
-                    Val::Abs(v) if (-2048..=2047).contains(&v) => inst.imm = v as i32,
+                    Val::Abs(v) if (-2048..=2047).contains(&v) => imm = v as i32,
                     Val::Abs(v) => return Err(range_err(v, -2048, 2047, "")),
                     Val::Rel { .. } => {
                         return Err(Diagnostic::error(&span, "a symbol address does not fit a 12-bit immediate")
@@ -102,7 +102,7 @@ impl Asm {
                     }
                 },
                 (ImmUse::U, None) => match self.eval(expr, dot, 0)? {
-                    Val::Abs(v) if (0..=0xfffff).contains(&v) => inst.imm = (v << 12) as u32 as i32,
+                    Val::Abs(v) if (0..=0xfffff).contains(&v) => imm = (v << 12) as u32 as i32,
                     Val::Abs(v) => return Err(range_err(v, 0, 0xfffff, "")),
                     Val::Rel { .. } => {
                         return Err(Diagnostic::error(&span, "a symbol address does not fit a 20-bit immediate")
@@ -110,12 +110,12 @@ impl Asm {
                     }
                 },
                 (ImmUse::Shamt, None) => match self.eval(expr, dot, 0)? {
-                    Val::Abs(v) if (0..=31).contains(&v) => inst.imm = v as i32,
+                    Val::Abs(v) if (0..=31).contains(&v) => imm = v as i32,
                     Val::Abs(v) => return Err(range_err(v, 0, 31, "")),
                     Val::Rel { .. } => return Err(Diagnostic::error(&span, "a shift amount must be a constant")),
                 },
                 (ImmUse::Csr, None) => match self.eval(expr, dot, 0)? {
-                    Val::Abs(v) if (0..=4095).contains(&v) => inst.imm = v as i32,
+                    Val::Abs(v) if (0..=4095).contains(&v) => imm = v as i32,
                     Val::Abs(v) => return Err(range_err(v, 0, 4095, "")),
                     Val::Rel { .. } => return Err(Diagnostic::error(&span, "a CSR number must be a constant")),
                 },
@@ -143,7 +143,7 @@ impl Asm {
                                 format!("branch offset {v} is out of range: allowed {lo}..={hi} in multiples of 2"),
                             ));
                         }
-                        inst.imm = v as i32;
+                        imm = v as i32;
                     }
                 }
                 (ImmUse::CallPlt | ImmUse::Call, None) => {
@@ -160,6 +160,17 @@ impl Asm {
                 }
             }
         }
-        encode(&inst).map_err(|e| Diagnostic::error(&mi.span, e.to_string()))
+        let word = match mi.word {
+            Word::Inst(mut inst) => {
+                inst.imm = imm;
+                encode(&inst).map_err(|e| Diagnostic::error(&mi.span, e.to_string()))?
+            }
+            Word::Raw(bits, kind) => place_imm(kind, bits, imm),
+        };
+        // An object whose code uses Xrt says so in its attributes, however it was written.
+        if decode(word).is_some_and(|i| i.op.spec().ext == Extension::Xrt) {
+            self.uses_xrt = true;
+        }
+        Ok(word)
     }
 }

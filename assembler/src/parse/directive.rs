@@ -61,6 +61,7 @@ const DIRECTIVES: &[&str] = &[
     ".rept",
     ".endr",
     ".include",
+    ".insn",
 ];
 
 impl Parser {
@@ -293,6 +294,7 @@ impl Parser {
                     }
                 }
             }
+            ".insn" => self.insn(s)?,
             // Metadata that does not change the program's bytes.
             ".file" | ".ident" | ".attribute" | ".addrsig" | ".addrsig_sym" | ".loc" | ".end" => {}
             _ if d.starts_with(".cfi_") => {}

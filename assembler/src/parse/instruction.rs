@@ -97,7 +97,7 @@ impl Parser {
     }
 
     /// Splits `expr(reg)`; returns the expression range and the base register.
-    fn mem(&self, s: &RawStmt, g: (usize, usize)) -> R<((usize, usize), u8)> {
+    pub(super) fn mem(&self, s: &RawStmt, g: (usize, usize)) -> R<((usize, usize), u8)> {
         let (a, b) = g;
         if b >= a + 3
             && s.toks[b - 1].kind == Tok::RParen
@@ -220,7 +220,7 @@ impl Parser {
                 imm = None;
             }
         }
-        Ok(MachInst { inst, imm, span: mspan.clone() })
+        Ok(MachInst { word: Word::Inst(inst), imm, span: mspan.clone() })
     }
 
     pub(super) fn instruction(&mut self, s: &RawStmt, mnemonic: &str) -> R<()> {
@@ -253,8 +253,11 @@ impl Parser {
             }
             match self.parse_form(s, f, &groups, &mspan) {
                 Ok(mut mi) => {
-                    if optional_rm && groups.len() + 1 == n {
-                        mi.inst.rm = ROUND_DYN;
+                    if optional_rm
+                        && groups.len() + 1 == n
+                        && let Word::Inst(inst) = &mut mi.word
+                    {
+                        inst.rm = ROUND_DYN;
                     }
                     self.push(StmtKind::Instr(mi), &mspan);
                     return Ok(());
@@ -288,7 +291,7 @@ impl Parser {
     }
 
     fn emit(&mut self, inst: Inst, imm: Option<(ImmUse, Expr)>, span: &Span) {
-        self.push(StmtKind::Instr(MachInst { inst, imm, span: span.clone() }), span);
+        self.push(StmtKind::Instr(MachInst { word: Word::Inst(inst), imm, span: span.clone() }), span);
     }
 
     /// `auipc base, %pcrel_hi(target)` under a fresh label, then `second` (whose rs1 is set to

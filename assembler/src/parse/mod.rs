@@ -3,6 +3,7 @@
 //! multi-instruction pseudo-instructions (`li`, `la`, `call`, ...).
 
 mod directive;
+mod insn;
 mod instruction;
 
 use crate::diag::{Diagnostic, Span, suggest};
@@ -10,7 +11,7 @@ use crate::expr::{Expr, ExprParser, Interner, LocalLabels, RelocOp};
 use crate::lexer::Tok;
 use crate::preprocess::RawStmt;
 use machrt_isa::alias::{ALIASES, Alias};
-use machrt_isa::encoding::ROUND_DYN;
+use machrt_isa::encoding::{ImmKind, ROUND_DYN};
 use machrt_isa::fxhash::FxHashMap as HashMap;
 use machrt_isa::reg::{parse_f, parse_rm, parse_x};
 use machrt_isa::table::Field;
@@ -38,9 +39,18 @@ pub enum ImmUse {
 /// One machine instruction, with the immediate still an expression where it needs symbols.
 #[derive(Clone, Debug)]
 pub struct MachInst {
-    pub inst: Inst,
+    pub word: Word,
     pub imm: Option<(ImmUse, Expr)>,
     pub span: Span,
+}
+
+/// What an instruction's word is made from.
+#[derive(Clone, Copy, Debug)]
+pub enum Word {
+    /// A row of the table, encoded from its fields.
+    Inst(Inst),
+    /// `.insn`: every bit but the immediate's, which goes where the kind says.
+    Raw(u32, ImmKind),
 }
 
 #[derive(Clone, Debug, PartialEq, Eq)]

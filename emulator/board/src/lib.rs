@@ -8,6 +8,7 @@ pub mod crew;
 pub mod machine;
 pub mod profile;
 pub mod report;
+pub mod series;
 pub mod shared;
 pub mod summary;
 

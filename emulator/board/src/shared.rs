@@ -38,6 +38,8 @@ pub struct BoardCounts {
     pub link_down_wait: Vec<u64>,
     /// Latest cycle an answer reached a chip.
     pub last_answer: Cycle,
+    /// Latest cycle a chip's up link was busy until.
+    pub last_sent: Cycle,
 }
 
 /// A request waiting to reach the board: (arrival, chip, order of acceptance, address,
@@ -65,8 +67,9 @@ pub struct BoardMem {
     pub counts: BoardCounts,
     /// Contention fidelity: the L3's accesses and hits (sums 0 and 1) over time.
     pub l3_timeline: Timeline<2>,
-    /// Contention fidelity: per chip, the cycles its down link was busy over time.
-    pub link_timeline: Vec<Timeline<1>>,
+    /// Contention fidelity: per chip, the cycles its down link (sum 0) and its up link (sum
+    /// 1) were busy over time.
+    pub link_timeline: Vec<Timeline<2>>,
 }
 
 impl BoardMem {
@@ -127,7 +130,12 @@ impl BoardMem {
 
     /// Contention: takes the requests chip `chip` sent this round.
     pub fn accept(&mut self, chip: u32, out: Vec<Outgoing>) {
+        let one_way = self.one_way();
         for o in out {
+            // The line was on the up link's wire from `line_cycles` before its crossing began.
+            let sent = o.arrive.0.saturating_sub(one_way);
+            self.link_timeline[chip as usize].add_span(sent, 1, u64::from(self.line_cycles));
+            self.counts.last_sent = self.counts.last_sent.max(Cycle(sent + u64::from(self.line_cycles)));
             self.seq += 1;
             self.arrivals.push(Reverse((o.arrive, chip, self.seq, o.addr, o.write, o.id, o.bypass_l3)));
         }
@@ -267,7 +275,7 @@ impl BoardMem {
         let c = chip as usize;
         let s = self.down[c].reserve(t, self.line_cycles);
         self.counts.link_down_wait[c] += s - t;
-        self.link_timeline[c].add(s.0, 0, u64::from(self.line_cycles));
+        self.link_timeline[c].add_span(s.0, 0, u64::from(self.line_cycles));
         let at = s + u64::from(self.line_cycles) + self.link_latency;
         self.counts.last_answer = self.counts.last_answer.max(at);
         self.answers[c].push((id, at));

@@ -4,11 +4,11 @@
 
 use crate::machine::Machine;
 use machrt_timing::cache::CacheCounts;
-use machrt_timing::config::Fidelity;
 use machrt_timing::dram::DramCounts;
 use machrt_timing::engine::{REASONS, Reason};
 use machrt_timing::params::UNIT_NAMES;
 use machrt_timing::stats::{BoardEnergy, ChipEnergy, Registry, Table};
+use machrt_timing::streamhw::StreamIn;
 use serde_json::{Value, json};
 
 /// A timed run's results.
@@ -21,6 +21,9 @@ pub struct BoardTiming {
     pub summary: Value,
     /// The registered summary statistics (units and descriptions of `summary`'s figures).
     pub summary_stats: Registry,
+    /// Per chip, every treelet streamed into its scene buffer (too many for the report; the
+    /// trace events show them).
+    pub stream_ins: Vec<Vec<StreamIn>>,
 }
 
 /// The board's totals over every chip, which the summary's statistics read.
@@ -212,62 +215,20 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
     let mut summary = summary_stats.tree("timing");
     summary.insert("fidelity".into(), json!(m.config.run.fidelity.name()));
     summary.insert("clock_ghz".into(), json!(clock));
-    // The DRAM's bandwidth over time, bucket by bucket (its own buckets; the last counts only
-    // its cycles within the frame, as the peak does).
-    let dram_gbs = match &m.board {
-        Some(b) => {
-            let t = &b.dram.timeline;
-            let line = f64::from(m.config.l2.line_bytes);
-            let gbs: Vec<f64> = t
-                .dense(cycles)
-                .iter()
-                .enumerate()
-                .map(|(i, [lines])| *lines as f64 * line / (t.span(i as u64, cycles) as f64 / (clock * 1e9)) / 1e9)
-                .collect();
-            gbs
-        }
-        None => Vec::new(),
-    };
-    // The L3's hit rate and each chip's down link's utilisation over time (contention only;
-    // a bucket without L3 accesses has no hit rate).
-    let (l3_hit_rate, link_use): (Vec<Value>, Vec<Vec<f64>>) = match &m.board {
-        Some(b) if m.config.run.fidelity == Fidelity::Contention => {
-            // Answers nobody waited for may cross the links after the frame's last result.
-            let end = cycles.max(b.counts.last_answer.0);
-            let hits = b
-                .l3_timeline
-                .dense(cycles)
-                .iter()
-                .map(|[a, h]| if *a == 0 { Value::Null } else { json!(*h as f64 / *a as f64) })
-                .collect();
-            let links = b
-                .link_timeline
-                .iter()
-                .map(|t| {
-                    t.dense(end)
-                        .iter()
-                        .enumerate()
-                        .map(|(i, [busy])| *busy as f64 / t.span(i as u64, end) as f64)
-                        .collect()
-                })
-                .collect();
-            (hits, links)
-        }
-        _ => (Vec::new(), Vec::new()),
-    };
-    summary.insert(
-        "timeline".into(),
-        json!({
-            "bucket_cycles": bucket,
-            "tm_issue_rate": tm_lines,
-            "thread_issue_rate_bins": 32.min(buckets.max(1)),
-            "thread_issue_rate": thread_lines,
-            "dram_bandwidth_gbs": dram_gbs,
-            "l3_hit_rate": l3_hit_rate,
-            "link_down_utilisation": link_use,
-        }),
-    );
-    Some(BoardTiming { cycles, seconds, stats, summary: Value::Object(summary), summary_stats })
+    let mut timeline = json!({
+        "bucket_cycles": bucket,
+        "tm_issue_rate": tm_lines,
+        "thread_issue_rate_bins": 32.min(buckets.max(1)),
+        "thread_issue_rate": thread_lines,
+    });
+    if let Value::Object(t) = &mut timeline {
+        t.extend(crate::series::board_series(m, cycles));
+        t.extend(crate::series::stream_series(m, cycles));
+    }
+    summary.insert("timeline".into(), timeline);
+    let stream_ins =
+        m.chips.iter().filter_map(|c| c.timing.as_ref()).map(|t| t.shw.timeline.stream_ins.clone()).collect();
+    Some(BoardTiming { cycles, seconds, stats, summary: Value::Object(summary), summary_stats, stream_ins })
 }
 
 /// The summary as a few lines of text.

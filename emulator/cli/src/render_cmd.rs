@@ -78,6 +78,15 @@ pub struct FrameArgs {
 pub struct RenderArgs {
     #[command(flatten)]
     pub frame: FrameArgs,
+    /// The kernel to run instead of the architecture's own: C sources (compiled by clang-19
+    /// with machrt.h; `MACHRT_CLANG` names another compiler), assembly sources, relocatable
+    /// objects, or one linked executable. Repeat it for several files of one program. The
+    /// image must still be the reference's (the report says whether it is with --reference).
+    #[arg(long, value_name = "FILE")]
+    pub kernel: Vec<PathBuf>,
+    /// Include folders for --kernel sources (`.include` and `#include`).
+    #[arg(long, short = 'I', value_name = "DIR")]
+    pub include: Vec<PathBuf>,
     /// Also render with the host reference renderer, compare the images byte for byte and
     /// report its time (the ratio of the two is the emulation overhead).
     #[arg(long)]
@@ -201,12 +210,20 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, Failure> {
     }
     std::fs::create_dir_all(&args.o).map_err(|e| format!("error: cannot create `{}`: {e}", args.o.display()))?;
     let (arch, prepared, scene_name) = (job.arch, &job.prepared, &job.scene_name);
-    let program = kernel_program(arch.kernel()).map_err(|e| Failure::Program(e.say()))?;
+    let program = if args.kernel.is_empty() {
+        kernel_program(arch.kernel()).map_err(|e| Failure::Program(e.say()))?
+    } else {
+        machrt::frame::load::load_program(&args.kernel, &args.include).map_err(|e| Failure::Input(e.say()))?
+    };
     let spinner = Spinner::new(&job.header(), args.frame.quiet, || Some(job.expected_rays()));
     let run = simulate_observed(prepared, &program, &job.opts, &mut |p| spinner.observe(p.instructions, &|| p.rays()))
         .map_err(frame_failure)?;
     drop(spinner);
     let mut json = report(&run, prepared, arch, scene_name);
+    if !args.kernel.is_empty() {
+        let files: Vec<String> = args.kernel.iter().map(|p| p.display().to_string()).collect();
+        json["kernel"] = serde_json::json!(files.join(" "));
+    }
     if args.reference {
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
         let t = std::time::Instant::now();
@@ -238,7 +255,7 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, Failure> {
         wrote.push("stats.txt".into());
     }
     if let Some(path) = &args.trace_events {
-        let events = machrt_plots::trace_events(&json);
+        let events = machrt_plots::trace_events(&json, &stream_in_spans(&run));
         std::fs::write(path, format!("{events}\n"))
             .map_err(|e| Failure::Input(format!("error: cannot write `{}`: {e}", path.display())))?;
         println!("wrote the trace events to {}", path.display());
@@ -251,4 +268,23 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, Failure> {
         return Err(Failure::Program("error: the simulated image differs from the reference image".into()));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Each chip's treelet stream-ins as spans for the trace events (one still on its way when
+/// the frame ended ends with it).
+fn stream_in_spans(run: &machrt::frame::FrameRun) -> Vec<machrt_plots::Span> {
+    let Some(t) = &run.timing else { return Vec::new() };
+    let mut out = Vec::new();
+    for (chip, list) in t.stream_ins.iter().enumerate() {
+        for s in list {
+            out.push(machrt_plots::Span {
+                chip,
+                track: "treelet stream-ins".into(),
+                name: format!("treelet {}", s.treelet),
+                start_cycle: s.start.0,
+                end_cycle: s.end.0.min(t.cycles).max(s.start.0),
+            });
+        }
+    }
+    out
 }

@@ -527,7 +527,8 @@ fn compare_writes_the_table_for_each_architecture_and_chip_count() {
 }
 
 /// `--trace-events` writes the run as Chrome trace events (counters per chip and the board's
-/// DRAM), and is refused (exit 2) where there is no time to show.
+/// DRAM, spans of wavefront phases and treelet stream-ins), and is refused (exit 2) where
+/// there is no time to show.
 #[test]
 fn render_writes_trace_events_of_a_timed_run() {
     let d = scratch("trace-events");
@@ -539,7 +540,7 @@ fn render_writes_trace_events_of_a_timed_run() {
         "--chips",
         "2",
         "--res",
-        "16x16",
+        "32x32",
         "-q",
         "--trace-events",
         trace.to_str().unwrap(),
@@ -550,9 +551,17 @@ fn render_writes_trace_events_of_a_timed_run() {
     let t: serde_json::Value = serde_json::from_slice(&std::fs::read(&trace).unwrap()).unwrap();
     let events = t["traceEvents"].as_array().unwrap();
     let names: Vec<&str> =
-        events.iter().filter(|e| e["ph"] == "M").filter_map(|e| e["args"]["name"].as_str()).collect();
-    assert_eq!(names, ["chip 0", "chip 1", "board"]);
+        events.iter().filter(|e| e["name"] == "process_name").filter_map(|e| e["args"]["name"].as_str()).collect();
+    assert_eq!(names, ["board", "chip 0", "chip 1"]);
     assert!(events.iter().any(|e| e["ph"] == "C" && e["args"]["TM 31"].is_number()), "a counter per TM");
+    assert!(events.iter().any(|e| e["ph"] == "C" && e["name"] == "treelets resident"));
+    // Spans: each chip's wavefront phases and treelet stream-ins, with the treelet named (at
+    // 32x32 each of the two chips owns two blocks of pixels).
+    for chip in 0..2 {
+        let spans = |cat: &str| events.iter().filter(|e| e["ph"] == "X" && e["pid"] == chip && e["cat"] == cat).count();
+        assert!(spans("wavefronts") >= 2 && spans("treelet stream-ins") >= 1, "chip {chip}");
+    }
+    assert!(events.iter().any(|e| e["name"] == "wave 1 traversal") && events.iter().any(|e| e["name"] == "treelet 0"));
     assert!(out.join("dram-bandwidth.svg").is_file() && out.join("dram-bandwidth.png").is_file());
     let o = machrt(&["render", "--res", "8x8", "--trace-events", trace.to_str().unwrap(), "-o", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
@@ -592,4 +601,65 @@ fn sweep_runs_resumes_and_collects() {
     assert!(text(&r).contains("(axis 1, `l3.size`)") && text(&r).contains("no such key"), "{}", text(&r));
     let r = machrt(&["sweep", "--collect", d.join("nothing").to_str().unwrap()]);
     assert_eq!(r.status.code(), Some(1), "{}", text(&r));
+}
+
+/// `render --kernel`: a C kernel compiled on the fly, its object, and its linked executable
+/// all render the reference image; no compiler, or a C error, is bad input (exit 1) that
+/// says which file and why.
+#[test]
+fn render_runs_a_c_kernel_from_source_object_or_executable() {
+    let cc = std::env::var("MACHRT_CLANG").unwrap_or_else(|_| "clang-19".into());
+    if !Command::new(&cc).arg("--version").output().is_ok_and(|o| o.status.success()) {
+        assert!(std::env::var_os("MACHRT_REQUIRE_TOOLS").is_none(), "no {cc}; MACHRT_REQUIRE_TOOLS is set");
+        eprintln!("render --kernel: skipped, no {cc}");
+        return;
+    }
+    let d = scratch("c-kernel");
+    let run = |kernel: &str| {
+        let out = d.join("out");
+        let o = machrt(&[
+            "render",
+            "--arch",
+            "conventional",
+            "--res",
+            "8x8",
+            "--reference",
+            "-q",
+            "--kernel",
+            kernel,
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{kernel}: {}", text(&o));
+        let r: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+        assert_eq!(r["reference"]["identical"], serde_json::json!(true), "{kernel}");
+        assert_eq!(r["kernel"], serde_json::json!(kernel));
+    };
+    run("kernels/c/conventional.c");
+    // The same source compiled by hand, with the committed headers, then linked.
+    let obj = d.join("conventional.o");
+    let mut flags: Vec<&str> = machrt_kernels::csrc::CLANG_FLAGS.to_vec();
+    flags.extend(["-Ikernels/include", "-c", "kernels/c/conventional.c", "-o", obj.to_str().unwrap()]);
+    let o = Command::new(&cc).args(&flags).current_dir(root()).output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    run(obj.to_str().unwrap());
+    let exe = d.join("conventional");
+    let o = machrt(&["link", obj.to_str().unwrap(), "-o", exe.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    run(exe.to_str().unwrap());
+    // No compiler.
+    let o = Command::new(env!("CARGO_BIN_EXE_machrt"))
+        .args(["render", "--res", "8x8", "--kernel", "kernels/c/conventional.c", "-o", d.join("x").to_str().unwrap()])
+        .env("MACHRT_CLANG", "/nonexistent/clang-19")
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("cannot run the C compiler `/nonexistent/clang-19`"), "{}", text(&o));
+    // A C error: clang's message, with the file and line.
+    let bad = d.join("bad.c");
+    std::fs::write(&bad, "#include \"machrt.h\"\nvoid _start(void) { rt_box(); }\n").unwrap();
+    let o = machrt(&["render", "--res", "8x8", "--kernel", bad.to_str().unwrap(), "-o", d.join("y").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("bad.c:2:") && text(&o).contains("failed"), "{}", text(&o));
 }

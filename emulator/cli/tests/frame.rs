@@ -4,6 +4,7 @@
 use machrt::config::BoardConfig;
 use machrt::frame::{Arch, FrameError, FrameOptions, simulate, simulate_with};
 use machrt::machine::Outcome;
+use machrt_core::elf::Program;
 use machrt_kernels::render::{RayCounts, render};
 use machrt_kernels::scene::Scene;
 
@@ -97,13 +98,25 @@ fn options(arch: Arch, chips: u32) -> FrameOptions {
 /// Every architecture on 1, 2, 8 and 16 chips (full 512-thread chips) gives the reference
 /// image bit for bit, and the same rays of each kind as the reference traced.
 fn bit_exact(name: &str, p: &machrt_kernels::Prepared) {
+    let runs: Vec<(Arch, Option<&Program>)> = ARCHS.iter().map(|a| (*a, None)).collect();
+    bit_exact_with(name, p, &runs, &[1, 2, 8, 16]);
+}
+
+/// [`bit_exact`] for the given architectures, each with its own kernel or `program`, on the
+/// given chip counts.
+fn bit_exact_with(name: &str, p: &machrt_kernels::Prepared, runs: &[(Arch, Option<&Program>)], chip_counts: &[u32]) {
     let counts = RayCounts::default();
     let want = render(&p.image, p.scene.image.spp, 2, &counts, None);
     use std::sync::atomic::Ordering::Relaxed;
     let rays = (counts.camera.load(Relaxed), counts.bounce.load(Relaxed), counts.shadow.load(Relaxed));
-    for arch in ARCHS {
-        for chips in [1, 2, 8, 16] {
-            let run = simulate(p, &options(arch, chips)).unwrap_or_else(|e| panic!("{name} {arch:?} {chips}: {e}"));
+    for &(arch, program) in runs {
+        for &chips in chip_counts {
+            let o = options(arch, chips);
+            let run = match program {
+                Some(prog) => simulate_with(p, prog, &o),
+                None => simulate(p, &o),
+            }
+            .unwrap_or_else(|e| panic!("{name} {arch:?} {chips}: {e}"));
             if let Some((i, got, exp)) = first_difference(&run.frame.rgb, &want.rgb) {
                 panic!(
                     "{name} {arch:?} on {chips} chips: pixel {} channel {}: {got:e} != reference {exp:e}",
@@ -116,7 +129,7 @@ fn bit_exact(name: &str, p: &machrt_kernels::Prepared) {
                 rays,
                 "{name} {arch:?} {chips}: rays by kind"
             );
-            if arch != Arch::Conventional {
+            if arch != Arch::Conventional && program.is_none() {
                 let emitted: u64 = run.stats.stream.iter().map(|s| s.rays).sum();
                 assert_eq!(emitted, run.rays.total(), "{name} {arch:?} {chips}: rays the stream units saw");
             }
@@ -139,6 +152,51 @@ fn bunny_images_equal_the_reference_on_every_architecture() {
 #[test]
 fn many_treelet_images_equal_the_reference_on_every_architecture() {
     bit_exact("bumpy 32x32", &bumpy(32, 32));
+}
+
+/// clang-19, or a skip (a failure where `.ci/run` requires the tools).
+fn have_clang() -> bool {
+    let cc = machrt::frame::cc::compiler();
+    if std::process::Command::new(&cc).arg("--version").output().is_ok_and(|o| o.status.success()) {
+        return true;
+    }
+    let msg = format!("C kernels: skipped, no {cc} (apt-get install -y clang-19)");
+    assert!(std::env::var_os("MACHRT_REQUIRE_TOOLS").is_none(), "{msg}; MACHRT_REQUIRE_TOOLS is set");
+    eprintln!("{msg}");
+    false
+}
+
+fn c_kernel(file: &str) -> Program {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../kernels/c").join(file);
+    machrt::frame::load::load_program(&[path], &[]).unwrap_or_else(|e| panic!("{file}: {e}"))
+}
+
+/// The C kernels (kernels/c/, compiled by clang-19): the conventional one on every board, the
+/// stream one on the stream boards, give the reference image bit for bit, the reference's
+/// rays, and the assembly kernels' hit for every ray.
+#[test]
+fn c_kernels_equal_the_reference_on_every_architecture() {
+    if !have_clang() {
+        return;
+    }
+    let (conventional, stream) = (c_kernel("conventional.c"), c_kernel("stream.c"));
+    let runs = [
+        (Arch::Conventional, Some(&conventional)),
+        (Arch::MachRt, Some(&conventional)),
+        (Arch::MachRt, Some(&stream)),
+        (Arch::DualStreaming, Some(&stream)),
+    ];
+    let mut scenes = vec![("cornell 24x24 2spp", cornell(24, 24, 2)), ("bumpy 32x32", bumpy(32, 32))];
+    scenes.extend(bunny(32, 32, 1).map(|p| ("bunny 32x32", p)));
+    for (name, p) in &scenes {
+        bit_exact_with(name, p, &runs, &[1, 8]);
+        for (arch, prog) in [(Arch::Conventional, &conventional), (Arch::MachRt, &stream)] {
+            let mut o = options(arch, 2);
+            o.hit_log = true;
+            let (c, asm) = (simulate_with(p, prog, &o).unwrap(), simulate(p, &o).unwrap());
+            assert!(logged(&c) == logged(&asm), "{name} {arch:?}: the C kernel's hits differ from the assembly's");
+        }
+    }
 }
 
 /// The documented large check (README): the dragon at 256x256.
@@ -398,8 +456,17 @@ fn the_figures_rules_catch_a_broken_figure() {
     s["dram"]["peak_bandwidth_gbs"] = serde_json::json!(s["dram"]["avg_bandwidth_gbs"].as_f64().unwrap() / 2.0);
     s["energy_nj"]["l1"] = serde_json::json!(-1.0);
     s["l2"]["hit_rate"] = serde_json::json!(1.5);
+    assert!(s["timeline"]["link_up_utilisation"][0].as_array().is_some_and(|l| !l.is_empty()));
+    s["timeline"]["link_up_utilisation"][0][0] = serde_json::json!(1.07);
     let bad = violations(&run).join("\n");
-    for what in ["issue_rate", "peak_bandwidth", "energy_nj.l1 = -1", "energy_nj.on_chip_memory", "l2.hit_rate"] {
+    for what in [
+        "issue_rate",
+        "peak_bandwidth",
+        "energy_nj.l1 = -1",
+        "energy_nj.on_chip_memory",
+        "l2.hit_rate",
+        "timeline.link_up_utilisation[0][0] = 1.07",
+    ] {
         assert!(bad.contains(what), "{what} not reported in:\n{bad}");
     }
 }

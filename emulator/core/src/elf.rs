@@ -78,6 +78,16 @@ pub fn looks_like_elf(data: &[u8]) -> bool {
     data.starts_with(b"\x7fELF")
 }
 
+/// Whether `data` is a little-endian ELF32 relocatable object (`ET_REL`), which must be
+/// linked before it runs.
+pub fn is_relocatable(data: &[u8]) -> bool {
+    looks_like_elf(data)
+        && data.len() >= 52
+        && data[4] == 1
+        && data[5] == 1
+        && u16::from_le_bytes([data[16], data[17]]) == ET_REL
+}
+
 /// Parses and validates an executable.
 pub fn parse(data: &[u8]) -> Result<Program, ElfError> {
     if !looks_like_elf(data) {

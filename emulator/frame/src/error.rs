@@ -24,6 +24,18 @@ pub enum LoadError {
     Assembly(Vec<Diagnostics>),
     #[error("linked program: {0}")]
     Linked(ElfError),
+    /// A C file, and no compiler to build it.
+    #[error(
+        "`{}`: cannot run the C compiler `{compiler}` ({why}): install clang-19 (Debian: apt-get install -y clang-19) or name another in MACHRT_CLANG",
+        path.display()
+    )]
+    NoCompiler { path: PathBuf, compiler: String, why: String },
+    /// The compiler refused a C file: its messages.
+    #[error("`{}`: {compiler} failed:\n{output}", path.display())]
+    Compile { path: PathBuf, compiler: String, output: String },
+    /// A relocatable object that the linker cannot take.
+    #[error("`{}`: {why}", path.display())]
+    Object { path: PathBuf, why: String },
 }
 
 fn render(d: &[Diagnostics]) -> String {

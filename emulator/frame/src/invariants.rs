@@ -1,6 +1,7 @@
 //! What every frame's figures must satisfy, whatever the fidelity: the instruction classes sum
 //! to the total, issue and stall fractions to one, the DRAM's peak bandwidth is at least its
-//! average, energies are finite, not negative and add up, rates lie in [0, 1]. Checked after
+//! average, energies are finite, not negative and add up, rates (and the links' utilisation
+//! and the L3's hit rate in every timeline bucket) lie in [0, 1]. Checked after
 //! every simulated frame in debug builds (so on every frame the tests render), and callable.
 
 use crate::FrameRun;
@@ -68,6 +69,21 @@ pub fn violations(run: &FrameRun) -> Vec<String> {
             && !(0.0..=1.0).contains(&x)
         {
             out.push(format!("{path} = {x}: not within [0, 1]"));
+        }
+    }
+    // Per bucket: a link is busy at most all of the bucket's cycles, the L3 hits at most
+    // every access.
+    for key in ["link_down_utilisation", "link_up_utilisation", "l3_hit_rate"] {
+        let lines = match &s["timeline"][key] {
+            Value::Array(a) if a.first().is_some_and(Value::is_array) => a.iter().collect::<Vec<_>>(),
+            v => vec![v],
+        };
+        for (i, line) in lines.iter().enumerate() {
+            for (b, x) in line.as_array().into_iter().flatten().filter_map(Value::as_f64).enumerate() {
+                if !(0.0..=1.0 + TOLERANCE).contains(&x) {
+                    out.push(format!("timeline.{key}[{i}][{b}] = {x}: not within [0, 1]"));
+                }
+            }
         }
     }
     if let Some(Value::Object(units)) = s.get("units") {

@@ -9,6 +9,7 @@ pub mod invariants;
 pub mod load;
 
 pub mod bench;
+pub mod cc;
 pub use error::{FrameError, LoadError, UnknownArch, outcome_error};
 
 use machrt_asm::link::LinkInput;

@@ -1,5 +1,6 @@
-//! Programs from the command line: an ELF executable, or assembly sources that are assembled
-//! and linked on the fly (with the same toolchain as `machrt asm`).
+//! Programs from the command line: an ELF executable, or assembly sources, C sources (through
+//! clang-19) and relocatable objects linked on the fly (with the same toolchain as `machrt
+//! asm` and `machrt link`).
 
 use crate::error::LoadError;
 use machrt_asm::link::LinkInput;
@@ -7,19 +8,44 @@ use machrt_asm::{AsmOptions, LineEntry, LinkOptions, assemble_file, assemble_sou
 use machrt_core::elf::{self, Program};
 use std::path::PathBuf;
 
-/// Loads an executable from one ELF file or from one or more `.s` files.
+/// Loads an executable: one ELF executable, or sources and objects linked into one (`.s`
+/// assembled here, `.c` compiled by clang-19, relocatable `.o` files as they are).
 pub fn load_program(files: &[PathBuf], include_dirs: &[PathBuf]) -> Result<Program, LoadError> {
     if files.is_empty() {
         return Err(LoadError::NoProgram);
     }
-    if files.len() == 1 {
-        let path = &files[0];
+    let mut sources = Vec::new();
+    let mut inputs = Vec::new();
+    let mut tables: Vec<Vec<LineEntry>> = Vec::new();
+    for path in files {
+        if path.extension().is_some_and(|e| e == "c") {
+            let object = crate::cc::compile(path, include_dirs)?;
+            inputs.push(LinkInput { name: path.display().to_string(), object });
+            tables.push(Vec::new());
+            continue;
+        }
         let bytes = std::fs::read(path).map_err(|source| LoadError::Read { path: path.clone(), source })?;
-        if elf::looks_like_elf(&bytes) {
+        if !elf::looks_like_elf(&bytes) {
+            sources.push(path.clone());
+            continue;
+        }
+        if elf::is_relocatable(&bytes) {
+            let object = machrt_asm::ObjectFile::from_elf(&bytes)
+                .map_err(|e| LoadError::Object { path: path.clone(), why: e.to_string() })?;
+            inputs.push(LinkInput { name: path.display().to_string(), object });
+            tables.push(Vec::new());
+        } else if files.len() == 1 {
             return elf::parse(&bytes).map_err(|source| LoadError::Elf { path: path.clone(), source });
+        } else {
+            return Err(LoadError::Object {
+                path: path.clone(),
+                why: "an executable cannot be linked with other files (give its objects, or it alone)".into(),
+            });
         }
     }
-    let (inputs, tables) = assemble_files(files, include_dirs)?;
+    let (asm_inputs, asm_tables) = assemble_files(&sources, include_dirs)?;
+    inputs.extend(asm_inputs);
+    tables.extend(asm_tables);
     finish(&inputs, &tables)
 }
 

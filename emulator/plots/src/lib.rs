@@ -3,6 +3,12 @@
 //! as inline SVG, the figures as text; nothing fetched from a network). Reads the report
 //! only, so a report written earlier can be drawn again.
 
+mod compare;
+mod trace;
+
+pub use compare::{compare_plots, lines};
+pub use trace::{Span, trace_events};
+
 use base64::Engine;
 use plotters::prelude::*;
 use serde_json::Value;
@@ -220,7 +226,7 @@ fn dram_bandwidth(timing: &Value) -> Result<Option<Plot>, Error> {
     .draw()
 }
 
-/// The board's L3 hit rate and each chip's down link's utilisation over time.
+/// The board's L3 hit rate and each chip's links' utilisation over time.
 fn board_over_time(timing: &Value) -> Result<Vec<Plot>, Error> {
     let t = &timing["timeline"];
     let bucket = t["bucket_cycles"].as_f64().unwrap_or(1.0);
@@ -235,73 +241,75 @@ fn board_over_time(timing: &Value) -> Result<Vec<Plot>, Error> {
         series: vec![("L3".into(), numbers(&t["l3_hit_rate"]))],
     }
     .draw()?;
-    let links: Vec<(String, Vec<Option<f64>>)> = t["link_down_utilisation"]
-        .as_array()
-        .map(|a| a.iter().enumerate().map(|(c, v)| (format!("chip {c}"), numbers(v))).collect())
-        .unwrap_or_default();
-    let link = TimeSeries {
-        name: "link-utilisation.svg",
-        title: "Board-to-chip link utilisation over time",
-        y_desc: "busy fraction",
-        bucket,
-        end,
-        y_max: Some(1.05),
-        series: links,
+    let mut out: Vec<Plot> = l3.into_iter().collect();
+    for (key, name, title) in [
+        ("link_down_utilisation", "link-utilisation.svg", "Board-to-chip link utilisation over time"),
+        ("link_up_utilisation", "link-up-utilisation.svg", "Chip-to-board link utilisation over time"),
+    ] {
+        let link = TimeSeries {
+            name,
+            title,
+            y_desc: "busy fraction",
+            bucket,
+            end,
+            y_max: Some(1.05),
+            series: per_chip(&t[key]),
+        }
+        .draw()?;
+        out.extend(link);
     }
-    .draw()?;
-    Ok(l3.into_iter().chain(link).collect())
+    Ok(out)
 }
 
-/// The run as Chrome trace events (the JSON that ui.perfetto.dev and chrome://tracing load):
-/// one process per chip with its TMs' issue rates and its link's utilisation as counters over
-/// time, and one for the board with the DRAM's bandwidth and the L3's hit rate; timestamps in
-/// microseconds of simulated time.
-pub fn trace_events(report: &Value) -> Value {
-    let t = &report["timing"];
-    let clock_ghz = t["clock_ghz"].as_f64().filter(|c| *c > 0.0).unwrap_or(1.0);
-    let us = |cycle: f64| cycle / (clock_ghz * 1e3);
-    let mut events = Vec::new();
-    let tms_per_chip = report["board"]["tms_per_chip"].as_u64().unwrap_or(1).max(1) as usize;
-    let bucket = t["timeline"]["bucket_cycles"].as_f64().unwrap_or(1.0);
-    let rows = t["timeline"]["tm_issue_rate"].as_array().cloned().unwrap_or_default();
-    let chips = rows.len().div_ceil(tms_per_chip);
-    for chip in 0..chips {
-        events.push(serde_json::json!({ "name": "process_name", "ph": "M", "pid": chip, "tid": 0,
-            "args": { "name": format!("chip {chip}") } }));
-        let tms = &rows[chip * tms_per_chip..((chip + 1) * tms_per_chip).min(rows.len())];
-        let buckets = tms.iter().filter_map(Value::as_array).map(Vec::len).max().unwrap_or(0);
-        for b in 0..buckets {
-            let mut args = serde_json::Map::new();
-            for (k, tm) in tms.iter().enumerate() {
-                let v = tm.get(b).and_then(Value::as_f64).unwrap_or(0.0);
-                args.insert(format!("TM {k}"), serde_json::json!(v));
+/// One series per chip of a per-chip timeline.
+fn per_chip(v: &Value) -> Vec<(String, Vec<Option<f64>>)> {
+    v.as_array()
+        .map(|a| a.iter().enumerate().map(|(c, v)| (format!("chip {c}"), numbers(v))).collect())
+        .unwrap_or_default()
+}
+
+/// The stream hardware's treelets over time: each chip's working set in its scene buffer, and
+/// the board's admissions to working sets and stream-ins per bucket.
+fn treelets_over_time(timing: &Value) -> Result<Vec<Plot>, Error> {
+    let t = &timing["timeline"];
+    let bucket = t["bucket_cycles"].as_f64().unwrap_or(1.0);
+    let end = timing["cycles"].as_f64().unwrap_or(0.0);
+    let resident = TimeSeries {
+        name: "treelets-resident.svg",
+        title: "Treelets resident in the scene buffer over time",
+        y_desc: "treelets (most at once)",
+        bucket,
+        end,
+        y_max: None,
+        series: per_chip(&t["treelets_resident"]),
+    }
+    .draw()?;
+    let board_sum = |key: &str| -> Vec<Option<f64>> {
+        let mut sum: Vec<Option<f64>> = Vec::new();
+        for chip in per_chip(&t[key]) {
+            for (i, v) in chip.1.iter().enumerate() {
+                if sum.len() <= i {
+                    sum.resize(i + 1, Some(0.0));
+                }
+                sum[i] = Some(sum[i].unwrap_or(0.0) + v.unwrap_or(0.0));
             }
-            events.push(serde_json::json!({ "name": "issue rate per TP", "ph": "C", "pid": chip, "tid": 0,
-                "ts": us(b as f64 * bucket), "args": args }));
         }
+        sum
+    };
+    let admitted = TimeSeries {
+        name: "treelet-admissions.svg",
+        title: "Treelets admitted and streamed in per bucket, all chips",
+        y_desc: "treelets",
+        bucket,
+        end,
+        y_max: None,
+        series: vec![
+            ("admitted to a working set".into(), board_sum("treelet_admissions")),
+            ("streamed in".into(), board_sum("treelet_stream_ins")),
+        ],
     }
-    let board = chips;
-    events.push(
-        serde_json::json!({ "name": "process_name", "ph": "M", "pid": board, "tid": 0, "args": { "name": "board" } }),
-    );
-    for (b, g) in t["timeline"]["dram_bandwidth_gbs"].as_array().into_iter().flatten().enumerate() {
-        events.push(serde_json::json!({ "name": "DRAM bandwidth (GB/s)", "ph": "C", "pid": board, "tid": 0,
-            "ts": us(b as f64 * bucket), "args": { "GB/s": g.as_f64().unwrap_or(0.0) } }));
-    }
-    for (b, h) in t["timeline"]["l3_hit_rate"].as_array().into_iter().flatten().enumerate() {
-        if let Some(h) = h.as_f64() {
-            events.push(serde_json::json!({ "name": "L3 hit rate", "ph": "C", "pid": board, "tid": 0,
-                "ts": us(b as f64 * bucket), "args": { "hit rate": h } }));
-        }
-    }
-    for (chip, link) in t["timeline"]["link_down_utilisation"].as_array().into_iter().flatten().enumerate() {
-        for (b, u) in link.as_array().into_iter().flatten().enumerate() {
-            events.push(serde_json::json!({ "name": "link down utilisation", "ph": "C", "pid": chip, "tid": 0,
-                "ts": us(b as f64 * bucket), "args": { "busy": u.as_f64().unwrap_or(0.0) } }));
-        }
-    }
-    serde_json::json!({ "traceEvents": events, "displayTimeUnit": "ns",
-        "otherData": { "clock_ghz": clock_ghz, "source": "machrt" } })
+    .draw()?;
+    Ok(resident.into_iter().chain(admitted).collect())
 }
 
 /// Stream hardware: each chip's wavefront sizes, wavefront by wavefront.
@@ -347,8 +355,9 @@ fn wavefronts(report: &Value) -> Result<Option<Plot>, Error> {
 }
 
 /// Every chart the report has the figures for: the stall breakdown, the per-TM heat map, the
-/// DRAM bandwidth, the L3 hit rate and the links' utilisation over time of a timed run, the
-/// wavefront sizes of a stream kernel.
+/// DRAM bandwidth, the L3 hit rate and the links' utilisation over time of a timed run; the
+/// treelets resident, admitted and streamed in over time and the wavefront sizes of a stream
+/// kernel.
 pub fn frame_plots(report: &Value) -> Result<Vec<Plot>, String> {
     let timing = &report["timing"];
     let mut out = Vec::new();
@@ -357,131 +366,8 @@ pub fn frame_plots(report: &Value) -> Result<Vec<Plot>, String> {
         out.extend(p.map_err(bad)?);
     }
     out.extend(board_over_time(timing).map_err(bad)?);
+    out.extend(treelets_over_time(timing).map_err(bad)?);
     out.extend(wavefronts(report).map_err(bad)?);
-    Ok(out)
-}
-
-/// One bar per run (`labels`), stacked from `parts` (name, one value per run) bottom up.
-fn stacked_bars(
-    name: &str,
-    title: &str,
-    unit: &str,
-    labels: &[String],
-    parts: &[(String, Vec<f64>)],
-) -> Result<Plot, Error> {
-    let n = labels.len();
-    let top = (0..n).map(|i| parts.iter().map(|(_, v)| v[i]).sum::<f64>()).fold(0.0f64, f64::max).max(1e-12);
-    let text = svg(160 + 90 * n as u32, 400, |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, ("sans-serif", 18))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            // Headroom for the legend above the tallest bar.
-            .build_cartesian_2d(-0.5f64..n as f64 - 0.5, 0f64..top * if parts.len() > 1 { 1.45 } else { 1.1 })?;
-        chart
-            .configure_mesh()
-            .light_line_style(TRANSPARENT)
-            .disable_x_mesh()
-            .x_labels(n)
-            .x_label_formatter(&|x| category(labels, *x))
-            .y_desc(unit)
-            .draw()?;
-        for (k, (part, values)) in parts.iter().enumerate() {
-            let color = Palette99::pick(k).mix(0.85);
-            let below: Vec<f64> = (0..n).map(|i| parts[..k].iter().map(|(_, v)| v[i]).sum()).collect();
-            let series = chart.draw_series(values.iter().enumerate().map(|(i, v)| {
-                Rectangle::new([(i as f64 - 0.35, below[i]), (i as f64 + 0.35, below[i] + v)], color.filled())
-            }))?;
-            if parts.len() > 1 {
-                series
-                    .label(part.clone())
-                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled()));
-            }
-        }
-        if parts.len() > 1 {
-            legend(&mut chart)?;
-        }
-        Ok(())
-    })?;
-    Ok(Plot { name: name.into(), title: title.into(), svg: text })
-}
-
-/// The charts of `machrt compare` from its `compare.json`: frame time, energy by component and
-/// DRAM bytes per ray for every run, and frame time against chips for each architecture run
-/// on more than one chip count.
-pub fn compare_plots(compare: &Value) -> Result<Vec<Plot>, String> {
-    let rows = compare["rows"].as_array().cloned().unwrap_or_default();
-    if rows.is_empty() {
-        return Ok(Vec::new());
-    }
-    let f = |r: &Value, k: &str| r[k].as_f64().unwrap_or(0.0);
-    let labels: Vec<String> = rows
-        .iter()
-        .map(|r| format!("{} x{}", r["arch"].as_str().unwrap_or("?"), r["chips"].as_u64().unwrap_or(0)))
-        .collect();
-    let column = |k: &str| rows.iter().map(|r| f(r, k)).collect::<Vec<_>>();
-    let bad = |e: Error| format!("drawing a chart: {e}");
-    let mut out = vec![
-        stacked_bars("frame-time.svg", "Frame time", "ms", &labels, &[("frame time".into(), column("frame_time_ms"))])
-            .map_err(bad)?,
-        stacked_bars(
-            "energy.svg",
-            "Energy by component",
-            "mJ",
-            &labels,
-            &[
-                ("compute".into(), column("energy_compute_mj")),
-                ("on-chip memory".into(), column("energy_on_chip_memory_mj")),
-                ("L3".into(), column("energy_l3_mj")),
-                ("DRAM".into(), column("energy_dram_mj")),
-            ],
-        )
-        .map_err(bad)?,
-        stacked_bars(
-            "dram-bytes-per-ray.svg",
-            "DRAM bytes per ray",
-            "B/ray",
-            &labels,
-            &[("DRAM bytes per ray".into(), column("dram_bytes_per_ray"))],
-        )
-        .map_err(bad)?,
-    ];
-    // Frame time against chips, one line per architecture with more than one chip count.
-    let mut archs: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    for r in &rows {
-        let a = r["arch"].as_str().unwrap_or("?").to_string();
-        let point = (f(r, "chips"), f(r, "frame_time_ms"));
-        match archs.iter_mut().find(|(name, _)| *name == a) {
-            Some((_, pts)) => pts.push(point),
-            None => archs.push((a, vec![point])),
-        }
-    }
-    archs.retain(|(_, pts)| pts.len() > 1);
-    if !archs.is_empty() {
-        let max_chips = archs.iter().flat_map(|(_, p)| p.iter().map(|q| q.0)).fold(1.0f64, f64::max);
-        let top = archs.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)).fold(0.0f64, f64::max).max(1e-12);
-        let text = svg(720, 380, |root| {
-            let mut chart = ChartBuilder::on(root)
-                .caption("Frame time against chips", ("sans-serif", 18))
-                .margin(10)
-                .x_label_area_size(35)
-                .y_label_area_size(70)
-                .build_cartesian_2d(1f64..max_chips.max(2.0), 0f64..top * 1.1)?;
-            chart.configure_mesh().light_line_style(TRANSPARENT).x_desc("chips").y_desc("ms").draw()?;
-            for (k, (a, pts)) in archs.iter().enumerate() {
-                let color = Palette99::pick(k);
-                chart
-                    .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))?
-                    .label(a.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
-            }
-            legend(&mut chart)?;
-            Ok(())
-        })
-        .map_err(bad)?;
-        out.push(Plot { name: "chips.svg".into(), title: "Chip sweep".into(), svg: text });
-    }
     Ok(out)
 }
 
@@ -521,50 +407,6 @@ impl Plot {
     pub fn png_name(&self) -> String {
         self.name.strip_suffix(".svg").unwrap_or(&self.name).to_string() + ".png"
     }
-}
-
-/// A figure against an axis whose values are `xs` (in order, as labels): one line per series
-/// (label, points by x label), drawn at the x values' positions.
-pub fn lines(
-    name: &str,
-    title: &str,
-    x_desc: &str,
-    y_desc: &str,
-    xs: &[String],
-    series: &[(String, Vec<(String, f64)>)],
-) -> Result<Plot, String> {
-    let top = series.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)).fold(0.0f64, f64::max).max(1e-12);
-    let n = xs.len().max(1);
-    let text = svg(760, 400, |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, ("sans-serif", 18))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(-0.25f64..n as f64 - 0.75, 0f64..top * 1.3)?;
-        chart
-            .configure_mesh()
-            .light_line_style(TRANSPARENT)
-            .x_labels(n)
-            .x_label_formatter(&|x| category(xs, *x))
-            .x_desc(x_desc)
-            .y_desc(y_desc)
-            .draw()?;
-        for (k, (label, pts)) in series.iter().enumerate() {
-            let color = Palette99::pick(k).to_rgba();
-            let at: Vec<(f64, f64)> =
-                pts.iter().filter_map(|(x, y)| xs.iter().position(|v| v == x).map(|i| (i as f64, *y))).collect();
-            chart
-                .draw_series(LineSeries::new(at.iter().copied(), color.stroke_width(2)))?
-                .label(label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
-            chart.draw_series(at.iter().map(|p| Circle::new(*p, 3, color.filled())))?;
-        }
-        legend(&mut chart)?;
-        Ok(())
-    })
-    .map_err(|e| format!("drawing a chart: {e}"))?;
-    Ok(Plot { name: name.into(), title: title.into(), svg: text })
 }
 
 /// Writes each chart into `dir` as SVG and PNG; returns the files' names.
@@ -613,14 +455,21 @@ pub fn report_html(title: &str, image_png: Option<&[u8]>, plots: &[Plot], text: 
 mod tests {
     use super::*;
 
-    fn report() -> Value {
+    pub(crate) fn report() -> Value {
         serde_json::json!({
             "timing": {
                 "issue_rate": 0.25,
                 "stalls": { "data": { "fraction": 0.5 }, "stream": { "fraction": 0.25 } },
                 "cycles": 150, "clock_ghz": 2.0, "dram": { "avg_bandwidth_gbs": 3.0 },
                 "timeline": { "bucket_cycles": 100, "tm_issue_rate": [[0.1, 0.2], [0.3, 0.0]],
-                    "dram_bandwidth_gbs": [2.0, 5.0], "l3_hit_rate": [0.5, null], "link_down_utilisation": [[0.2, 0.9]] }
+                    "dram_bandwidth_gbs": [2.0, 5.0], "l3_hit_rate": [0.5, null], "link_down_utilisation": [[0.2, 0.9]],
+                    "link_up_utilisation": [[0.1, 0.3]], "treelets_resident": [[3, 5]],
+                    "treelet_admissions": [[4, 2]], "treelet_stream_ins": [[3, 2]],
+                    "wavefront_phases": [[
+                        { "wave": 1, "phase": "traversal", "start_cycle": 0, "end_cycle": 90 },
+                        { "wave": 1, "phase": "shading", "start_cycle": 80, "end_cycle": 140 },
+                        { "wave": 2, "phase": "traversal", "start_cycle": 140, "end_cycle": 150 }
+                    ]] }
             },
             "board": { "tms_per_chip": 1 },
             "stream": { "per_chip": [ { "wavefront_sizes": [64, 30, 5] } ] }
@@ -639,6 +488,9 @@ mod tests {
                 "dram-bandwidth.svg",
                 "l3-hit-rate.svg",
                 "link-utilisation.svg",
+                "link-up-utilisation.svg",
+                "treelets-resident.svg",
+                "treelet-admissions.svg",
                 "wavefronts.svg"
             ]
         );
@@ -658,59 +510,12 @@ mod tests {
         assert!(frame_plots(&functional).unwrap().is_empty());
     }
 
-    /// The trace-event schema: a `traceEvents` array of metadata (`M`) and counter (`C`)
-    /// events, each with a name, a process and thread id, counters with a timestamp in
-    /// microseconds and numeric series.
-    #[test]
-    fn trace_events_follow_the_schema() {
-        let t = trace_events(&report());
-        let events = t["traceEvents"].as_array().unwrap();
-        assert!(!events.is_empty());
-        for e in events {
-            let ph = e["ph"].as_str().unwrap();
-            assert!(e["name"].is_string() && e["pid"].is_u64() && e["tid"].is_u64(), "{e}");
-            match ph {
-                "M" => assert!(e["args"]["name"].is_string(), "{e}"),
-                "C" => {
-                    assert!(e["ts"].as_f64().is_some_and(|ts| ts >= 0.0), "{e}");
-                    let args = e["args"].as_object().unwrap();
-                    assert!(!args.is_empty() && args.values().all(Value::is_number), "{e}");
-                }
-                other => panic!("unexpected phase {other}"),
-            }
-        }
-        // Two chips of one TM, two buckets each; the DRAM's two buckets; at 2 GHz a bucket
-        // of 100 cycles is 0.05 us.
-        let counters = |name: &str| events.iter().filter(|e| e["name"] == name).count();
-        assert_eq!(counters("issue rate per TP"), 4);
-        assert_eq!(counters("DRAM bandwidth (GB/s)"), 2);
-        assert_eq!(counters("L3 hit rate"), 1, "a bucket without L3 accesses has no hit rate");
-        assert_eq!(counters("link down utilisation"), 2);
-        assert!(events.iter().any(|e| e["ts"].as_f64() == Some(0.05)));
-    }
-
-    #[test]
-    fn a_comparison_has_its_bars_and_a_chip_sweep_line() {
-        let row = |arch: &str, chips: u32, t: f64| {
-            serde_json::json!({ "arch": arch, "chips": chips, "frame_time_ms": t, "energy_compute_mj": 1.0,
-                "energy_on_chip_memory_mj": 2.0, "energy_l3_mj": 0.5, "energy_dram_mj": 3.0, "dram_bytes_per_ray": 8.0 })
-        };
-        let c = serde_json::json!({ "rows": [row("mach-rt", 1, 2.0), row("mach-rt", 2, 1.1), row("conventional", 1, 3.0)] });
-        let plots = compare_plots(&c).unwrap();
-        let names: Vec<_> = plots.iter().map(|p| p.name.as_str()).collect();
-        assert_eq!(names, ["frame-time.svg", "energy.svg", "dram-bytes-per-ray.svg", "chips.svg"]);
-        // Four components stacked on three runs, and their legend.
-        assert!(plots[1].svg.matches("<rect").count() >= 12 && plots[1].svg.contains("on-chip memory"));
-        assert!(plots[0].svg.contains("mach-rt x2") && plots[3].svg.contains("<polyline"));
-        assert!(compare_plots(&serde_json::json!({ "rows": [] })).unwrap().is_empty());
-    }
-
     #[test]
     fn the_page_holds_the_image_the_charts_and_the_figures() {
         let plots = frame_plots(&report()).unwrap();
         let html = report_html("a <frame>", Some(&[0x89, b'P', b'N', b'G']), &plots, "cycles  100 & more");
         assert!(html.contains("data:image/png;base64,iVBORw=="));
-        assert_eq!(html.matches("<svg").count(), 6);
+        assert_eq!(html.matches("<svg").count(), 9);
         assert!(html.contains("a &lt;frame&gt;") && html.contains("100 &amp; more"));
         assert!(!report_html("x", None, &[], "").contains("<img"));
         assert!(

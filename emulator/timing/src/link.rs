@@ -106,6 +106,11 @@ impl Uplink {
         self.send(addr, true, at, bypass_l3);
     }
 
+    /// Sends granted beyond the wire calendar's horizon.
+    pub fn beyond_horizon(&self) -> u64 {
+        self.wire.beyond_horizon()
+    }
+
     /// Forgets link reservations before `now`.
     pub fn advance(&mut self, now: Cycle) {
         self.wire.advance(now);

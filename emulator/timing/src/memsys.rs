@@ -523,6 +523,14 @@ impl MemSys {
         }
     }
 
+    /// Reservations granted beyond the horizon of the L1s' and the L2's bank calendars and
+    /// the link's.
+    pub fn beyond_horizon(&self) -> u64 {
+        let l1: u64 = self.l1_banks.iter().map(|b| b.beyond_horizon).sum();
+        let l2: u64 = self.l2_banks.iter().map(Calendar::beyond_horizon).sum();
+        l1 + l2 + self.link.beyond_horizon()
+    }
+
     /// Whether reads are still out on the board.
     pub fn outstanding(&self) -> bool {
         !self.requests.is_empty()

@@ -204,7 +204,8 @@ mod tests {
 /// Sums per bucket of simulated time (`N` of them a bucket), sparse: a bucket appears once
 /// something happens in it, so an event far in the future costs one entry, not the buckets
 /// between. The DRAM's lines moved, the board's L3 accesses and hits and its links' busy
-/// cycles, for peak bandwidth and the report's timelines.
+/// cycles, the stream hardware's treelets resident and streamed in, for peak bandwidth and
+/// the report's timelines.
 #[derive(Clone, Debug)]
 pub struct Timeline<const N: usize> {
     pub bucket_cycles: u64,
@@ -219,8 +220,14 @@ impl<const N: usize> Timeline<N> {
 
     /// Adds `n` to sum `k` of the bucket holding cycle `at`.
     pub fn add(&mut self, at: u64, k: usize, n: u64) {
+        let i = self.bucket(at);
+        self.buckets[i].1[k] += n;
+    }
+
+    /// The index of the bucket holding cycle `at`, made if there is none.
+    fn bucket(&mut self, at: u64) -> usize {
         let b = at / self.bucket_cycles;
-        let i = match self.buckets.last() {
+        match self.buckets.last() {
             Some((last, _)) if *last == b => self.buckets.len() - 1,
             Some((last, _)) if *last > b => match self.buckets.binary_search_by_key(&b, |e| e.0) {
                 Ok(i) => i,
@@ -233,8 +240,30 @@ impl<const N: usize> Timeline<N> {
                 self.buckets.push((b, [0; N]));
                 self.buckets.len() - 1
             }
-        };
-        self.buckets[i].1[k] += n;
+        }
+    }
+
+    /// Adds the `len` cycles from `start` on to sum `k`, each bucket its own share (a busy
+    /// span that crosses a bucket's end counts in both).
+    pub fn add_span(&mut self, start: u64, k: usize, len: u64) {
+        let (mut at, end) = (start, start.saturating_add(len));
+        while at < end {
+            let next = (at / self.bucket_cycles + 1).saturating_mul(self.bucket_cycles).min(end);
+            self.add(at, k, next - at);
+            at = next;
+        }
+    }
+
+    /// Raises sum `k` of the bucket holding cycle `at` to at least `n` (a peak, not a sum).
+    pub fn max(&mut self, at: u64, k: usize, n: u64) {
+        let i = self.bucket(at);
+        self.buckets[i].1[k] = self.buckets[i].1[k].max(n);
+    }
+
+    /// Sets sum `k` of the bucket holding cycle `at` to `n` (a level at the bucket's end).
+    pub fn set(&mut self, at: u64, k: usize, n: u64) {
+        let i = self.bucket(at);
+        self.buckets[i].1[k] = n;
     }
 
     /// The cycles bucket `b` spans in a run of `cycles` (the last counts only its cycles
@@ -269,5 +298,25 @@ mod timeline_tests {
         assert_eq!(t.buckets, vec![(0, [2, 0]), (2, [1, 3]), (100_000, [1, 0])]);
         assert_eq!(t.dense(30), vec![[2, 0], [0, 0], [1, 3]]);
         assert_eq!((t.span(0, 30), t.span(2, 25), t.span(5, 30)), (10, 5, 1));
+    }
+
+    #[test]
+    fn a_span_is_shared_among_the_buckets_it_crosses() {
+        let mut t = Timeline::<1>::new(10);
+        t.add_span(7, 0, 15);
+        t.add_span(30, 0, 10);
+        t.add_span(45, 0, 0);
+        assert_eq!(t.buckets, vec![(0, [3]), (1, [10]), (2, [2]), (3, [10])]);
+    }
+
+    #[test]
+    fn peaks_and_levels_keep_the_highest_and_the_last() {
+        let mut t = Timeline::<2>::new(10);
+        for (at, n) in [(1, 3), (4, 7), (8, 2)] {
+            t.max(at, 0, n);
+            t.set(at, 1, n);
+        }
+        t.max(15, 0, 1);
+        assert_eq!(t.buckets, vec![(0, [7, 2]), (1, [1, 0])]);
     }
 }

@@ -109,9 +109,10 @@ impl ChipTiming {
         last_issue.max(self.last_cycle)
     }
 
-    /// Reservations granted beyond a calendar's horizon.
+    /// Reservations granted beyond a calendar's horizon: the TMs' slots, the caches' banks,
+    /// the link's wire and the stream hardware's buffers.
     pub fn calendar_overflows(&self) -> u64 {
-        self.slots.iter().map(|s| s.beyond_horizon).sum()
+        self.slots.iter().map(|s| s.beyond_horizon).sum::<u64>() + self.mem.beyond_horizon() + self.shw.beyond_horizon()
     }
 
     /// Fills the registered statistics (at the end of a run); returns the chip's energy by

@@ -298,7 +298,8 @@ impl ChipTiming {
         let producers = if p.profile { vec![[0; SLOT_ROOM]; threads] } else { Vec::new() };
         let slots = (0..tms).map(|_| CalendarSet::new(per_tm)).collect();
         let mem = MemSys::new(tms, &p.l1, &p.l2, &p.link, fidelity);
-        let shw = StreamHwTiming::new(&p.stream_hw, chip, tms, p.l2.line_bytes, fidelity == Fidelity::Contention);
+        let mut shw = StreamHwTiming::new(&p.stream_hw, chip, tms, p.l2.line_bytes, fidelity == Fidelity::Contention);
+        shw.set_timeline_bucket(p.sample_cycles);
         // Contention runs pick threads by cycle; latency runs take turns (no heap).
         let mut heap = BinaryHeap::with_capacity(threads);
         if fidelity == Fidelity::Contention {
@@ -341,10 +342,7 @@ impl ChipTiming {
         }
         let Reverse(k) = self.heap.pop().expect("peeked");
         let (t, local) = (Cycle(k >> LOCAL_BITS), k & LOCAL_MASK);
-        if t >= self.forgotten_before + 2 * KEEP_PAST {
-            self.forgotten_before = Cycle(t.get() - KEEP_PAST);
-            self.forget(self.forgotten_before);
-        }
+        self.keep_up(t);
         let second = self.heap.peek().map_or(t, |Reverse(k)| Cycle(k >> LOCAL_BITS));
         let end = second.max(t).saturating_add(self.p.lookahead).min(until);
         Some((local as usize, end))
@@ -393,6 +391,15 @@ impl ChipTiming {
         self.mem.trace.take()
     }
 
+    /// Nothing will be asked of the calendars before `t` but stragglers within `KEEP_PAST`:
+    /// forgets what lies further back, so that the calendars' horizon moves with time.
+    fn keep_up(&mut self, t: Cycle) {
+        if t >= self.forgotten_before + 2 * KEEP_PAST {
+            self.forgotten_before = Cycle(t.get() - KEEP_PAST);
+            self.forget(self.forgotten_before);
+        }
+    }
+
     fn forget(&mut self, before: Cycle) {
         for s in &mut self.slots {
             s.advance(before);
@@ -423,6 +430,11 @@ impl ChipTiming {
             }
         }
         for (group, ready) in std::mem::take(&mut self.mem.groups_done) {
+            // A prefetch may start another at `ready` while every thread waits for a treelet
+            // (none runs to move the calendars on): the earliest thread still to run bounds
+            // what may yet be asked.
+            let earliest = self.heap.peek().map_or(ready, |Reverse(k)| Cycle(k >> LOCAL_BITS)).min(ready);
+            self.keep_up(earliest);
             self.shw.prefetch_done(group, ready, &mut self.mem);
         }
     }
@@ -770,8 +782,10 @@ impl ChipTiming {
             let (treelet, id) = (h.ray.treelet, h.ray.ray_id);
             if id >= 0 && treelet >= 0 {
                 ready = self.shw.fetch_ray(tm, treelet as u32, id as u32, issued, &mut self.mem);
+                self.shw.handed_out(stream.generation(), false, issued, ready);
             } else if id >= 0 {
                 ready = self.shw.fetch_for_shading(id as u32, issued, &mut self.mem);
+                self.shw.handed_out(stream.generation(), true, issued, ready);
             }
         }
         self.write_result(local, pc, pre.dsts, ready, Reason::Stream, t + 1);

@@ -7,7 +7,7 @@ use crate::calendar::Calendar;
 use crate::config::{RayHome, StreamHw};
 use crate::dram::ReqId;
 use crate::memsys::MemSys;
-use crate::time::{Cycle, Ready};
+use crate::time::{Cycle, Ready, Timeline};
 use machrt_core::memory::Addr;
 use machrt_core::stream::Event;
 use std::collections::{HashMap, VecDeque};
@@ -45,6 +45,42 @@ pub struct StreamHwCounts {
     pub hits_spilled: u64,
 }
 
+/// A treelet's block streamed into the scene buffer: its first line's request, and when its
+/// last line arrived (`Cycle::NEVER` while on its way).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StreamIn {
+    pub treelet: u32,
+    pub start: Cycle,
+    pub end: Cycle,
+}
+
+/// A phase of a wavefront as the chip's TPs were seen in it: from the first ray handed out
+/// for it to the last one's data being ready. Traversal hands out rays with their treelet,
+/// shading (the wavefront's second phase) rays with their hit records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Phase {
+    pub wave: u64,
+    pub shading: bool,
+    pub start: Cycle,
+    pub end: Cycle,
+}
+
+/// Per bucket of the stream hardware's timeline: the most treelets resident at once, the
+/// treelets admitted to the working set, the stream-ins started, and the treelets resident
+/// after the bucket's last change.
+pub const PEAK_RESIDENT: usize = 0;
+pub const ADMITTED: usize = 1;
+pub const STREAMED_IN: usize = 2;
+pub const RESIDENT_AFTER: usize = 3;
+
+/// What the stream hardware did over time, for the report's timelines and trace events.
+#[derive(Clone, Debug)]
+pub struct StreamHwTimeline {
+    pub treelets: Timeline<4>,
+    pub stream_ins: Vec<StreamIn>,
+    pub phases: Vec<Phase>,
+}
+
 /// A treelet in the scene buffer: its block and when it is all there (or pending).
 #[derive(Clone, Copy, Debug)]
 struct Resident {
@@ -63,10 +99,13 @@ pub struct StreamHwTiming {
     log_seen: usize,
     /// Sorted by start address.
     resident: Vec<Resident>,
-    /// Treelets admitted while every prefetch slot was busy: (treelet, address, bytes, cycle).
-    queued: VecDeque<(u32, u32, u32, Cycle)>,
+    /// Treelets admitted while every prefetch slot was busy: (treelet, address, bytes, cycle,
+    /// the group its lines will belong to, on which its rays wait meanwhile).
+    queued: VecDeque<(u32, u32, u32, Cycle, ReqId)>,
     /// Prefetches in flight: group, or (latency fidelity) the cycle it ends.
     in_flight: Vec<(Option<ReqId>, Cycle)>,
+    /// Stream-ins waiting for their group's last line: (group, index in the timeline's list).
+    arriving: Vec<(ReqId, usize)>,
     /// Per TM: the treelet staged and the rays left in the staged half.
     staging: Vec<(u32, u32)>,
     banks: Vec<Calendar>,
@@ -87,6 +126,7 @@ pub struct StreamHwTiming {
     chips: u32,
     path_capacity: u32,
     pub counts: StreamHwCounts,
+    pub timeline: StreamHwTimeline,
 }
 
 impl StreamHwTiming {
@@ -100,6 +140,7 @@ impl StreamHwTiming {
             resident: Vec::new(),
             queued: VecDeque::new(),
             in_flight: Vec::new(),
+            arriving: Vec::new(),
             staging: vec![(u32::MAX, 0); tms],
             banks: vec![Calendar::default(); cfg.scene_buffer_banks.max(1) as usize],
             vb_banks: vec![Calendar::default(); cfg.vector_buffer_banks.max(1) as usize],
@@ -112,6 +153,27 @@ impl StreamHwTiming {
             chips: 1,
             path_capacity: 0,
             counts: StreamHwCounts::default(),
+            timeline: StreamHwTimeline { treelets: Timeline::new(20_000), stream_ins: Vec::new(), phases: Vec::new() },
+        }
+    }
+
+    /// Sets the bucket of the treelet timeline (cycles); before the run.
+    pub fn set_timeline_bucket(&mut self, cycles: u64) {
+        self.timeline.treelets = Timeline::new(cycles);
+    }
+
+    /// A ray of wavefront `wave` handed out at `t` for traversal or shading, its data ready
+    /// at `ready` (if known): widens the phase's span.
+    pub fn handed_out(&mut self, wave: u64, shading: bool, t: Cycle, ready: Ready) {
+        let end = ready.cycle().unwrap_or(t).max(t);
+        let phases = &mut self.timeline.phases;
+        // A chip is in one or two phases at a time: the one just begun and the one ending.
+        match phases.iter_mut().rev().take(2).find(|p| p.wave == wave && p.shading == shading) {
+            Some(p) => {
+                p.start = p.start.min(t);
+                p.end = p.end.max(end);
+            }
+            None => phases.push(Phase { wave, shading, start: t, end }),
         }
     }
 
@@ -206,9 +268,13 @@ impl StreamHwTiming {
     /// its parent is streamed in ahead while the scene buffer has a free slot of its
     /// `working_set`; an evicted one leaves.
     pub fn sync_log(&mut self, log: &[Event], working_set: usize, mem: &mut MemSys, t: Cycle) {
+        if self.log_seen == log.len() {
+            return;
+        }
         while self.log_seen < log.len() {
             match log[self.log_seen] {
                 Event::Admitted { treelet, addr, size } => {
+                    self.timeline.treelets.add(t.0, ADMITTED, 1);
                     if !self.resident.iter().any(|r| r.treelet == treelet) {
                         self.bring_in(treelet, addr, size, t, mem);
                     }
@@ -222,7 +288,9 @@ impl StreamHwTiming {
                 Event::Evicted { treelet } => self.resident.retain(|r| r.treelet != treelet),
             }
             self.log_seen += 1;
+            self.timeline.treelets.max(t.0, PEAK_RESIDENT, self.resident.len() as u64);
         }
+        self.timeline.treelets.set(t.0, RESIDENT_AFTER, self.resident.len() as u64);
     }
 
     fn bring_in(&mut self, treelet: u32, addr: u32, size: u32, t: Cycle, mem: &mut MemSys) {
@@ -241,26 +309,32 @@ impl StreamHwTiming {
         }
         if self.in_flight.len() >= self.cfg.prefetches as usize {
             if self.contention {
+                // Its rays must wait for it as for one in flight: the group is opened now
+                // and its lines join it when a slot frees.
                 self.counts.prefetches_queued += 1;
-                self.queued.push_back((treelet, addr, size, t));
+                let group = mem.open_group(t);
+                if let Some(r) = self.resident.iter_mut().find(|r| r.treelet == treelet) {
+                    r.ready = Ready::on(group);
+                }
+                self.queued.push_back((treelet, addr, size, t, group));
                 return;
             }
             let earliest = self.in_flight.iter().map(|&(_, e)| e).min().unwrap_or(t);
             self.counts.prefetches_queued += 1;
             self.in_flight.retain(|&(_, e)| e != earliest);
-            return self.prefetch(treelet, addr, size, earliest.max(t), mem);
+            return self.prefetch(treelet, addr, size, earliest.max(t), None, mem);
         }
-        self.prefetch(treelet, addr, size, t, mem)
+        self.prefetch(treelet, addr, size, t, None, mem)
     }
 
     /// Streams a treelet's block into the scene buffer from cycle `t`, line by line through
-    /// the link and the L3.
-    fn prefetch(&mut self, treelet: u32, addr: u32, size: u32, t: Cycle, mem: &mut MemSys) {
+    /// the link and the L3, as `group` (opened when it was queued) or a new group.
+    fn prefetch(&mut self, treelet: u32, addr: u32, size: u32, t: Cycle, group: Option<ReqId>, mem: &mut MemSys) {
         self.counts.treelet_prefetches += 1;
         let line = self.line_bytes;
         let first = addr / line;
         let last = (addr + size - 1) / line;
-        let group = mem.open_group(t);
+        let group = group.unwrap_or_else(|| mem.open_group(t));
         let pace = u64::from(self.cfg.prefetch_interval_cycles);
         for (k, l) in (first..=last).enumerate() {
             mem.stream_read(Addr(l * line), t + k as u64 * pace, Some(group), false);
@@ -271,6 +345,12 @@ impl StreamHwTiming {
             Some(end) => (None, end),
             None => (Some(group), Cycle::ZERO),
         });
+        let list = &mut self.timeline.stream_ins;
+        if ready.cycle().is_none() {
+            self.arriving.push((group, list.len()));
+        }
+        list.push(StreamIn { treelet, start: t, end: ready.cycle().unwrap_or(Cycle::NEVER) });
+        self.timeline.treelets.add(t.0, STREAMED_IN, 1);
         if let Some(r) = self.resident.iter_mut().find(|r| r.treelet == treelet) {
             r.ready = ready;
         }
@@ -286,8 +366,12 @@ impl StreamHwTiming {
             }
         }
         self.in_flight.retain(|&(g, _)| g != Some(group));
-        if let Some((treelet, addr, size, at)) = self.queued.pop_front() {
-            self.prefetch(treelet, addr, size, at.max(d), mem);
+        if let Some(k) = self.arriving.iter().position(|&(g, _)| g == group) {
+            let (_, i) = self.arriving.swap_remove(k);
+            self.timeline.stream_ins[i].end = d;
+        }
+        if let Some((treelet, addr, size, at, group)) = self.queued.pop_front() {
+            self.prefetch(treelet, addr, size, at.max(d), Some(group), mem);
         }
     }
 
@@ -316,6 +400,12 @@ impl StreamHwTiming {
             t
         };
         s + u64::from(self.cfg.scene_buffer_cycles)
+    }
+
+    /// Reservations granted beyond the horizon of the scene, vector and frame buffers' bank
+    /// calendars.
+    pub fn beyond_horizon(&self) -> u64 {
+        self.banks.iter().chain(&self.vb_banks).chain(&self.fb_banks).map(Calendar::beyond_horizon).sum()
     }
 
     /// Forgets bank reservations before `now`.
