@@ -4,6 +4,7 @@
 
 pub mod asm;
 pub mod diag;
+pub mod dwarf;
 pub mod expr;
 pub mod lexer;
 pub mod link;

@@ -111,6 +111,11 @@ fn kind_of(k: Kind) -> elf::SymbolType {
     }
 }
 
+/// Whether a section holds DWARF (`.debug_*`), which the linker keeps without loading it.
+pub fn is_debug_section(name: &str) -> bool {
+    name.starts_with(".debug_")
+}
+
 /// Section header flags of a section.
 pub fn section_flags(s: &ObjSection) -> u64 {
     let mut f = 0;
@@ -289,21 +294,25 @@ impl ObjectFile {
             let sh = s.elf_section_header();
             let f = sh.sh_flags(endian).0;
             let ty = sh.sh_type(endian);
-            if f & elf::SHF_ALLOC.0 == 0
-                || !(ty == elf::SHT_PROGBITS
-                    || ty == elf::SHT_NOBITS
-                    || ty == elf::SHT_INIT_ARRAY
-                    || ty == elf::SHT_FINI_ARRAY)
+            let name = s.name().map_err(|e| format!("bad section name: {e}"))?.to_string();
+            // DWARF is kept (the linker carries it into the executable for debuggers and
+            // source-level profiles); other sections that are not loaded are dropped.
+            let debug = f & elf::SHF_ALLOC.0 == 0 && ty == elf::SHT_PROGBITS && is_debug_section(&name);
+            if !debug
+                && (f & elf::SHF_ALLOC.0 == 0
+                    || !(ty == elf::SHT_PROGBITS
+                        || ty == elf::SHT_NOBITS
+                        || ty == elf::SHT_INIT_ARRAY
+                        || ty == elf::SHT_FINI_ARRAY))
             {
                 continue;
             }
             let nobits = ty == elf::SHT_NOBITS;
-            let name = s.name().map_err(|e| format!("bad section name: {e}"))?.to_string();
             let data = if nobits { Vec::new() } else { s.data().map_err(|e| format!("section {name}: {e}"))?.to_vec() };
             map[s.index().0] = Some(sections.len());
             sections.push(ObjSection {
                 name,
-                alloc: true,
+                alloc: !debug,
                 write: f & elf::SHF_WRITE.0 != 0,
                 exec: f & elf::SHF_EXECINSTR.0 != 0,
                 nobits,

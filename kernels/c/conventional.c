@@ -12,38 +12,8 @@
  *   machrt render --arch conventional --kernel conventional -o out */
 #include "path.h"
 
-/* Walks the BVH from the root as render.rs's `traverse` does: pop a node, rt_box both
- * children, test hit leaves' triangles near child first, push hit inner children so that the
- * nearer one is popped next. Closest hit (any = 0): returns the last triangle rt_tri kept,
- * the closest (0: none); any hit (any = 1): returns 1 at the first triangle rt_tria hits. */
-static u32 walk(int any) {
-    u32 stack[STACK_NODES];
-    u32 depth = 0, found = 0;
-    stack[depth++] = lb_u(LB_ROOT);
-    while (depth > 0) {
-        u32 node = stack[--depth];
-        u32 ref[2], meta[2], inner[2], ninner = 0;
-        u32 n = hit_children(node, rt_box((const void *)node), ref, meta);
-        for (u32 i = 0; i < n; i++) {
-            /* A child in another treelet is just another inner child here. */
-            if (meta[i] == 0 || (meta[i] & META_CROSS)) {
-                inner[ninner++] = ref[i];
-                continue;
-            }
-            for (u32 j = 0; j < meta[i]; j++) {
-                u32 tri = ref[i] + j * TRI_BYTES;
-                if (any) {
-                    if (rt_tria((const void *)tri))
-                        return 1;
-                } else if (rt_tri((const void *)tri, (int)rd_u(tri + TRI_PRIM))) {
-                    found = tri;
-                }
-            }
-        }
-        push_inner(stack, &depth, inner, ninner);
-    }
-    return found;
-}
+/* The closest hit's triangle (0: none), or (any) whether anything blocks the ray. */
+static u32 walk(int any) { return any ? walk_from(lb_u(LB_ROOT), WHOLE_ANY) : walk_from(lb_u(LB_ROOT), WHOLE_CLOSEST); }
 
 /* Radiance arriving through one sample of `pixel` in frame `frame` (render.rs's `sample`). */
 static v3 sample(u32 pixel, u32 frame) {

@@ -254,37 +254,78 @@ static inline u32 chip_pixel(u32 a, u32 chip, u32 chips) {
     return ((a >> PIXEL_BLOCK_SHIFT) * chips + chip) * PIXEL_BLOCK + (a & (PIXEL_BLOCK - 1));
 }
 
-/* ---- The BVH walk (walk.s): what both kernels' walks share ---- */
-
-/* The children of `node` that rt_box's answer `mask` says are hit, the nearer first (bit 2:
- * child 1 is nearer), empty children left out: their refs and metas; returns how many. */
-static inline u32 hit_children(u32 node, int mask, u32 ref[2], u32 meta[2]) {
-    u32 n = 0;
-    for (u32 i = 0; i < 2; i++) {
-        u32 k = (mask & 4) ? 1 - i : i;
-        if (!(mask & (1 << k)))
-            continue;
-        u32 m = rd_u(node + (k ? NODE_META1 : NODE_META0));
-        if (m == META_EMPTY)
-            continue;
-        ref[n] = rd_u(node + (k ? NODE_REF1 : NODE_REF0));
-        meta[n] = m;
-        n++;
-    }
-    return n;
-}
+/* ---- The BVH walk (walk.s): both kernels' ---- */
 
 /* Nodes a walk may hold; a deeper BVH stops the thread with a message (exit status 3). */
 #define STACK_NODES 1024
 
-/* Pushes the hit inner children so that the nearer one is popped next. */
-static inline void push_inner(u32 *stack, u32 *depth, const u32 *inner, u32 ninner) {
-    if (*depth + ninner > STACK_NODES) {
-        sys_print_string("error: the BVH is deeper than the C kernel's traversal stack (1024 nodes)\n");
-        sys_exit(3);
+__attribute__((noinline, cold, noreturn)) static void stack_overflow(void) {
+    sys_print_string("error: the BVH is deeper than the C kernel's traversal stack (1024 nodes)\n");
+    sys_exit(3);
+}
+
+/* What a walk is for: the closest hit (rt_tri keeps it) or any hit (rt_tria), over the whole
+ * BVH (a child in another treelet is just another inner child), or within one treelet (such
+ * a child gets the ray queued with rt_enq; any hit then uses rt_tri too, so that the hit can
+ * be committed to the ray's record). */
+enum walk_mode { WHOLE_CLOSEST, WHOLE_ANY, TREELET_CLOSEST, TREELET_ANY };
+
+/* Walks from the node `root` as render.rs's `traverse` does: pop a node, rt_box both children
+ * (bit 2: child 1 is nearer), test hit leaves' triangles near child first, push hit inner
+ * children so that the nearer one is popped next. Returns, for a closest-hit walk, the last
+ * triangle rt_tri kept (the closest; 0: none), for an any-hit walk 1 at the first hit (0:
+ * none). Always inlined, so that each caller's mode is a constant the compiler folds. */
+__attribute__((always_inline)) static inline u32 walk_from(u32 root, enum walk_mode mode) {
+    int any = mode == WHOLE_ANY || mode == TREELET_ANY, whole = mode == WHOLE_CLOSEST || mode == WHOLE_ANY;
+    u32 stack[STACK_NODES];
+    u32 depth = 0, found = 0;
+    stack[depth++] = root;
+    while (depth > 0) {
+        u32 node = stack[--depth];
+        int mask = rt_box((const void *)node);
+        u32 order[2] = {0, 1};
+        if (mask & 4) {
+            order[0] = 1;
+            order[1] = 0;
+        }
+        u32 inner[2], ninner = 0;
+        for (int i = 0; i < 2; i++) {
+            u32 k = order[i];
+            if (!(mask & (1 << k)))
+                continue;
+            u32 ref = rd_u(node + (k ? NODE_REF1 : NODE_REF0));
+            u32 meta = rd_u(node + (k ? NODE_META1 : NODE_META0));
+            if (meta == META_EMPTY)
+                continue;
+            if (meta & META_CROSS) {
+                if (whole)
+                    inner[ninner++] = ref;
+                else
+                    rt_enq((int)(meta & ~META_CROSS));
+                continue;
+            }
+            if (meta == 0) {
+                inner[ninner++] = ref;
+                continue;
+            }
+            for (u32 j = 0; j < meta; j++) {
+                u32 tri = ref + j * TRI_BYTES;
+                if (mode == WHOLE_ANY) {
+                    if (rt_tria((const void *)tri))
+                        return 1;
+                } else if (rt_tri((const void *)tri, (int)rd_u(tri + TRI_PRIM))) {
+                    if (any)
+                        return 1;
+                    found = tri;
+                }
+            }
+        }
+        if (depth + ninner > STACK_NODES)
+            stack_overflow();
+        while (ninner > 0)
+            stack[depth++] = inner[--ninner];
     }
-    while (ninner > 0)
-        stack[(*depth)++] = inner[--ninner];
+    return found;
 }
 
 /* A thread's ray counters. */

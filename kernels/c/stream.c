@@ -54,31 +54,11 @@ static void traverse(int treelet) {
     int recorded = rt_ldhit();
     if (!path && recorded >= 0)
         return; /* a shadow ray already blocked elsewhere: nothing to do */
-    u32 stack[STACK_NODES];
-    u32 depth = 0;
-    stack[depth++] = rd_u(lb_u(LB_TREELETS) + (u32)treelet * TREELET_ENTRY + TREELET_ROOT);
-    while (depth > 0) {
-        u32 node = stack[--depth];
-        u32 ref[2], meta[2], inner[2], ninner = 0;
-        u32 n = hit_children(node, rt_box((const void *)node), ref, meta);
-        for (u32 i = 0; i < n; i++) {
-            if (meta[i] & META_CROSS) {
-                rt_enq((int)(meta[i] & ~META_CROSS));
-                continue;
-            }
-            if (meta[i] == 0) {
-                inner[ninner++] = ref[i];
-                continue;
-            }
-            for (u32 j = 0; j < meta[i]; j++) {
-                u32 tri = ref[i] + j * TRI_BYTES;
-                if (rt_tri((const void *)tri, (int)rd_u(tri + TRI_PRIM)) && !path)
-                    goto done; /* a shadow ray hit something: stop */
-            }
-        }
-        push_inner(stack, &depth, inner, ninner);
-    }
-done:
+    u32 root = rd_u(lb_u(LB_TREELETS) + (u32)treelet * TREELET_ENTRY + TREELET_ROOT);
+    if (path)
+        walk_from(root, TREELET_CLOSEST);
+    else
+        walk_from(root, TREELET_ANY); /* stops at its first hit */
     rt_commit();
 }
 

@@ -131,3 +131,95 @@ fn clang_assembly_output_assembles_like_clang() {
         }
     }
 }
+
+/// clang's DWARF (`-g`) through our linker: for both C kernels, the executable's line tables
+/// and debug info, as llvm-dwarfdump reads them, equal those of ld.lld's link of the same
+/// object (only the string table's order may differ: ld.lld merges strings), and
+/// llvm-dwarfdump --verify finds no error.
+#[test]
+fn clang_debug_info_links_like_lld() {
+    if !need_tools("clang_interop", &["clang-19", "ld.lld-19", "llvm-dwarfdump-19"]) {
+        return;
+    }
+    let root = repo_root();
+    for kernel in ["conventional", "stream"] {
+        let work = scratch(&format!("clang-dwarf-{kernel}"));
+        let obj = work.join("k.o");
+        run_ok(
+            Command::new("clang-19")
+                .args(machrt_kernels::csrc::CLANG_FLAGS)
+                .arg("-I")
+                .arg(root.join("kernels/include"))
+                .arg("-c")
+                .arg(root.join(format!("kernels/c/{kernel}.c")))
+                .arg("-o")
+                .arg(&obj),
+        );
+        let object = ObjectFile::from_elf(&std::fs::read(&obj).unwrap()).unwrap();
+        let linked = link(&[LinkInput { name: "k.o".into(), object }], &LinkOptions::default())
+            .unwrap_or_else(|d| panic!("{}", d.render()));
+        let ours = work.join("ours");
+        std::fs::write(&ours, &linked.elf).unwrap();
+        let theirs = work.join("lld");
+        run_ok(
+            Command::new("ld.lld-19")
+                .arg("--no-relax")
+                .arg("-T")
+                .arg(root.join("tests/clang/lld-equivalent.ld"))
+                .arg(&obj)
+                .arg("-o")
+                .arg(&theirs),
+        );
+        let dump = |what: &str, exe: &std::path::Path| {
+            let o = run_ok(Command::new("llvm-dwarfdump-19").arg(what).arg(exe));
+            String::from_utf8(o.stdout)
+                .unwrap()
+                .lines()
+                .filter(|l| !l.contains("file format"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        };
+        for what in ["--debug-line", "--debug-info"] {
+            let (a, b) = (dump(what, &ours), dump(what, &theirs));
+            assert!(a.lines().count() > 100, "{kernel}: {what} is nearly empty");
+            assert!(a == b, "{kernel}: {what} differs from ld.lld's");
+        }
+        let v = run_ok(Command::new("llvm-dwarfdump-19").arg("--verify").arg(&ours));
+        assert!(String::from_utf8_lossy(&v.stdout).contains("No errors."), "{kernel}: llvm-dwarfdump --verify");
+    }
+}
+
+/// Our assembler's DWARF: llvm-dwarfdump --verify accepts an object and an executable of the
+/// stream kernel, and llvm-objdump -l puts each instruction under its `.s` file and line.
+#[test]
+fn llvm_tools_read_our_assemblers_line_tables() {
+    if !need_tools("clang_interop", &["llvm-dwarfdump-19", "llvm-objdump-19"]) {
+        return;
+    }
+    let root = repo_root();
+    let work = scratch("asm-dwarf");
+    let src = root.join("kernels/asm/conventional.s");
+    let opts = machrt_asm::AsmOptions { include_dirs: vec![root.join("kernels/asm")] };
+    let a = assemble_file(&src, &opts).unwrap_or_else(|d| panic!("{}", d.render()));
+    let obj = work.join("conventional.o");
+    std::fs::write(&obj, a.object.to_elf()).unwrap();
+    let linked = link(&[LinkInput { name: "conventional.o".into(), object: a.object }], &LinkOptions::default())
+        .unwrap_or_else(|d| panic!("{}", d.render()));
+    let exe = work.join("conventional");
+    std::fs::write(&exe, &linked.elf).unwrap();
+    for f in [&obj, &exe] {
+        let v = run_ok(Command::new("llvm-dwarfdump-19").arg("--verify").arg(f));
+        assert!(String::from_utf8_lossy(&v.stdout).contains("No errors."), "{}", f.display());
+    }
+    let o = run_ok(Command::new("llvm-objdump-19").args(["-dl", "--mattr=+m,+a,+f"]).arg(&exe));
+    let listing = String::from_utf8(o.stdout).unwrap();
+    // The first instruction conventional.s writes itself, after THREAD_SETUP (whose lines are
+    // the macro's, in path.s).
+    let start_line =
+        std::fs::read_to_string(&src).unwrap().lines().position(|l| l.starts_with("\taddi sp, sp, -16")).unwrap() + 1;
+    assert!(
+        listing.contains(&format!("conventional.s:{start_line}\n")),
+        "no line {start_line} of conventional.s in:\n{listing}"
+    );
+    assert!(listing.contains("walk.s:") && listing.contains("path.s:"), "the included files' lines");
+}

@@ -127,5 +127,10 @@ pub(super) fn finish(mut a: Asm, lines: Vec<LineEntry>) -> Result<Assembled, Vec
             obj.sections[si].relocs.push(ObjReloc { symbol: r.symbol.and_then(|i| map[i]), ..r.clone() });
         }
     }
+    // DWARF for debuggers and other tools; machrt's own profiles read `lines` directly.
+    if let Some(first) = lines.first() {
+        let dir = std::env::current_dir().map(|d| d.display().to_string()).unwrap_or_default();
+        crate::dwarf::add_line_info(&mut obj, &lines, &first.file, &dir);
+    }
     Ok(Assembled { object: obj, lines })
 }

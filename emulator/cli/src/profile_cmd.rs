@@ -1,6 +1,7 @@
 //! `machrt profile`: a timed run (a frame, or a program as `machrt run` runs it) and its
 //! per-instruction profile: an annotated listing with source lines, executions, issue rate and
-//! stall cycles by reason, printed and written as JSON.
+//! stall cycles by reason, then the same summed by source line and by function, printed and
+//! written as JSON.
 
 use crate::progress::Spinner;
 use crate::render_cmd::{FrameArgs, frame_job};
@@ -19,7 +20,9 @@ use crate::status::{Failure, frame_failure, usage};
 pub struct ProfileArgs {
     #[command(flatten)]
     pub frame: FrameArgs,
-    /// Profile this program (ELF or .s files) instead of the architecture's kernel. With a
+    /// Profile this program (an executable, or .s, .c and .o files linked on the fly; C is
+    /// compiled by clang-19 with -g, so the profile names C lines and functions) instead of
+    /// the architecture's kernel. With a
     /// SCENE it renders that scene (it must follow the kernels' launch-block layout); without
     /// one it runs like `machrt run` on --threads threads.
     #[arg(long, num_args = 1.., value_name = "PROGRAM")]
@@ -30,8 +33,9 @@ pub struct ProfileArgs {
     /// Folder searched by `.include` (repeatable), for assembly programs.
     #[arg(short = 'I', value_name = "DIR")]
     pub include: Vec<PathBuf>,
-    /// List only the N instructions with the most stall cycles before them (0: every executed
-    /// instruction, in address order).
+    /// List only the N instructions (and source lines, and functions) with the most stall
+    /// cycles before them (0: every executed instruction, in address order, and every line
+    /// and function).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub top: usize,
     /// Also write the profile (and the run's timing summary) as JSON.
@@ -114,11 +118,16 @@ fn profile_inner(mut args: ProfileArgs) -> Result<(), Failure> {
         eprint!("{}", machrt::summary::text(s));
     }
     let json = serde_json::json!({ "profile": profile.json(), "timing": summary });
+    let groups =
+        [machrt::profile::By::Line, machrt::profile::By::Function].map(|by| profile.group_listing(by, args.top));
     if args.top > 0 {
         profile.entries.sort_by_key(|e| std::cmp::Reverse(e.stall_cycles()));
         profile.entries.truncate(args.top);
     }
     print!("{}", profile.listing());
+    for g in groups {
+        print!("\n{g}");
+    }
     if let Some(path) = &args.o {
         let text = serde_json::to_string_pretty(&json).map_err(|e| format!("error: {e}"))?;
         std::fs::write(path, text).map_err(|e| format!("error: cannot write `{}`: {e}", path.display()))?;

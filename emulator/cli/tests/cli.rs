@@ -62,7 +62,14 @@ fn objects_link_and_reassemble() {
     let exe2 = d.join("prog2");
     let o = machrt(&["asm", re.to_str().unwrap(), "-o", exe2.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
-    assert_eq!(std::fs::read(&exe).unwrap(), std::fs::read(&exe2).unwrap(), "the re-assembled executable is identical");
+    // The same program: entry, segments and symbols (its DWARF names other source files).
+    let load = |p: &PathBuf| machrt_core::elf::parse(&std::fs::read(p).unwrap()).unwrap();
+    let (p1, p2) = (load(&exe), load(&exe2));
+    assert_eq!((p1.entry, &p1.symbols), (p2.entry, &p2.symbols), "the re-assembled executable is identical");
+    for (a, b) in p1.segments.iter().zip(&p2.segments) {
+        assert_eq!((a.vaddr, a.memsz, a.exec, &a.data), (b.vaddr, b.memsz, b.exec, &b.data));
+    }
+    assert_eq!(p1.segments.len(), p2.segments.len());
 }
 
 #[test]
@@ -416,13 +423,14 @@ fn timed_runs_profiles_configs_and_dram_traces_from_the_command_line() {
     // --top keeps the worst few; shares stay shares of all stall cycles.
     let o = machrt(&["profile", "--program", p, "--threads", "16", "--top", "1"]);
     assert!(o.status.success(), "{}", text(&o));
-    let listed: Vec<&str> = o
-        .stdout
-        .split(|&b| b == b'\n')
-        .filter_map(|l| std::str::from_utf8(l).ok())
-        .filter(|l| l.starts_with("  "))
-        .collect();
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    let (instructions, groups) = out.split_once("# by source line").expect("the listing by line");
+    let listed: Vec<&str> = instructions.lines().filter(|l| l.starts_with("  ")).collect();
     assert_eq!(listed.len(), 1, "{listed:?}");
+    // The same few by line and by function: the loop's line, its label.
+    let (by_line, by_function) = groups.split_once("# by function").expect("the listing by function");
+    assert_eq!(by_line.lines().filter(|l| l.starts_with("  ")).count(), 1, "{by_line}");
+    assert!(by_function.lines().any(|l| l.starts_with("  _start ")), "{by_function}");
     assert!(listed[0].contains("fadd.s") && !listed[0].contains("100.00%"), "{listed:?}");
     // profile and config refuse what they cannot do.
     let o = machrt(&["profile", "--program", p, "--fidelity", "functional"]);
@@ -647,6 +655,40 @@ fn render_runs_a_c_kernel_from_source_object_or_executable() {
     let o = machrt(&["link", obj.to_str().unwrap(), "-o", exe.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     run(exe.to_str().unwrap());
+    // Its profile names C lines and functions (clang's DWARF, through our linker).
+    let prof = d.join("profile.json");
+    let o = machrt(&[
+        "profile",
+        "kernels/scenes/cornell-box/cornell-box.toml",
+        "--arch",
+        "conventional",
+        "--program",
+        "kernels/c/conventional.c",
+        "--res",
+        "8x8",
+        "--fidelity",
+        "latency",
+        "--top",
+        "5",
+        "-o",
+        prof.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("# by function") && text(&o).contains("walk"), "{}", text(&o));
+    let p: serde_json::Value = serde_json::from_slice(&std::fs::read(&prof).unwrap()).unwrap();
+    let names = |k: &str| -> Vec<String> {
+        p["profile"][k].as_array().unwrap().iter().map(|g| g["name"].as_str().unwrap().to_string()).collect()
+    };
+    assert!(names("functions").iter().any(|f| f == "walk") && names("functions").iter().any(|f| f == "sample"));
+    let c_line = |n: &String| n.contains("kernels/c/conventional.c:") && !n.ends_with(":0");
+    assert!(names("lines").iter().any(c_line), "{:?}", names("lines"));
+    assert!(
+        p["profile"]["pcs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|r| r["file"].as_str().is_some_and(|f| f.ends_with("path.h")))
+    );
     // No compiler.
     let o = Command::new(env!("CARGO_BIN_EXE_machrt"))
         .args(["render", "--res", "8x8", "--kernel", "kernels/c/conventional.c", "-o", d.join("x").to_str().unwrap()])

@@ -26,9 +26,27 @@ pub struct Program {
     pub tohost: Option<u32>,
     /// Every defined symbol (name, value), for traces and reports.
     pub symbols: Vec<(String, u32)>,
-    /// Source line of each instruction address (address, file, line), when the program was
-    /// assembled here; empty for an ELF read from disk.
-    pub lines: Vec<(u32, String, u32)>,
+    /// Source line of each instruction address, in address order: from the assembler's line
+    /// tables for sources assembled here, from DWARF for objects that carry it (C compiled
+    /// with -g); empty where neither says.
+    pub lines: Vec<SourceLine>,
+}
+
+/// Where an instruction came from: its source file and line, and the function it belongs to
+/// (for C, the innermost inlined one; for assembly, the label it follows).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SourceLine {
+    pub addr: u32,
+    pub file: String,
+    pub line: u32,
+    pub function: Option<String>,
+}
+
+impl Program {
+    /// The source line of the instruction at `addr`, if known.
+    pub fn source_of(lines: &[SourceLine], addr: u32) -> Option<&SourceLine> {
+        lines.binary_search_by_key(&addr, |l| l.addr).ok().map(|i| &lines[i])
+    }
 }
 
 /// Why a file is not a runnable executable.

@@ -43,7 +43,11 @@ pub fn compile(path: &Path, include_dirs: &[PathBuf]) -> Result<ObjectFile, Load
     }
     let obj = dir.0.join("kernel.o");
     let mut cmd = Command::new(&cc);
-    cmd.args(machrt_kernels::csrc::CLANG_FLAGS).arg("-I").arg(&dir.0);
+    // Lines in machrt's own headers name them as `/[machrt]/machrt.h`, not the scratch folder.
+    let mut map = std::ffi::OsString::from("-fdebug-prefix-map=");
+    map.push(&dir.0);
+    map.push("=/[machrt]");
+    cmd.args(machrt_kernels::csrc::CLANG_FLAGS).arg(map).arg("-I").arg(&dir.0);
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         cmd.arg("-I").arg(parent);
     }

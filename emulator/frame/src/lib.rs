@@ -4,6 +4,7 @@
 //! runs the board and reads the frame buffer back.
 
 pub mod compare;
+pub mod dwarf;
 pub mod error;
 pub mod invariants;
 pub mod load;

@@ -5,7 +5,7 @@
 use crate::error::LoadError;
 use machrt_asm::link::LinkInput;
 use machrt_asm::{AsmOptions, LineEntry, LinkOptions, assemble_file, assemble_source, link};
-use machrt_core::elf::{self, Program};
+use machrt_core::elf::{self, Program, SourceLine};
 use std::path::PathBuf;
 
 /// Loads an executable: one ELF executable, or sources and objects linked into one (`.s`
@@ -35,7 +35,10 @@ pub fn load_program(files: &[PathBuf], include_dirs: &[PathBuf]) -> Result<Progr
             inputs.push(LinkInput { name: path.display().to_string(), object });
             tables.push(Vec::new());
         } else if files.len() == 1 {
-            return elf::parse(&bytes).map_err(|source| LoadError::Elf { path: path.clone(), source });
+            let mut p = elf::parse(&bytes).map_err(|source| LoadError::Elf { path: path.clone(), source })?;
+            p.lines =
+                crate::dwarf::source_lines(&bytes).map_err(|why| LoadError::Object { path: path.clone(), why })?;
+            return Ok(p);
         } else {
             return Err(LoadError::Object {
                 path: path.clone(),
@@ -79,8 +82,32 @@ pub fn finish(inputs: &[LinkInput], tables: &[Vec<LineEntry>]) -> Result<Program
     let linked = link(inputs, &LinkOptions { entry: Some("_start".into()) })?;
     let mut p = elf::parse(&linked.elf).map_err(LoadError::Linked)?;
     let refs: Vec<&[LineEntry]> = tables.iter().map(Vec::as_slice).collect();
-    p.lines = linked.line_map(&refs).into_iter().map(|(a, f, l)| (a, f.to_string(), l)).collect();
+    let mut lines: Vec<SourceLine> = linked
+        .line_map(&refs)
+        .into_iter()
+        .map(|(addr, f, line)| SourceLine { addr, file: f.to_string(), line, function: None })
+        .collect();
+    label_functions(&mut lines, &p);
+    // C objects bring their lines as DWARF; the assembler's tables cover the rest.
+    let dwarf = crate::dwarf::source_lines(&linked.elf)
+        .map_err(|why| LoadError::Object { path: "the linked program".into(), why })?;
+    let ours: std::collections::HashSet<u32> = lines.iter().map(|l| l.addr).collect();
+    lines.extend(dwarf.into_iter().filter(|l| !ours.contains(&l.addr)));
+    lines.sort_by_key(|l| l.addr);
+    p.lines = lines;
     Ok(p)
+}
+
+/// An assembly line's function: the last label of the code at or before it.
+fn label_functions(lines: &mut [SourceLine], p: &Program) {
+    let in_code = |a: u32| p.segments.iter().any(|s| s.exec && a >= s.vaddr && a - s.vaddr < s.data.len() as u32);
+    let mut labels: Vec<(u32, &str)> =
+        p.symbols.iter().filter(|(_, a)| in_code(*a)).map(|(n, a)| (*a, n.as_str())).collect();
+    labels.sort();
+    for l in lines.iter_mut() {
+        let i = labels.partition_point(|(a, _)| *a <= l.addr);
+        l.function = i.checked_sub(1).map(|i| labels[i].1.to_string());
+    }
 }
 
 /// Assembles and links one in-memory source (tests, examples).

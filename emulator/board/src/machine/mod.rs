@@ -146,8 +146,8 @@ pub struct Machine {
     epoch_end: Cycle,
     /// Timed runs: the board's L3 and DRAM, shared by the chips.
     pub board: Option<BoardMem>,
-    /// The program's line table (address, file, line), for profiles.
-    pub lines: Vec<(u32, String, u32)>,
+    /// The program's source lines, for profiles.
+    pub lines: Vec<machrt_core::elf::SourceLine>,
 }
 
 /// What one chip's turn in a round did: instructions executed, and the stop that ends the run.
