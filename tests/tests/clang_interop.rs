@@ -223,3 +223,45 @@ fn llvm_tools_read_our_assemblers_line_tables() {
     );
     assert!(listing.contains("walk.s:") && listing.contains("path.s:"), "the included files' lines");
 }
+
+/// The C kernels' `.insn` lines (machrt.h) in clang's `-S` output assemble with ours into the
+/// bytes clang's integrated assembler gives: every loaded section of the two links is equal.
+#[test]
+fn clang_assembly_of_the_c_kernels_assembles_like_clang() {
+    if !need_tools("clang_interop", &["clang-19"]) {
+        return;
+    }
+    let root = repo_root();
+    for kernel in ["conventional", "stream"] {
+        let work = scratch(&format!("clang-s-{kernel}"));
+        let (s, o) = (work.join("k.s"), work.join("k.o"));
+        let cc = |out: &str, path: &std::path::Path| {
+            run_ok(
+                Command::new("clang-19")
+                    .args(machrt_kernels::csrc::CLANG_FLAGS.iter().filter(|f| **f != "-g"))
+                    .arg("-I")
+                    .arg(root.join("kernels/include"))
+                    .arg(out)
+                    .arg(root.join(format!("kernels/c/{kernel}.c")))
+                    .arg("-o")
+                    .arg(path),
+            );
+        };
+        cc("-S", &s);
+        cc("-c", &o);
+        let text = std::fs::read_to_string(&s).unwrap();
+        assert!(text.matches(".insn").count() > 5, "{kernel}: the Xrt instructions are .insn lines");
+        let ours = assemble_file(&s, &Default::default()).unwrap_or_else(|d| panic!("{kernel} -S:\n{}", d.render()));
+        let theirs = ObjectFile::from_elf(&std::fs::read(&o).unwrap()).unwrap();
+        let exe = |obj: ObjectFile| {
+            link(&[LinkInput { name: "k".into(), object: obj }], &LinkOptions::default())
+                .unwrap_or_else(|d| panic!("{}", d.render()))
+        };
+        let (a, b) = (exe(ours.object), exe(theirs));
+        assert_eq!(a.sections.len(), b.sections.len());
+        for (x, y) in a.sections.iter().zip(&b.sections) {
+            assert_eq!((x.name, x.addr, x.size), (y.name, y.addr, y.size), "{kernel}: layout");
+            assert!(x.data == y.data, "{kernel}: {} differs between our assembly of clang -S and clang -c", x.name);
+        }
+    }
+}
