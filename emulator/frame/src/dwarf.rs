@@ -44,6 +44,54 @@ mod tests {
     use super::*;
     use machrt_asm::link::LinkInput;
     use machrt_asm::{LinkOptions, assemble_with, link};
+    use proptest::prelude::*;
+
+    /// The conventional kernel linked, with its DWARF.
+    fn kernel_elf() -> Vec<u8> {
+        let text = machrt_kernels::asm::source("conventional.s").unwrap();
+        let a = assemble_with("conventional.s", &text, &crate::KernelSources, &Default::default()).unwrap();
+        let inputs = [LinkInput { name: "conventional.s".into(), object: a.object }];
+        link(&inputs, &LinkOptions { entry: Some("_start".into()) }).unwrap().elf
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(machrt_isa::fuzz_cases(64)))]
+
+        /// An executable whose DWARF has been corrupted (bytes overwritten anywhere in the
+        /// debug sections, or the file cut short) gives its lines or an error: never a panic.
+        #[test]
+        fn corrupt_dwarf_is_an_error_not_a_panic(at in any::<prop::sample::Index>(), bytes in prop::collection::vec(any::<u8>(), 1..16), cut in any::<bool>()) {
+            static ELF: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+            let mut elf = ELF.get_or_init(kernel_elf).clone();
+            // Somewhere in the debug sections' bytes.
+            let file = object::File::parse(&*elf).unwrap();
+            let ranges: Vec<(u64, u64)> = file
+                .sections()
+                .filter(|s| s.name().is_ok_and(|n| n.starts_with(".debug_")))
+                .filter_map(|s| s.file_range())
+                .collect();
+            let total: u64 = ranges.iter().map(|r| r.1).sum();
+            let mut k = at.index(total as usize) as u64;
+            let mut i = 0;
+            for (start, len) in &ranges {
+                if k < *len {
+                    i = (start + k) as usize;
+                    break;
+                }
+                k -= len;
+            }
+            if cut {
+                elf.truncate(i);
+            } else {
+                for (k, b) in bytes.iter().enumerate() {
+                    if let Some(x) = elf.get_mut(i + k) {
+                        *x = *b;
+                    }
+                }
+            }
+            let _ = source_lines(&elf);
+        }
+    }
 
     /// Our assembler's DWARF, read back through the linker, names for every instruction of a
     /// kernel the line its own line table gives.
