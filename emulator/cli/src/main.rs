@@ -13,6 +13,7 @@ use std::process::ExitCode;
 mod bench_cmd;
 mod compare_cmd;
 mod dram_cmd;
+mod gdb;
 mod profile_cmd;
 mod progress;
 mod render_cmd;

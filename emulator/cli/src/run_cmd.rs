@@ -17,6 +17,11 @@ pub struct RunArgs {
     /// An ELF executable, or assembly sources.
     #[arg(required = true, value_name = "PROGRAM")]
     pub program: Vec<PathBuf>,
+    /// Wait for GDB on HOST:PORT (`target remote HOST:PORT` in gdb-multiarch) and run under
+    /// it: every thread processor a GDB thread, breakpoints, single step, registers, memory.
+    /// Functional fidelity; the run computes what it computes without GDB.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub gdb: Option<String>,
     /// Threads on the board (1-16: one TM; multiples of 16: TMs of 16; multiples of 512:
     /// chips of 32 TMs). Default: the configuration's board (8 x 32 x 16 = 4096).
     #[arg(long, value_name = "N", conflicts_with = "config")]
@@ -115,11 +120,20 @@ fn run_inner(args: &RunArgs) -> Result<ExitCode, Failure> {
         Some(t) => parse_threads(t, config.threads()).map_err(usage)?,
         None => BTreeSet::new(),
     };
+    if args.gdb.is_some() && config.run.fidelity != machrt::timing::Fidelity::Functional {
+        return Err(usage("error: --gdb runs the program at functional fidelity; leave out --fidelity"));
+    }
     let mut machine = Machine::new(config, &program).map_err(|e| format!("error: {e}"))?;
     machine.trace = trace;
     let start = std::time::Instant::now();
-    let mut stdout = std::io::stdout().lock();
-    let outcome = machine.run(&mut stdout);
+    let outcome = match &args.gdb {
+        Some(addr) => {
+            let (session, outcome) = crate::gdb::serve(machine, addr)?;
+            machine = session.machine;
+            outcome
+        }
+        None => machine.run(&mut std::io::stdout().lock()),
+    };
     let secs = start.elapsed().as_secs_f64();
     if args.stats {
         let s = machine.stats();

@@ -42,6 +42,22 @@ pub struct Chip {
     host_ns: u64,
 }
 
+impl Chip {
+    /// Whether thread `local` takes its turn: it runs, or it waited on the stream unit and
+    /// the unit has changed since (then it runs again).
+    fn runnable(&mut self, local: usize) -> bool {
+        let h = &mut self.harts[local];
+        match h.state {
+            HartState::Running => true,
+            HartState::Blocked if h.blocked_at != self.stream.version => {
+                h.state = HartState::Running;
+                true
+            }
+            _ => false,
+        }
+    }
+}
+
 /// Why a run ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Outcome {
@@ -337,29 +353,9 @@ impl Machine {
                 if let Some(o) = end {
                     return o;
                 }
-                if limit != 0 && self.total >= limit {
-                    return Outcome::InstructionLimit(self.total);
-                }
-                let waiting_for_time = self.chips.iter().any(|c| c.timing.as_ref().is_some_and(|t| t.has_future()))
-                    || self.board.as_ref().is_some_and(|b| b.busy());
-                // Every thread is done, and no read a thread issued is still on its way (its
-                // answer ends the frame as late as it arrives).
-                let reads_out = || self.chips.iter().any(|c| c.timing.as_ref().is_some_and(|t| t.awaits_reads()));
-                if self.chips.iter().all(|c| c.live == 0) && !reads_out() {
-                    let code = self
-                        .chips
-                        .iter()
-                        .flat_map(|c| &c.harts)
-                        .find_map(|h| match h.state {
-                            HartState::Exited(c) if c != 0 => Some(c),
-                            _ => None,
-                        })
-                        .unwrap_or(0);
-                    return Outcome::Exited(code);
-                }
-                let changed = self.chips.iter().zip(&versions).any(|(c, v)| c.stream.version != *v);
-                if executed == 0 && !changed && !waiting_for_time && self.chips.iter().any(|c| c.live > 0) {
-                    return Outcome::Deadlock(blocked_threads(&self.chips, &self.mem));
+                if let Some(o) = round_over(&self.chips, &self.board, &self.mem, self.total, limit, executed, &versions)
+                {
+                    return o;
                 }
             }
         })
@@ -429,6 +425,43 @@ impl Machine {
         let (tid, per_chip) = (tid.0, self.chips.first()?.harts.len() as u32);
         self.chips.get((tid / per_chip) as usize)?.harts.get((tid % per_chip) as usize)
     }
+}
+
+/// After a round that executed `executed` instructions (the chips' stream versions were
+/// `versions` when it began): the outcome that ends the run, if any.
+fn round_over(
+    chips: &[Chip],
+    board: &Option<BoardMem>,
+    mem: &Memory,
+    total: u64,
+    limit: u64,
+    executed: u64,
+    versions: &[u64],
+) -> Option<Outcome> {
+    if limit != 0 && total >= limit {
+        return Some(Outcome::InstructionLimit(total));
+    }
+    let waiting_for_time = chips.iter().any(|c| c.timing.as_ref().is_some_and(|t| t.has_future()))
+        || board.as_ref().is_some_and(|b| b.busy());
+    // Every thread is done, and no read a thread issued is still on its way (its answer
+    // ends the frame as late as it arrives).
+    let reads_out = || chips.iter().any(|c| c.timing.as_ref().is_some_and(|t| t.awaits_reads()));
+    if chips.iter().all(|c| c.live == 0) && !reads_out() {
+        let code = chips
+            .iter()
+            .flat_map(|c| &c.harts)
+            .find_map(|h| match h.state {
+                HartState::Exited(c) if c != 0 => Some(c),
+                _ => None,
+            })
+            .unwrap_or(0);
+        return Some(Outcome::Exited(code));
+    }
+    let changed = chips.iter().zip(versions).any(|(c, v)| c.stream.version != *v);
+    if executed == 0 && !changed && !waiting_for_time && chips.iter().any(|c| c.live > 0) {
+        return Some(Outcome::Deadlock(blocked_threads(chips, mem)));
+    }
+    None
 }
 
 fn blocked_threads(chips: &[Chip], mem: &Memory) -> Vec<ThreadReport> {
@@ -602,12 +635,8 @@ impl<'r> RoundCtx<'r> {
             if quantum == 0 {
                 break;
             }
-            match chip.harts[local].state {
-                HartState::Running => {}
-                HartState::Blocked if chip.harts[local].blocked_at != chip.stream.version => {
-                    chip.harts[local].state = HartState::Running
-                }
-                _ => continue,
+            if !chip.runnable(local) {
+                continue;
             }
             let (h, mut env) = self.thread(chip, local);
             let traced = !self.trace.is_empty() && self.trace.contains(&h.ids.tid);
@@ -662,6 +691,8 @@ impl<'r> RoundCtx<'r> {
                     ThreadReport { tid: h.ids.tid, pc: h.pc, instruction: instruction_text(self.mem, h.pc), message };
                 return Some(Outcome::Fault(report));
             }
+            // A debugger's pause: the thread runs on when the run resumes.
+            Stop::Paused => {}
         }
         if matches!(h.state, HartState::Exited(_) | HartState::Parked) {
             chip.live -= 1;
@@ -671,6 +702,7 @@ impl<'r> RoundCtx<'r> {
     }
 }
 
+pub mod debug;
 mod timed;
 
 #[cfg(test)]

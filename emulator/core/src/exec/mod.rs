@@ -42,6 +42,8 @@ pub enum Stop {
     Tohost(u32),
     /// The run must end: an unhandled trap or a misused stream instruction.
     Fault(String),
+    /// A debugger paused the thread before the instruction at its PC ([`run_watched`]).
+    Paused,
 }
 
 /// The outcome of one instruction.
@@ -586,9 +588,35 @@ pub fn run_one(h: &mut Hart, env: &mut Env, inst: Option<Inst>) -> (u64, Option<
 
 /// Runs up to `budget` instructions; returns how many ran and why it stopped early, if it did.
 pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
+    run_watched(h, env, budget, &mut NoWatch)
+}
+
+/// Decides, before each instruction of a slice, whether the thread pauses there (a debugger's
+/// breakpoint or single step): the instruction at `h.pc` has not run, `n` have in the slice.
+pub trait Watch {
+    fn pause(&mut self, h: &Hart, n: u64) -> bool;
+}
+
+/// No pausing: what [`run`] uses (the check compiles away).
+pub struct NoWatch;
+
+impl Watch for NoWatch {
+    #[inline(always)]
+    fn pause(&mut self, _: &Hart, _: u64) -> bool {
+        false
+    }
+}
+
+/// [`run`], pausing where `watch` says: then it returns [`Stop::Paused`] with the thread
+/// before the instruction at its PC, which runs first when the thread is run again.
+#[inline(always)]
+pub fn run_watched<W: Watch>(h: &mut Hart, env: &mut Env, budget: u64, watch: &mut W) -> (u64, Option<Stop>) {
     let code = Arc::clone(&h.code);
     let mut n = 0;
     while n < budget {
+        if watch.pause(h, n) {
+            return (n, Some(Stop::Paused));
+        }
         let pc = h.pc;
         let inst = match code.get(pc) {
             Some(Some(i)) => *i,
