@@ -1,9 +1,10 @@
 //! `--gdb HOST:PORT`: a GDB remote stub (the gdbstub crate) in front of a debugged run
 //! (`machrt::machine::debug`): every thread processor is a GDB thread, named after its chip,
-//! TM and TP; software breakpoints, single step and continue; the integer registers and the
-//! PC; memory read and write. The run keeps the board's schedule, so what it computes does not
+//! TM and TP; software breakpoints, watchpoints (reads, writes, both), single step and
+//! continue; the integer, FP and ray-state registers (`gdb_arch`); memory read and write. The run keeps the board's schedule, so what it computes does not
 //! depend on where it was stopped.
 
+use crate::gdb_arch::{Machrt, Regs};
 use gdbstub::common::{Signal, Tid};
 use gdbstub::conn::{Connection, ConnectionExt};
 use gdbstub::stub::{DisconnectReason, GdbStub, MultiThreadStopReason, run_blocking};
@@ -12,19 +13,19 @@ use gdbstub::target::ext::base::multithread::{
     MultiThreadBase, MultiThreadResume, MultiThreadResumeOps, MultiThreadSchedulerLocking,
     MultiThreadSchedulerLockingOps, MultiThreadSingleStep, MultiThreadSingleStepOps,
 };
-use gdbstub::target::ext::breakpoints::{Breakpoints, BreakpointsOps, SwBreakpoint, SwBreakpointOps};
+use gdbstub::target::ext::breakpoints::{
+    Breakpoints, BreakpointsOps, HwWatchpoint, HwWatchpointOps, SwBreakpoint, SwBreakpointOps, WatchKind,
+};
 use gdbstub::target::ext::thread_extra_info::{ThreadExtraInfo, ThreadExtraInfoOps};
 use gdbstub::target::{Target, TargetError, TargetResult};
-use gdbstub_arch::riscv::Riscv32;
-use gdbstub_arch::riscv::reg::RiscvCoreRegs;
-use machrt::machine::debug::{Debugger, Event};
+use machrt::machine::debug::{Debugger, Event, Watchpoint, Why};
 use machrt::machine::{Machine, Outcome};
 use machrt_core::hart::{HartState, ThreadId};
 use std::net::{TcpListener, TcpStream};
 
 /// The debugged run as GDB's target.
-pub struct Session {
-    pub machine: Machine,
+pub struct Session<'m> {
+    pub machine: &'m mut Machine,
     dbg: Debugger,
     /// The thread GDB asked to step, if any (else every thread continues).
     stepping: Option<ThreadId>,
@@ -40,8 +41,8 @@ fn thread(t: Tid) -> ThreadId {
     ThreadId(t.get() as u32 - 1)
 }
 
-impl Session {
-    pub fn new(machine: Machine) -> Session {
+impl<'m> Session<'m> {
+    pub fn new(machine: &'m mut Machine) -> Session<'m> {
         Session { machine, dbg: Debugger::default(), stepping: None, ended: None }
     }
 
@@ -54,10 +55,14 @@ impl Session {
             match event {
                 Event::Paused(p) => {
                     self.stepping = None;
-                    return Ok(Some(if p.breakpoint {
-                        MultiThreadStopReason::SwBreak(tid(p.tid))
-                    } else {
-                        MultiThreadStopReason::DoneStep
+                    return Ok(Some(match p.why {
+                        Why::Breakpoint => MultiThreadStopReason::SwBreak(tid(p.tid)),
+                        Why::Step => MultiThreadStopReason::DoneStep,
+                        Why::Watch { addr, write } => MultiThreadStopReason::Watch {
+                            tid: tid(p.tid),
+                            kind: if write { WatchKind::Write } else { WatchKind::Read },
+                            addr,
+                        },
                     }));
                 }
                 Event::Round => {
@@ -82,8 +87,8 @@ impl Session {
     }
 }
 
-impl Target for Session {
-    type Arch = Riscv32;
+impl Target for Session<'_> {
+    type Arch = Machrt;
     type Error = String;
 
     fn base_ops(&mut self) -> BaseOps<'_, Self::Arch, Self::Error> {
@@ -95,19 +100,16 @@ impl Target for Session {
     }
 }
 
-impl MultiThreadBase for Session {
-    fn read_registers(&mut self, regs: &mut RiscvCoreRegs<u32>, t: Tid) -> TargetResult<(), Self> {
+impl MultiThreadBase for Session<'_> {
+    fn read_registers(&mut self, regs: &mut Regs, t: Tid) -> TargetResult<(), Self> {
         let h = self.machine.hart(thread(t)).ok_or(TargetError::NonFatal)?;
-        regs.x = h.x;
-        regs.pc = h.pc;
+        *regs = Regs::of(h);
         Ok(())
     }
 
-    fn write_registers(&mut self, regs: &RiscvCoreRegs<u32>, t: Tid) -> TargetResult<(), Self> {
+    fn write_registers(&mut self, regs: &Regs, t: Tid) -> TargetResult<(), Self> {
         let h = self.machine.hart_mut(thread(t)).ok_or(TargetError::NonFatal)?;
-        h.x = regs.x;
-        h.x[0] = 0;
-        h.pc = regs.pc;
+        regs.store(h);
         Ok(())
     }
 
@@ -150,7 +152,7 @@ impl MultiThreadBase for Session {
     }
 }
 
-impl MultiThreadResume for Session {
+impl MultiThreadResume for Session<'_> {
     fn resume(&mut self) -> Result<(), Self::Error> {
         match self.stepping {
             Some(t) => {
@@ -183,7 +185,7 @@ impl MultiThreadResume for Session {
     }
 }
 
-impl MultiThreadSchedulerLocking for Session {
+impl MultiThreadSchedulerLocking for Session<'_> {
     /// GDB asks that only the stepped thread run; here the other threads run as the board's
     /// schedule has them while the stepped one takes its step (at most a round's worth), so
     /// that stopping changes no result.
@@ -192,7 +194,7 @@ impl MultiThreadSchedulerLocking for Session {
     }
 }
 
-impl MultiThreadSingleStep for Session {
+impl MultiThreadSingleStep for Session<'_> {
     fn set_resume_action_step(&mut self, t: Tid, signal: Option<Signal>) -> Result<(), Self::Error> {
         if let Some(s) = signal {
             return Err(format!("machrt threads take no signals (asked to step with {s})"));
@@ -202,13 +204,40 @@ impl MultiThreadSingleStep for Session {
     }
 }
 
-impl Breakpoints for Session {
+impl Breakpoints for Session<'_> {
     fn support_sw_breakpoint(&mut self) -> Option<SwBreakpointOps<'_, Self>> {
+        Some(self)
+    }
+
+    fn support_hw_watchpoint(&mut self) -> Option<HwWatchpointOps<'_, Self>> {
         Some(self)
     }
 }
 
-impl SwBreakpoint for Session {
+fn watchpoint(addr: u32, len: u32, kind: WatchKind) -> Watchpoint {
+    let (read, write) = match kind {
+        WatchKind::Write => (false, true),
+        WatchKind::Read => (true, false),
+        WatchKind::ReadWrite => (true, true),
+    };
+    Watchpoint { addr, len, read, write }
+}
+
+impl HwWatchpoint for Session<'_> {
+    fn add_hw_watchpoint(&mut self, addr: u32, len: u32, kind: WatchKind) -> TargetResult<bool, Self> {
+        self.dbg.watchpoints.push(watchpoint(addr, len, kind));
+        Ok(true)
+    }
+
+    fn remove_hw_watchpoint(&mut self, addr: u32, len: u32, kind: WatchKind) -> TargetResult<bool, Self> {
+        let w = watchpoint(addr, len, kind);
+        let before = self.dbg.watchpoints.len();
+        self.dbg.watchpoints.retain(|x| *x != w);
+        Ok(self.dbg.watchpoints.len() != before)
+    }
+}
+
+impl SwBreakpoint for Session<'_> {
     fn add_sw_breakpoint(&mut self, addr: u32, _kind: usize) -> TargetResult<bool, Self> {
         self.dbg.breakpoints.insert(addr);
         Ok(true)
@@ -219,7 +248,7 @@ impl SwBreakpoint for Session {
     }
 }
 
-impl ThreadExtraInfo for Session {
+impl ThreadExtraInfo for Session<'_> {
     fn thread_extra_info(&self, t: Tid, buf: &mut [u8]) -> Result<usize, Self::Error> {
         let Some(h) = self.machine.hart(thread(t)) else { return Ok(0) };
         let text = format!("chip {} TM {} TP {}", h.ids.chip, h.ids.tm, h.ids.tp);
@@ -229,16 +258,16 @@ impl ThreadExtraInfo for Session {
     }
 }
 
-enum EventLoop {}
+struct EventLoop<'m>(std::marker::PhantomData<&'m ()>);
 
-impl run_blocking::BlockingEventLoop for EventLoop {
-    type Target = Session;
+impl<'m> run_blocking::BlockingEventLoop for EventLoop<'m> {
+    type Target = Session<'m>;
     type Connection = TcpStream;
     type StopReason = MultiThreadStopReason<u32>;
 
     #[allow(clippy::type_complexity)]
     fn wait_for_stop_reason(
-        target: &mut Session,
+        target: &mut Session<'m>,
         conn: &mut TcpStream,
     ) -> Result<
         run_blocking::Event<Self::StopReason>,
@@ -256,19 +285,24 @@ impl run_blocking::BlockingEventLoop for EventLoop {
         }
     }
 
-    fn on_interrupt(_target: &mut Session) -> Result<Option<MultiThreadStopReason<u32>>, String> {
+    fn on_interrupt(_target: &mut Session<'m>) -> Result<Option<MultiThreadStopReason<u32>>, String> {
         // The run is paused whenever GDB has the floor.
         Ok(Some(MultiThreadStopReason::Signal(Signal::SIGINT)))
     }
 }
 
-/// Waits for GDB on `addr`, then serves it until it detaches or the run ends; a run GDB
+/// Takes the address GDB will connect to (before the run is built, so that a bad address is
+/// reported at once).
+pub fn listen(addr: &str) -> Result<TcpListener, String> {
+    TcpListener::bind(addr).map_err(|e| format!("error: --gdb {addr}: {e}"))
+}
+
+/// Waits for GDB on `listener`, then serves it until it detaches or the run ends; a run GDB
 /// leaves unfinished is run to its end. Returns how the run ended.
-pub fn serve(machine: Machine, addr: &str) -> Result<(Session, Outcome), String> {
-    let listener = TcpListener::bind(addr).map_err(|e| format!("error: --gdb {addr}: {e}"))?;
-    let local = listener.local_addr().map_err(|e| format!("error: --gdb {addr}: {e}"))?;
+pub fn serve(machine: &mut Machine, listener: &TcpListener) -> Result<Outcome, String> {
+    let local = listener.local_addr().map_err(|e| format!("error: --gdb: {e}"))?;
     eprintln!("machrt: waiting for GDB on {local} (target remote {local})");
-    let (stream, peer) = listener.accept().map_err(|e| format!("error: --gdb {addr}: {e}"))?;
+    let (stream, peer) = listener.accept().map_err(|e| format!("error: --gdb {local}: {e}"))?;
     eprintln!("machrt: GDB connected from {peer}");
     let mut session = Session::new(machine);
     let stub = GdbStub::new(stream);
@@ -276,21 +310,21 @@ pub fn serve(machine: Machine, addr: &str) -> Result<(Session, Outcome), String>
         Ok(DisconnectReason::Disconnect) => eprintln!("machrt: GDB detached; running to the end"),
         Ok(DisconnectReason::Kill) => eprintln!("machrt: GDB killed the run; running to the end"),
         Ok(DisconnectReason::TargetExited(_) | DisconnectReason::TargetTerminated(_)) => {}
-        Err(e) => return Err(format!("error: the GDB connection: {e}")),
+        // The run is still good: say so and finish it.
+        Err(e) => eprintln!("machrt: the GDB connection failed ({e}); running to the end"),
     }
-    let outcome = match session.ended.clone() {
-        Some(o) => o,
-        None => {
-            session.dbg.breakpoints.clear();
-            session.dbg.clear_step();
-            session.dbg.yield_each_round = false;
-            loop {
-                match session.machine.debug_run(&mut std::io::stdout(), &mut session.dbg)? {
-                    Event::Ended(o) => break o,
-                    Event::Paused(_) | Event::Round => {}
-                }
-            }
+    if let Some(o) = session.ended.clone() {
+        return Ok(o);
+    }
+    let mut dbg = std::mem::take(&mut session.dbg);
+    dbg.breakpoints.clear();
+    dbg.watchpoints.clear();
+    dbg.clear_step();
+    dbg.yield_each_round = false;
+    loop {
+        match session.machine.debug_run(&mut std::io::stdout(), &mut dbg)? {
+            Event::Ended(o) => return Ok(o),
+            Event::Paused(_) | Event::Round => {}
         }
-    };
-    Ok((session, outcome))
+    }
 }

@@ -14,6 +14,7 @@ mod bench_cmd;
 mod compare_cmd;
 mod dram_cmd;
 mod gdb;
+mod gdb_arch;
 mod profile_cmd;
 mod progress;
 mod render_cmd;

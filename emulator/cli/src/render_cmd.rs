@@ -96,6 +96,11 @@ pub struct RenderArgs {
     /// counters over simulated time. Timed fidelities only.
     #[arg(long, value_name = "FILE.json")]
     pub trace_events: Option<PathBuf>,
+    /// Wait for GDB on HOST:PORT and render under it (functional fidelity): every thread
+    /// processor a GDB thread; breakpoints in the kernel, single step, registers (with the
+    /// Xrt ray state) and memory. The image is the one rendered without GDB.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub gdb: Option<String>,
     /// Output folder: image.png, image.exr, report.json, report.txt, report.html and the
     /// charts (and stats.txt for timed runs).
     #[arg(short, value_name = "OUTDIR")]
@@ -208,6 +213,10 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, Failure> {
             "error: --trace-events needs a timed run: add --fidelity latency or --fidelity contention".to_string(),
         ));
     }
+    if args.gdb.is_some() && job.opts.board.run.fidelity != machrt::timing::Fidelity::Functional {
+        return Err(usage("error: --gdb renders at functional fidelity; leave out --fidelity".to_string()));
+    }
+    let listener = args.gdb.as_deref().map(crate::gdb::listen).transpose()?;
     std::fs::create_dir_all(&args.o).map_err(|e| format!("error: cannot create `{}`: {e}", args.o.display()))?;
     let (arch, prepared, scene_name) = (job.arch, &job.prepared, &job.scene_name);
     let program = if args.kernel.is_empty() {
@@ -215,10 +224,30 @@ fn render_inner(args: &RenderArgs) -> Result<ExitCode, Failure> {
     } else {
         machrt::frame::load::load_program(&args.kernel, &args.include).map_err(|e| Failure::Input(e.say()))?
     };
-    let spinner = Spinner::new(&job.header(), args.frame.quiet, || Some(job.expected_rays()));
-    let run = simulate_observed(prepared, &program, &job.opts, &mut |p| spinner.observe(p.instructions, &|| p.rays()))
-        .map_err(frame_failure)?;
-    drop(spinner);
+    let run = match &listener {
+        Some(l) => {
+            let mut failed = None;
+            let run = machrt::frame::simulate_run(prepared, &program, &job.opts, &mut |m, _| {
+                crate::gdb::serve(m, l).unwrap_or_else(|e| {
+                    failed = Some(e);
+                    machrt::machine::Outcome::Exited(1)
+                })
+            });
+            if let Some(e) = failed {
+                return Err(Failure::Input(e));
+            }
+            run.map_err(frame_failure)?
+        }
+        None => {
+            let spinner = Spinner::new(&job.header(), args.frame.quiet, || Some(job.expected_rays()));
+            let run = simulate_observed(prepared, &program, &job.opts, &mut |p| {
+                spinner.observe(p.instructions, &|| p.rays())
+            })
+            .map_err(frame_failure)?;
+            drop(spinner);
+            run
+        }
+    };
     let mut json = report(&run, prepared, arch, scene_name);
     if !args.kernel.is_empty() {
         let files: Vec<String> = args.kernel.iter().map(|p| p.display().to_string()).collect();

@@ -123,15 +123,12 @@ fn run_inner(args: &RunArgs) -> Result<ExitCode, Failure> {
     if args.gdb.is_some() && config.run.fidelity != machrt::timing::Fidelity::Functional {
         return Err(usage("error: --gdb runs the program at functional fidelity; leave out --fidelity"));
     }
+    let listener = args.gdb.as_deref().map(crate::gdb::listen).transpose()?;
     let mut machine = Machine::new(config, &program).map_err(|e| format!("error: {e}"))?;
     machine.trace = trace;
     let start = std::time::Instant::now();
-    let outcome = match &args.gdb {
-        Some(addr) => {
-            let (session, outcome) = crate::gdb::serve(machine, addr)?;
-            machine = session.machine;
-            outcome
-        }
+    let outcome = match &listener {
+        Some(l) => crate::gdb::serve(&mut machine, l)?,
         None => machine.run(&mut std::io::stdout().lock()),
     };
     let secs = start.elapsed().as_secs_f64();

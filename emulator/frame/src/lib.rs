@@ -199,6 +199,22 @@ pub fn simulate_observed(
     opts: &FrameOptions,
     observe: &mut dyn FnMut(&SoFar),
 ) -> Result<FrameRun, FrameError> {
+    let threads = opts.board.threads();
+    simulate_run(prepared, program, opts, &mut |m, ray_counters| {
+        m.run_observed(&mut std::io::sink(), &mut |instructions, mem, unfinished| {
+            observe(&SoFar { instructions, mem, ray_counters, threads, unfinished })
+        })
+    })
+}
+
+/// [`simulate_observed`] with the machine, its scene loaded, run by `run` (given the ray
+/// counters' address): a debugger's session, for one.
+pub fn simulate_run(
+    prepared: &Prepared,
+    program: &Program,
+    opts: &FrameOptions,
+    run: &mut dyn FnMut(&mut Machine, u32) -> Outcome,
+) -> Result<FrameRun, FrameError> {
     let board = opts.board.clone();
     let (chips, threads) = (board.board.chips, board.threads());
     let mut image = prepared.image.clone();
@@ -212,10 +228,7 @@ pub fn simulate_observed(
         t.record_line_trace();
     }
     let start = std::time::Instant::now();
-    let mut sink = std::io::sink();
-    let outcome = m.run_observed(&mut sink, &mut |instructions, mem, unfinished| {
-        observe(&SoFar { instructions, mem, ray_counters: areas.ray_counters, threads, unfinished })
-    });
+    let outcome = run(&mut m, areas.ray_counters);
     let wall_seconds = start.elapsed().as_secs_f64();
     if outcome != Outcome::Exited(0) {
         let detail = m.limit_detail(&outcome);

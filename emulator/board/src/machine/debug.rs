@@ -25,6 +25,11 @@ pub struct Debugger {
     cursor: Option<Cursor>,
     /// Why the last pause happened.
     last: Option<Paused>,
+    /// Pause a thread after it reads or writes a watched range.
+    pub watchpoints: Vec<Watchpoint>,
+    /// A thread whose instruction at instret `.1` touched a watched address: it pauses
+    /// before its next instruction.
+    touched: Vec<(ThreadId, u64, u32, bool)>,
     /// Return [`Event::Round`] after every round, so that the caller can look for a
     /// debugger's interrupt.
     pub yield_each_round: bool,
@@ -41,13 +46,35 @@ struct Cursor {
     versions: Vec<u64>,
 }
 
+/// A watched range of memory: a thread that reads (`read`) or writes (`write`) any of its
+/// bytes pauses after that instruction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Watchpoint {
+    pub addr: u32,
+    pub len: u32,
+    pub read: bool,
+    pub write: bool,
+}
+
 /// Why a thread paused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Why {
+    Breakpoint,
+    Step,
+    /// The instruction before touched `addr` of a watched range (`write`: a store or an
+    /// atomic; else a load).
+    Watch {
+        addr: u32,
+        write: bool,
+    },
+}
+
+/// Where and why a thread paused: before the instruction at `pc`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Paused {
     pub tid: ThreadId,
     pub pc: u32,
-    /// At a breakpoint (else at the end of a single step).
-    pub breakpoint: bool,
+    pub why: Why,
 }
 
 /// What a debugged run did when it returned.
@@ -78,12 +105,36 @@ impl Debugger {
     }
 }
 
+impl Debugger {
+    /// The watched address the instruction `h` is about to execute touches, if any, and
+    /// whether it writes it.
+    fn watched_access(&self, h: &Hart) -> Option<(u32, bool)> {
+        let Some(Some(inst)) = h.code.get(h.pc) else { return None };
+        let a = exec::access(inst.op.spec().effects.mem, h, inst)?;
+        let write = a.kind != exec::AccessKind::Load;
+        let (lo, hi) = (u64::from(a.addr.get()), u64::from(a.addr.get()) + u64::from(a.bytes));
+        self.watchpoints.iter().find_map(|w| {
+            let (wlo, whi) = (u64::from(w.addr), u64::from(w.addr) + u64::from(w.len.max(1)));
+            let kind = if write { w.write || (a.kind == exec::AccessKind::Atomic && w.read) } else { w.read };
+            (kind && lo < whi && wlo < hi).then_some((lo.max(wlo) as u32, write))
+        })
+    }
+}
+
 impl Watch for Debugger {
     #[inline]
     fn pause(&mut self, h: &Hart, _n: u64) -> bool {
         let tid = h.ids.tid;
+        // A watched access by this thread's last instruction: pause now, after it.
+        if let Some(i) = self.touched.iter().position(|t| t.0 == tid && h.instret > t.1) {
+            let (_, _, addr, write) = self.touched.swap_remove(i);
+            self.last = Some(Paused { tid, pc: h.pc, why: Why::Watch { addr, write } });
+            self.hold(tid, h.instret);
+            return true;
+        }
         if let Some(i) = self.held.iter().position(|x| x.0 == tid) {
             if self.held[i].1 == h.instret {
+                self.note_access(h);
                 return false;
             }
             self.held.swap_remove(i);
@@ -91,14 +142,28 @@ impl Watch for Debugger {
         let stepped = self.step.is_some_and(|(t, base)| t == tid && h.instret > base);
         let hit = self.breakpoints.contains(&h.pc);
         if !(stepped || hit) {
+            self.note_access(h);
             return false;
         }
         if stepped {
             self.step = None;
         }
-        self.last = Some(Paused { tid, pc: h.pc, breakpoint: hit && !stepped });
+        self.last = Some(Paused { tid, pc: h.pc, why: if stepped { Why::Step } else { Why::Breakpoint } });
         self.hold(tid, h.instret);
         true
+    }
+}
+
+impl Debugger {
+    /// Before an instruction runs: remember whether it touches a watched range.
+    #[inline]
+    fn note_access(&mut self, h: &Hart) {
+        if self.watchpoints.is_empty() {
+            return;
+        }
+        if let Some((addr, write)) = self.watched_access(h) {
+            self.touched.push((h.ids.tid, h.instret, addr, write));
+        }
     }
 }
 
@@ -291,7 +356,7 @@ mine:   .zero 64
                     pauses += 1;
                     let h = m.harts().find(|h| h.ids.tid == p.tid).unwrap();
                     assert_eq!(h.pc, p.pc, "the thread waits before the instruction it paused at");
-                    if p.breakpoint {
+                    if p.why == Why::Breakpoint {
                         assert_eq!(p.pc, loop_pc + 8);
                     }
                     // Now and then, step this thread or another.
@@ -331,11 +396,45 @@ mine:   .zero 64
             dbg.step(p.tid, instret);
             let Event::Paused(s) = m.debug_run(&mut std::io::sink(), &mut dbg).unwrap() else { panic!("no step") };
             let h = m.harts().find(|h| h.ids.tid == p.tid).unwrap();
-            assert_eq!((s.tid, s.breakpoint, h.instret), (p.tid, false, instret + 1));
+            assert_eq!((s.tid, s.why, h.instret), (p.tid, Why::Step, instret + 1));
             assert_eq!(h.pc, pc + 4, "straight-line code");
             pc = h.pc;
         }
         dbg.clear_step();
+        assert_eq!(m.debug_run(&mut std::io::sink(), &mut dbg).unwrap(), Event::Ended(Outcome::Exited(0)));
+    }
+
+    /// A watched word pauses the thread that wrote it, after the store, at the next
+    /// instruction; reads are watched apart from writes.
+    #[test]
+    fn a_watchpoint_pauses_after_the_access() {
+        let (mut m, _) = machine();
+        let mut dbg = Debugger::default();
+        // `mine` of thread 3: the word after the two tickets, then three slots on.
+        let slot = 0x8000_1000 + 8 + 3 * 4;
+        dbg.watchpoints.push(Watchpoint { addr: slot, len: 4, read: false, write: true });
+        let mut writes = 0;
+        loop {
+            match m.debug_run(&mut std::io::sink(), &mut dbg).unwrap() {
+                Event::Paused(p) => {
+                    assert_eq!((p.tid, p.why), (ThreadId(3), Why::Watch { addr: slot, write: true }));
+                    let h = m.harts().find(|h| h.ids.tid == p.tid).unwrap();
+                    // Paused after `sw a6, 0(a5)`: the word holds the thread's sum so far.
+                    assert_eq!(m.memory().peek_word(slot), h.x[16]);
+                    writes += 1;
+                }
+                Event::Round => {}
+                Event::Ended(o) => {
+                    assert_eq!(o, Outcome::Exited(0));
+                    break;
+                }
+            }
+        }
+        assert_eq!(writes, 40, "one store a pass");
+        // A read watch on the same word: nothing reads it.
+        let (mut m, _) = machine();
+        let mut dbg = Debugger::default();
+        dbg.watchpoints.push(Watchpoint { addr: slot, len: 4, read: true, write: false });
         assert_eq!(m.debug_run(&mut std::io::sink(), &mut dbg).unwrap(), Event::Ended(Outcome::Exited(0)));
     }
 

@@ -674,5 +674,7 @@ pub fn run_watched<W: Watch>(h: &mut Hart, env: &mut Env, budget: u64, watch: &m
 
 mod xrt;
 
+pub use xrt::{getf, geti};
+
 #[cfg(test)]
 mod never_panic;

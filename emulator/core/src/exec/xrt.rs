@@ -65,7 +65,7 @@ pub(super) fn ray_tri_any(h: &mut Hart, mem: &Memory, addr: u32) -> Result<bool,
 
 /// `rt.getf`: a float of the ray state.
 #[inline(always)]
-pub(super) fn getf(r: &RayState, sel: GetfSelector) -> f32 {
+pub fn getf(r: &RayState, sel: GetfSelector) -> f32 {
     use GetfSelector as S;
     match sel {
         S::OriginX => r.ray.origin[0],
@@ -86,7 +86,7 @@ pub(super) fn getf(r: &RayState, sel: GetfSelector) -> f32 {
 
 /// `rt.geti`: an integer of the ray state.
 #[inline(always)]
-pub(super) fn geti(r: &RayState, sel: GetiSelector) -> u32 {
+pub fn geti(r: &RayState, sel: GetiSelector) -> u32 {
     use GetiSelector as S;
     match sel {
         S::HitPrim => r.hit_prim as u32,
