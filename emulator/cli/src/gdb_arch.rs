@@ -1,10 +1,12 @@
 //! The thread processor as GDB sees it: a target description (the integer registers and PC,
-//! the FP registers with fflags, frm and fcsr, and the Xrt ray state as a feature of its own,
-//! one register per `rt.getf` / `rt.geti` selector) and the register block in its order.
+//! the FP registers with fflags, frm and fcsr, the other CSRs (machine mode, counters, the Xrt
+//! thread ids), and the Xrt ray state as a feature of its own, one register per `rt.getf` /
+//! `rt.geti` selector) and the register block in its order.
 
 use gdbstub::arch::{Arch, RegId, Registers};
 use machrt_core::exec::{getf, geti};
 use machrt_core::hart::Hart;
+use machrt_isa::csr::{CSRS, CsrSpec, FCSR, FFLAGS, FRM};
 use machrt_isa::reg::{F_ABI, X_ABI};
 use machrt_isa::xrt::{GetfSelector, GetiSelector};
 use std::fmt::Write;
@@ -17,6 +19,16 @@ pub enum Machrt {}
 /// GDB's name for a ray-state register: `rt_hit_t` for `RT_HIT_T`.
 fn ray_name(constant: &str) -> String {
     constant.to_ascii_lowercase()
+}
+
+/// The CSRs besides the FP ones (which the FP feature holds), in the table's order.
+fn other_csrs() -> impl Iterator<Item = &'static CsrSpec> {
+    CSRS.iter().filter(|c| ![FFLAGS, FRM, FCSR].contains(&c.number))
+}
+
+/// GDB's name for a CSR: `rt_tid` for `rt.tid`.
+fn csr_name(c: &CsrSpec) -> String {
+    c.name.replace('.', "_")
 }
 
 static XML: LazyLock<String> = LazyLock::new(|| {
@@ -40,6 +52,10 @@ static XML: LazyLock<String> = LazyLock::new(|| {
     }
     for n in ["fflags", "frm", "fcsr"] {
         let _ = writeln!(s, "<reg name=\"{n}\" bitsize=\"32\" type=\"int\" group=\"float\"/>");
+    }
+    s.push_str("</feature>\n<feature name=\"org.gnu.gdb.riscv.csr\">\n");
+    for c in other_csrs() {
+        let _ = writeln!(s, "<reg name=\"{}\" bitsize=\"32\" type=\"int\" group=\"csr\"/>", csr_name(c));
     }
     s.push_str("</feature>\n<feature name=\"org.machrt.xrt\">\n");
     for sel in GetfSelector::ALL {
@@ -73,7 +89,7 @@ pub struct Reg(pub usize);
 
 impl RegId for Reg {
     fn from_raw_id(id: usize) -> Option<(Self, Option<NonZeroUsize>)> {
-        (id < WORDS).then(|| (Reg(id), NonZeroUsize::new(4)))
+        (id < *WORDS).then(|| (Reg(id), NonZeroUsize::new(4)))
     }
 
     fn to_raw_id(&self) -> Option<usize> {
@@ -81,35 +97,37 @@ impl RegId for Reg {
     }
 }
 
-/// Registers in the description's order: x0-x31, pc, f0-f31, fflags, frm, fcsr, then the
-/// ray state (floats, then integers).
-const WORDS: usize = 32 + 1 + 32 + 3 + GetfSelector::ALL.len() + GetiSelector::ALL.len();
+/// Registers in the description's order: x0-x31, pc, f0-f31, fflags, frm, fcsr, the other
+/// CSRs, then the ray state (floats, then integers).
+static WORDS: LazyLock<usize> =
+    LazyLock::new(|| 32 + 1 + 32 + 3 + other_csrs().count() + GetfSelector::ALL.len() + GetiSelector::ALL.len());
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Regs(pub Vec<u32>);
 
 impl Default for Regs {
     fn default() -> Regs {
-        Regs(vec![0; WORDS])
+        Regs(vec![0; *WORDS])
     }
 }
 
 impl Regs {
     /// A thread's registers.
     pub fn of(h: &Hart) -> Regs {
-        let mut w = Vec::with_capacity(WORDS);
+        let mut w = Vec::with_capacity(*WORDS);
         w.extend_from_slice(&h.x);
         w.push(h.pc);
         w.extend_from_slice(&h.f);
         let (fflags, frm) = (u32::from(h.fflags), u32::from(h.frm));
         w.extend([fflags, frm, frm << 5 | fflags]);
+        w.extend(other_csrs().map(|c| h.read_csr(c.number).unwrap_or(0)));
         w.extend(GetfSelector::ALL.iter().map(|s| getf(&h.ray, *s).to_bits()));
         w.extend(GetiSelector::ALL.iter().map(|s| geti(&h.ray, *s)));
         Regs(w)
     }
 
     /// Writes the integer, PC and FP registers back into a thread (fcsr over fflags and frm
-    /// when it changed); the ray state is read-only here.
+    /// when it changed); the other CSRs and the ray state are read-only here.
     pub fn store(&self, h: &mut Hart) {
         let w = &self.0;
         h.x.copy_from_slice(&w[..32]);
@@ -140,7 +158,7 @@ impl Registers for Regs {
     }
 
     fn gdb_deserialize(&mut self, bytes: &[u8]) -> Result<(), ()> {
-        if !bytes.len().is_multiple_of(4) || bytes.len() > WORDS * 4 {
+        if !bytes.len().is_multiple_of(4) || bytes.len() > *WORDS * 4 {
             return Err(());
         }
         for (k, c) in bytes.chunks(4).enumerate() {
@@ -159,9 +177,10 @@ mod tests {
     fn the_description_and_the_register_block_agree() {
         let xml = Machrt::target_description_xml().unwrap();
         let names: Vec<&str> = xml.split("<reg name=\"").skip(1).map(|r| r.split('"').next().unwrap()).collect();
-        assert_eq!(names.len(), WORDS);
+        assert_eq!(names.len(), *WORDS);
         assert_eq!((names[0], names[32], names[33], names[65], names[67]), ("zero", "pc", "ft0", "fflags", "fcsr"));
-        assert_eq!(names[68], "rt_origin_x");
+        assert!(names.contains(&"mstatus") && names.contains(&"rt_tid") && names.contains(&"instret"));
+        assert_eq!(names[68 + other_csrs().count()], "rt_origin_x");
         assert!(names.contains(&"rt_hit_prim") && names.contains(&"rt_tag"));
         assert_eq!(xml.matches("<feature").count(), xml.matches("</feature>").count());
     }

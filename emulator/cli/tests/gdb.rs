@@ -103,6 +103,7 @@ fn gdb_multiarch_breaks_steps_reads_and_continues() {
         "x/1wx &marker",
         "thread 5",
         "p $a2",
+        "p $rt_nthreads",
         "delete",
         "watch *(int *)&marker",
         "continue",
@@ -130,7 +131,7 @@ fn gdb_multiarch_breaks_steps_reads_and_continues() {
     let loop_pc = out.split("Breakpoint 1 at ").nth(1).and_then(|r| r.split(':').next()).unwrap();
     let loop_pc = u32::from_str_radix(loop_pc.trim_start_matches("0x"), 16).unwrap();
     assert!(out.contains(&format!("= {:#x}", loop_pc + 4)), "{out}");
-    assert!(out.contains("$2 = 1\n") && out.contains("$4 = 4\n"), "{out}");
+    assert!(out.contains("$2 = 1\n") && out.contains("$4 = 4\n") && out.contains("$5 = 8\n"), "{out}");
     assert_eq!(stub_out, String::from_utf8_lossy(&plain.stdout), "the debugged run prints what the plain one does");
 }
 
