@@ -105,6 +105,13 @@ fn token() -> impl Strategy<Value = String> {
             "iorw",
             "mstatus",
             "rt.tid",
+            ".insn",
+            "r4",
+            "i",
+            "u",
+            "CUSTOM_0",
+            "LOAD_FP",
+            "0x0b",
         ])
         .prop_map(str::to_string),
         any::<i32>().prop_map(|v| v.to_string()),
@@ -128,6 +135,20 @@ proptest! {
                 prop_assert_eq!(assemble_word(&text), Ok(word), "{}", text);
             }
         }
+    }
+
+    /// `.insn WORD` is that word, for every 32-bit instruction word.
+    #[test]
+    fn insn_of_a_word_is_the_word(word in any::<u32>()) {
+        let word = word | 3;
+        prop_assert_eq!(assemble_word(&format!(".insn {word:#x}")), Ok(word));
+        prop_assert_eq!(assemble_word(&format!(".insn 4, {word}")), Ok(word));
+    }
+
+    /// `.insn` with a format and any operands assembles or says why: never a panic.
+    #[test]
+    fn insn_lines_never_panic(format in prop::sample::select(vec!["r", "r4", "i", "s", "b", "sb", "u", "j", "uj", "ca", "q", ""]), ops in prop::collection::vec(token(), 0..9)) {
+        let _ = assemble_source("insn.s", &format!("\t.insn {format} {}\n", ops.join(", ")));
     }
 
     #[test]
