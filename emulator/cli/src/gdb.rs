@@ -298,7 +298,8 @@ pub fn listen(addr: &str) -> Result<TcpListener, String> {
 }
 
 /// Waits for GDB on `listener`, then serves it until it detaches or the run ends; a run GDB
-/// leaves unfinished is run to its end. Returns how the run ended.
+/// detaches from is run to its end, one it kills ends here (an error). Returns how the run
+/// ended.
 pub fn serve(machine: &mut Machine, listener: &TcpListener) -> Result<Outcome, String> {
     let local = listener.local_addr().map_err(|e| format!("error: --gdb: {e}"))?;
     eprintln!("machrt: waiting for GDB on {local} (target remote {local})");
@@ -308,7 +309,7 @@ pub fn serve(machine: &mut Machine, listener: &TcpListener) -> Result<Outcome, S
     let stub = GdbStub::new(stream);
     match stub.run_blocking::<EventLoop>(&mut session) {
         Ok(DisconnectReason::Disconnect) => eprintln!("machrt: GDB detached; running to the end"),
-        Ok(DisconnectReason::Kill) => eprintln!("machrt: GDB killed the run; running to the end"),
+        Ok(DisconnectReason::Kill) => return Err("error: GDB killed the run".into()),
         Ok(DisconnectReason::TargetExited(_) | DisconnectReason::TargetTerminated(_)) => {}
         // The run is still good: say so and finish it.
         Err(e) => eprintln!("machrt: the GDB connection failed ({e}); running to the end"),
