@@ -93,6 +93,10 @@ enum Command {
         /// Print re-assemblable source of a linked executable instead of a listing.
         #[arg(long, conflicts_with_all = ["disassemble", "relocs"])]
         reassemble: bool,
+        /// Put each run of instructions under its source file and line (and function, for C),
+        /// from the file's DWARF, as llvm-objdump -l does.
+        #[arg(short = 'l', long = "line-numbers", conflicts_with = "reassemble")]
+        line_numbers: bool,
     },
     /// Load a scene and print its statistics: mesh, BVH, treelets and memory image.
     #[command(long_about = "Load a scene file (or the embedded Cornell box when none is given), \
@@ -310,7 +314,7 @@ fn run(command: Command) -> Result<(), Failure> {
             }
             Ok(link_to(inputs, &o, entry)?)
         }
-        Command::Objdump { file, disassemble: _, relocs, option, reassemble: re } => {
+        Command::Objdump { file, disassemble: _, relocs, option, reassemble: re, line_numbers } => {
             let mut aliases = true;
             for m in &option {
                 match m.as_str() {
@@ -329,7 +333,12 @@ fn run(command: Command) -> Result<(), Failure> {
             } else {
                 disassemble(&bytes, &name, DumpOptions { aliases, relocs })
             };
-            print!("{}", text.map_err(|e| format!("error: {name}: {e}"))?);
+            let mut text = text.map_err(|e| format!("error: {name}: {e}"))?;
+            if line_numbers {
+                let lines = machrt::frame::dwarf::source_lines(&bytes).map_err(|e| format!("error: {name}: {e}"))?;
+                text = with_source_lines(&text, &lines);
+            }
+            print!("{text}");
             Ok(())
         }
         Command::Scene { scene } => {
@@ -475,6 +484,31 @@ fn main() -> ExitCode {
             Err(e) => e.exit(),
         },
     }
+}
+
+/// A listing with `; file:line` (and `; function():` where it changes) above each
+/// instruction whose source line differs from the one before, as llvm-objdump -l prints.
+fn with_source_lines(listing: &str, lines: &[machrt_core::elf::SourceLine]) -> String {
+    let mut out = String::new();
+    let (mut last, mut last_fn): (Option<(&str, u32)>, Option<&str>) = (None, None);
+    for l in listing.lines() {
+        let addr =
+            l.split_once(':').and_then(|(a, _)| u32::from_str_radix(a.trim(), 16).ok()).filter(|_| l.contains('\t'));
+        if let Some(src) = addr.and_then(|a| machrt_core::elf::Program::source_of(lines, a)) {
+            let f = src.function.as_deref();
+            if f.is_some() && f != last_fn {
+                out.push_str(&format!("; {}():\n", f.unwrap_or("?")));
+                last_fn = f;
+            }
+            if last != Some((src.file.as_str(), src.line)) {
+                out.push_str(&format!("; {}:{}\n", src.file, src.line));
+                last = Some((src.file.as_str(), src.line));
+            }
+        }
+        out.push_str(l);
+        out.push('\n');
+    }
+    out
 }
 
 #[cfg(test)]

@@ -705,3 +705,27 @@ fn render_runs_a_c_kernel_from_source_object_or_executable() {
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("bad.c:2:") && text(&o).contains("failed"), "{}", text(&o));
 }
+
+/// `objdump -l` puts instructions under their source lines (our assembler's DWARF).
+#[test]
+fn objdump_shows_source_lines() {
+    let d = scratch("objdump-lines");
+    let (src, exe) = (d.join("p.s"), d.join("p"));
+    std::fs::write(&src, "\t.globl _start\n_start:\n\tli a0, 1\nloop:\taddi a0, a0, 1\n\tj loop\n").unwrap();
+    let o = machrt(&["asm", src.to_str().unwrap(), "-o", exe.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = machrt(&["objdump", "-d", "-l", exe.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let at = |line: u32, instr: &str| {
+        let want = format!("p.s:{line}\n");
+        let i = out.find(&want).unwrap_or_else(|| panic!("no {want:?} in:\n{out}"));
+        assert!(out[i..].lines().nth(1).is_some_and(|l| l.contains(instr)), "p.s:{line} is not above {instr}:\n{out}");
+    };
+    at(3, "li");
+    at(4, "addi");
+    at(5, "j");
+    // Without -l, no source lines.
+    let o = machrt(&["objdump", "-d", exe.to_str().unwrap()]);
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("p.s:"));
+}
