@@ -43,9 +43,6 @@ pub const SOURCES: &[(&str, &str)] = &[
     ("gradient.s", include_str!("../asm/gradient.s")),
 ];
 
-/// The committed copy of the generated header.
-pub const COMMITTED_HEADER: &str = include_str!("../asm/machrt.inc");
-
 /// A source by file name (`machrt.inc` is generated).
 pub fn source(name: &str) -> Option<String> {
     if name == "machrt.inc" {
@@ -220,16 +217,21 @@ pub fn c_float(f: f32) -> String {
 
 #[cfg(test)]
 mod tests {
-    #[test]
-    fn the_committed_c_header_is_the_generated_one() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/include/machrt_layout.h");
-        let now = super::c_header();
+    /// The committed file `rel` (under kernels/) equals `now`, or is rewritten to it with
+    /// MACHRT_BLESS set.
+    fn committed_is_generated(rel: &str, now: &str) {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
         if std::env::var_os("MACHRT_BLESS").is_some() {
-            std::fs::write(path, &now).unwrap();
+            std::fs::write(&path, now).unwrap();
             return;
         }
-        let have = std::fs::read_to_string(path).unwrap_or_default();
-        assert!(have == now, "kernels/include/machrt_layout.h is stale: MACHRT_BLESS=1 cargo test -p machrt-kernels");
+        let have = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(have == now, "kernels/{rel} is stale: MACHRT_BLESS=1 cargo test -p machrt-kernels");
+    }
+
+    #[test]
+    fn the_committed_c_header_is_the_generated_one() {
+        committed_is_generated("include/machrt_layout.h", &super::c_header());
     }
 
     #[test]
@@ -255,16 +257,6 @@ mod tests {
 
     #[test]
     fn the_committed_header_is_the_generated_one() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/asm/machrt.inc");
-        let now = super::header();
-        if std::env::var_os("MACHRT_BLESS").is_some() {
-            std::fs::write(path, &now).unwrap();
-            return;
-        }
-        assert_eq!(
-            super::COMMITTED_HEADER,
-            now,
-            "kernels/asm/machrt.inc is stale: MACHRT_BLESS=1 cargo test -p machrt-kernels"
-        );
+        committed_is_generated("asm/machrt.inc", &super::header());
     }
 }

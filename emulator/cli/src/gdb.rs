@@ -114,7 +114,7 @@ impl MultiThreadBase for Session<'_> {
     }
 
     fn read_addrs(&mut self, start: u32, data: &mut [u8], _t: Tid) -> TargetResult<usize, Self> {
-        let mem = self.machine.memory();
+        let mem = &self.machine.mem;
         for (k, b) in data.iter_mut().enumerate() {
             match mem.load(start.wrapping_add(k as u32), 1) {
                 Ok(v) => *b = v as u8,
@@ -126,7 +126,7 @@ impl MultiThreadBase for Session<'_> {
     }
 
     fn write_addrs(&mut self, start: u32, data: &[u8], _t: Tid) -> TargetResult<(), Self> {
-        let mem = self.machine.memory();
+        let mem = &self.machine.mem;
         if mem.load(start, 1).is_err() || mem.load(start.wrapping_add(data.len().max(1) as u32 - 1), 1).is_err() {
             return Err(TargetError::NonFatal);
         }

@@ -88,12 +88,15 @@ pub fn finish(inputs: &[LinkInput], tables: &[Vec<LineEntry>]) -> Result<Program
         .map(|(addr, f, line)| SourceLine { addr, file: f.to_string(), line, function: None })
         .collect();
     label_functions(&mut lines, &p);
-    // C objects bring their lines as DWARF; the assembler's tables cover the rest.
-    let dwarf = crate::dwarf::source_lines(&linked.elf)
-        .map_err(|why| LoadError::Object { path: "the linked program".into(), why })?;
-    let ours: std::collections::HashSet<u32> = lines.iter().map(|l| l.addr).collect();
-    lines.extend(dwarf.into_iter().filter(|l| !ours.contains(&l.addr)));
-    lines.sort_by_key(|l| l.addr);
+    // Objects assembled elsewhere (C) bring their lines as DWARF; the assembler's own tables
+    // cover the rest (its DWARF says the same).
+    if tables.iter().any(Vec::is_empty) {
+        let dwarf = crate::dwarf::source_lines(&linked.elf)
+            .map_err(|why| LoadError::Object { path: "the linked program".into(), why })?;
+        let ours: std::collections::HashSet<u32> = lines.iter().map(|l| l.addr).collect();
+        lines.extend(dwarf.into_iter().filter(|l| !ours.contains(&l.addr)));
+        lines.sort_by_key(|l| l.addr);
+    }
     p.lines = lines;
     Ok(p)
 }

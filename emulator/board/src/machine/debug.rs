@@ -103,9 +103,7 @@ impl Debugger {
             self.held.push((tid, instret));
         }
     }
-}
 
-impl Debugger {
     /// The watched address the instruction `h` is about to execute touches, if any, and
     /// whether it writes it.
     fn watched_access(&self, h: &Hart) -> Option<(u32, bool)> {
@@ -118,6 +116,17 @@ impl Debugger {
             let kind = if write { w.write || (a.kind == exec::AccessKind::Atomic && w.read) } else { w.read };
             (kind && lo < whi && wlo < hi).then_some((lo.max(wlo) as u32, write))
         })
+    }
+
+    /// Before an instruction runs: remember whether it touches a watched range.
+    #[inline]
+    fn note_access(&mut self, h: &Hart) {
+        if self.watchpoints.is_empty() {
+            return;
+        }
+        if let Some((addr, write)) = self.watched_access(h) {
+            self.touched.push((h.ids.tid, h.instret, addr, write));
+        }
     }
 }
 
@@ -151,19 +160,6 @@ impl Watch for Debugger {
         self.last = Some(Paused { tid, pc: h.pc, why: if stepped { Why::Step } else { Why::Breakpoint } });
         self.hold(tid, h.instret);
         true
-    }
-}
-
-impl Debugger {
-    /// Before an instruction runs: remember whether it touches a watched range.
-    #[inline]
-    fn note_access(&mut self, h: &Hart) {
-        if self.watchpoints.is_empty() {
-            return;
-        }
-        if let Some((addr, write)) = self.watched_access(h) {
-            self.touched.push((h.ids.tid, h.instret, addr, write));
-        }
     }
 }
 
@@ -229,13 +225,8 @@ impl Machine {
 
     /// A thread's state, to change (a debugger writing registers).
     pub fn hart_mut(&mut self, tid: ThreadId) -> Option<&mut Hart> {
-        let per_chip = self.chips.first()?.harts.len() as u32;
-        self.chips.get_mut((tid.0 / per_chip) as usize)?.harts.get_mut((tid.0 % per_chip) as usize)
-    }
-
-    /// The board's shared memory.
-    pub fn memory(&self) -> &machrt_core::memory::Memory {
-        &self.mem
+        let (chip, local) = self.locate(tid)?;
+        self.chips.get_mut(chip)?.harts.get_mut(local)
     }
 }
 
@@ -377,7 +368,7 @@ mine:   .zero 64
         assert_eq!(state(&m), state(&plain));
         let (a, b) = (m.stats(), plain.stats());
         assert_eq!((a.instructions, &a.per_opcode, &a.per_thread), (b.instructions, &b.per_opcode, &b.per_thread));
-        let words = |m: &Machine| (0..18).map(|i| m.memory().peek_word(0x8000_1000 + 4 * i)).collect::<Vec<_>>();
+        let words = |m: &Machine| (0..18).map(|i| m.mem.peek_word(0x8000_1000 + 4 * i)).collect::<Vec<_>>();
         assert_eq!(words(&m), words(&plain));
     }
 
@@ -420,7 +411,7 @@ mine:   .zero 64
                     assert_eq!((p.tid, p.why), (ThreadId(3), Why::Watch { addr: slot, write: true }));
                     let h = m.harts().find(|h| h.ids.tid == p.tid).unwrap();
                     // Paused after `sw a6, 0(a5)`: the word holds the thread's sum so far.
-                    assert_eq!(m.memory().peek_word(slot), h.x[16]);
+                    assert_eq!(m.mem.peek_word(slot), h.x[16]);
                     writes += 1;
                 }
                 Event::Round => {}

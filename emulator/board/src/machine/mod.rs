@@ -422,8 +422,14 @@ impl Machine {
 
     /// A thread by global id.
     pub fn hart(&self, tid: ThreadId) -> Option<&Hart> {
-        let (tid, per_chip) = (tid.0, self.chips.first()?.harts.len() as u32);
-        self.chips.get((tid / per_chip) as usize)?.harts.get((tid % per_chip) as usize)
+        let (chip, local) = self.locate(tid)?;
+        self.chips.get(chip)?.harts.get(local)
+    }
+
+    /// The chip and the index within it of thread `tid`.
+    fn locate(&self, tid: ThreadId) -> Option<(usize, usize)> {
+        let per_chip = self.chips.first()?.harts.len() as u32;
+        Some(((tid.0 / per_chip) as usize, (tid.0 % per_chip) as usize))
     }
 }
 

@@ -102,10 +102,9 @@ pub struct StreamHwTiming {
     /// Treelets admitted while every prefetch slot was busy: (treelet, address, bytes, cycle,
     /// the group its lines will belong to, on which its rays wait meanwhile).
     queued: VecDeque<(u32, u32, u32, Cycle, ReqId)>,
-    /// Prefetches in flight: group, or (latency fidelity) the cycle it ends.
-    in_flight: Vec<(Option<ReqId>, Cycle)>,
-    /// Stream-ins waiting for their group's last line: (group, index in the timeline's list).
-    arriving: Vec<(ReqId, usize)>,
+    /// Prefetches in flight: group, or (latency fidelity) the cycle it ends; and its record in
+    /// the timeline's stream-ins.
+    in_flight: Vec<(Option<ReqId>, Cycle, usize)>,
     /// Per TM: the treelet staged and the rays left in the staged half.
     staging: Vec<(u32, u32)>,
     banks: Vec<Calendar>,
@@ -140,7 +139,6 @@ impl StreamHwTiming {
             resident: Vec::new(),
             queued: VecDeque::new(),
             in_flight: Vec::new(),
-            arriving: Vec::new(),
             staging: vec![(u32::MAX, 0); tms],
             banks: vec![Calendar::default(); cfg.scene_buffer_banks.max(1) as usize],
             vb_banks: vec![Calendar::default(); cfg.vector_buffer_banks.max(1) as usize],
@@ -305,7 +303,7 @@ impl StreamHwTiming {
     fn prefetch_or_queue(&mut self, treelet: u32, addr: u32, size: u32, t: Cycle, mem: &mut MemSys) {
         if !self.contention {
             // Latency fidelity: a slot frees when the earliest prefetch in flight ends.
-            self.in_flight.retain(|&(_, end)| end > t);
+            self.in_flight.retain(|&(_, end, _)| end > t);
         }
         if self.in_flight.len() >= self.cfg.prefetches as usize {
             if self.contention {
@@ -319,9 +317,9 @@ impl StreamHwTiming {
                 self.queued.push_back((treelet, addr, size, t, group));
                 return;
             }
-            let earliest = self.in_flight.iter().map(|&(_, e)| e).min().unwrap_or(t);
+            let earliest = self.in_flight.iter().map(|&(_, e, _)| e).min().unwrap_or(t);
             self.counts.prefetches_queued += 1;
-            self.in_flight.retain(|&(_, e)| e != earliest);
+            self.in_flight.retain(|&(_, e, _)| e != earliest);
             return self.prefetch(treelet, addr, size, earliest.max(t), None, mem);
         }
         self.prefetch(treelet, addr, size, t, None, mem)
@@ -341,15 +339,12 @@ impl StreamHwTiming {
         }
         self.counts.prefetch_lines += u64::from(last - first + 1);
         let ready = mem.close_group(group);
+        let record = self.timeline.stream_ins.len();
         self.in_flight.push(match ready.cycle() {
-            Some(end) => (None, end),
-            None => (Some(group), Cycle::ZERO),
+            Some(end) => (None, end, record),
+            None => (Some(group), Cycle::ZERO, record),
         });
-        let list = &mut self.timeline.stream_ins;
-        if ready.cycle().is_none() {
-            self.arriving.push((group, list.len()));
-        }
-        list.push(StreamIn { treelet, start: t, end: ready.cycle().unwrap_or(Cycle::NEVER) });
+        self.timeline.stream_ins.push(StreamIn { treelet, start: t, end: ready.cycle().unwrap_or(Cycle::NEVER) });
         self.timeline.treelets.add(t.0, STREAMED_IN, 1);
         if let Some(r) = self.resident.iter_mut().find(|r| r.treelet == treelet) {
             r.ready = ready;
@@ -365,10 +360,9 @@ impl StreamHwTiming {
                 r.ready = Ready::at(d);
             }
         }
-        self.in_flight.retain(|&(g, _)| g != Some(group));
-        if let Some(k) = self.arriving.iter().position(|&(g, _)| g == group) {
-            let (_, i) = self.arriving.swap_remove(k);
-            self.timeline.stream_ins[i].end = d;
+        if let Some(k) = self.in_flight.iter().position(|&(g, _, _)| g == Some(group)) {
+            let (_, _, record) = self.in_flight.swap_remove(k);
+            self.timeline.stream_ins[record].end = d;
         }
         if let Some((treelet, addr, size, at, group)) = self.queued.pop_front() {
             self.prefetch(treelet, addr, size, at.max(d), Some(group), mem);
