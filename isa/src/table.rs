@@ -388,6 +388,18 @@ macro_rules! instruction_table {
         #[repr(u16)]
         pub enum Opcode { $($variant),* }
 
+        impl Opcode {
+            /// Every opcode, in table order (`Opcode::ALL[op as usize] == op`).
+            pub const ALL: &'static [Opcode] = &[$(Opcode::$variant),*];
+        }
+
+        /// Calls macro `$m` with every opcode's variant name, in table order: for code that
+        /// needs one item per opcode (the interpreter's per-opcode handlers).
+        #[macro_export]
+        macro_rules! with_opcodes {
+            ($m:ident) => { $m!($($variant),*) };
+        }
+
         /// The table itself.
         pub static INSTRUCTIONS: &[InstrSpec] = &[
             $( InstrSpec {

@@ -162,7 +162,7 @@ pub fn summarize(m: &mut Machine) -> Option<BoardTiming> {
     for c in &mut m.chips {
         let Some(t) = c.timing.as_mut() else { continue };
         t.flush_timelines();
-        let chip_energy = t.fill_stats(&c.op_counts);
+        let chip_energy = t.fill_stats(&c.op_counts.totals());
         stats.extend(&t.stats);
         for (i, s, _) in t.thread_totals() {
             v.issued += i;

@@ -2,27 +2,191 @@
 //! interpreter indexes an array instead of decoding every fetch. `fence.i` builds a fresh copy
 //! from memory for the thread that executes it (other threads keep theirs until their own
 //! `fence.i`, as the ISA allows).
+//!
+//! Each decoded word also knows the straight-line run that starts at it: how many
+//! instructions execute one after another from there when none of them traps. The functional
+//! interpreter runs a whole run per lookup and counts it once ([`OpCounts`]).
 
 use crate::memory::Memory;
 use machrt_isa::encoding::{Inst, decode};
+use machrt_isa::table::{Opcode, TimingClass};
+use std::sync::Arc;
+
+/// The longest run counted as one (runs are cut there; a longer loop body is two runs).
+pub const MAX_RUN: usize = 64;
 
 /// A decoded code range; `None` marks words that are not instructions.
 #[derive(Clone)]
 pub struct Code {
     pub base: u32,
     pub insts: Vec<Option<Inst>>,
+    /// `insts` without the option, for the functional loop: words that are not instructions
+    /// hold a `fence.i` there, never run (their run length is 0).
+    pub flat: Vec<Inst>,
+    /// `runs[i]`: the length of the straight-line run that starts at `insts[i]` (0 where it is
+    /// not an instruction).
+    pub runs: Vec<u8>,
+}
+
+/// How an instruction sits in a straight-line run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunPlace {
+    /// Any place: the next instruction follows it.
+    Inside,
+    /// Last: it may go elsewhere (branches and jumps).
+    Last,
+    /// A run of its own: it reads or changes what a run keeps for its end (the retired
+    /// instruction count read by CSRs and host services), or it may wait or replace the code.
+    Alone,
+}
+
+/// Where `op` may stand in a run, from its timing class and effects in the table.
+pub fn run_place(op: Opcode) -> RunPlace {
+    let s = op.spec();
+    if s.effects.waits {
+        return RunPlace::Alone;
+    }
+    match s.class {
+        TimingClass::Branch | TimingClass::Jump => RunPlace::Last,
+        TimingClass::Csr | TimingClass::System | TimingClass::Fence => RunPlace::Alone,
+        _ => RunPlace::Inside,
+    }
+}
+
+/// The run lengths of `insts` (see [`Code::runs`]).
+fn run_lengths(insts: &[Option<Inst>]) -> Vec<u8> {
+    let mut runs = vec![0u8; insts.len()];
+    for i in (0..insts.len()).rev() {
+        let Some(inst) = insts[i] else { continue };
+        let next = runs.get(i + 1).copied().unwrap_or(0) as usize;
+        let next_alone = insts.get(i + 1).copied().flatten().is_some_and(|n| run_place(n.op) == RunPlace::Alone);
+        runs[i] = match run_place(inst.op) {
+            RunPlace::Inside if next > 0 && !next_alone => (next + 1).min(MAX_RUN) as u8,
+            _ => 1,
+        };
+    }
+    runs
 }
 
 impl Code {
     /// Decodes `[base, base + len)` from memory.
     pub fn decode_from(mem: &Memory, base: u32, len: u32) -> Code {
-        let insts = (0..len / 4).map(|i| decode(mem.peek_word(base + 4 * i))).collect();
-        Code { base, insts }
+        let insts: Vec<Option<Inst>> = (0..len / 4).map(|i| decode(mem.peek_word(base + 4 * i))).collect();
+        let runs = run_lengths(&insts);
+        let flat = insts.iter().map(|i| i.unwrap_or(Inst::new(Opcode::FenceI))).collect();
+        Code { base, insts, flat, runs }
     }
 
     /// The decoded instruction at `pc`, if `pc` lies in this range.
     #[inline(always)]
     pub fn get(&self, pc: u32) -> Option<&Option<Inst>> {
         self.insts.get((pc.wrapping_sub(self.base) >> 2) as usize)
+    }
+}
+
+/// A chip's executed-instruction counts by opcode. Single instructions are counted by opcode;
+/// whole straight-line runs of the chip's code by where they start, folded into opcodes when
+/// read, so the interpreter pays one increment a run instead of one an instruction.
+#[derive(Clone, Default)]
+pub struct OpCounts {
+    by_op: Vec<u64>,
+    /// The code `by_run` indexes (the first a thread ran; a thread that replaced its code with
+    /// `fence.i` is counted instruction by instruction).
+    code: Option<Arc<Code>>,
+    by_run: Vec<u64>,
+}
+
+impl OpCounts {
+    pub fn new(opcodes: usize) -> OpCounts {
+        OpCounts { by_op: vec![0; opcodes], code: None, by_run: Vec::new() }
+    }
+
+    /// One execution of `op`.
+    #[inline(always)]
+    pub fn add(&mut self, op: Opcode) {
+        self.by_op[op as usize] += 1;
+    }
+
+    /// Takes back one execution of `op` (an instruction that waited and will be retried).
+    pub fn take_back(&mut self, op: Opcode) {
+        self.by_op[op as usize] -= 1;
+    }
+
+    /// Whether runs of `code` can be counted here (adopting it if no code is yet).
+    #[inline(always)]
+    pub fn counts_runs_of(&mut self, code: &Arc<Code>) -> bool {
+        match &self.code {
+            Some(c) => Arc::ptr_eq(c, code),
+            None => {
+                self.by_run = vec![0; code.insts.len()];
+                self.code = Some(Arc::clone(code));
+                true
+            }
+        }
+    }
+
+    /// One whole run starting at instruction `idx` of the adopted code.
+    #[inline(always)]
+    pub fn add_run(&mut self, idx: usize) {
+        self.by_run[idx] += 1;
+    }
+
+    /// Executions per opcode (the table's order).
+    pub fn totals(&self) -> Vec<u64> {
+        let mut t = self.by_op.clone();
+        if let Some(code) = &self.code {
+            for (i, &c) in self.by_run.iter().enumerate().filter(|(_, c)| **c > 0) {
+                let len = code.runs[i] as usize;
+                for inst in code.insts[i..i + len].iter().flatten() {
+                    t[inst.op as usize] += c;
+                }
+            }
+        }
+        t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use machrt_isa::encoding::encode;
+
+    fn code_of(ops: &[Option<Opcode>]) -> Code {
+        let mem = Memory::new();
+        for (i, op) in ops.iter().enumerate() {
+            let word = op.map_or(0, |op| {
+                let mut inst = Inst::new(op);
+                inst.imm = if matches!(op, Opcode::Beq | Opcode::Jal) { 8 } else { 0 };
+                encode(&inst).expect("encodable")
+            });
+            mem.write_bytes(0x8000_0000 + 4 * i as u32, &word.to_le_bytes());
+        }
+        Code::decode_from(&mem, 0x8000_0000, 4 * ops.len() as u32)
+    }
+
+    #[test]
+    fn runs_end_at_branches_stand_alone_at_csrs_and_stop_at_undecoded_words() {
+        use Opcode::*;
+        let c = code_of(&[Some(Addi), Some(Lw), Some(Beq), Some(Add), Some(Csrrs), Some(Add), None, Some(Jal)]);
+        assert_eq!(c.runs, vec![3, 2, 1, 1, 1, 1, 0, 1]);
+        let long = code_of(&[Some(Addi); MAX_RUN + 3]);
+        assert_eq!(long.runs[0] as usize, MAX_RUN);
+        assert_eq!(long.runs[MAX_RUN + 2], 1);
+    }
+
+    #[test]
+    fn folded_runs_count_each_of_their_instructions() {
+        use Opcode::*;
+        let c = Arc::new(code_of(&[Some(Addi), Some(Addi), Some(Beq), Some(Add)]));
+        let mut n = OpCounts::new(machrt_isa::table::INSTRUCTIONS.len());
+        assert!(n.counts_runs_of(&c));
+        assert!(!n.counts_runs_of(&Arc::new((*c).clone())), "another copy is counted one by one");
+        n.add_run(0);
+        n.add_run(0);
+        n.add_run(1);
+        n.add_run(3);
+        n.add(Addi);
+        let t = n.totals();
+        assert_eq!((t[Addi as usize], t[Beq as usize], t[Add as usize]), (6, 3, 1));
     }
 }

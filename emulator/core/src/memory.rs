@@ -12,14 +12,12 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicPtr, AtomicU32, AtomicUsize, Ordering::Acquire, Ordering::Relaxed, Ordering::SeqCst};
 
 const WORDS_PER_PAGE: usize = (PAGE_SIZE / 4) as usize;
-const PAGES_PER_TABLE: usize = 1024;
+/// Pages in the 32-bit space: the page table is one flat array of them, so a lookup is one
+/// load (its untouched parts are never backed by host memory: it is allocated zeroed).
+const PAGES: usize = 1 << 20;
 
 struct Page {
     words: [AtomicU32; WORDS_PER_PAGE],
-}
-
-struct Table {
-    pages: [AtomicPtr<Page>; PAGES_PER_TABLE],
 }
 
 /// A byte address in the board's 32-bit physical space, as the core hands an access to the
@@ -61,7 +59,7 @@ pub enum AmoOp {
 
 /// Sparse, shared physical memory.
 pub struct Memory {
-    tables: Box<[AtomicPtr<Table>]>,
+    pages: Box<[AtomicPtr<Page>; PAGES]>,
     pages_allocated: AtomicUsize,
     /// Reservations of `lr.w`: (word address, thread). Stores consult it only while it is
     /// non-empty, so programs without LR/SC pay one relaxed load per store.
@@ -86,9 +84,11 @@ pub fn mapped(addr: u32) -> bool {
 
 impl Memory {
     pub fn new() -> Memory {
-        let tables = (0..1024).map(|_| AtomicPtr::new(std::ptr::null_mut())).collect();
+        // SAFETY: a null `AtomicPtr` is all zero bits.
+        let pages: Box<[AtomicPtr<Page>]> = unsafe { Box::new_zeroed_slice(PAGES).assume_init() };
+        let Ok(pages) = pages.try_into() else { unreachable!("PAGES entries were allocated") };
         Memory {
-            tables,
+            pages,
             pages_allocated: AtomicUsize::new(0),
             reservations: Mutex::new(Vec::new()),
             reservation_count: AtomicUsize::new(0),
@@ -103,47 +103,31 @@ impl Memory {
     #[inline(always)]
     fn page(&self, addr: u32) -> Option<&Page> {
         // Acquire pairs with the publishing CAS in `alloc_page` (SeqCst, so a release): a
-        // thread that sees the pointer also sees the zeroed table or page behind it. On x86
-        // an acquire load is a plain load.
-        let t = self.tables[(addr >> 22) as usize].load(Acquire);
-        if t.is_null() {
-            return None;
-        }
-        // SAFETY: tables and pages are only ever added (never freed before drop), are
-        // published with a release CAS after being zero-initialised, and are read here with
-        // acquire loads.
-        let p = unsafe { (*t).pages[((addr >> 12) & 1023) as usize].load(Acquire) };
+        // thread that sees the pointer also sees the zeroed page behind it. On x86 an acquire
+        // load is a plain load.
+        let p = self.pages[(addr >> 12) as usize].load(Acquire);
+        // SAFETY: pages are only ever added (never freed before drop), are published with a
+        // release CAS after being zero-initialised, and are read here with acquire loads.
         if p.is_null() { None } else { Some(unsafe { &*p }) }
     }
 
     #[cold]
     fn alloc_page(&self, addr: u32) -> &Page {
-        let slot = &self.tables[(addr >> 22) as usize];
-        let mut t = slot.load(SeqCst);
-        if t.is_null() {
-            let fresh = Box::into_raw(Box::new(Table { pages: std::array::from_fn(|_| AtomicPtr::default()) }));
-            match slot.compare_exchange(std::ptr::null_mut(), fresh, SeqCst, SeqCst) {
-                Ok(_) => t = fresh,
-                Err(existing) => {
-                    // SAFETY: `fresh` was never published.
-                    drop(unsafe { Box::from_raw(fresh) });
-                    t = existing;
-                }
-            }
-        }
-        // SAFETY: as in `page`.
-        let pslot = unsafe { &(*t).pages[((addr >> 12) & 1023) as usize] };
-        let p = pslot.load(SeqCst);
+        let slot = &self.pages[(addr >> 12) as usize];
+        let p = slot.load(SeqCst);
         if !p.is_null() {
+            // SAFETY: as in `page`.
             return unsafe { &*p };
         }
         let fresh = Box::into_raw(Box::new(Page { words: std::array::from_fn(|_| AtomicU32::new(0)) }));
-        match pslot.compare_exchange(std::ptr::null_mut(), fresh, SeqCst, SeqCst) {
+        match slot.compare_exchange(std::ptr::null_mut(), fresh, SeqCst, SeqCst) {
             Ok(_) => {
                 self.pages_allocated.fetch_add(1, Relaxed);
+                // SAFETY: just published; never freed before drop.
                 unsafe { &*fresh }
             }
             Err(existing) => {
+                // SAFETY: `fresh` was never published; `existing` is as in `page`.
                 drop(unsafe { Box::from_raw(fresh) });
                 unsafe { &*existing }
             }
@@ -359,18 +343,11 @@ impl Memory {
 
 impl Drop for Memory {
     fn drop(&mut self) {
-        for t in self.tables.iter() {
-            let t = t.load(SeqCst);
-            if t.is_null() {
-                continue;
-            }
-            // SAFETY: we own every table and page; nothing else refers to them at drop.
-            let table = unsafe { Box::from_raw(t) };
-            for p in table.pages.iter() {
-                let p = p.load(SeqCst);
-                if !p.is_null() {
-                    drop(unsafe { Box::from_raw(p) });
-                }
+        for p in self.pages.iter() {
+            let p = p.load(SeqCst);
+            if !p.is_null() {
+                // SAFETY: we own every page; nothing else refers to them at drop.
+                drop(unsafe { Box::from_raw(p) });
             }
         }
     }

@@ -6,7 +6,7 @@
 use crate::config::BoardConfig;
 use crate::crew::{Crew, StopGuard};
 use crate::shared::BoardMem;
-use machrt_core::code::Code;
+use machrt_core::code::{Code, OpCounts};
 use machrt_core::elf::Program;
 use machrt_core::exec::{self, Env, Stop};
 use machrt_core::hart::{Hart, HartState, ThreadId, ThreadIds};
@@ -33,7 +33,7 @@ pub struct Chip {
     pub stream: StreamUnit,
     live: usize,
     out: Vec<u8>,
-    pub op_counts: Vec<u64>,
+    pub op_counts: OpCounts,
     pub regions: BTreeMap<u32, u64>,
     /// The chip's timing models (latency and contention fidelity).
     pub timing: Option<Box<ChipTiming>>,
@@ -226,7 +226,7 @@ impl Machine {
                 live: per_chip,
                 out: Vec::new(),
                 // Padded past a cache line on both sides of the counts other workers write.
-                op_counts: vec![0; INSTRUCTIONS.len() + 32],
+                op_counts: OpCounts::new(INSTRUCTIONS.len()),
                 regions: BTreeMap::new(),
                 timing: (fidelity != Fidelity::Functional).then(|| {
                     Box::new(ChipTiming::new(
@@ -403,7 +403,7 @@ impl Machine {
         let mut per_opcode = vec![0; INSTRUCTIONS.len()];
         let mut regions = BTreeMap::new();
         for c in &self.chips {
-            for (a, b) in per_opcode.iter_mut().zip(&c.op_counts) {
+            for (a, b) in per_opcode.iter_mut().zip(c.op_counts.totals()) {
                 *a += b;
             }
             for (r, n) in &c.regions {
@@ -611,7 +611,7 @@ impl<'r> RoundCtx<'r> {
             live: *live,
             tohost: self.tohost,
             out,
-            op_counts,
+            counts: op_counts,
             code_range: self.code_range,
             latest_code: self.latest_code,
             regions,
@@ -686,15 +686,19 @@ impl<'r> RoundCtx<'r> {
                 // the opcode count the interpreter took when it began, so that the classes
                 // count executed instructions whatever the interleaving.
                 if let Some(Some(inst)) = h.code.get(h.pc) {
-                    chip.op_counts[inst.op as usize] -= 1;
+                    chip.op_counts.take_back(inst.op);
                 }
             }
             Stop::Exit(code) => h.state = HartState::Exited(code),
             Stop::Parked => h.state = HartState::Parked,
             Stop::Tohost(v) => return Some(Outcome::Tohost(v)),
             Stop::Fault(message) => {
-                let report =
-                    ThreadReport { tid: h.ids.tid, pc: h.pc, instruction: instruction_text(self.mem, h.pc), message };
+                let report = ThreadReport {
+                    tid: h.ids.tid,
+                    pc: h.pc,
+                    instruction: instruction_text(self.mem, h.pc),
+                    message: *message,
+                };
                 return Some(Outcome::Fault(report));
             }
             // A debugger's pause: the thread runs on when the run resumes.

@@ -1,7 +1,7 @@
 //! The interpreter: executes one decoded instruction on a thread's state. One exhaustive match
 //! on the table's opcode enum, so a new row cannot be added without its semantics here.
 
-use crate::code::Code;
+use crate::code::{Code, OpCounts};
 use crate::fpu::{self, Compare, Round};
 use crate::hart::{Cause, Hart};
 use crate::memory::{Addr, AmoOp, Memory};
@@ -25,7 +25,7 @@ pub struct Env<'a> {
     /// Host-service output, flushed by the machine in a fixed order.
     pub out: &'a mut Vec<u8>,
     /// Executions per opcode.
-    pub op_counts: &'a mut [u64],
+    pub counts: &'a mut OpCounts,
     /// The program's code range and the latest decoded copy, for `fence.i`.
     pub code_range: (u32, u32),
     pub latest_code: &'a Mutex<Arc<Code>>,
@@ -40,8 +40,9 @@ pub enum Stop {
     Parked,
     Blocked,
     Tohost(u32),
-    /// The run must end: an unhandled trap or a misused stream instruction.
-    Fault(String),
+    /// The run must end: an unhandled trap or a misused stream instruction. (Boxed, so that
+    /// an instruction's [`Flow`] comes back in two registers.)
+    Fault(Box<String>),
     /// A debugger paused the thread before the instruction at its PC ([`run_watched`]).
     Paused,
 }
@@ -49,6 +50,8 @@ pub enum Stop {
 /// The outcome of one instruction.
 pub enum Flow {
     Next,
+    /// A trap was taken: the PC is the handler's (a straight-line run ends here).
+    Trapped,
     Stop(Stop),
 }
 
@@ -67,9 +70,9 @@ macro_rules! f {
 fn trap(h: &mut Hart, mem: &Memory, cause: Cause, tval: u32) -> Flow {
     mem.clear_reservation(h.ids.tid);
     if h.take_trap(cause, tval) {
-        Flow::Next
+        Flow::Trapped
     } else {
-        Flow::Stop(Stop::Fault(format!("unhandled trap: {} (mtval {tval:#010x})", cause.describe())))
+        Flow::Stop(Stop::Fault(Box::new(format!("unhandled trap: {} (mtval {tval:#010x})", cause.describe()))))
     }
 }
 
@@ -135,10 +138,11 @@ pub fn access(effect: Mem, h: &Hart, inst: &Inst) -> Option<Access> {
 }
 
 fn stream_fault(e: crate::stream::StreamError) -> Flow {
-    Flow::Stop(Stop::Fault(e.0))
+    Flow::Stop(Stop::Fault(Box::new(e.0)))
 }
 
-/// Executes `inst` (at `h.pc`), advancing the PC or taking a trap.
+/// Executes `inst` (at `h.pc`), advancing the PC or taking a trap. The caller counts it
+/// ([`OpCounts`]).
 #[inline(always)]
 pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
     let pc = h.pc;
@@ -146,7 +150,6 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
     let (rd, rs1, rs2) = (inst.rd, inst.rs1, inst.rs2);
     let imm = inst.imm;
     let mem = env.mem;
-    env.op_counts[inst.op as usize] += 1;
     macro_rules! wx {
         ($v:expr) => {{
             let v = $v;
@@ -327,7 +330,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             return match crate::host::host_service(h, mem, env.out, env.regions) {
                 crate::host::Served::Next => Flow::Next,
                 crate::host::Served::Exit(code) => Flow::Stop(Stop::Exit(code)),
-                crate::host::Served::Fault(message) => Flow::Stop(Stop::Fault(message)),
+                crate::host::Served::Fault(message) => Flow::Stop(Stop::Fault(Box::new(message))),
             };
         }
         O::Ebreak => return trap(h, mem, Cause::Breakpoint, pc),
@@ -548,8 +551,9 @@ pub fn run_with_code<W: Observer>(
         if !obs.before(h, idx, &inst) {
             return (n, None);
         }
+        env.counts.add(inst.op);
         match step(h, env, inst) {
-            Flow::Next => {
+            Flow::Next | Flow::Trapped => {
                 n += 1;
                 h.instret += 1;
                 if !obs.after(h, env, pc) || inst.op == O::FenceI {
@@ -572,9 +576,10 @@ pub fn run_with_code<W: Observer>(
 /// an instruction or lies outside the decoded code), for the timed engine: no per-call setup.
 #[inline]
 pub fn run_one(h: &mut Hart, env: &mut Env, inst: Option<Inst>) -> (u64, Option<Stop>) {
-    let Some(inst) = inst else { return run(h, env, 1) };
+    let Some(inst) = inst else { return run_singly(h, env, 1) };
+    env.counts.add(inst.op);
     match step(h, env, inst) {
-        Flow::Next => {
+        Flow::Next | Flow::Trapped => {
             h.instret += 1;
             (1, None)
         }
@@ -587,7 +592,120 @@ pub fn run_one(h: &mut Hart, env: &mut Env, inst: Option<Inst>) -> (u64, Option<
 }
 
 /// Runs up to `budget` instructions; returns how many ran and why it stopped early, if it did.
+///
+/// The functional hot loop: one code lookup per straight-line run ([`Code::runs`]), which
+/// then executes without a per-instruction fetch check, budget check or count, and is
+/// counted once. What does not fit that (a run longer than the budget left, a word outside
+/// the decoded code, code replaced by `fence.i`) goes one instruction at a time.
 pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
+    let code = Arc::clone(&h.code);
+    if !env.counts.counts_runs_of(&code) {
+        return run_singly(h, env, budget);
+    }
+    let mut n = 0;
+    while n < budget {
+        let idx = (h.pc.wrapping_sub(code.base) >> 2) as usize;
+        let len = code.runs.get(idx).copied().unwrap_or(0) as usize;
+        if len == 0 || len as u64 > budget - n {
+            let (ran, stop) = run_singly(h, env, 1);
+            n += ran;
+            if stop.is_some() || ran == 0 {
+                return (n, stop);
+            }
+            continue;
+        }
+        let run = &code.flat[idx..idx + len];
+        let mut done = 0;
+        let mut stop = None;
+        while done < len {
+            let inst = &run[done];
+            match HANDLERS[inst.op as usize](h, env, inst, &mut stop) {
+                Ran::Next => done += 1,
+                Ran::Trapped => {
+                    done += 1;
+                    break;
+                }
+                Ran::Stopped => {
+                    let s = stop.take().expect("a stopped handler leaves its stop");
+                    // A waiting instruction is counted (the machine takes the count back when
+                    // it retries it) but does not retire.
+                    for i in &run[..=done] {
+                        env.counts.add(i.op);
+                    }
+                    let retired = done as u64 + u64::from(s != Stop::Blocked);
+                    h.instret += retired;
+                    return (n + retired, Some(s));
+                }
+            }
+        }
+        if done == len {
+            env.counts.add_run(idx);
+        } else {
+            for i in &run[..done] {
+                env.counts.add(i.op);
+            }
+        }
+        n += done as u64;
+        h.instret += done as u64;
+        if len == 1 && run[0].op == O::FenceI {
+            // fence.i replaced this thread's code: pick up the new copy.
+            return (n, None);
+        }
+    }
+    (n, None)
+}
+
+/// What one instruction did, for the functional loop (a stop's details go to the caller's
+/// slot, so that this comes back in a register).
+#[derive(Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
+enum Ran {
+    Next,
+    Trapped,
+    Stopped,
+}
+
+/// One opcode's [`step`].
+type Handler = fn(&mut Hart, &mut Env, &Inst, &mut Option<Stop>) -> Ran;
+
+/// [`step`] for opcode `OP`, its match folded away. The functional loop calls these through
+/// [`HANDLERS`], so that each opcode's code is a small function of its own: registers are
+/// allocated per opcode, not across the whole match with its 110 arms.
+#[inline(never)]
+fn handle<const OP: u16>(h: &mut Hart, env: &mut Env, inst: &Inst, stop: &mut Option<Stop>) -> Ran {
+    match step(h, env, Inst { op: O::ALL[OP as usize], ..*inst }) {
+        Flow::Next => Ran::Next,
+        Flow::Trapped => Ran::Trapped,
+        Flow::Stop(s) => {
+            *stop = Some(s);
+            Ran::Stopped
+        }
+    }
+}
+
+macro_rules! handlers {
+    ($($v:ident),*) => { [$(handle::<{ O::$v as u16 }> as Handler),*] };
+}
+
+/// Every opcode's handler, indexed by `Opcode as usize`.
+static HANDLERS: [Handler; O::ALL.len()] = machrt_isa::with_opcodes!(handlers);
+
+/// Executes `inst` (at `h.pc`) through its opcode's handler, for the one-at-a-time loop (the
+/// timed engine's loops inline [`step`]: calling the handlers there measured 5% slower).
+#[inline(always)]
+fn dispatch(h: &mut Hart, env: &mut Env, inst: &Inst) -> Flow {
+    let mut stop = None;
+    match HANDLERS[inst.op as usize](h, env, inst, &mut stop) {
+        Ran::Next => Flow::Next,
+        Ran::Trapped => Flow::Trapped,
+        Ran::Stopped => Flow::Stop(stop.expect("a stopped handler leaves its stop")),
+    }
+}
+
+/// [`run_watched`] without a watch, kept out of [`run`] so that the hot loop holds the one
+/// inlined copy of [`step`].
+#[inline(never)]
+fn run_singly(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
     run_watched(h, env, budget, &mut NoWatch)
 }
 
@@ -607,8 +725,9 @@ impl Watch for NoWatch {
     }
 }
 
-/// [`run`], pausing where `watch` says: then it returns [`Stop::Paused`] with the thread
-/// before the instruction at its PC, which runs first when the thread is run again.
+/// [`run`] one instruction at a time, pausing where `watch` says: then it returns
+/// [`Stop::Paused`] with the thread before the instruction at its PC, which runs first when
+/// the thread is run again.
 #[inline(always)]
 pub fn run_watched<W: Watch>(h: &mut Hart, env: &mut Env, budget: u64, watch: &mut W) -> (u64, Option<Stop>) {
     let code = Arc::clone(&h.code);
@@ -651,8 +770,9 @@ pub fn run_watched<W: Watch>(h: &mut Hart, env: &mut Env, budget: u64, watch: &m
                 }
             },
         };
-        match step(h, env, inst) {
-            Flow::Next => {
+        env.counts.add(inst.op);
+        match dispatch(h, env, &inst) {
+            Flow::Next | Flow::Trapped => {
                 n += 1;
                 h.instret += 1;
                 if inst.op == O::FenceI {
