@@ -520,16 +520,18 @@ pub struct WorkAreas {
 }
 
 /// Lays out the kernels' work areas past the frame buffer for a board of `chips` chips and
-/// `threads` threads, with or without a hit log, and writes their addresses into the launch
-/// block. Everything in them starts as zero.
-pub fn place_work_areas(image: &mut Image, chips: u32, threads: u32, hit_log: bool) -> Result<WorkAreas, LayoutError> {
+/// `threads` threads, with or without a hit log: the launch block with their addresses
+/// written in, and where they are. Everything in them starts as zero.
+pub fn place_work_areas(
+    image: &Image,
+    chips: u32,
+    threads: u32,
+    hit_log: bool,
+) -> Result<(Vec<u8>, WorkAreas), LayoutError> {
     let areas = work_areas(image, chips, threads, hit_log)?;
-    put(
-        &mut image.launch,
-        lb::PATHS as usize,
-        &u32s(&[areas.paths, areas.work_counters, areas.ray_counters, areas.hit_log]),
-    );
-    Ok(areas)
+    let mut launch = image.launch.clone();
+    put(&mut launch, lb::PATHS as usize, &u32s(&[areas.paths, areas.work_counters, areas.ray_counters, areas.hit_log]));
+    Ok((launch, areas))
 }
 
 /// Where [`place_work_areas`] would put the work areas, or why they do not fit.

@@ -5,6 +5,7 @@
 pub mod asm;
 pub mod bvh;
 pub mod csrc;
+pub mod generate;
 pub mod layout;
 pub mod mesh;
 pub mod pcg;

@@ -17,7 +17,8 @@ const DEFAULT_MTL: &str = include_str!("../scenes/cornell-box/CornellBox-Origina
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
 struct SceneFile {
-    obj: String,
+    /// The main OBJ; a scene of generated geometry alone may leave it out.
+    obj: Option<String>,
     camera: CameraFile,
     image: ImageFile,
     #[serde(default)]
@@ -31,6 +32,9 @@ struct SceneFile {
     /// More OBJs placed in the scene (the dragon in the Cornell box or in Sponza).
     #[serde(default, rename = "object")]
     objects: Vec<ObjectFile>,
+    /// Generated geometry (`generate.rs`).
+    #[serde(default)]
+    generate: Vec<crate::generate::SphereField>,
 }
 
 /// An OBJ added to the scene, scaled then moved.
@@ -285,7 +289,11 @@ impl Scene {
                 let first = parts.next()?;
                 let mut item = d.get(first)?;
                 for p in parts {
-                    item = item.get_ref().as_table()?.get(p)?;
+                    // A number steps into an array of tables (`generate.0.count`).
+                    item = match p.parse::<usize>() {
+                        Ok(i) => item.get_ref().as_array()?.get(i)?,
+                        Err(_) => item.get_ref().as_table()?.get(p)?,
+                    };
                 }
                 Some(item.span())
             });
@@ -347,8 +355,38 @@ impl Scene {
                 format!("`treelets.size` is {} bytes; allowed 4096..=1048576 (4 KB to 1 MB)", file.treelets.size),
             ));
         }
-        let obj_path: PathBuf = dir.join(&file.obj);
-        let mut mesh = load_obj(&obj_path, src).map_err(|e| err(at("obj"), e.to_string()))?;
+        let mut mesh = match &file.obj {
+            Some(obj) => {
+                let obj_path: PathBuf = dir.join(obj);
+                load_obj(&obj_path, src).map_err(|e| err(at("obj"), e.to_string()))?
+            }
+            None if file.generate.is_empty() => {
+                return Err(err(name, "the scene has no geometry: give `obj`, or at least one [[generate]]"));
+            }
+            None => Mesh::default(),
+        };
+        let mut generated = 0;
+        for (i, g) in file.generate.iter().enumerate() {
+            let here = |key: &str| format!("{} (generate {})", at(&format!("generate.{i}.{key}")), i + 1);
+            if let Err((key, message)) = g.check() {
+                return Err(err(here(key), message));
+            }
+            generated += g.triangles();
+            if generated > crate::generate::MAX_GENERATED_TRIANGLES {
+                return Err(err(
+                    here("count"),
+                    format!(
+                        "the [[generate]] entries make {generated} triangles so far; at most {} in a scene",
+                        crate::generate::MAX_GENERATED_TRIANGLES
+                    ),
+                ));
+            }
+            let id = mesh.materials.len() as u32;
+            mesh.materials.push(Material { name: format!("(generate {})", i + 1), kd: g.kd, ke: [0.0; 3] });
+            let tris = g.build();
+            mesh.material.extend(std::iter::repeat_n(id, tris.len()));
+            mesh.triangles.extend(tris);
+        }
         for (i, o) in file.objects.iter().enumerate() {
             let here = || format!("{} (object {})", at("object"), i + 1);
             if !(o.scale.is_finite() && o.scale > 0.0) || o.translate.iter().any(|v| !v.is_finite()) {

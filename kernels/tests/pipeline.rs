@@ -258,3 +258,30 @@ fn objects_are_added_scaled_then_moved() {
     let e = with("[[object]]\nobj = \"m.obj\"\nrotate = 1.0\n").unwrap_err();
     assert!(e.contains("unknown field `rotate`"), "{e}");
 }
+
+#[test]
+fn generated_spheres_stand_alone_or_join_an_obj() {
+    let field = "[[generate]]\nkind = \"spheres\"\ncount = 3\nsubdivisions = 1\nmin = [0.0, 0.0, 0.0]\nmax = [1.0, 1.0, 1.0]\nradius = [0.1, 0.2]\nkd = [0.5, 0.5, 0.5]\n";
+    let s = scene_with("gen-obj", &format!("{TOML}{field}"), CUBE_OBJ, MTL).unwrap();
+    assert_eq!(s.mesh.triangles.len(), 2 + 3 * 80);
+    assert_eq!(s.mesh.materials.last().map(|m| m.kd), Some([0.5; 3]));
+    // Without an OBJ, with a light of its own.
+    let light =
+        "[[light]]\nvertices = [[0.0, 2.0, 0.0], [1.0, 2.0, 0.0], [1.0, 2.0, 1.0]]\nradiance = [1.0, 1.0, 1.0]\n";
+    let alone = format!("{}{field}{light}", TOML.replace("obj = \"m.obj\"\n", ""));
+    let s = scene_with("gen-alone", &alone, CUBE_OBJ, MTL).unwrap();
+    assert_eq!(s.mesh.triangles.len(), 3 * 80 + 1);
+    let e = scene_with("gen-none", &TOML.replace("obj = \"m.obj\"\n", ""), CUBE_OBJ, MTL).unwrap_err();
+    assert!(e.contains("no geometry"), "{e}");
+    let e = scene_with(
+        "gen-bad",
+        &format!("{TOML}{}", field.replace("subdivisions = 1", "subdivisions = 9")),
+        CUBE_OBJ,
+        MTL,
+    )
+    .unwrap_err();
+    assert!(e.contains("s.toml:15:16 (generate 1)") && e.contains("`subdivisions` is 9; allowed 0..=6"), "{e}");
+    let e = scene_with("gen-kind", &format!("{TOML}{}", field.replace("\"spheres\"", "\"cubes\"")), CUBE_OBJ, MTL)
+        .unwrap_err();
+    assert!(e.contains("unknown variant `cubes`"), "{e}");
+}

@@ -217,11 +217,13 @@ pub fn simulate_run(
 ) -> Result<FrameRun, FrameError> {
     let board = opts.board.clone();
     let (chips, threads) = (board.board.chips, board.threads());
-    let mut image = prepared.image.clone();
-    let areas = layout::place_work_areas(&mut image, chips, threads, opts.hit_log)?;
+    // The scene's own bytes are written from the prepared image, not copied (a large scene's
+    // are most of the host memory a run uses).
+    let image = &prepared.image;
+    let (launch, areas) = layout::place_work_areas(image, chips, threads, opts.hit_log)?;
     let mut m = Machine::new(board.clone(), program)?;
     m.mem.write_bytes(SCENE_BASE, &image.scene);
-    m.mem.write_bytes(LAUNCH_BLOCK, &image.launch);
+    m.mem.write_bytes(LAUNCH_BLOCK, &launch);
     if opts.cache_trace
         && let Some(t) = m.chips[0].timing.as_mut()
     {
