@@ -11,6 +11,10 @@ use serde::Deserialize;
 /// host memory and time spent before it can.
 pub const MAX_GENERATED_TRIANGLES: u64 = 20_000_000;
 
+/// The largest magnitude of `min`, `max` and `radius`: a vertex, a centre plus a radius, then
+/// stays well inside binary32.
+pub const MAX_COORDINATE: f32 = 1e30;
+
 /// The deepest icosphere subdivision (20 x 4^6 = 81,920 triangles a sphere).
 pub const MAX_SUBDIVISIONS: u32 = 6;
 
@@ -66,8 +70,11 @@ impl SphereField {
                 ),
             ));
         }
-        if self.min.iter().chain(&self.max).chain(&self.radius).any(|v| !v.is_finite()) {
-            return Err(("min", "`min`, `max` and `radius` must be finite numbers".into()));
+        let fields: [(&'static str, &[f32]); 3] = [("min", &self.min), ("max", &self.max), ("radius", &self.radius)];
+        for (key, values) in fields {
+            if values.iter().any(|v| v.is_nan() || v.abs() > MAX_COORDINATE) {
+                return Err((key, format!("`{key}` must hold numbers within ±{MAX_COORDINATE:e}")));
+            }
         }
         if (0..3).any(|i| self.min[i] > self.max[i]) {
             return Err(("max", "`max` must be at least `min` on every axis".into()));
@@ -237,6 +244,8 @@ mod tests {
         assert_eq!(SphereField { radius: [0.2, 0.1], ..field(1, 1) }.check().unwrap_err().0, "radius");
         assert_eq!(SphereField { max: [-2.0, 1.0, 1.0], ..field(1, 1) }.check().unwrap_err().0, "max");
         assert_eq!(SphereField { kd: [1.5, 0.0, 0.0], ..field(1, 1) }.check().unwrap_err().0, "kd");
+        assert_eq!(SphereField { radius: [0.1, f32::NAN], ..field(1, 1) }.check().unwrap_err().0, "radius");
+        assert_eq!(SphereField { max: [1.0, 2e30, 1.0], ..field(1, 1) }.check().unwrap_err().0, "max");
         assert!(field(3, 2).check().is_ok());
     }
 }
