@@ -4,8 +4,9 @@
 //! `fence.i`, as the ISA allows).
 //!
 //! Each decoded word also knows the straight-line run that starts at it: how many
-//! instructions execute one after another from there when none of them traps. The functional
-//! interpreter runs a whole run per lookup and counts it once ([`OpCounts`]).
+//! instructions follow one another in memory from there up to a jump, the longest stretch the
+//! functional interpreter may run per lookup. A taken branch or a trap leaves it early. Each
+//! run is counted once however far it went ([`OpCounts`]).
 
 use crate::memory::Memory;
 use machrt_isa::encoding::{Inst, decode};
@@ -31,9 +32,9 @@ pub struct Code {
 /// How an instruction sits in a straight-line run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RunPlace {
-    /// Any place: the next instruction follows it.
+    /// Any place: the next instruction follows it, or (a taken branch) the run ends there.
     Inside,
-    /// Last: it may go elsewhere (branches and jumps).
+    /// Last: it goes elsewhere (jumps).
     Last,
     /// A run of its own: it reads or changes what a run keeps for its end (the retired
     /// instruction count read by CSRs and host services), or it may wait or replace the code.
@@ -47,7 +48,7 @@ pub fn run_place(op: Opcode) -> RunPlace {
         return RunPlace::Alone;
     }
     match s.class {
-        TimingClass::Branch | TimingClass::Jump => RunPlace::Last,
+        TimingClass::Jump => RunPlace::Last,
         TimingClass::Csr | TimingClass::System | TimingClass::Fence => RunPlace::Alone,
         _ => RunPlace::Inside,
     }
@@ -84,21 +85,26 @@ impl Code {
     }
 }
 
-/// A chip's executed-instruction counts by opcode. Single instructions are counted by opcode;
-/// whole straight-line runs of the chip's code by where they start, folded into opcodes when
-/// read, so the interpreter pays one increment a run instead of one an instruction.
+/// A chip's executed-instruction counts by opcode. Single instructions are counted by opcode.
+/// Straight-line runs of the chip's code are counted as a difference array, by the index of
+/// their first and of their last executed instruction, and folded into opcodes when read: the
+/// interpreter pays two increments a run instead of one an instruction, however far the run
+/// went.
 #[derive(Clone, Default)]
 pub struct OpCounts {
     by_op: Vec<u64>,
-    /// The code `by_run` indexes (the first a thread ran; a thread that replaced its code with
-    /// `fence.i` is counted instruction by instruction).
+    /// The code the run counts index (the first a thread ran; a thread that replaced its code
+    /// with `fence.i` is counted instruction by instruction).
     code: Option<Arc<Code>>,
-    by_run: Vec<u64>,
+    /// Runs that began at each instruction.
+    entered: Vec<u64>,
+    /// Runs whose last executed instruction was each instruction.
+    left: Vec<u64>,
 }
 
 impl OpCounts {
     pub fn new(opcodes: usize) -> OpCounts {
-        OpCounts { by_op: vec![0; opcodes], code: None, by_run: Vec::new() }
+        OpCounts { by_op: vec![0; opcodes], code: None, entered: Vec::new(), left: Vec::new() }
     }
 
     /// One execution of `op`.
@@ -118,28 +124,35 @@ impl OpCounts {
         match &self.code {
             Some(c) => Arc::ptr_eq(c, code),
             None => {
-                self.by_run = vec![0; code.insts.len()];
+                self.entered = vec![0; code.insts.len()];
+                self.left = vec![0; code.insts.len()];
                 self.code = Some(Arc::clone(code));
                 true
             }
         }
     }
 
-    /// One whole run starting at instruction `idx` of the adopted code.
+    /// One execution of the `done` (at least one) instructions of the adopted code from
+    /// instruction `idx` on.
     #[inline(always)]
-    pub fn add_run(&mut self, idx: usize) {
-        self.by_run[idx] += 1;
+    pub fn add_run(&mut self, idx: usize, done: usize) {
+        self.entered[idx] += 1;
+        self.left[idx + done - 1] += 1;
     }
 
     /// Executions per opcode (the table's order).
     pub fn totals(&self) -> Vec<u64> {
         let mut t = self.by_op.clone();
         if let Some(code) = &self.code {
-            for (i, &c) in self.by_run.iter().enumerate().filter(|(_, c)| **c > 0) {
-                let len = code.runs[i] as usize;
-                for inst in code.insts[i..i + len].iter().flatten() {
-                    t[inst.op as usize] += c;
+            // Runs covering instruction i: those that began at or before it, less those
+            // that ended before it.
+            let mut covering = 0u64;
+            for ((inst, entered), left) in code.insts.iter().zip(&self.entered).zip(&self.left) {
+                covering += entered;
+                if let Some(inst) = inst {
+                    t[inst.op as usize] += covering;
                 }
+                covering -= left;
             }
         }
         t
@@ -165,10 +178,12 @@ mod tests {
     }
 
     #[test]
-    fn runs_end_at_branches_stand_alone_at_csrs_and_stop_at_undecoded_words() {
+    fn runs_end_at_jumps_stand_alone_at_csrs_and_stop_at_undecoded_words() {
         use Opcode::*;
         let c = code_of(&[Some(Addi), Some(Lw), Some(Beq), Some(Add), Some(Csrrs), Some(Add), None, Some(Jal)]);
-        assert_eq!(c.runs, vec![3, 2, 1, 1, 1, 1, 0, 1]);
+        assert_eq!(c.runs, vec![4, 3, 2, 1, 1, 1, 0, 1]);
+        let j = code_of(&[Some(Addi), Some(Jal), Some(Add)]);
+        assert_eq!(j.runs, vec![2, 1, 1], "a jump ends its run");
         let long = code_of(&[Some(Addi); MAX_RUN + 3]);
         assert_eq!(long.runs[0] as usize, MAX_RUN);
         assert_eq!(long.runs[MAX_RUN + 2], 1);
@@ -181,12 +196,13 @@ mod tests {
         let mut n = OpCounts::new(machrt_isa::table::INSTRUCTIONS.len());
         assert!(n.counts_runs_of(&c));
         assert!(!n.counts_runs_of(&Arc::new((*c).clone())), "another copy is counted one by one");
-        n.add_run(0);
-        n.add_run(0);
-        n.add_run(1);
-        n.add_run(3);
+        n.add_run(0, 3); // left at the taken branch
+        n.add_run(0, 4);
+        n.add_run(1, 3);
+        n.add_run(3, 1);
+        n.add_run(1, 1); // a trap at the second instruction
         n.add(Addi);
         let t = n.totals();
-        assert_eq!((t[Addi as usize], t[Beq as usize], t[Add as usize]), (6, 3, 1));
+        assert_eq!((t[Addi as usize], t[Beq as usize], t[Add as usize]), (7, 3, 3));
     }
 }

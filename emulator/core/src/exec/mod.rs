@@ -50,6 +50,8 @@ pub enum Stop {
 /// The outcome of one instruction.
 pub enum Flow {
     Next,
+    /// A conditional branch was taken (a straight-line run ends here; jumps end theirs anyway).
+    Taken,
     /// A trap was taken: the PC is the handler's (a straight-line run ends here).
     Trapped,
     Stop(Stop),
@@ -168,9 +170,9 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
                     return trap(h, mem, Cause::InstructionMisaligned, t);
                 }
                 h.pc = t;
-            } else {
-                h.pc = next;
+                return Flow::Taken;
             }
+            h.pc = next;
             return Flow::Next;
         }};
     }
@@ -553,7 +555,7 @@ pub fn run_with_code<W: Observer>(
         }
         env.counts.add(inst.op);
         match step(h, env, inst) {
-            Flow::Next | Flow::Trapped => {
+            Flow::Next | Flow::Taken | Flow::Trapped => {
                 n += 1;
                 h.instret += 1;
                 if !obs.after(h, env, pc) || inst.op == O::FenceI {
@@ -579,7 +581,7 @@ pub fn run_one(h: &mut Hart, env: &mut Env, inst: Option<Inst>) -> (u64, Option<
     let Some(inst) = inst else { return run_singly(h, env, 1) };
     env.counts.add(inst.op);
     match step(h, env, inst) {
-        Flow::Next | Flow::Trapped => {
+        Flow::Next | Flow::Taken | Flow::Trapped => {
             h.instret += 1;
             (1, None)
         }
@@ -621,7 +623,7 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
             let inst = &run[done];
             match HANDLERS[inst.op as usize](h, env, inst, &mut stop) {
                 Ran::Next => done += 1,
-                Ran::Trapped => {
+                Ran::Left => {
                     done += 1;
                     break;
                 }
@@ -638,13 +640,7 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
                 }
             }
         }
-        if done == len {
-            env.counts.add_run(idx);
-        } else {
-            for i in &run[..done] {
-                env.counts.add(i.op);
-            }
-        }
+        env.counts.add_run(idx, done);
         n += done as u64;
         h.instret += done as u64;
         if len == 1 && run[0].op == O::FenceI {
@@ -661,7 +657,8 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
 #[repr(u8)]
 enum Ran {
     Next,
-    Trapped,
+    /// A taken branch or a trap: the run ends after this instruction.
+    Left,
     Stopped,
 }
 
@@ -675,7 +672,7 @@ type Handler = fn(&mut Hart, &mut Env, &Inst, &mut Option<Stop>) -> Ran;
 fn handle<const OP: u16>(h: &mut Hart, env: &mut Env, inst: &Inst, stop: &mut Option<Stop>) -> Ran {
     match step(h, env, Inst { op: O::ALL[OP as usize], ..*inst }) {
         Flow::Next => Ran::Next,
-        Flow::Trapped => Ran::Trapped,
+        Flow::Taken | Flow::Trapped => Ran::Left,
         Flow::Stop(s) => {
             *stop = Some(s);
             Ran::Stopped
@@ -697,7 +694,8 @@ fn dispatch(h: &mut Hart, env: &mut Env, inst: &Inst) -> Flow {
     let mut stop = None;
     match HANDLERS[inst.op as usize](h, env, inst, &mut stop) {
         Ran::Next => Flow::Next,
-        Ran::Trapped => Flow::Trapped,
+        // The one-at-a-time loops treat a taken branch and a trap alike.
+        Ran::Left => Flow::Taken,
         Ran::Stopped => Flow::Stop(stop.expect("a stopped handler leaves its stop")),
     }
 }
@@ -772,7 +770,7 @@ pub fn run_watched<W: Watch>(h: &mut Hart, env: &mut Env, budget: u64, watch: &m
         };
         env.counts.add(inst.op);
         match dispatch(h, env, &inst) {
-            Flow::Next | Flow::Trapped => {
+            Flow::Next | Flow::Taken | Flow::Trapped => {
                 n += 1;
                 h.instret += 1;
                 if inst.op == O::FenceI {
