@@ -1,7 +1,7 @@
 //! The interpreter: executes one decoded instruction on a thread's state. One exhaustive match
 //! on the table's opcode enum, so a new row cannot be added without its semantics here.
 
-use crate::code::{Code, OpCounts};
+use crate::code::{Code, MAX_RUN, OpCounts};
 use crate::fpu::{self, Compare, Round};
 use crate::hart::{Cause, Hart};
 use crate::memory::{Addr, AmoOp, Memory};
@@ -596,9 +596,9 @@ pub fn run_one(h: &mut Hart, env: &mut Env, inst: Option<Inst>) -> (u64, Option<
 /// Runs up to `budget` instructions; returns how many ran and why it stopped early, if it did.
 ///
 /// The functional hot loop: one code lookup per straight-line run ([`Code::runs`]), which
-/// then executes without a per-instruction fetch check, budget check or count, and is
-/// counted once. What does not fit that (a run longer than the budget left, a word outside
-/// the decoded code, code replaced by `fence.i`) goes one instruction at a time.
+/// then executes without a per-instruction fetch check, budget check or count (as far as the
+/// budget goes), and is counted once. A word outside the decoded code and code replaced by
+/// `fence.i` go one instruction at a time.
 pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
     let code = Arc::clone(&h.code);
     if !env.counts.counts_runs_of(&code) {
@@ -607,8 +607,10 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
     let mut n = 0;
     while n < budget {
         let idx = (h.pc.wrapping_sub(code.base) >> 2) as usize;
-        let len = code.runs.get(idx).copied().unwrap_or(0) as usize;
-        if len == 0 || len as u64 > budget - n {
+        let whole = code.runs.get(idx).copied().unwrap_or(0) as usize;
+        // A run longer than the budget left runs as far as the budget goes.
+        let len = whole.min((budget - n).min(MAX_RUN as u64) as usize);
+        if len == 0 {
             let (ran, stop) = run_singly(h, env, 1);
             n += ran;
             if stop.is_some() || ran == 0 {
