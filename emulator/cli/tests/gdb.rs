@@ -13,6 +13,14 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().expect("the workspace")
 }
 
+/// A fresh, empty scratch folder.
+fn scratch(name: &str) -> PathBuf {
+    let d = root().join("target/test-scratch").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
 /// Eight threads each count to 5 and print their sum with their thread id (host service 1).
 const PROGRAM: &str = "
 	.globl _start
@@ -82,9 +90,7 @@ fn gdb_multiarch_breaks_steps_reads_and_continues() {
     if !have_gdb() {
         return;
     }
-    let d = root().join("target/test-scratch/gdb");
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
+    let d = scratch("gdb");
     let (src, prog) = (d.join("p.s"), d.join("p"));
     std::fs::write(&src, PROGRAM).unwrap();
     let machrt = env!("CARGO_BIN_EXE_machrt");
@@ -143,9 +149,7 @@ fn gdb_multiarch_debugs_a_frame() {
     if !have_gdb() {
         return;
     }
-    let d = root().join("target/test-scratch/gdb-frame");
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
+    let d = scratch("gdb-frame");
     let kernel = d.join("conventional");
     let machrt = env!("CARGO_BIN_EXE_machrt");
     let o = Command::new(machrt)

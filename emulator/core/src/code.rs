@@ -31,7 +31,7 @@ pub struct Code {
 
 /// How an instruction sits in a straight-line run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RunPlace {
+enum RunPlace {
     /// Any place: the next instruction follows it, or (a taken branch) the run ends there.
     Inside,
     /// Last: it goes elsewhere (jumps).
@@ -42,7 +42,7 @@ pub enum RunPlace {
 }
 
 /// Where `op` may stand in a run, from its timing class and effects in the table.
-pub fn run_place(op: Opcode) -> RunPlace {
+fn run_place(op: Opcode) -> RunPlace {
     let s = op.spec();
     if s.effects.waits {
         return RunPlace::Alone;
@@ -90,7 +90,12 @@ impl Code {
 /// their first and of their last executed instruction, and folded into opcodes when read: the
 /// interpreter pays two increments a run instead of one an instruction, however far the run
 /// went.
-#[derive(Clone, Default)]
+/// Words of padding after each count array: the chips' counts are written by different host
+/// workers, and padding past a cache line (and the line the hardware prefetches beside it)
+/// keeps one chip's arrays off the lines of another's.
+const PAD: usize = 16;
+
+#[derive(Clone)]
 pub struct OpCounts {
     by_op: Vec<u64>,
     /// The code the run counts index (the first a thread ran; a thread that replaced its code
@@ -104,7 +109,7 @@ pub struct OpCounts {
 
 impl OpCounts {
     pub fn new(opcodes: usize) -> OpCounts {
-        OpCounts { by_op: vec![0; opcodes], code: None, entered: Vec::new(), left: Vec::new() }
+        OpCounts { by_op: vec![0; opcodes + PAD], code: None, entered: Vec::new(), left: Vec::new() }
     }
 
     /// One execution of `op`.
@@ -124,8 +129,8 @@ impl OpCounts {
         match &self.code {
             Some(c) => Arc::ptr_eq(c, code),
             None => {
-                self.entered = vec![0; code.insts.len()];
-                self.left = vec![0; code.insts.len()];
+                self.entered = vec![0; code.insts.len() + PAD];
+                self.left = vec![0; code.insts.len() + PAD];
                 self.code = Some(Arc::clone(code));
                 true
             }
@@ -142,7 +147,7 @@ impl OpCounts {
 
     /// Executions per opcode (the table's order).
     pub fn totals(&self) -> Vec<u64> {
-        let mut t = self.by_op.clone();
+        let mut t = self.by_op[..self.by_op.len() - PAD].to_vec();
         if let Some(code) = &self.code {
             // Runs covering instruction i: those that began at or before it, less those
             // that ended before it.

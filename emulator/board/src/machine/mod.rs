@@ -225,7 +225,6 @@ impl Machine {
                 stream,
                 live: per_chip,
                 out: Vec::new(),
-                // Padded past a cache line on both sides of the counts other workers write.
                 op_counts: OpCounts::new(INSTRUCTIONS.len()),
                 regions: BTreeMap::new(),
                 timing: (fidelity != Fidelity::Functional).then(|| {

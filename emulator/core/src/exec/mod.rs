@@ -50,10 +50,9 @@ pub enum Stop {
 /// The outcome of one instruction.
 pub enum Flow {
     Next,
-    /// A conditional branch was taken (a straight-line run ends here; jumps end theirs anyway).
-    Taken,
-    /// A trap was taken: the PC is the handler's (a straight-line run ends here).
-    Trapped,
+    /// A conditional branch was taken or a trap was: the PC is elsewhere than the next
+    /// instruction, so a straight-line run ends here (jumps end theirs anyway).
+    Left,
     Stop(Stop),
 }
 
@@ -72,7 +71,7 @@ macro_rules! f {
 fn trap(h: &mut Hart, mem: &Memory, cause: Cause, tval: u32) -> Flow {
     mem.clear_reservation(h.ids.tid);
     if h.take_trap(cause, tval) {
-        Flow::Trapped
+        Flow::Left
     } else {
         Flow::Stop(Stop::Fault(Box::new(format!("unhandled trap: {} (mtval {tval:#010x})", cause.describe()))))
     }
@@ -170,7 +169,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
                     return trap(h, mem, Cause::InstructionMisaligned, t);
                 }
                 h.pc = t;
-                return Flow::Taken;
+                return Flow::Left;
             }
             h.pc = next;
             return Flow::Next;
@@ -555,7 +554,7 @@ pub fn run_with_code<W: Observer>(
         }
         env.counts.add(inst.op);
         match step(h, env, inst) {
-            Flow::Next | Flow::Taken | Flow::Trapped => {
+            Flow::Next | Flow::Left => {
                 n += 1;
                 h.instret += 1;
                 if !obs.after(h, env, pc) || inst.op == O::FenceI {
@@ -581,7 +580,7 @@ pub fn run_one(h: &mut Hart, env: &mut Env, inst: Option<Inst>) -> (u64, Option<
     let Some(inst) = inst else { return run_singly(h, env, 1) };
     env.counts.add(inst.op);
     match step(h, env, inst) {
-        Flow::Next | Flow::Taken | Flow::Trapped => {
+        Flow::Next | Flow::Left => {
             h.instret += 1;
             (1, None)
         }
@@ -674,7 +673,7 @@ type Handler = fn(&mut Hart, &mut Env, &Inst, &mut Option<Stop>) -> Ran;
 fn handle<const OP: u16>(h: &mut Hart, env: &mut Env, inst: &Inst, stop: &mut Option<Stop>) -> Ran {
     match step(h, env, Inst { op: O::ALL[OP as usize], ..*inst }) {
         Flow::Next => Ran::Next,
-        Flow::Taken | Flow::Trapped => Ran::Left,
+        Flow::Left => Ran::Left,
         Flow::Stop(s) => {
             *stop = Some(s);
             Ran::Stopped
@@ -696,14 +695,13 @@ fn dispatch(h: &mut Hart, env: &mut Env, inst: &Inst) -> Flow {
     let mut stop = None;
     match HANDLERS[inst.op as usize](h, env, inst, &mut stop) {
         Ran::Next => Flow::Next,
-        // The one-at-a-time loops treat a taken branch and a trap alike.
-        Ran::Left => Flow::Taken,
+        Ran::Left => Flow::Left,
         Ran::Stopped => Flow::Stop(stop.expect("a stopped handler leaves its stop")),
     }
 }
 
-/// [`run_watched`] without a watch, kept out of [`run`] so that the hot loop holds the one
-/// inlined copy of [`step`].
+/// [`run_watched`] without a watch, out of line: the functional loop's slow way (words outside
+/// the decoded code, code replaced by `fence.i`) and the timed engine's undecoded words.
 #[inline(never)]
 fn run_singly(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
     run_watched(h, env, budget, &mut NoWatch)
@@ -772,7 +770,7 @@ pub fn run_watched<W: Watch>(h: &mut Hart, env: &mut Env, budget: u64, watch: &m
         };
         env.counts.add(inst.op);
         match dispatch(h, env, &inst) {
-            Flow::Next | Flow::Taken | Flow::Trapped => {
+            Flow::Next | Flow::Left => {
                 n += 1;
                 h.instret += 1;
                 if inst.op == O::FenceI {
