@@ -439,6 +439,30 @@ fn timed_runs_do_not_depend_on_host_workers() {
     }
 }
 
+/// A profiled run times every instruction the full way; without a profile, plain
+/// instructions take the engine's short way. Both must give the same timing.
+#[test]
+fn the_engines_short_way_times_as_the_full_way_does() {
+    use machrt::timing::Fidelity;
+    let p = bumpy(24, 24);
+    for arch in [Arch::MachRt, Arch::Conventional, Arch::DualStreaming] {
+        let run = |profile: bool| {
+            let mut o = options(arch, 4);
+            o.board.board.tms_per_chip = 2;
+            o.board.run.fidelity = Fidelity::Contention;
+            o.board.timing.profile = profile;
+            simulate(&p, &o).unwrap()
+        };
+        let (full, short) = (run(true), run(false));
+        assert!(full.profile.is_some() && short.profile.is_none(), "{arch:?}");
+        let (tf, ts) = (full.timing.unwrap(), short.timing.unwrap());
+        assert_eq!(tf.cycles, ts.cycles, "{arch:?}");
+        assert_eq!(tf.stats.values, ts.stats.values, "{arch:?}");
+        assert_eq!(tf.summary, ts.summary, "{arch:?}");
+        assert_eq!(full.stats.per_thread, short.stats.per_thread, "{arch:?}");
+    }
+}
+
 /// The figures' rules hold on a timed frame, and a figure that breaks one is reported.
 #[test]
 fn the_figures_rules_catch_a_broken_figure() {

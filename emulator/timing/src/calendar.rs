@@ -153,9 +153,32 @@ impl CalendarSet {
         }
     }
 
+    /// Takes cycle `t` of resource `k` if it is free and within the calendar's memory; else
+    /// takes nothing and says so. The one-cycle request at its own cycle is most of the
+    /// engine's traffic (an instruction-cache bank per instruction, a cache bank per access):
+    /// one word read and written, where `earliest` and `take` would each work out the word.
+    #[inline(always)]
+    pub fn try_take_one(&mut self, k: usize, t: Cycle) -> bool {
+        let s = t.get();
+        if s < self.base || s - self.base >= HORIZON {
+            return false;
+        }
+        let i = (s % HORIZON) as usize;
+        let bit = 1u64 << (i % 64);
+        let word = &mut self.bits[(i / 64) * self.n + k];
+        if *word & bit != 0 {
+            return false;
+        }
+        *word |= bit;
+        true
+    }
+
     /// Takes the earliest `len` free cycles of resource `k` at or after `t`; returns the first.
     #[inline]
     pub fn reserve(&mut self, k: usize, t: Cycle, len: u32) -> Cycle {
+        if len == 1 && self.try_take_one(k, t) {
+            return t;
+        }
         let s = self.earliest(k, t, len);
         self.take(k, s, len);
         s
@@ -242,6 +265,40 @@ mod tests {
         // Wrapping around the ring forgets the past.
         c.advance(Cycle(100 + 3 * HORIZON));
         assert_eq!(c.reserve(Cycle(100 + 3 * HORIZON), 1).get(), 100 + 3 * HORIZON);
+    }
+
+    #[test]
+    fn taking_one_cycle_at_once_agrees_with_the_search() {
+        // Against earliest + take on the same requests: taken, free, before the base,
+        // beyond the horizon, at word edges.
+        let (mut a, mut b) = (CalendarSet::new(3), CalendarSet::new(3));
+        a.advance(Cycle(1000));
+        b.advance(Cycle(1000));
+        for (k, t) in [
+            (1, 1000),
+            (1, 1000),
+            (1, 1063),
+            (1, 1064),
+            (2, 1063),
+            (0, 999),
+            (1, 1000 + HORIZON),
+            (1, 999 + HORIZON),
+            (1, 1001),
+        ] {
+            let t = Cycle(t);
+            let s = b.earliest(k, t, 1);
+            let free = s == t && t.get() < 1000 + HORIZON;
+            assert_eq!(a.try_take_one(k, t), free, "resource {k} at {t:?}");
+            if free {
+                b.take(k, s, 1);
+            }
+            for k in 0..3 {
+                for c in (990..1100).chain(HORIZON + 990..HORIZON + 1010) {
+                    assert_eq!(a.earliest(k, Cycle(c), 1), b.earliest(k, Cycle(c), 1), "resource {k} at {c}");
+                }
+            }
+        }
+        assert_eq!(a.reserve(1, Cycle(1000), 1).get(), 1002, "reserve's short way falls back to the search");
     }
 
     #[test]

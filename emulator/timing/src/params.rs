@@ -116,6 +116,9 @@ pub struct Pre {
     pub waits: bool,
     /// A stream instruction: may change the chip's stream state.
     pub stream: bool,
+    /// Touches no memory, no stream hardware and no shared unit: what it waits for is its
+    /// operands and an instruction-cache bank (the engine's short way).
+    pub plain: bool,
 }
 
 impl Pre {
@@ -129,6 +132,7 @@ impl Pre {
         mem: Mem::Nothing,
         waits: false,
         stream: false,
+        plain: false,
     };
 }
 
@@ -168,6 +172,7 @@ impl Params {
             dsts[k] = r as u8;
             waw[k] = r as u8;
         }
+        let (waits, stream) = (i.op.spec().effects.waits, u.class == TimingClass::Stream);
         Pre {
             srcs,
             dsts,
@@ -175,8 +180,9 @@ impl Params {
             lat: self.latency[i.op as usize].min(u32::from(u16::MAX)) as u16,
             unit: u.unit,
             mem: u.mem,
-            waits: i.op.spec().effects.waits,
-            stream: u.class == TimingClass::Stream,
+            waits,
+            stream,
+            plain: u.mem == Mem::Nothing && !waits && !stream && u.unit == Unit::Local,
         }
     }
 

@@ -222,6 +222,9 @@ pub struct TmCounts {
 
 pub struct ChipTiming {
     pub fidelity: Fidelity,
+    /// Contention fidelity without a profile: plain instructions may take
+    /// [`ChipTiming::issue_plain`].
+    short_way: bool,
     pub p: Arc<Params>,
     /// The program's decoded code and each word's timing facts.
     pub(super) code: Arc<Code>,
@@ -309,6 +312,7 @@ impl ChipTiming {
         }
         ChipTiming {
             fidelity,
+            short_way: fidelity == Fidelity::Contention && !p.profile,
             p,
             tps: (0..threads).map(|l| Tp { tm: l / tps_per_tm, ..Tp::new() }).collect(),
             producers,
@@ -499,6 +503,45 @@ impl ChipTiming {
     /// what it uses. `inst` is `None` for a word that is not an instruction (it traps).
     #[inline(always)]
     pub fn issue(&mut self, local: usize, h: &Hart, inst: Option<&Inst>, pre: &Pre) -> Issue {
+        if pre.plain && self.short_way && self.issue_plain(local, h.pc, pre) {
+            return Issue::Go;
+        }
+        self.issue_in_full(local, h, inst, pre)
+    }
+
+    /// The short way for a plain instruction at contention fidelity without a profile (most
+    /// instructions): its operands, its instruction-cache bank, its result. Returns false,
+    /// having changed nothing, when the instruction needs the full way (an operand pending on
+    /// the board, a thread back from a wait, a bank taken).
+    #[inline(always)]
+    fn issue_plain(&mut self, local: usize, pc: u32, pre: &Pre) -> bool {
+        let tp = &mut self.tps[local];
+        let rd = &tp.ready;
+        let (s, w) = (pre.srcs, pre.waw);
+        let latest = rd[slot(s[0])]
+            .max(rd[slot(s[1])])
+            .max(rd[slot(s[2])].max(rd[slot(s[3])]))
+            .max(rd[slot(w[0])].max(rd[slot(w[1])]));
+        if latest.pending().is_some() || tp.waiting.is_some() {
+            return false;
+        }
+        let (t, reason) =
+            if latest.cycle() > tp.next { (latest.cycle(), latest.reason()) } else { (tp.next, Reason::Data) };
+        let banks = self.p.icache_banks;
+        if banks != 0 && !self.slots[tp.tm].try_take_one((pc >> 2) as usize & (banks - 1), t) {
+            return false;
+        }
+        let value = Stamp::new(t + u64::from(pre.lat), Reason::Data);
+        for d in pre.dsts {
+            tp.ready[slot(d)] = value;
+        }
+        self.retire_at(local, pc, t, Some((reason, None)));
+        true
+    }
+
+    /// [`ChipTiming::issue`] the full way: every kind of instruction, at any timed fidelity.
+    #[inline(never)]
+    fn issue_in_full(&mut self, local: usize, h: &Hart, inst: Option<&Inst>, pre: &Pre) -> Issue {
         let p = &*self.p;
         let Some(inst) = inst else {
             let t = self.tps[local].next;
@@ -621,6 +664,10 @@ impl ChipTiming {
         let bank = (pc >> 2) as usize & p.icache_banks.saturating_sub(1);
         let (lo, hi) = self.unit_lanes[unit as usize];
         let cal = &mut self.slots[tm];
+        // Most instructions use the TP's own units and find their bank free.
+        if lo == hi && (!banked || cal.try_take_one(bank, t)) {
+            return (t, reason, blame);
+        }
         let t0 = t;
         let (s, lane) = loop {
             let s_i = if banked { cal.earliest(bank, t, 1) } else { t };
