@@ -166,6 +166,15 @@ impl Cache {
         self.tags[set] & !1 == (line + 1) << 1
     }
 
+    /// The fill time of `line`, its set's most recent line (see [`Cache::contains_mru`]), as a
+    /// load hit: counted, no recency to change.
+    #[inline]
+    pub fn load_hit_mru(&mut self, line: u32) -> Ready {
+        debug_assert!(self.contains_mru(line));
+        self.counts.load_hits += 1;
+        self.ready[(line & self.set_mask) as usize * self.ways]
+    }
+
     /// Whether `line` is present (no change to recency or counts).
     pub fn contains(&self, line: u32) -> bool {
         let set = (line & self.set_mask) as usize * self.ways;

@@ -53,27 +53,41 @@ impl CalendarSet {
         }
         if now - self.base >= HORIZON {
             self.bits.fill(0);
+            self.base = now;
+            return;
+        }
+        // The cycles forgotten are one stretch of the ring, or two where it wraps.
+        let (from, to) = ((self.base % HORIZON) as usize, ((self.base % HORIZON) + (now - self.base)) as usize);
+        if to <= HORIZON as usize {
+            self.clear_stretch(from, to);
         } else {
-            let n = self.n;
-            let mut c = self.base;
-            while c < now {
-                let i = (c % HORIZON) as usize;
-                let w = i / 64;
-                if i.is_multiple_of(64) && now - c >= 64 {
-                    self.bits[w * n..(w + 1) * n].fill(0);
-                    c += 64;
-                } else {
-                    // The rest of this word up to `now` (at most 63 cycles).
-                    let upto = (64 - i % 64).min((now - c) as usize);
-                    let mask = if upto == 64 { !0 } else { ((1u64 << upto) - 1) << (i % 64) };
-                    for v in &mut self.bits[w * n..(w + 1) * n] {
-                        *v &= !mask;
-                    }
-                    c += upto as u64;
-                }
-            }
+            self.clear_stretch(from, HORIZON as usize);
+            self.clear_stretch(0, to - HORIZON as usize);
         }
         self.base = now;
+    }
+
+    /// Frees cycles `from..to` of the ring (`from < to <= HORIZON`) of every resource: a part
+    /// of the first word, whole words (side by side for every resource: one fill), a part of
+    /// the last.
+    fn clear_stretch(&mut self, from: usize, to: usize) {
+        let n = self.n;
+        let (w0, w1) = (from / 64, (to - 1) / 64);
+        if w0 == w1 {
+            clear_part(&mut self.bits[w0 * n..(w0 + 1) * n], from % 64, to - w0 * 64);
+            return;
+        }
+        let mut first_whole = w0;
+        if !from.is_multiple_of(64) {
+            clear_part(&mut self.bits[w0 * n..(w0 + 1) * n], from % 64, 64);
+            first_whole += 1;
+        }
+        let mut end_whole = w1 + 1;
+        if !to.is_multiple_of(64) {
+            clear_part(&mut self.bits[w1 * n..(w1 + 1) * n], 0, to % 64);
+            end_whole = w1;
+        }
+        self.bits[first_whole * n..end_whole * n].fill(0);
     }
 
     /// Bits of cycles `c..c+n` (n <= 64) of resource `k`, bit j for cycle c + j.
@@ -200,6 +214,14 @@ impl CalendarSet {
             }
         }
         best
+    }
+}
+
+/// Clears cycles `lo..hi` (within one word, `lo < hi <= 64`) in each resource's word.
+fn clear_part(words: &mut [u64], lo: usize, hi: usize) {
+    let m = if hi - lo == 64 { !0 } else { ((1u64 << (hi - lo)) - 1) << lo };
+    for v in words {
+        *v &= !m;
     }
 }
 
@@ -335,6 +357,42 @@ mod tests {
         assert_eq!(set.earliest(1, Cycle(190), 11).get(), 201, "200 is still taken");
         assert_eq!(set.earliest(0, Cycle(163 + HORIZON), 1).get(), 163 + HORIZON, "163 was forgotten");
         assert_eq!(set.earliest(1, Cycle(163 + HORIZON), 1).get(), 163 + HORIZON, "in both resources");
+    }
+
+    #[test]
+    fn forgetting_any_stretch_frees_exactly_it() {
+        // Every cycle of a small window around each edge taken, then forgotten up to many
+        // points (word edges, mid-word, wrapping the ring): what is left taken is what lies
+        // at or after the new base.
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            rng
+        };
+        let mut base = 0u64;
+        for _ in 0..300 {
+            let mut set = CalendarSet::new(3);
+            set.advance(Cycle(base));
+            let span = 200 + next() % 300;
+            for c in base..base + span {
+                set.take((c % 3) as usize, Cycle(c), 1);
+            }
+            let now = base + next() % (span + 40);
+            set.advance(Cycle(now));
+            for c in now..base + span + 70 {
+                let k = (c % 3) as usize;
+                let taken = c < base + span;
+                assert_eq!(set.earliest(k, Cycle(c), 1) != Cycle(c), taken, "cycle {c}, base {base} -> {now}");
+            }
+            // The ring's slots of the forgotten cycles serve their cycles one ring later.
+            for c in base..now {
+                let later = Cycle(c + HORIZON);
+                assert_eq!(set.earliest((c % 3) as usize, later, 1), later, "cycle {c}, base {base} -> {now}");
+            }
+            base = now + next() % (2 * HORIZON);
+        }
     }
 
     #[test]

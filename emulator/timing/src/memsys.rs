@@ -43,22 +43,44 @@ pub enum Waiter {
 }
 
 /// Outstanding misses of one cache: line and fill time (maybe pending).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 struct Mshrs {
     cap: usize,
     busy: Vec<Ready>,
+    /// The earliest fill among `busy` that is not pending (`u64::MAX`: none): no entry
+    /// finishes before it, so an admission before it has nothing to retire.
+    first_fill: u64,
 }
 
 impl Mshrs {
+    fn new(cap: u32) -> Mshrs {
+        Mshrs { cap: cap as usize, busy: Vec::new(), first_fill: u64::MAX }
+    }
+
+    fn push(&mut self, r: Ready) {
+        self.busy.push(r);
+        if let Some(c) = r.cycle() {
+            self.first_fill = self.first_fill.min(c.get());
+        }
+    }
+
+    fn recount(&mut self) {
+        self.first_fill = self.busy.iter().filter_map(|r| r.cycle()).map(Cycle::get).min().unwrap_or(u64::MAX);
+    }
+
     /// The cycle at or after `t` a new miss may start, or the request to wait for.
     fn admit(&mut self, t: Cycle) -> Result<Cycle, ReqId> {
-        self.busy.retain(|&r| r > Ready::at(t));
+        if self.first_fill <= t.get() {
+            self.busy.retain(|&r| r > Ready::at(t));
+            self.recount();
+        }
         if self.busy.len() < self.cap {
             return Ok(t);
         }
         match self.busy.iter().enumerate().filter_map(|(i, r)| Some((i, r.cycle()?))).min_by_key(|&(_, r)| r) {
             Some((i, r)) => {
                 self.busy.swap_remove(i);
+                self.recount();
                 Ok(r)
             }
             None => Err(self.busy[0].request()),
@@ -66,10 +88,15 @@ impl Mshrs {
     }
 
     fn resolve(&mut self, pending: Ready, ready: Ready) {
+        let mut filled = false;
         for r in &mut self.busy {
             if *r == pending {
                 *r = ready;
+                filled = true;
             }
+        }
+        if filled && let Some(c) = ready.cycle() {
+            self.first_fill = self.first_fill.min(c.get());
         }
     }
 }
@@ -153,10 +180,10 @@ impl MemSys {
             l2_line_shift: l2.line_bytes.trailing_zeros(),
             l1: (0..tms).map(|_| Cache::new(l1)).collect(),
             l1_banks: (0..tms).map(|_| CalendarSet::new(if contention { l1.banks as usize } else { 0 })).collect(),
-            l1_mshrs: (0..tms).map(|_| Mshrs { cap: l1.mshrs as usize, busy: Vec::new() }).collect(),
+            l1_mshrs: (0..tms).map(|_| Mshrs::new(l1.mshrs)).collect(),
             l2: Cache::new(l2),
             l2_banks: vec![Calendar::default(); l2.banks as usize],
-            l2_mshrs: Mshrs { cap: l2.mshrs as usize, busy: Vec::new() },
+            l2_mshrs: Mshrs::new(l2.mshrs),
             link: Uplink::new(link, l2.line_bytes, fidelity),
             requests: HashMap::new(),
             groups: HashMap::new(),
@@ -180,6 +207,7 @@ impl MemSys {
         self.link.advance(now);
     }
 
+    #[inline]
     fn l1_bank(&mut self, tm: usize, line: u32, t: Cycle) -> Cycle {
         if !self.contention {
             return t;
@@ -259,6 +287,27 @@ impl MemSys {
             return Answer { ready: Ready::at(t + self.l1_hit), level: Level::L1 };
         }
         self.access(tm, addr, bytes, kind, t)
+    }
+
+    /// The L1 line of a load of `bytes` at `addr` from TM `tm` when it lies in one line that
+    /// is its set's most recent (unless a trace is being recorded): a hit that needs no MSHR
+    /// (so [`MemSys::admit`] has nothing to say) and moves no line; time it with
+    /// [`MemSys::load_mru`].
+    #[inline]
+    pub fn mru_line(&self, tm: usize, addr: Addr, bytes: u32) -> Option<u32> {
+        let (first, last) = self.lines(addr, bytes);
+        (first == last && self.trace.is_none() && self.l1[tm].contains_mru(first)).then_some(first)
+    }
+
+    /// [`MemSys::access`] for the load [`MemSys::mru_line`] found, issued at `t`.
+    #[inline]
+    pub fn load_mru(&mut self, tm: usize, line: u32, t: Cycle) -> Answer {
+        let at = self.l1_bank(tm, line, t) + self.l1_hit;
+        let ready = self.l1[tm].load_hit_mru(line);
+        if ready > Ready::at(at) {
+            self.l1[tm].note_in_flight();
+        }
+        Answer { ready: self.hit_time(at, ready), level: Level::L1 }
     }
 
     /// An access of `bytes` at `addr` from TM `tm`, issued at cycle `t` (after [`MemSys::admit`]
@@ -355,7 +404,7 @@ impl MemSys {
                     }
                 }
                 if self.contention {
-                    self.l1_mshrs[tm].busy.push(ready);
+                    self.l1_mshrs[tm].push(ready);
                 }
                 (ready, level)
             }
@@ -394,7 +443,7 @@ impl MemSys {
         let id = ready.request();
         self.requests.insert(id, Request { l2_line: line, group: None, l1s: Vec::new(), waiters: Vec::new() });
         if self.contention {
-            self.l2_mshrs.busy.push(ready);
+            self.l2_mshrs.push(ready);
         }
         ready
     }

@@ -587,7 +587,12 @@ impl ChipTiming {
         }
         // A memory access: where, and (contention) whether its misses find MSHRs, which an
         // in-order TP needs before it can issue the load.
-        let access = self.place(pre, inst, h);
+        let mut access = self.place(pre, inst, h);
+        if let Some((addr, bytes, Kind::Load, Place::Caches { .. })) = access
+            && let Some(line) = self.mem.mru_line(tm, addr, bytes)
+        {
+            access = Some((addr, bytes, Kind::Load, Place::L1Mru(line)));
+        }
         if let Some((addr, bytes, kind, Place::Caches { admit: true })) = access
             && self.fidelity == Fidelity::Contention
         {
@@ -730,6 +735,10 @@ impl ChipTiming {
                 let Answer { ready, level } = self.mem.scene_load(tm, addr, bytes, t, &mut self.shw);
                 (ready.later(u64::from(pre.lat)), Reason::of_level(level))
             }
+            Some((_, _, _, Place::L1Mru(line))) => {
+                let Answer { ready, level } = self.mem.load_mru(tm, line, t);
+                (ready.later(u64::from(pre.lat)), Reason::of_level(level))
+            }
             Some((addr, bytes, kind, Place::Caches { .. })) => {
                 // Records (rt.box, rt.tri) go on through their unit's pipeline.
                 let Answer { ready, level } = self.mem.access(tm, addr, bytes, kind, t);
@@ -852,6 +861,8 @@ enum Place {
     /// The caches. `admit`: its misses must find MSHRs before it issues (not so for a store
     /// into a resident treelet's range, which only a faulty kernel makes).
     Caches { admit: bool },
+    /// A load of the most recent line of its L1 set: a hit, the short way.
+    L1Mru(u32),
 }
 
 /// A memory instruction's request as the core hands it over, and whether it is in the stack
