@@ -157,6 +157,12 @@ impl CalendarSet {
             return;
         }
         let n = self.n;
+        let i = (s % HORIZON) as usize;
+        if i % 64 + len as usize <= 64 {
+            // Within one word: most requests.
+            self.bits[(i / 64) * n + k] |= mask(len) << (i % 64);
+            return;
+        }
         let (mut c, end) = (s, s + u64::from(len));
         while c < end {
             let i = (c % HORIZON) as usize;

@@ -89,6 +89,8 @@ struct Timed<'a> {
     pre: &'a [Pre],
     /// The stream instruction in flight (timed after it runs), if any.
     waiting: Option<Pre>,
+    /// The instruction in flight is a stream instruction (it may change the stream state).
+    stream: bool,
     slow: bool,
 }
 
@@ -102,6 +104,7 @@ impl exec::Observer for Timed<'_> {
         }
         let mut own = Pre::NONE;
         let pre = facts(self.pre, self.shared_code, idx, inst, &t.p, &mut own);
+        self.stream = pre.stream;
         if pre.waits {
             self.waiting = Some(*pre);
         } else if t.issue(self.local, h, Some(inst), pre) == Issue::Wait {
@@ -113,6 +116,11 @@ impl exec::Observer for Timed<'_> {
 
     #[inline(always)]
     fn after(&mut self, h: &Hart, env: &Env, pc: u32) -> bool {
+        // Only a stream instruction changes the stream state or waits on it.
+        if !self.stream {
+            debug_assert_eq!(env.stream.version, self.version, "a plain instruction changed the stream state");
+            return true;
+        }
         if let Some(pre) = self.waiting.take() {
             self.t.issue_stream(self.local, pc, &pre, h, env.stream);
         }
@@ -159,6 +167,7 @@ impl ChipTiming {
                     shared_code,
                     pre,
                     waiting: None,
+                    stream: false,
                     slow: false,
                 };
                 let (n, stop) = prog.run(h, env, budget - executed, &mut obs);

@@ -39,17 +39,8 @@ impl ChipTiming {
     /// timelines.
     #[inline(always)]
     pub(super) fn retire_at(&mut self, local: usize, pc: u32, t: Cycle, stall: Option<(Reason, Option<u32>)>) {
-        let tp = &mut self.tps[local];
-        let lost = t - tp.next;
         let why = stall.map_or(Reason::Data, |s| s.0);
-        if lost > 0 {
-            tp.stalls[why as usize] += lost;
-        }
-        tp.issued += 1;
-        tp.next = t + 1;
-        if t >= tp.bucket_end {
-            self.new_bucket(local, t, 1);
-        }
+        let lost = self.count_issue(local, t, why);
         if !self.p.profile {
             return;
         }
@@ -67,6 +58,23 @@ impl ChipTiming {
         {
             s.blamed += lost;
         }
+    }
+
+    /// The thread's books for an issue at cycle `t` (its stall cycles since it could last
+    /// issue go to `why`; returns them), without the profile.
+    #[inline(always)]
+    pub(super) fn count_issue(&mut self, local: usize, t: Cycle, why: Reason) -> u64 {
+        let tp = &mut self.tps[local];
+        let lost = t - tp.next;
+        if lost > 0 {
+            tp.stalls[why as usize] += lost;
+        }
+        tp.issued += 1;
+        tp.next = t + 1;
+        if t >= tp.bucket_end {
+            self.new_bucket(local, t, 1);
+        }
+        lost
     }
 
     /// Books the issues of a thread's finished timeline bucket and starts the one holding `t`;

@@ -225,6 +225,8 @@ pub struct ChipTiming {
     /// Contention fidelity without a profile: plain instructions may take
     /// [`ChipTiming::issue_plain`].
     short_way: bool,
+    /// The instruction-cache bank of a word is `pc / 4 & mask` (`None`: no banks).
+    bank_mask: Option<usize>,
     pub p: Arc<Params>,
     /// The program's decoded code and each word's timing facts.
     pub(super) code: Arc<Code>,
@@ -313,6 +315,7 @@ impl ChipTiming {
         ChipTiming {
             fidelity,
             short_way: fidelity == Fidelity::Contention && !p.profile,
+            bank_mask: p.icache_banks.checked_sub(1),
             p,
             tps: (0..threads).map(|l| Tp { tm: l / tps_per_tm, ..Tp::new() }).collect(),
             producers,
@@ -510,9 +513,9 @@ impl ChipTiming {
     }
 
     /// The short way for a plain instruction at contention fidelity without a profile (most
-    /// instructions): its operands, its instruction-cache bank, its result. Returns false,
-    /// having changed nothing, when the instruction needs the full way (an operand pending on
-    /// the board, a thread back from a wait, a bank taken).
+    /// instructions): its operands, its instruction-cache bank, its result, and the books (no
+    /// profile to keep). Returns false, having changed nothing, when the instruction needs the
+    /// full way (an operand pending on the board, a thread back from a wait).
     #[inline(always)]
     fn issue_plain(&mut self, local: usize, pc: u32, pre: &Pre) -> bool {
         let tp = &mut self.tps[local];
@@ -525,17 +528,30 @@ impl ChipTiming {
         if latest.pending().is_some() || tp.waiting.is_some() {
             return false;
         }
-        let (t, reason) =
-            if latest.cycle() > tp.next { (latest.cycle(), latest.reason()) } else { (tp.next, Reason::Data) };
-        let banks = self.p.icache_banks;
-        if banks != 0 && !self.slots[tp.tm].try_take_one((pc >> 2) as usize & (banks - 1), t) {
-            return false;
+        let next = tp.next;
+        let (mut t, mut why) =
+            if latest.cycle() > next { (latest.cycle(), latest.reason()) } else { (next, Reason::Data) };
+        if let Some(mask) = self.bank_mask {
+            let bank = (pc >> 2) as usize & mask;
+            let cal = &mut self.slots[tp.tm];
+            if !cal.try_take_one(bank, t) {
+                // Another TP has the bank this cycle: the operands' wait is booked to its
+                // reason, the rest to the instruction cache.
+                let s = cal.earliest(bank, t, 1);
+                cal.take(bank, s, 1);
+                if s > t {
+                    tp.stalls[why as usize] += t - next;
+                    tp.next = t;
+                    self.tm_counts[tp.tm].icache_wait += s - t;
+                    (t, why) = (s, Reason::ICache);
+                }
+            }
         }
         let value = Stamp::new(t + u64::from(pre.lat), Reason::Data);
         for d in pre.dsts {
             tp.ready[slot(d)] = value;
         }
-        self.retire_at(local, pc, t, Some((reason, None)));
+        self.count_issue(local, t, why);
         true
     }
 
