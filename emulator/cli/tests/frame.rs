@@ -445,21 +445,24 @@ fn timed_runs_do_not_depend_on_host_workers() {
 fn the_engines_short_way_times_as_the_full_way_does() {
     use machrt::timing::Fidelity;
     let p = bumpy(24, 24);
-    for arch in [Arch::MachRt, Arch::Conventional, Arch::DualStreaming] {
-        let run = |profile: bool| {
-            let mut o = options(arch, 4);
-            o.board.board.tms_per_chip = 2;
-            o.board.run.fidelity = Fidelity::Contention;
-            o.board.timing.profile = profile;
-            simulate(&p, &o).unwrap()
-        };
-        let (full, short) = (run(true), run(false));
-        assert!(full.profile.is_some() && short.profile.is_none(), "{arch:?}");
-        let (tf, ts) = (full.timing.unwrap(), short.timing.unwrap());
-        assert_eq!(tf.cycles, ts.cycles, "{arch:?}");
-        assert_eq!(tf.stats.values, ts.stats.values, "{arch:?}");
-        assert_eq!(tf.summary, ts.summary, "{arch:?}");
-        assert_eq!(full.stats.per_thread, short.stats.per_thread, "{arch:?}");
+    for fidelity in [Fidelity::Contention, Fidelity::Latency] {
+        for arch in [Arch::MachRt, Arch::Conventional, Arch::DualStreaming] {
+            let run = |profile: bool| {
+                let mut o = options(arch, 4);
+                o.board.board.tms_per_chip = 2;
+                o.board.run.fidelity = fidelity;
+                o.board.timing.profile = profile;
+                simulate(&p, &o).unwrap()
+            };
+            let (full, short) = (run(true), run(false));
+            let what = format!("{arch:?} at {fidelity:?}");
+            assert!(full.profile.is_some() && short.profile.is_none(), "{what}");
+            let (tf, ts) = (full.timing.unwrap(), short.timing.unwrap());
+            assert_eq!(tf.cycles, ts.cycles, "{what}");
+            assert_eq!(tf.stats.values, ts.stats.values, "{what}");
+            assert_eq!(tf.summary, ts.summary, "{what}");
+            assert_eq!(full.stats.per_thread, short.stats.per_thread, "{what}");
+        }
     }
 }
 

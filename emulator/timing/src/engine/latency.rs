@@ -8,6 +8,28 @@ impl ChipTiming {
     /// [`ChipTiming::issue`] at latency fidelity.
     #[inline(always)]
     pub fn issue_latency(&mut self, local: usize, h: &Hart, inst: &Inst, pre: &Pre) {
+        if pre.plain && !self.p.profile {
+            // Most instructions: operands, result, books.
+            let tp = &mut self.tps[local];
+            let rd = &tp.ready;
+            let (s, w) = (pre.srcs, pre.waw);
+            let latest = rd[slot(s[0])]
+                .max(rd[slot(s[1])])
+                .max(rd[slot(s[2])].max(rd[slot(s[3])]))
+                .max(rd[slot(w[0])].max(rd[slot(w[1])]));
+            let t = latest.cycle().max(tp.next);
+            let value = Stamp::new(t + u64::from(pre.lat), Reason::Data);
+            tp.ready[slot(pre.dsts[0])] = value;
+            tp.ready[slot(pre.dsts[1])] = value;
+            self.count_issue(local, t, latest.reason());
+            return;
+        }
+        self.issue_latency_in_full(local, h, inst, pre);
+    }
+
+    /// [`ChipTiming::issue_latency`] for every kind of instruction, with a profile or without.
+    #[inline(never)]
+    fn issue_latency_in_full(&mut self, local: usize, h: &Hart, inst: &Inst, pre: &Pre) {
         let profile = self.p.profile;
         let tp = &mut self.tps[local];
         let rd = &tp.ready;
