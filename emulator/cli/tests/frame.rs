@@ -430,13 +430,17 @@ fn timed_runs_do_not_depend_on_host_workers() {
             o.board.run.host_threads = hosts;
             simulate(&p, &o).unwrap()
         };
-        let (a, b) = (run(1), run(2));
-        let (ta, tb) = (a.timing.unwrap(), b.timing.unwrap());
-        assert_eq!(ta.cycles, tb.cycles, "{arch:?} {fidelity:?}");
-        assert_eq!(ta.stats.values, tb.stats.values, "{arch:?} {fidelity:?}");
-        assert_eq!(ta.summary, tb.summary, "{arch:?} {fidelity:?}");
-        assert_eq!(a.stats.per_thread, b.stats.per_thread, "{arch:?} {fidelity:?}");
+        assert_same_timing(&run(1), &run(2), &format!("{arch:?} {fidelity:?}"));
     }
+}
+
+/// Two timed runs of one frame agree: cycles, statistics, summary, per-thread counts.
+fn assert_same_timing(a: &machrt::frame::FrameRun, b: &machrt::frame::FrameRun, what: &str) {
+    let (ta, tb) = (a.timing.as_ref().unwrap(), b.timing.as_ref().unwrap());
+    assert_eq!(ta.cycles, tb.cycles, "{what}");
+    assert_eq!(ta.stats.values, tb.stats.values, "{what}");
+    assert_eq!(ta.summary, tb.summary, "{what}");
+    assert_eq!(a.stats.per_thread, b.stats.per_thread, "{what}");
 }
 
 /// A profiled run times every instruction the full way; without a profile, plain
@@ -457,11 +461,7 @@ fn the_engines_short_way_times_as_the_full_way_does() {
             let (full, short) = (run(true), run(false));
             let what = format!("{arch:?} at {fidelity:?}");
             assert!(full.profile.is_some() && short.profile.is_none(), "{what}");
-            let (tf, ts) = (full.timing.unwrap(), short.timing.unwrap());
-            assert_eq!(tf.cycles, ts.cycles, "{what}");
-            assert_eq!(tf.stats.values, ts.stats.values, "{what}");
-            assert_eq!(tf.summary, ts.summary, "{what}");
-            assert_eq!(full.stats.per_thread, short.stats.per_thread, "{what}");
+            assert_same_timing(&full, &short, &what);
         }
     }
 }

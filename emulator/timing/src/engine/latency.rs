@@ -11,12 +11,7 @@ impl ChipTiming {
         if pre.plain && !self.p.profile {
             // Most instructions: operands, result, books.
             let tp = &mut self.tps[local];
-            let rd = &tp.ready;
-            let (s, w) = (pre.srcs, pre.waw);
-            let latest = rd[slot(s[0])]
-                .max(rd[slot(s[1])])
-                .max(rd[slot(s[2])].max(rd[slot(s[3])]))
-                .max(rd[slot(w[0])].max(rd[slot(w[1])]));
+            let latest = latest_operand(&tp.ready, pre);
             let t = latest.cycle().max(tp.next);
             let value = Stamp::new(t + u64::from(pre.lat), Reason::Data);
             tp.ready[slot(pre.dsts[0])] = value;

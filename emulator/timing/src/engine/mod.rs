@@ -156,6 +156,14 @@ fn slot(s: u8) -> usize {
     usize::from(s) & (SLOT_ROOM - 1)
 }
 
+/// The latest of an instruction's sources and destinations (an in-order pipeline does not
+/// overtake a write): a tree of maxima, not a chain, three steps instead of five.
+#[inline(always)]
+fn latest_operand(rd: &[Stamp; SLOT_ROOM], pre: &Pre) -> Stamp {
+    let (s, w) = (pre.srcs, pre.waw);
+    rd[slot(s[0])].max(rd[slot(s[1])]).max(rd[slot(s[2])].max(rd[slot(s[3])])).max(rd[slot(w[0])].max(rd[slot(w[1])]))
+}
+
 /// One TP's timing state.
 #[derive(Clone, Debug)]
 struct Tp {
@@ -519,12 +527,7 @@ impl ChipTiming {
     #[inline(always)]
     fn issue_plain(&mut self, local: usize, pc: u32, pre: &Pre) -> bool {
         let tp = &mut self.tps[local];
-        let rd = &tp.ready;
-        let (s, w) = (pre.srcs, pre.waw);
-        let latest = rd[slot(s[0])]
-            .max(rd[slot(s[1])])
-            .max(rd[slot(s[2])].max(rd[slot(s[3])]))
-            .max(rd[slot(w[0])].max(rd[slot(w[1])]));
+        let latest = latest_operand(&tp.ready, pre);
         if latest.pending().is_some() || tp.waiting.is_some() {
             return false;
         }
