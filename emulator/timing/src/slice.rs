@@ -32,6 +32,11 @@ impl Predecoded {
         Arc::ptr_eq(&h.code, &self.code)
     }
 
+    /// The timing facts that apply to `h`'s code: none when it runs a copy of its own.
+    fn facts_for(&self, h: &Hart) -> &[Pre] {
+        if self.runs(h) { &self.pre } else { &[] }
+    }
+
     /// The interpreter loop for `h` under `obs`, taking no handle on the code when it is the
     /// program's.
     #[inline(always)]
@@ -44,16 +49,13 @@ impl Predecoded {
     }
 }
 
-/// The timing facts of instruction `idx`: predecoded when the thread runs the program's code,
-/// else worked out into `own`.
+/// The timing facts of instruction `idx`: predecoded (`pre` is empty for a thread that runs
+/// a copy of its own code after fence.i), else worked out into `own`.
 #[inline(always)]
-fn facts<'p>(pre: &'p [Pre], shared_code: bool, idx: usize, inst: &Inst, p: &Params, own: &'p mut Pre) -> &'p Pre {
+fn facts<'p>(pre: &'p [Pre], idx: usize, inst: &Inst, p: &Params, own: &'p mut Option<Pre>) -> &'p Pre {
     match pre.get(idx) {
-        Some(f) if shared_code => f,
-        _ => {
-            *own = p.pre(inst);
-            own
-        }
+        Some(f) => f,
+        None => own.insert(p.pre(inst)),
     }
 }
 
@@ -81,10 +83,8 @@ struct Timed<'a> {
     slice_end: Cycle,
     version: u64,
     end: Option<Slice>,
-    /// The thread runs the program's code (not a copy of its own after fence.i), so the
-    /// predecoded facts apply; fixed for one call of the interpreter loop.
-    shared_code: bool,
-    /// Those facts, read in place (a copy through the stack cost a store-forwarding stall per
+    /// The program's timing facts (empty when the thread runs a copy of its own code after
+    /// fence.i), read in place (a copy through the stack cost a store-forwarding stall per
     /// instruction).
     pre: &'a [Pre],
     /// The stream instruction in flight (timed after it runs), if any.
@@ -102,8 +102,8 @@ impl exec::Observer for Timed<'_> {
             self.end = Some(Slice::Requeue);
             return false;
         }
-        let mut own = Pre::NONE;
-        let pre = facts(self.pre, self.shared_code, idx, inst, &t.p, &mut own);
+        let mut own = None;
+        let pre = facts(self.pre, idx, inst, &t.p, &mut own);
         self.stream = pre.stream;
         if pre.waits {
             self.waiting = Some(*pre);
@@ -157,14 +157,13 @@ impl ChipTiming {
                 return (executed, Slice::Budget);
             }
             if !traced {
-                let (shared_code, pre) = (prog.runs(h), &prog.pre[..]);
+                let pre = prog.facts_for(h);
                 let mut obs = Timed {
                     t: self,
                     local,
                     slice_end,
                     version,
                     end: None,
-                    shared_code,
                     pre,
                     waiting: None,
                     stream: false,
@@ -222,10 +221,8 @@ struct Turn<'a> {
     t: &'a mut ChipTiming,
     local: usize,
     version: u64,
-    /// The thread runs the program's code (not a copy of its own after fence.i), so the
-    /// predecoded facts apply; fixed for one call of the interpreter loop.
-    shared_code: bool,
-    /// Those facts, read in place.
+    /// The program's timing facts (empty when the thread runs a copy of its own code), read
+    /// in place.
     pre: &'a [Pre],
     /// The stream instruction in flight (timed after it runs), if any.
     waiting: Option<Pre>,
@@ -238,8 +235,8 @@ impl exec::Observer for Turn<'_> {
     #[inline(always)]
     fn before(&mut self, h: &Hart, idx: usize, inst: &Inst) -> bool {
         let t = &mut *self.t;
-        let mut own = Pre::NONE;
-        let pre = facts(self.pre, self.shared_code, idx, inst, &t.p, &mut own);
+        let mut own = None;
+        let pre = facts(self.pre, idx, inst, &t.p, &mut own);
         self.stream = pre.stream;
         // Without MSHR limits or DRAM queues nothing waits.
         if pre.waits {
@@ -288,9 +285,8 @@ impl ChipTiming {
         while executed < budget {
             if !traced {
                 let version = env.stream.version;
-                let (shared_code, pre) = (prog.runs(h), &prog.pre[..]);
-                let mut obs =
-                    Turn { t: self, local, version, shared_code, pre, waiting: None, stream: false, slow: false };
+                let pre = prog.facts_for(h);
+                let mut obs = Turn { t: self, local, version, pre, waiting: None, stream: false, slow: false };
                 let (n, stop) = prog.run(h, env, budget - executed, &mut obs);
                 let slow = obs.slow;
                 executed += n;

@@ -41,7 +41,7 @@ impl ChipTiming {
     pub(super) fn retire_at(&mut self, local: usize, pc: u32, t: Cycle, stall: Option<(Reason, Option<u32>)>) {
         let why = stall.map_or(Reason::Data, |s| s.0);
         let lost = self.count_issue(local, t, why);
-        if !self.p.profile {
+        if !self.profiling {
             return;
         }
         let base = self.code_base;

@@ -8,18 +8,24 @@ impl ChipTiming {
     /// [`ChipTiming::issue`] at latency fidelity.
     #[inline(always)]
     pub fn issue_latency(&mut self, local: usize, h: &Hart, inst: &Inst, pre: &Pre) {
-        if pre.plain && !self.p.profile {
-            // Most instructions: operands, result, books.
-            let tp = &mut self.tps[local];
-            let latest = latest_operand(&tp.ready, pre);
-            let t = latest.cycle().max(tp.next);
-            let value = Stamp::new(t + u64::from(pre.lat), Reason::Data);
-            tp.ready[slot(pre.dsts[0])] = value;
-            tp.ready[slot(pre.dsts[1])] = value;
-            self.count_issue(local, t, latest.reason());
+        if pre.plain && !self.profiling {
+            self.issue_plain_latency(local, pre);
             return;
         }
         self.issue_latency_in_full(local, h, inst, pre);
+    }
+
+    /// A plain instruction at latency fidelity without a profile (most instructions):
+    /// operands, result, books.
+    #[inline(always)]
+    fn issue_plain_latency(&mut self, local: usize, pre: &Pre) {
+        let tp = &mut self.tps[local];
+        let latest = latest_operand(&tp.ready, pre);
+        let t = latest.cycle().max(tp.next);
+        let value = Stamp::new(t + u64::from(pre.lat), Reason::Data);
+        tp.ready[slot(pre.dsts[0])] = value;
+        tp.ready[slot(pre.dsts[1])] = value;
+        self.count_issue(local, t, latest.reason());
     }
 
     /// [`ChipTiming::issue_latency`] for every kind of instruction, with a profile or without.

@@ -235,6 +235,8 @@ pub struct ChipTiming {
     short_way: bool,
     /// The instruction-cache bank of a word is `pc / 4 & mask` (`None`: no banks).
     bank_mask: Option<usize>,
+    /// The per-PC profile is kept (`Params::profile`, read here without a pointer chase).
+    profiling: bool,
     pub p: Arc<Params>,
     /// The program's decoded code and each word's timing facts.
     pub(super) code: Arc<Code>,
@@ -324,6 +326,7 @@ impl ChipTiming {
             fidelity,
             short_way: fidelity == Fidelity::Contention && !p.profile,
             bank_mask: p.icache_banks.checked_sub(1),
+            profiling: p.profile,
             p,
             tps: (0..threads).map(|l| Tp { tm: l / tps_per_tm, ..Tp::new() }).collect(),
             producers,
