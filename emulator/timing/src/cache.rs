@@ -170,8 +170,14 @@ impl Cache {
     /// load hit: counted, no recency to change.
     #[inline]
     pub fn load_hit_mru(&mut self, line: u32) -> Ready {
-        debug_assert!(self.contains_mru(line));
         self.counts.load_hits += 1;
+        self.mru_fill(line)
+    }
+
+    /// The fill time of `line`, its set's most recent line, without touching anything.
+    #[inline]
+    pub fn mru_fill(&self, line: u32) -> Ready {
+        debug_assert!(self.contains_mru(line));
         self.ready[(line & self.set_mask) as usize * self.ways]
     }
 

@@ -299,6 +299,12 @@ impl MemSys {
         (first == last && self.trace.is_none() && self.l1[tm].contains_mru(first)).then_some(first)
     }
 
+    /// Whether the line [`MemSys::mru_line`] found is still being filled from the board.
+    #[inline]
+    pub fn mru_pending(&self, tm: usize, line: u32) -> bool {
+        self.l1[tm].mru_fill(line).is_pending()
+    }
+
     /// [`MemSys::access`] for the load [`MemSys::mru_line`] found, issued at `t`.
     #[inline]
     pub fn load_mru(&mut self, tm: usize, line: u32, t: Cycle) -> Answer {

@@ -8,9 +8,24 @@ impl ChipTiming {
     /// [`ChipTiming::issue`] at latency fidelity.
     #[inline(always)]
     pub fn issue_latency(&mut self, local: usize, h: &Hart, inst: &Inst, pre: &Pre) {
-        if pre.plain && !self.profiling {
-            self.issue_plain_latency(local, pre);
-            return;
+        if !self.profiling {
+            if pre.plain {
+                self.issue_plain_latency(local, pre);
+                return;
+            }
+            if matches!(pre.mem, Mem::Load(_) | Mem::Store(_)) && pre.unit == Unit::Local {
+                // Loads and stores: their level's time.
+                let tp = &self.tps[local];
+                let latest = latest_operand(&tp.ready, pre);
+                let (t, tm) = (latest.cycle().max(tp.next), tp.tm);
+                let (result, why) = self.access_latency(tm, h, inst, pre.mem, t, pre.lat);
+                let value = Stamp::new(result, why);
+                let tp = &mut self.tps[local];
+                tp.ready[slot(pre.dsts[0])] = value;
+                tp.ready[slot(pre.dsts[1])] = value;
+                self.count_issue(local, t, latest.reason());
+                return;
+            }
         }
         self.issue_latency_in_full(local, h, inst, pre);
     }

@@ -517,10 +517,70 @@ impl ChipTiming {
     /// what it uses. `inst` is `None` for a word that is not an instruction (it traps).
     #[inline(always)]
     pub fn issue(&mut self, local: usize, h: &Hart, inst: Option<&Inst>, pre: &Pre) -> Issue {
-        if pre.plain && self.short_way && self.issue_plain(local, h.pc, pre) {
-            return Issue::Go;
+        if self.short_way {
+            if pre.plain {
+                if self.issue_plain(local, h.pc, pre) {
+                    return Issue::Go;
+                }
+            } else if matches!(pre.mem, Mem::Load(_) | Mem::Store(_))
+                && pre.unit == Unit::Local
+                && let Some(inst) = inst
+                && self.issue_access_short(local, h, inst, pre)
+            {
+                return Issue::Go;
+            }
         }
         self.issue_in_full(local, h, inst, pre)
+    }
+
+    /// The short way for most loads and stores at contention fidelity without a profile: to
+    /// the TP's local store, or a load through the caches that hits the most recent line of
+    /// its L1 set, filled already. Returns false, having changed nothing, when the access
+    /// needs the full way.
+    #[inline(always)]
+    fn issue_access_short(&mut self, local: usize, h: &Hart, inst: &Inst, pre: &Pre) -> bool {
+        let Some((addr, bytes, kind, stack)) = memory_request(pre.mem, inst, h) else { return false };
+        let tm = self.tps[local].tm;
+        let to_local_store = stack && self.p.local_store.is_some();
+        let mut mru = None;
+        if !to_local_store {
+            if kind != Kind::Load || self.shw.in_frame_buffer(addr) || self.shw.in_scene_buffer(addr) {
+                return false;
+            }
+            match self.mem.mru_line(tm, addr, bytes) {
+                Some(line) if !self.mem.mru_pending(tm, line) => mru = Some(line),
+                _ => return false,
+            }
+        }
+        let tp = &self.tps[local];
+        let latest = latest_operand(&tp.ready, pre);
+        if latest.pending().is_some() || tp.waiting.is_some() {
+            return false;
+        }
+        let next = tp.next;
+        let (t, why) = if latest.cycle() > next { (latest.cycle(), latest.reason()) } else { (next, Reason::Data) };
+        if let Some(mask) = self.bank_mask
+            && !self.slots[tm].try_take_one((h.pc >> 2) as usize & mask, t)
+        {
+            return false;
+        }
+        let lat = u64::from(pre.lat);
+        let value = match mru {
+            Some(line) => {
+                let Answer { ready, level } = self.mem.load_mru(tm, line, t);
+                Stamp::of(ready.later(lat), Reason::of_level(level))
+            }
+            None => {
+                self.tm_counts[tm].local_store += 1;
+                Stamp::new(t + self.p.local_store.unwrap_or(1) + lat, Reason::MemL1)
+            }
+        };
+        let tp = &mut self.tps[local];
+        for d in pre.dsts {
+            tp.ready[slot(d)] = value;
+        }
+        self.count_issue(local, t, why);
+        true
     }
 
     /// The short way for a plain instruction at contention fidelity without a profile (most
