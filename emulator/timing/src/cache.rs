@@ -160,7 +160,7 @@ impl Cache {
     }
 
     /// Whether `line` is its set's most recent line (a hit that changes no recency).
-    #[inline]
+    #[inline(always)]
     pub fn contains_mru(&self, line: u32) -> bool {
         let set = (line & self.set_mask) as usize * self.ways;
         self.tags[set] & !1 == (line + 1) << 1
@@ -168,14 +168,14 @@ impl Cache {
 
     /// The fill time of `line`, its set's most recent line (see [`Cache::contains_mru`]), as a
     /// load hit: counted, no recency to change.
-    #[inline]
+    #[inline(always)]
     pub fn load_hit_mru(&mut self, line: u32) -> Ready {
         self.counts.load_hits += 1;
         self.mru_fill(line)
     }
 
     /// The fill time of `line`, its set's most recent line, without touching anything.
-    #[inline]
+    #[inline(always)]
     pub fn mru_fill(&self, line: u32) -> Ready {
         debug_assert!(self.contains_mru(line));
         self.ready[(line & self.set_mask) as usize * self.ways]

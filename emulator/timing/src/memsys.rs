@@ -207,7 +207,7 @@ impl MemSys {
         self.link.advance(now);
     }
 
-    #[inline]
+    #[inline(always)]
     fn l1_bank(&mut self, tm: usize, line: u32, t: Cycle) -> Cycle {
         if !self.contention {
             return t;
@@ -293,20 +293,20 @@ impl MemSys {
     /// is its set's most recent (unless a trace is being recorded): a hit that needs no MSHR
     /// (so [`MemSys::admit`] has nothing to say) and moves no line; time it with
     /// [`MemSys::load_mru`].
-    #[inline]
+    #[inline(always)]
     pub fn mru_line(&self, tm: usize, addr: Addr, bytes: u32) -> Option<u32> {
         let (first, last) = self.lines(addr, bytes);
         (first == last && self.trace.is_none() && self.l1[tm].contains_mru(first)).then_some(first)
     }
 
     /// Whether the line [`MemSys::mru_line`] found is still being filled from the board.
-    #[inline]
+    #[inline(always)]
     pub fn mru_pending(&self, tm: usize, line: u32) -> bool {
         self.l1[tm].mru_fill(line).is_pending()
     }
 
     /// [`MemSys::access`] for the load [`MemSys::mru_line`] found, issued at `t`.
-    #[inline]
+    #[inline(always)]
     pub fn load_mru(&mut self, tm: usize, line: u32, t: Cycle) -> Answer {
         let at = self.l1_bank(tm, line, t) + self.l1_hit;
         let ready = self.l1[tm].load_hit_mru(line);
@@ -368,7 +368,7 @@ impl MemSys {
     /// When a hit's data is there: at contention fidelity a line still being filled makes the
     /// hit wait for the fill; at latency fidelity a hit takes the level's fixed latency (threads
     /// run on their own clocks there, so another thread's fill time means nothing here).
-    #[inline]
+    #[inline(always)]
     fn hit_time(&self, at: Cycle, ready: Ready) -> Ready {
         if self.contention { Ready::at(at).merge(ready) } else { Ready::at(at) }
     }
