@@ -157,8 +157,11 @@ impl BoardMem {
                 continue;
             }
             let Reverse((at, chip, _, addr, write, id, bypass)) = self.arrivals.pop().expect("peeked");
-            for b in &mut self.l3_banks {
-                b.advance(at);
+            // (Without an L3 its banks are never taken: nothing to forget.)
+            if self.l3.is_some() {
+                for b in &mut self.l3_banks {
+                    b.advance(at);
+                }
             }
             for l in &mut self.down {
                 l.advance(at);
