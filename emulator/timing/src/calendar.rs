@@ -24,11 +24,21 @@ pub struct CalendarSet {
     bits: Box<[u64]>,
     /// Requests beyond the horizon (granted unrecorded).
     pub beyond_horizon: u64,
+    /// Per resource, a stretch of cycles `[a, b)` known to be all taken (empty when `a == b`),
+    /// grown by takes that start where it ends: a burst of requests at one cycle (a treelet's
+    /// lines on the link) jumps over the queue ahead of it instead of scanning it each time.
+    taken: Box<[(u64, u64)]>,
 }
 
 impl CalendarSet {
     pub fn new(n: usize) -> CalendarSet {
-        CalendarSet { base: 0, n, bits: vec![0; WORDS * n].into_boxed_slice(), beyond_horizon: 0 }
+        CalendarSet {
+            base: 0,
+            n,
+            bits: vec![0; WORDS * n].into_boxed_slice(),
+            beyond_horizon: 0,
+            taken: vec![(0, 0); n].into_boxed_slice(),
+        }
     }
 
     /// Resources in the set.
@@ -50,6 +60,9 @@ impl CalendarSet {
         let now = now.get();
         if now <= self.base {
             return;
+        }
+        for r in &mut self.taken {
+            *r = if r.1 <= now { (now, now) } else { (r.0.max(now), r.1) };
         }
         if now - self.base >= HORIZON {
             self.bits.fill(0);
@@ -120,7 +133,14 @@ impl CalendarSet {
     #[inline(never)]
     fn search(&self, k: usize, t: u64, len: u32) -> u64 {
         let mut s = t;
+        let (a, b) = self.taken[k];
         'search: loop {
+            // (Only where the whole stretch and the request after it lie within the horizon:
+            // the scan it stands for never reached the horizon's edge, whose answer depends on
+            // where the scan stepped.)
+            if a <= s && s < b && b + u64::from(len) <= self.base + HORIZON {
+                s = b;
+            }
             if s + u64::from(len) > self.base + HORIZON {
                 return s;
             }
@@ -157,6 +177,12 @@ impl CalendarSet {
             return;
         }
         let n = self.n;
+        let r = &mut self.taken[k];
+        if s == r.1 {
+            r.1 = s + u64::from(len);
+        } else if s > r.1 {
+            *r = (s, s + u64::from(len));
+        }
         let i = (s % HORIZON) as usize;
         if i % 64 + len as usize <= 64 {
             // Within one word: most requests.
@@ -381,11 +407,11 @@ mod tests {
         for _ in 0..300 {
             let mut set = CalendarSet::new(3);
             set.advance(Cycle(base));
-            let span = 200 + next() % 300;
+            let span = 200 + next() % if next() % 2 == 0 { 300 } else { HORIZON - 300 };
             for c in base..base + span {
                 set.take((c % 3) as usize, Cycle(c), 1);
             }
-            let now = base + next() % (span + 40);
+            let now = base + if next() % 2 == 0 { next() % (span + 40) } else { next() % HORIZON };
             set.advance(Cycle(now));
             for c in now..base + span + 70 {
                 let k = (c % 3) as usize;
@@ -398,6 +424,41 @@ mod tests {
                 assert_eq!(set.earliest((c % 3) as usize, later, 1), later, "cycle {c}, base {base} -> {now}");
             }
             base = now + next() % (2 * HORIZON);
+        }
+    }
+
+    #[test]
+    fn reservations_match_a_plain_set_of_taken_cycles() {
+        // Bursts at one cycle, scattered requests, long ones, forgetting: against the
+        // definition (the earliest start at or after the request with every cycle free).
+        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move |m: u64| {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            rng % m
+        };
+        let mut set = CalendarSet::new(2);
+        let mut taken = std::collections::BTreeSet::new();
+        let mut base = 0u64;
+        for step in 0..4000 {
+            if next(50) == 0 {
+                base += next(300);
+                set.advance(Cycle(base));
+                taken.retain(|&(_, c)| c >= base);
+            }
+            let (k, len) = (next(2) as usize, if next(8) == 0 { 1 + next(150) as u32 } else { 1 + next(4) as u32 });
+            let t = if next(3) == 0 { base + 7 } else { base + next(2000) };
+            let mut want = t.max(base);
+            while want + u64::from(len) <= base + HORIZON
+                && (want..want + u64::from(len)).any(|c| taken.contains(&(k, c)))
+            {
+                want += 1;
+            }
+            assert_eq!(set.reserve(k, Cycle(t), len).get(), want, "step {step}: resource {k}, {len} cycles at {t}");
+            if want + u64::from(len) <= base + HORIZON {
+                taken.extend((want..want + u64::from(len)).map(|c| (k, c)));
+            }
         }
     }
 
