@@ -13,7 +13,7 @@ use crate::memory::Memory;
 use machrt_isa::intersect::Ray;
 use machrt_isa::memmap::launch::treelet_entry as entry;
 use machrt_isa::memmap::{LAUNCH_BLOCK, launch, pixel_owner};
-use std::collections::{BTreeMap, VecDeque};
+use std::collections::VecDeque;
 
 /// The path states' area (start, end) the launch block names, if any.
 pub fn path_area_in(mem: &Memory) -> Option<(u32, u32)> {
@@ -156,7 +156,9 @@ pub struct StreamUnit {
     rays: Vec<StoredRay>,
     hits: Vec<HitRecord>,
     next: Vec<StoredRay>,
-    queues: BTreeMap<u32, VecDeque<u32>>,
+    /// Per treelet (indexed by its number, which `rt.enq` checks against the scene), the
+    /// rays queued for it.
+    queues: Vec<VecDeque<u32>>,
     /// Treelets in the scene buffer, in the order they entered, with rays in flight.
     working: Vec<(u32, u32)>,
     eligible: VecDeque<u32>,
@@ -201,7 +203,7 @@ impl StreamUnit {
             rays: Vec::new(),
             hits: Vec::new(),
             next: Vec::new(),
-            queues: BTreeMap::new(),
+            queues: Vec::new(),
             working: Vec::new(),
             eligible: VecDeque::new(),
             waiting: Vec::new(),
@@ -289,7 +291,7 @@ impl StreamUnit {
     }
 
     fn has_rays(&self, t: u32) -> bool {
-        self.queues.get(&t).is_some_and(|q| !q.is_empty())
+        self.queues.get(t as usize).is_some_and(|q| !q.is_empty())
     }
 
     /// A treelet has drained when it is not being processed and holds no rays.
@@ -385,7 +387,7 @@ impl StreamUnit {
                     self.last_treelet.resize(tm + 1, u32::MAX);
                 }
                 self.last_treelet[tm] = t;
-                let id = self.queues.get_mut(&t).and_then(|q| q.pop_front()).unwrap_or(0);
+                let id = self.queues.get_mut(t as usize).and_then(|q| q.pop_front()).unwrap_or(0);
                 self.working[i].1 += 1;
                 self.load(ray, id, false);
                 ray.treelet = t as i32;
@@ -456,7 +458,11 @@ impl StreamUnit {
         if treelet as usize >= n {
             return Err(StreamError(format!("rt.enq: treelet {treelet} does not exist (the scene has {n})")));
         }
-        self.queues.entry(treelet).or_default().push_back(id as u32);
+        let i = treelet as usize;
+        if i >= self.queues.len() {
+            self.queues.resize_with(i + 1, VecDeque::new);
+        }
+        self.queues[i].push_back(id as u32);
         self.stats.enqueues += 1;
         self.consider(treelet, mem);
         self.version += 1;
@@ -550,7 +556,10 @@ impl StreamUnit {
         next.sort_by_key(|r| r.key());
         self.rays = next;
         self.hits = self.rays.iter().map(|r| HitRecord { t: r.tmax, u: 0.0, v: 0.0, prim: -1 }).collect();
-        self.queues.clear();
+        // (Emptied, not dropped: the next wavefront reuses their room.)
+        for q in &mut self.queues {
+            q.clear();
+        }
         self.working.clear();
         self.eligible.clear();
         self.waiting.clear();
@@ -559,7 +568,10 @@ impl StreamUnit {
         self.next_shade = 0;
         let n = self.rays.len() as u32;
         if n > 0 {
-            self.queues.insert(0, (0..n).collect());
+            if self.queues.is_empty() {
+                self.queues.push(VecDeque::new());
+            }
+            self.queues[0] = (0..n).collect();
             self.stats.wavefronts += 1;
             self.stats.rays += u64::from(n);
             self.stats.wavefront_sizes.push(u64::from(n));
@@ -612,7 +624,7 @@ impl StreamUnit {
 
     /// Rays queued anywhere (for deadlock reports).
     pub fn queued_rays(&self) -> usize {
-        self.queues.values().map(|q| q.len()).sum()
+        self.queues.iter().map(|q| q.len()).sum()
     }
 }
 
