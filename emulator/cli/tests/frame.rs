@@ -424,14 +424,20 @@ fn timed_runs_do_not_depend_on_host_workers() {
         (Arch::Conventional, Fidelity::Latency),
     ] {
         let run = |hosts: u32| {
-            let mut o = options(arch, 4);
-            o.board.board.tms_per_chip = 2;
-            o.board.run.fidelity = fidelity;
+            let mut o = small_timed(arch, fidelity);
             o.board.run.host_threads = hosts;
             simulate(&p, &o).unwrap()
         };
         assert_same_timing(&run(1), &run(2), &format!("{arch:?} {fidelity:?}"));
     }
+}
+
+/// A small timed board: 4 chips of 2 TMs.
+fn small_timed(arch: Arch, fidelity: machrt::timing::Fidelity) -> FrameOptions {
+    let mut o = options(arch, 4);
+    o.board.board.tms_per_chip = 2;
+    o.board.run.fidelity = fidelity;
+    o
 }
 
 /// Two timed runs of one frame agree: cycles, statistics, summary, per-thread counts.
@@ -452,9 +458,7 @@ fn the_engines_short_way_times_as_the_full_way_does() {
     for fidelity in [Fidelity::Contention, Fidelity::Latency] {
         for arch in [Arch::MachRt, Arch::Conventional, Arch::DualStreaming] {
             let run = |profile: bool| {
-                let mut o = options(arch, 4);
-                o.board.board.tms_per_chip = 2;
-                o.board.run.fidelity = fidelity;
+                let mut o = small_timed(arch, fidelity);
                 o.board.timing.profile = profile;
                 simulate(&p, &o).unwrap()
             };

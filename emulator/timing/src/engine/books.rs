@@ -21,7 +21,7 @@ impl ChipTiming {
         let why = reason.unwrap_or(Reason::Data);
         tp.stalls[why as usize] += lost;
         tp.next = upto;
-        if self.p.profile {
+        if self.profiling {
             let base = self.code_base;
             if let Some(s) = self.profile.get_mut((pc.wrapping_sub(base) >> 2) as usize) {
                 s.stalls[why as usize] += lost;

@@ -19,10 +19,7 @@ impl ChipTiming {
                 let latest = latest_operand(&tp.ready, pre);
                 let (t, tm) = (latest.cycle().max(tp.next), tp.tm);
                 let (result, why) = self.access_latency(tm, h, inst, pre.mem, t, pre.lat);
-                let value = Stamp::new(result, why);
-                let tp = &mut self.tps[local];
-                tp.ready[slot(pre.dsts[0])] = value;
-                tp.ready[slot(pre.dsts[1])] = value;
+                self.tps[local].write_dsts(pre, Stamp::new(result, why));
                 self.count_issue(local, t, latest.reason());
                 return;
             }
@@ -37,16 +34,14 @@ impl ChipTiming {
         let tp = &mut self.tps[local];
         let latest = latest_operand(&tp.ready, pre);
         let t = latest.cycle().max(tp.next);
-        let value = Stamp::new(t + u64::from(pre.lat), Reason::Data);
-        tp.ready[slot(pre.dsts[0])] = value;
-        tp.ready[slot(pre.dsts[1])] = value;
+        tp.write_dsts(pre, Stamp::new(t + u64::from(pre.lat), Reason::Data));
         self.count_issue(local, t, latest.reason());
     }
 
     /// [`ChipTiming::issue_latency`] for every kind of instruction, with a profile or without.
     #[inline(never)]
     fn issue_latency_in_full(&mut self, local: usize, h: &Hart, inst: &Inst, pre: &Pre) {
-        let profile = self.p.profile;
+        let profile = self.profiling;
         let tp = &mut self.tps[local];
         let rd = &tp.ready;
         let s = [pre.srcs[0], pre.srcs[1], pre.srcs[2], pre.srcs[3], pre.waw[0], pre.waw[1]];

@@ -188,6 +188,26 @@ struct Tp {
 }
 
 impl Tp {
+    /// The cycle the TP can issue `pre` by its operands and the reason it waits until then;
+    /// `None` when an operand is pending on the board or the thread is back from a wait (the
+    /// full way books those).
+    #[inline(always)]
+    fn operands_ready(&self, pre: &Pre) -> Option<(Cycle, Reason)> {
+        let latest = latest_operand(&self.ready, pre);
+        if latest.pending().is_some() || self.waiting.is_some() {
+            return None;
+        }
+        Some(if latest.cycle() > self.next { (latest.cycle(), latest.reason()) } else { (self.next, Reason::Data) })
+    }
+
+    /// The instruction's result `value` in its destination slots.
+    #[inline(always)]
+    fn write_dsts(&mut self, pre: &Pre, value: Stamp) {
+        for d in pre.dsts {
+            self.ready[slot(d)] = value;
+        }
+    }
+
     fn new() -> Tp {
         Tp {
             next: Cycle::ZERO,
@@ -539,26 +559,16 @@ impl ChipTiming {
     /// needs the full way.
     #[inline(always)]
     fn issue_access_short(&mut self, local: usize, h: &Hart, inst: &Inst, pre: &Pre) -> bool {
-        let Some((addr, bytes, kind, stack)) = memory_request(pre.mem, inst, h) else { return false };
         let tm = self.tps[local].tm;
-        let to_local_store = stack && self.p.local_store.is_some();
-        let mut mru = None;
-        if !to_local_store {
-            if kind != Kind::Load || self.shw.in_frame_buffer(addr) || self.shw.in_scene_buffer(addr) {
-                return false;
-            }
-            match self.mem.mru_line(tm, addr, bytes) {
-                Some(line) if !self.mem.mru_pending(tm, line) => mru = Some(line),
+        let mru = match self.place(pre, inst, h) {
+            Some((_, _, _, Place::LocalStore)) => None,
+            Some((addr, bytes, Kind::Load, Place::Caches { .. })) => match self.mem.mru_line(tm, addr, bytes) {
+                Some(line) if !self.mem.mru_pending(tm, line) => Some(line),
                 _ => return false,
-            }
-        }
-        let tp = &self.tps[local];
-        let latest = latest_operand(&tp.ready, pre);
-        if latest.pending().is_some() || tp.waiting.is_some() {
-            return false;
-        }
-        let next = tp.next;
-        let (t, why) = if latest.cycle() > next { (latest.cycle(), latest.reason()) } else { (next, Reason::Data) };
+            },
+            _ => return false,
+        };
+        let Some((t, why)) = self.tps[local].operands_ready(pre) else { return false };
         if let Some(mask) = self.bank_mask
             && !self.slots[tm].try_take_one((h.pc >> 2) as usize & mask, t)
         {
@@ -575,10 +585,7 @@ impl ChipTiming {
                 Stamp::new(t + self.p.local_store.unwrap_or(1) + lat, Reason::MemL1)
             }
         };
-        let tp = &mut self.tps[local];
-        for d in pre.dsts {
-            tp.ready[slot(d)] = value;
-        }
+        self.tps[local].write_dsts(pre, value);
         self.count_issue(local, t, why);
         true
     }
@@ -590,13 +597,7 @@ impl ChipTiming {
     #[inline(always)]
     fn issue_plain(&mut self, local: usize, pc: u32, pre: &Pre) -> bool {
         let tp = &mut self.tps[local];
-        let latest = latest_operand(&tp.ready, pre);
-        if latest.pending().is_some() || tp.waiting.is_some() {
-            return false;
-        }
-        let next = tp.next;
-        let (mut t, mut why) =
-            if latest.cycle() > next { (latest.cycle(), latest.reason()) } else { (next, Reason::Data) };
+        let Some((mut t, mut why)) = tp.operands_ready(pre) else { return false };
         if let Some(mask) = self.bank_mask {
             let bank = (pc >> 2) as usize & mask;
             let cal = &mut self.slots[tp.tm];
@@ -606,17 +607,14 @@ impl ChipTiming {
                 let s = cal.earliest(bank, t, 1);
                 cal.take(bank, s, 1);
                 if s > t {
-                    tp.stalls[why as usize] += t - next;
+                    tp.stalls[why as usize] += t - tp.next;
                     tp.next = t;
                     self.tm_counts[tp.tm].icache_wait += s - t;
                     (t, why) = (s, Reason::ICache);
                 }
             }
         }
-        let value = Stamp::new(t + u64::from(pre.lat), Reason::Data);
-        for d in pre.dsts {
-            tp.ready[slot(d)] = value;
-        }
+        tp.write_dsts(pre, Stamp::new(t + u64::from(pre.lat), Reason::Data));
         self.count_issue(local, t, why);
         true
     }
@@ -624,7 +622,6 @@ impl ChipTiming {
     /// [`ChipTiming::issue`] the full way: every kind of instruction, at any timed fidelity.
     #[inline(never)]
     fn issue_in_full(&mut self, local: usize, h: &Hart, inst: Option<&Inst>, pre: &Pre) -> Issue {
-        let p = &*self.p;
         let Some(inst) = inst else {
             let t = self.tps[local].next;
             self.retire_at(local, h.pc, t, None);
@@ -656,7 +653,7 @@ impl ChipTiming {
         if latest.cycle() > t {
             t = latest.cycle();
             reason = Some(latest.reason());
-            if p.profile {
+            if self.profiling {
                 let k = ready.iter().position(|&r| r == latest).unwrap_or(0);
                 blame = Some(self.producers[local][slot(slots[k])]);
             }
