@@ -140,6 +140,9 @@ pub struct Dram {
     pub timeline: Timeline<1>,
     /// Reads finished by fixed-latency or simple models at enqueue, to hand out in order.
     ready: std::collections::VecDeque<(ReqId, u64)>,
+    /// The earliest channel wake and the lowest-numbered channel that has it, kept as the
+    /// wakes change: the board asks for the next event after every arrival and decision.
+    soonest: (u64, usize),
 }
 
 impl Dram {
@@ -192,7 +195,19 @@ impl Dram {
             last_decision: Cycle::ZERO,
             timeline: Timeline::new(20_000),
             ready: std::collections::VecDeque::new(),
+            soonest: (u64::MAX, 0),
         }
+    }
+
+    /// Works out [`Dram::soonest`] again after a channel's wake moved later.
+    fn rescan(&mut self) {
+        let mut best = (u64::MAX, 0);
+        for (i, c) in self.channels.iter().enumerate() {
+            if c.wake < best.0 {
+                best = (c.wake, i);
+            }
+        }
+        self.soonest = best;
     }
 
     /// Zero-load latency of a read to a precharged bank (core cycles).
@@ -293,6 +308,10 @@ impl Dram {
             c.reads.push(req);
         }
         c.wake = c.wake.min(at.max(c.cmd_free));
+        // A wake only moves earlier here.
+        if (c.wake, ch) < self.soonest {
+            self.soonest = (c.wake, ch);
+        }
         (!write).then_some(id)
     }
 
@@ -301,7 +320,8 @@ impl Dram {
         if !self.ready.is_empty() {
             return Some(Cycle::ZERO);
         }
-        self.channels.iter().map(|c| c.wake).min().filter(|&w| w != u64::MAX).map(Cycle)
+        debug_assert_eq!(self.soonest.0, self.channels.iter().map(|c| c.wake).min().unwrap_or(u64::MAX));
+        Some(self.soonest.0).filter(|&w| w != u64::MAX).map(Cycle)
     }
 
     /// Advances the earliest channel by one decision; returns a read that was scheduled, with
@@ -310,8 +330,14 @@ impl Dram {
         let (id, done) = match self.ready.pop_front() {
             Some(r) => r,
             None => {
-                let (ci, _) = self.channels.iter().enumerate().min_by_key(|(i, c)| (c.wake, *i))?;
-                self.decide(ci)?
+                let (wake, ci) = self.soonest;
+                if wake == u64::MAX {
+                    return None;
+                }
+                let decided = self.decide(ci);
+                // The channel's wake moved later.
+                self.rescan();
+                decided?
             }
         };
         Some((id, Cycle(done)))
@@ -357,7 +383,8 @@ impl Dram {
         let use_writes = c.draining || (!reads_waiting && c.writes.iter().any(|w| w.arrival <= now));
         let queue = if use_writes { &c.writes } else { &c.reads };
         // First-ready, first-come: among arrived requests (the oldest `window`) whose first
-        // command can issue now, row hits first, then the oldest.
+        // command can issue now, row hits first, then the oldest. A queue is in arrival order
+        // of requests (`seq` rises along it), so the first ready row hit is the choice.
         let mut best: Option<(bool, u64, usize)> = None;
         let mut soonest = u64::MAX;
         for (i, r) in queue.iter().enumerate().take(window) {
@@ -386,6 +413,9 @@ impl Dram {
             let key = (!(hit || starved), r.seq, i);
             if best.is_none_or(|(h, s, _)| key < (h, s, 0)) {
                 best = Some(key);
+            }
+            if hit || starved {
+                break;
             }
         }
         let Some((_, _, i)) = best else {
