@@ -25,7 +25,8 @@ use machrt_timing::dram::{Dram, ReqId};
 use machrt_timing::link::Outgoing;
 use machrt_timing::time::{Cycle, Ready, Timeline};
 use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashMap};
+use machrt_timing::idmap::IdMap;
+use std::collections::BinaryHeap;
 
 /// Counts of the board beyond the L3's and the DRAM's own.
 #[derive(Clone, Debug, Default)]
@@ -62,7 +63,7 @@ pub struct BoardMem {
     seq: u64,
     /// DRAM reads in flight: the L3 line they fill (or `NO_FILL`), and the (chip, id) requests
     /// waiting for it.
-    reads: HashMap<ReqId, (u32, Vec<(u32, u32)>)>,
+    reads: IdMap<ReqId, (u32, Vec<(u32, u32)>)>,
     answers: Vec<Vec<(u32, Cycle)>>,
     pub counts: BoardCounts,
     /// Contention fidelity: the L3's accesses and hits (sums 0 and 1) over time.
@@ -94,7 +95,7 @@ impl BoardMem {
             down: vec![Calendar::default(); chips],
             arrivals: BinaryHeap::new(),
             seq: 0,
-            reads: HashMap::new(),
+            reads: IdMap::default(),
             answers: vec![Vec::new(); chips],
             counts: BoardCounts { link_down_wait: vec![0; chips], ..BoardCounts::default() },
             l3_timeline: Timeline::new(1),

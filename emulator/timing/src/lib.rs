@@ -11,6 +11,7 @@ pub mod calendar;
 pub mod config;
 pub mod dram;
 pub mod engine;
+pub mod idmap;
 pub mod link;
 pub mod memsys;
 pub mod params;

@@ -7,10 +7,10 @@ use crate::cache::{Cache, CacheCounts, Lookup};
 use crate::calendar::{Calendar, CalendarSet};
 use crate::config::{CacheConfig, Fidelity, Link, WritePolicy};
 use crate::dram::ReqId;
+use crate::idmap::IdMap;
 use crate::link::Uplink;
 use crate::time::{Cycle, Ready};
 use machrt_core::memory::Addr;
-use std::collections::HashMap;
 
 /// Which level answered an access.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -159,8 +159,8 @@ pub struct MemSys {
     l2_mshrs: Mshrs,
     /// The chip's link to the board's L3 and DRAM.
     pub link: Uplink,
-    requests: HashMap<ReqId, Request>,
-    groups: HashMap<ReqId, Group>,
+    requests: IdMap<ReqId, Request>,
+    groups: IdMap<ReqId, Group>,
     /// Groups whose last request was answered: (group, ready cycle).
     pub groups_done: Vec<(ReqId, Cycle)>,
     pub counts: MemCounts,
@@ -185,8 +185,8 @@ impl MemSys {
             l2_banks: vec![Calendar::default(); l2.banks as usize],
             l2_mshrs: Mshrs::new(l2.mshrs),
             link: Uplink::new(link, l2.line_bytes, fidelity),
-            requests: HashMap::new(),
-            groups: HashMap::new(),
+            requests: IdMap::default(),
+            groups: IdMap::default(),
             groups_done: Vec::new(),
             counts: MemCounts { l1_bank_wait: vec![0; tms], l1_mshr_wait: vec![0; tms], ..MemCounts::default() },
             trace: None,

@@ -6,11 +6,12 @@
 use crate::calendar::Calendar;
 use crate::config::{RayHome, StreamHw};
 use crate::dram::ReqId;
+use crate::idmap::IdMap;
 use crate::memsys::MemSys;
 use crate::time::{Cycle, Ready, Timeline};
 use machrt_core::memory::Addr;
 use machrt_core::stream::Event;
-use std::collections::{HashMap, VecDeque};
+use std::collections::VecDeque;
 
 /// Where the ray stream's memory traffic goes: addresses no program touches (they only pick
 /// DRAM channels, banks and rows), 8 MB a chip, wrapping.
@@ -112,7 +113,7 @@ pub struct StreamHwTiming {
     vb_banks: Vec<Calendar>,
     fb_banks: Vec<Calendar>,
     /// Dual Streaming queues in DRAM, per treelet: bytes written, bytes read, last line read.
-    queues: HashMap<u32, (u32, u32, u32)>,
+    queues: IdMap<u32, (u32, u32, u32)>,
     /// Bytes of emitted rays (the next wavefront's array) written this wavefront, and the
     /// wavefront they belong to.
     emitted: (u64, u32),
@@ -143,7 +144,7 @@ impl StreamHwTiming {
             banks: vec![Calendar::default(); cfg.scene_buffer_banks.max(1) as usize],
             vb_banks: vec![Calendar::default(); cfg.vector_buffer_banks.max(1) as usize],
             fb_banks: vec![Calendar::default(); cfg.frame_buffer_banks.max(1) as usize],
-            queues: HashMap::new(),
+            queues: IdMap::default(),
             emitted: (u64::MAX, 0),
             ray_capacity: cfg.vector_buffer_bytes / cfg.ray_bytes.max(1),
             hit_capacity: cfg.frame_buffer_bytes / cfg.hit_record_bytes.max(1),
