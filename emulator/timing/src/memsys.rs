@@ -316,6 +316,16 @@ impl MemSys {
         Answer { ready: self.hit_time(at, ready), level: Level::L1 }
     }
 
+    /// [`MemSys::scene_load`] for a load of one line that [`MemSys::mru_line`] found, issued at
+    /// `t` (a scene line's fill time is known when it is made, so a hit on one is not counted
+    /// as in flight).
+    #[inline(always)]
+    pub fn scene_load_mru(&mut self, tm: usize, line: u32, t: Cycle) -> Answer {
+        let at = self.l1_bank(tm, line, t) + self.l1_hit;
+        let ready = self.l1[tm].load_hit_mru(line);
+        Answer { ready: self.hit_time(at, ready), level: Level::L1 }
+    }
+
     /// An access of `bytes` at `addr` from TM `tm`, issued at cycle `t` (after [`MemSys::admit`]
     /// at contention fidelity). Stores answer when the L1 has taken them (the thread does not
     /// wait for them).

@@ -554,18 +554,20 @@ impl ChipTiming {
     }
 
     /// The short way for most loads and stores at contention fidelity without a profile: to
-    /// the TP's local store, or a load through the caches that hits the most recent line of
-    /// its L1 set, filled already. Returns false, having changed nothing, when the access
-    /// needs the full way.
+    /// the TP's local store, or a load through the caches or from a resident treelet that
+    /// hits the most recent line of its L1 set, filled already. Returns false, having changed
+    /// nothing, when the access needs the full way.
     #[inline(always)]
     fn issue_access_short(&mut self, local: usize, h: &Hart, inst: &Inst, pre: &Pre) -> bool {
         let tm = self.tps[local].tm;
         let mru = match self.place(pre, inst, h) {
             Some((_, _, _, Place::LocalStore)) => None,
-            Some((addr, bytes, Kind::Load, Place::Caches { .. })) => match self.mem.mru_line(tm, addr, bytes) {
-                Some(line) if !self.mem.mru_pending(tm, line) => Some(line),
-                _ => return false,
-            },
+            Some((addr, bytes, Kind::Load, place @ (Place::Caches { .. } | Place::SceneBuffer))) => {
+                match self.mem.mru_line(tm, addr, bytes) {
+                    Some(line) if !self.mem.mru_pending(tm, line) => Some((line, place == Place::SceneBuffer)),
+                    _ => return false,
+                }
+            }
             _ => return false,
         };
         let Some((t, why)) = self.tps[local].operands_ready(pre) else { return false };
@@ -576,8 +578,9 @@ impl ChipTiming {
         }
         let lat = u64::from(pre.lat);
         let value = match mru {
-            Some(line) => {
-                let Answer { ready, level } = self.mem.load_mru(tm, line, t);
+            Some((line, scene)) => {
+                let Answer { ready, level } =
+                    if scene { self.mem.scene_load_mru(tm, line, t) } else { self.mem.load_mru(tm, line, t) };
                 Stamp::of(ready.later(lat), Reason::of_level(level))
             }
             None => {
