@@ -22,10 +22,10 @@ use machrt_timing::cache::{Cache, Lookup};
 use machrt_timing::calendar::Calendar;
 use machrt_timing::config::{DramConfig, Fidelity, L3, Link};
 use machrt_timing::dram::{Dram, ReqId};
+use machrt_timing::idmap::IdMap;
 use machrt_timing::link::Outgoing;
 use machrt_timing::time::{Cycle, Ready, Timeline};
 use std::cmp::Reverse;
-use machrt_timing::idmap::IdMap;
 use std::collections::BinaryHeap;
 
 /// Counts of the board beyond the L3's and the DRAM's own.
@@ -60,6 +60,10 @@ pub struct BoardMem {
     line_cycles: u32,
     down: Vec<Calendar>,
     arrivals: BinaryHeap<Reverse<Arrival>>,
+    /// The latest arrival taken: the L3's banks and the down links forget what lies before
+    /// it, each when it is next used (a calendar's answers depend on where it stands, so it
+    /// stands where forgetting on every arrival would have left it).
+    forget_before: Cycle,
     seq: u64,
     /// DRAM reads in flight: the L3 line they fill (or `NO_FILL`), and the (chip, id) requests
     /// waiting for it.
@@ -94,6 +98,7 @@ impl BoardMem {
             line_cycles: line_bytes.div_ceil(link.bytes_per_cycle.max(1)),
             down: vec![Calendar::default(); chips],
             arrivals: BinaryHeap::new(),
+            forget_before: Cycle::ZERO,
             seq: 0,
             reads: IdMap::default(),
             answers: vec![Vec::new(); chips],
@@ -158,15 +163,7 @@ impl BoardMem {
                 continue;
             }
             let Reverse((at, chip, _, addr, write, id, bypass)) = self.arrivals.pop().expect("peeked");
-            // (Without an L3 its banks are never taken: nothing to forget.)
-            if self.l3.is_some() {
-                for b in &mut self.l3_banks {
-                    b.advance(at);
-                }
-            }
-            for l in &mut self.down {
-                l.advance(at);
-            }
+            self.forget_before = self.forget_before.max(at);
             match (write, bypass) {
                 (true, false) => self.write(addr, at),
                 (false, false) => self.read(chip, id, addr, at),
@@ -200,7 +197,9 @@ impl BoardMem {
 
     fn bank(&mut self, line: u32, at: Cycle) -> Cycle {
         let n = self.l3_banks.len() as u32;
-        let s = self.l3_banks[(line % n) as usize].reserve(at, 1);
+        let bank = &mut self.l3_banks[(line % n) as usize];
+        bank.advance(self.forget_before);
+        let s = bank.reserve(at, 1);
         self.counts.l3_bank_wait += s - at;
         s + self.l3_hit
     }
@@ -277,7 +276,9 @@ impl BoardMem {
     /// Sends read `id`'s line down to `chip`, ready at the board at `t`.
     fn answer(&mut self, chip: u32, id: u32, t: Cycle) {
         let c = chip as usize;
-        let s = self.down[c].reserve(t, self.line_cycles);
+        let down = &mut self.down[c];
+        down.advance(self.forget_before);
+        let s = down.reserve(t, self.line_cycles);
         self.counts.link_down_wait[c] += s - t;
         self.link_timeline[c].add_span(s.0, 0, u64::from(self.line_cycles));
         let at = s + u64::from(self.line_cycles) + self.link_latency;
