@@ -50,6 +50,15 @@ type Arrival = (Cycle, u32, u64, Addr, bool, u32, bool);
 /// A DRAM read whose line fills no L3 line.
 const NO_FILL: u32 = u32::MAX;
 
+/// A DRAM read in flight: the L3 line it fills (or `NO_FILL`), and the (chip, id) requests
+/// waiting for it: the one that made it, then any that hit the L3 line while it was on its way
+/// (rare: kept apart so that a read costs no allocation).
+struct DramRead {
+    fills: u32,
+    first: (u32, u32),
+    more: Vec<(u32, u32)>,
+}
+
 pub struct BoardMem {
     pub l3: Option<Cache>,
     l3_banks: Vec<Calendar>,
@@ -65,9 +74,8 @@ pub struct BoardMem {
     /// stands where forgetting on every arrival would have left it).
     forget_before: Cycle,
     seq: u64,
-    /// DRAM reads in flight: the L3 line they fill (or `NO_FILL`), and the (chip, id) requests
-    /// waiting for it.
-    reads: IdMap<ReqId, (u32, Vec<(u32, u32)>)>,
+    /// DRAM reads in flight.
+    reads: IdMap<ReqId, DramRead>,
     answers: Vec<Vec<(u32, Cycle)>>,
     pub counts: BoardCounts,
     /// Contention fidelity: the L3's accesses and hits (sums 0 and 1) over time.
@@ -216,7 +224,7 @@ impl BoardMem {
         match lookup {
             Lookup::Hit { ready } if ready.is_pending() => {
                 if let Some(r) = self.reads.get_mut(&ready.request()) {
-                    r.1.push((chip, id));
+                    r.more.push((chip, id));
                 }
             }
             Lookup::Hit { ready } => self.answer(chip, id, at.max(ready.known())),
@@ -258,17 +266,17 @@ impl BoardMem {
         if fills_l3 && let Some(l3) = self.l3.as_mut() {
             l3.resolve(line, Ready::UNKNOWN, Ready::on(id));
         }
-        self.reads.insert(id, (if fills_l3 { line } else { NO_FILL }, vec![who]));
+        self.reads.insert(id, DramRead { fills: if fills_l3 { line } else { NO_FILL }, first: who, more: Vec::new() });
     }
 
     fn dram_answered(&mut self, id: ReqId, d: Cycle) {
-        let Some((line, waiting)) = self.reads.remove(&id) else { return };
+        let Some(DramRead { fills: line, first, more }) = self.reads.remove(&id) else { return };
         if let Some(l3) = self.l3.as_mut()
             && line != NO_FILL
         {
             l3.resolve(line, Ready::on(id), Ready::at(d));
         }
-        for (chip, rid) in waiting {
+        for (chip, rid) in std::iter::once(first).chain(more) {
             self.answer(chip, rid, d);
         }
     }

@@ -32,7 +32,7 @@ fn a_treelet_streamed_through_the_board_at_contention_fidelity() {
     assert!(pending.is_pending(), "the treelet is still on its way");
     board.accept(0, std::mem::take(&mut mem.link.out));
     for (id, d) in board.run_until(Cycle(10_000)).concat() {
-        mem.resolve(id, d);
+        mem.resolve(id, d, &mut Vec::new());
     }
     for (group, ready) in std::mem::take(&mut mem.groups_done) {
         assert_eq!(group, pending.request());
@@ -68,7 +68,7 @@ fn a_queued_treelet_is_waited_for_until_its_own_lines_arrive() {
     for _ in 0..4 {
         board.accept(0, std::mem::take(&mut mem.link.out));
         for (id, d) in board.run_until(Cycle(100_000)).concat() {
-            mem.resolve(id, d);
+            mem.resolve(id, d, &mut Vec::new());
         }
         for (group, ready) in std::mem::take(&mut mem.groups_done) {
             done.push((group, ready));

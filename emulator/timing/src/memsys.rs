@@ -161,6 +161,10 @@ pub struct MemSys {
     pub link: Uplink,
     requests: IdMap<ReqId, Request>,
     groups: IdMap<ReqId, Group>,
+    /// Emptied lists of answered requests, kept for new ones: a request a line costs no
+    /// allocation once the first few are answered.
+    spare_l1s: Vec<Vec<(u16, u32)>>,
+    spare_waiters: Vec<Vec<Waiter>>,
     /// Groups whose last request was answered: (group, ready cycle).
     pub groups_done: Vec<(ReqId, Cycle)>,
     pub counts: MemCounts,
@@ -187,6 +191,8 @@ impl MemSys {
             link: Uplink::new(link, l2.line_bytes, fidelity),
             requests: IdMap::default(),
             groups: IdMap::default(),
+            spare_l1s: Vec::new(),
+            spare_waiters: Vec::new(),
             groups_done: Vec::new(),
             counts: MemCounts { l1_bank_wait: vec![0; tms], l1_mshr_wait: vec![0; tms], ..MemCounts::default() },
             trace: None,
@@ -457,7 +463,8 @@ impl MemSys {
             return ready;
         }
         let id = ready.request();
-        self.requests.insert(id, Request { l2_line: line, group: None, l1s: Vec::new(), waiters: Vec::new() });
+        let request = self.new_request(line, None);
+        self.requests.insert(id, request);
         if self.contention {
             self.l2_mshrs.push(ready);
         }
@@ -555,7 +562,8 @@ impl MemSys {
             return ready;
         }
         let id = ready.request();
-        self.requests.insert(id, Request { l2_line: NO_LINE, group, l1s: Vec::new(), waiters: Vec::new() });
+        let request = self.new_request(NO_LINE, group);
+        self.requests.insert(id, request);
         if let Some(g) = group.and_then(|g| self.groups.get_mut(&g)) {
             g.left += 1;
         }
@@ -604,8 +612,17 @@ impl MemSys {
     /// The board answered request `id`: its line is here at cycle `d`. Fills the lines and
     /// returns who waited, each with the pending value it waited on and the cycle it may go
     /// on (a group's waiters when its last request is answered).
-    pub fn resolve(&mut self, id: ReqId, d: Cycle) -> Vec<(Ready, Cycle, Waiter)> {
-        let Some(r) = self.requests.remove(&id) else { return Vec::new() };
+    /// A request in flight for `l2_line` (or `NO_LINE`), with lists from the spares.
+    fn new_request(&mut self, l2_line: u32, group: Option<ReqId>) -> Request {
+        let l1s = self.spare_l1s.pop().unwrap_or_default();
+        let waiters = self.spare_waiters.pop().unwrap_or_default();
+        Request { l2_line, group, l1s, waiters }
+    }
+
+    /// The board answered request `id` at `d`: fills what waits on it, and appends to `out`
+    /// who waited, with the pending word they waited on and when it is ready.
+    pub fn resolve(&mut self, id: ReqId, d: Cycle, out: &mut Vec<(Ready, Cycle, Waiter)>) {
+        let Some(mut r) = self.requests.remove(&id) else { return };
         self.link.lines_down += 1;
         let word = Ready::on(id);
         let fill = Ready::at(d);
@@ -613,11 +630,14 @@ impl MemSys {
             self.l2.resolve(r.l2_line, word, fill);
             self.l2_mshrs.resolve(word, fill);
         }
-        for (tm, line) in r.l1s {
+        for &(tm, line) in &r.l1s {
             self.l1[tm as usize].resolve(line, word, fill);
             self.l1_mshrs[tm as usize].resolve(word, fill);
         }
-        let mut out: Vec<_> = r.waiters.into_iter().map(|w| (word, d, w)).collect();
+        out.extend(r.waiters.drain(..).map(|w| (word, d, w)));
+        r.l1s.clear();
+        self.spare_l1s.push(r.l1s);
+        self.spare_waiters.push(r.waiters);
         if let Some(gid) = r.group
             && let Some(g) = self.groups.get_mut(&gid)
         {
@@ -630,7 +650,6 @@ impl MemSys {
                 self.groups_done.push((gid, g.ready));
             }
         }
-        out
     }
 
     pub fn l1_counts(&self) -> CacheCounts {

@@ -290,6 +290,8 @@ pub struct ChipTiming {
     pub groups: Groups,
     /// The board's answers to deliver at the start of the next round: (id, cycle).
     inbox: Vec<(u32, Cycle)>,
+    /// Who waited on an answer being delivered (kept to spare an allocation an answer).
+    answered: Vec<(Ready, Cycle, Waiter)>,
 }
 
 /// A runnable thread in the heap: the cycle it can next issue above its index, in one word,
@@ -368,6 +370,7 @@ impl ChipTiming {
             stats,
             groups,
             inbox: Vec::new(),
+            answered: Vec::new(),
         }
     }
 
@@ -449,7 +452,9 @@ impl ChipTiming {
     fn board_answered(&mut self, id: u32, d: Cycle) {
         // Only answers a thread waits for end the frame: a prefetch the kernel never needed
         // may still be on its way when the last thread exits.
-        for (pending, d, w) in self.mem.resolve(id, d) {
+        let mut answered = std::mem::take(&mut self.answered);
+        self.mem.resolve(id, d, &mut answered);
+        for (pending, d, w) in answered.drain(..) {
             self.last_cycle = self.last_cycle.max(d);
             match w {
                 Waiter::Reg { local, reg, at_least, stream } => {
@@ -467,6 +472,7 @@ impl ChipTiming {
                 }
             }
         }
+        self.answered = answered;
         for (group, ready) in std::mem::take(&mut self.mem.groups_done) {
             // A prefetch may start another at `ready` while every thread waits for a treelet
             // (none runs to move the calendars on): the earliest thread still to run bounds
