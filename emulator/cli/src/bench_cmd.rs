@@ -102,6 +102,7 @@ pub fn sweep(
     arch: &str,
     chips: u32,
     res: String,
+    repeats: u32,
     o: Option<PathBuf>,
 ) -> Result<(), crate::status::Failure> {
     use crate::status::usage;
@@ -118,7 +119,10 @@ pub fn sweep(
     board.board.chips = crate::render_cmd::chips_arg(chips)?;
     board.validate().map_err(|e| format!("error: {e}"))?;
     let mut spinner: Option<crate::progress::Spinner> = None;
-    let report = fidelity_sweep(&prepared, &name, arch, &board, &mut |s| match s {
+    if repeats == 0 {
+        return Err(usage("error: --repeat 0: a run needs at least one repetition (1..)".to_string()));
+    }
+    let report = fidelity_sweep(&prepared, &name, arch, &board, repeats, &mut |s| match s {
         Step::Reference => eprintln!("bench: the host reference renderer on {name}"),
         Step::Run { fidelity, workers, rays } => {
             spinner = None;
@@ -133,16 +137,24 @@ pub fn sweep(
         "machrt bench --fidelity all: {} on {} ({} chips), {}x{}, {} host cores; reference renderer {:.2} s",
         report.scene, report.arch, report.chips, report.width, report.height, report.cores, report.reference_seconds
     );
+    if report.repeats > 1 {
+        println!("each run's least time of {} (its slowest beside it)", report.repeats);
+    }
+    // The seconds column holds the slowest repetition too when there are several.
+    let sw = if report.repeats > 1 { 16 } else { 9 };
     println!(
-        "{:<11} {:>7} {:>14} {:>9} {:>9} {:>12} {:>14}",
+        "{:<11} {:>7} {:>14} {:>sw$} {:>9} {:>12} {:>14}",
         "fidelity", "workers", "instructions", "seconds", "MIPS", "cycles", "cycles/s"
     );
     for r in &report.runs {
         let cycles = r.cycles.map_or("-".to_string(), |c| c.to_string());
         let rate = r.cycles_per_second.map_or("-".to_string(), |c| format!("{c:.0}"));
+        let slowest = r.all_seconds.iter().copied().fold(0.0, f64::max);
+        let seconds =
+            if report.repeats > 1 { format!("{:.2} ({slowest:.2})", r.seconds) } else { format!("{:.2}", r.seconds) };
         println!(
-            "{:<11} {:>7} {:>14} {:>9.2} {:>9.1} {:>12} {:>14}",
-            r.fidelity, r.workers, r.instructions, r.seconds, r.mips, cycles, rate
+            "{:<11} {:>7} {:>14} {:>sw$} {:>9.1} {:>12} {:>14}",
+            r.fidelity, r.workers, r.instructions, seconds, r.mips, cycles, rate
         );
     }
     println!("emulation overhead against the reference (functional, all workers): {:.2}x", report.emulation_overhead);

@@ -149,9 +149,12 @@ enum Command {
         simulated functionally, at latency and at contention fidelity, each on one host worker \
         and on all, every image checked against the reference; prints each run's MIPS and \
         simulated cycles a second, and the ratios: emulation overhead, contention against \
-        functional, latency against contention, the workers' speed-up.\n\n\
+        functional, latency against contention, the workers' speed-up. --repeat N runs the \
+        whole round N times and keeps each run's least time (a host whose speed drifts slows \
+        every run of a round alike).\n\n\
         Examples:\n  machrt bench\n  machrt bench --scene kernels/scenes/bunny.toml\n  \
-        machrt bench --fidelity all\n  machrt bench --fidelity all --scene kernels/scenes/sponza.toml --arch mach-rt --res 1024x1024")]
+        machrt bench --fidelity all\n  machrt bench --fidelity all --repeat 3\n  \
+        machrt bench --fidelity all --scene kernels/scenes/sponza.toml --arch mach-rt --res 1024x1024")]
     Bench {
         /// Scene (TOML) for the traversal kernel, or the frame with --fidelity all; the
         /// embedded Cornell box (kernels/scenes/bunny.toml with --fidelity all) when omitted.
@@ -172,6 +175,10 @@ enum Command {
         /// With --fidelity all: the image size.
         #[arg(long, value_name = "WxH", default_value = "512x512")]
         res: String,
+        /// With --fidelity all: run the whole round N times (in the same order each time)
+        /// and keep each run's least time, for a host whose speed drifts.
+        #[arg(long, value_name = "N", default_value_t = 1, requires = "fidelity")]
+        repeat: u32,
         /// With --fidelity all: also write the runs and ratios as JSON.
         #[arg(short, value_name = "FILE.json")]
         o: Option<PathBuf>,
@@ -369,11 +376,11 @@ fn run(command: Command) -> Result<(), Failure> {
             unreachable!("main runs `machrt run` and `machrt render` itself: they have their own exit statuses")
         }
         Command::Bench { scene, threads, fidelity: None, .. } => Ok(bench_cmd::bench(scene, threads)?),
-        Command::Bench { scene, fidelity: Some(f), arch, chips, res, o, .. } => {
+        Command::Bench { scene, fidelity: Some(f), arch, chips, res, repeat, o, .. } => {
             if f != "all" {
                 return Err(usage(format!("error: --fidelity `{f}`: bench takes `all` (or no --fidelity)")));
             }
-            bench_cmd::sweep(scene, &arch, chips, res, o)
+            bench_cmd::sweep(scene, &arch, chips, res, repeat, o)
         }
     }
 }

@@ -314,11 +314,14 @@ fn bench_runs_one_frame_at_every_fidelity_and_gives_the_ratios() {
         "8x8",
         "--chips",
         "1",
+        "--repeat",
+        "2",
         "-o",
         j.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("latency faster than contention"), "{}", text(&o));
+    assert!(text(&o).contains("each run's least time of 2"), "{}", text(&o));
     let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&j).unwrap()).unwrap();
     let runs = r["runs"].as_array().unwrap();
     let fidelities: Vec<&str> = runs.iter().map(|x| x["fidelity"].as_str().unwrap()).collect();
@@ -330,8 +333,20 @@ fn bench_runs_one_frame_at_every_fidelity_and_gives_the_ratios() {
     assert!(runs.iter().all(|x| x["instructions"] == runs[0]["instructions"]), "{runs:?}");
     assert!(runs.iter().filter(|x| x["fidelity"] != "functional").all(|x| x["cycles"].as_u64().unwrap() > 0));
     assert!(r["emulation_overhead"].as_f64().unwrap() > 0.0 && r["contention_over_functional"].as_f64().unwrap() > 0.0);
+    // Repeated: each run keeps its least time of the two.
+    assert_eq!(r["repeats"], 2);
+    for x in runs {
+        let all: Vec<f64> = x["all_seconds"].as_array().unwrap().iter().map(|s| s.as_f64().unwrap()).collect();
+        assert_eq!(all.len(), 2, "{x:?}");
+        assert_eq!(x["seconds"].as_f64().unwrap(), all[0].min(all[1]), "{x:?}");
+    }
     let o = machrt(&["bench", "--fidelity", "contention"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = machrt(&["bench", "--fidelity", "all", "--repeat", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("--repeat 0"), "{}", text(&o));
+    let o = machrt(&["bench", "--repeat", "3"]);
+    assert_eq!(o.status.code(), Some(2), "--repeat is for --fidelity all: {}", text(&o));
 }
 
 #[test]
