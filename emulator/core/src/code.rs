@@ -21,9 +21,10 @@ pub const MAX_RUN: usize = 64;
 pub struct Code {
     pub base: u32,
     pub insts: Vec<Option<Inst>>,
-    /// `insts` without the option, for the functional loop: words that are not instructions
-    /// hold a `fence.i` there, never run (their run length is 0).
-    pub flat: Vec<Inst>,
+    /// `insts` without the option, each with its opcode's handler, for the functional loop:
+    /// words that are not instructions hold a `fence.i` there, never run (their run length
+    /// is 0).
+    pub(crate) flat: Vec<crate::exec::Op>,
     /// `runs[i]`: the length of the straight-line run that starts at `insts[i]` (0 where it is
     /// not an instruction).
     pub runs: Vec<u8>,
@@ -74,7 +75,7 @@ impl Code {
     pub fn decode_from(mem: &Memory, base: u32, len: u32) -> Code {
         let insts: Vec<Option<Inst>> = (0..len / 4).map(|i| decode(mem.peek_word(base + 4 * i))).collect();
         let runs = run_lengths(&insts);
-        let flat = insts.iter().map(|i| i.unwrap_or(Inst::new(Opcode::FenceI))).collect();
+        let flat = insts.iter().map(|i| crate::exec::Op::of(i.unwrap_or(Inst::new(Opcode::FenceI)))).collect();
         Code { base, insts, flat, runs }
     }
 
@@ -86,10 +87,10 @@ impl Code {
 }
 
 /// A chip's executed-instruction counts by opcode. Single instructions are counted by opcode.
-/// Straight-line runs of the chip's code are counted as a difference array, by the index of
-/// their first and of their last executed instruction, and folded into opcodes when read: the
-/// interpreter pays two increments a run instead of one an instruction, however far the run
-/// went.
+/// Straight-line runs of the chip's code are counted in a difference array, up at the index of
+/// their first executed instruction and down just past their last, and folded into opcodes
+/// when read: the interpreter pays two updates of one array a run instead of an increment an
+/// instruction, however far the run went.
 /// Words of padding after each count array: the chips' counts are written by different host
 /// workers, and padding past a cache line (and the line the hardware prefetches beside it)
 /// keeps one chip's arrays off the lines of another's.
@@ -101,15 +102,14 @@ pub struct OpCounts {
     /// The code the run counts index (the first a thread ran; a thread that replaced its code
     /// with `fence.i` is counted instruction by instruction).
     code: Option<Arc<Code>>,
-    /// Runs that began at each instruction.
-    entered: Vec<u64>,
-    /// Runs whose last executed instruction was each instruction.
-    left: Vec<u64>,
+    /// Per instruction: runs that began there less runs that ended just before it (modulo
+    /// 2^64: the running sum over the code is what counts).
+    runs: Vec<u64>,
 }
 
 impl OpCounts {
     pub fn new(opcodes: usize) -> OpCounts {
-        OpCounts { by_op: vec![0; opcodes + PAD], code: None, entered: Vec::new(), left: Vec::new() }
+        OpCounts { by_op: vec![0; opcodes + PAD], code: None, runs: Vec::new() }
     }
 
     /// One execution of `op`.
@@ -129,8 +129,7 @@ impl OpCounts {
         match &self.code {
             Some(c) => Arc::ptr_eq(c, code),
             None => {
-                self.entered = vec![0; code.insts.len() + PAD];
-                self.left = vec![0; code.insts.len() + PAD];
+                self.runs = vec![0; code.insts.len() + 1 + PAD];
                 self.code = Some(Arc::clone(code));
                 true
             }
@@ -141,8 +140,8 @@ impl OpCounts {
     /// instruction `idx` on.
     #[inline(always)]
     pub fn add_run(&mut self, idx: usize, done: usize) {
-        self.entered[idx] += 1;
-        self.left[idx + done - 1] += 1;
+        self.runs[idx] = self.runs[idx].wrapping_add(1);
+        self.runs[idx + done] = self.runs[idx + done].wrapping_sub(1);
     }
 
     /// Executions per opcode (the table's order).
@@ -152,12 +151,11 @@ impl OpCounts {
             // Runs covering instruction i: those that began at or before it, less those
             // that ended before it.
             let mut covering = 0u64;
-            for ((inst, entered), left) in code.insts.iter().zip(&self.entered).zip(&self.left) {
-                covering += entered;
+            for (inst, &d) in code.insts.iter().zip(&self.runs) {
+                covering = covering.wrapping_add(d);
                 if let Some(inst) = inst {
                     t[inst.op as usize] += covering;
                 }
-                covering -= left;
             }
         }
         t

@@ -604,11 +604,14 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
         return run_singly(h, env, budget);
     }
     let mut n = 0;
+    // A handler's stop lands here (it is `None` until one stops, and then the loop returns).
+    let mut stop = None;
     while n < budget {
         let idx = (h.pc.wrapping_sub(code.base) >> 2) as usize;
         let whole = code.runs.get(idx).copied().unwrap_or(0) as usize;
+        debug_assert!(whole <= MAX_RUN);
         // A run longer than the budget left runs as far as the budget goes.
-        let len = whole.min((budget - n).min(MAX_RUN as u64) as usize);
+        let len = whole.min(usize::try_from(budget - n).unwrap_or(usize::MAX));
         if len == 0 {
             let (ran, stop) = run_singly(h, env, 1);
             n += ran;
@@ -619,10 +622,9 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
         }
         let run = &code.flat[idx..idx + len];
         let mut done = 0;
-        let mut stop = None;
         while done < len {
-            let inst = &run[done];
-            match HANDLERS[inst.op as usize](h, env, inst, &mut stop) {
+            let Op { handler, inst } = &run[done];
+            match handler(h, env, inst, &mut stop) {
                 Ran::Next => done += 1,
                 Ran::Left => {
                     done += 1;
@@ -632,8 +634,8 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
                     let s = stop.take().expect("a stopped handler leaves its stop");
                     // A waiting instruction is counted (the machine takes the count back when
                     // it retries it) but does not retire.
-                    for i in &run[..=done] {
-                        env.counts.add(i.op);
+                    for op in &run[..=done] {
+                        env.counts.add(op.inst.op);
                     }
                     let retired = done as u64 + u64::from(s != Stop::Blocked);
                     h.instret += retired;
@@ -644,7 +646,7 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
         env.counts.add_run(idx, done);
         n += done as u64;
         h.instret += done as u64;
-        if len == 1 && run[0].op == O::FenceI {
+        if len == 1 && run[0].inst.op == O::FenceI {
             // fence.i replaced this thread's code: pick up the new copy.
             return (n, None);
         }
@@ -665,6 +667,20 @@ enum Ran {
 
 /// One opcode's [`step`].
 type Handler = fn(&mut Hart, &mut Env, &Inst, &mut Option<Stop>) -> Ran;
+
+/// A decoded instruction with its opcode's handler, as the functional loop runs it (the
+/// handler read beside the instruction, not looked up in [`HANDLERS`] by opcode).
+#[derive(Clone, Copy)]
+pub(crate) struct Op {
+    handler: Handler,
+    pub(crate) inst: Inst,
+}
+
+impl Op {
+    pub(crate) fn of(inst: Inst) -> Op {
+        Op { handler: HANDLERS[inst.op as usize], inst }
+    }
+}
 
 /// [`step`] for opcode `OP`, its match folded away. The functional loop calls these through
 /// [`HANDLERS`], so that each opcode's code is a small function of its own: registers are
