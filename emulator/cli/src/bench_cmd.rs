@@ -108,6 +108,9 @@ pub fn sweep(
     use crate::status::usage;
     use machrt::frame::bench::{Step, fidelity_sweep};
     let arch = machrt::frame::Arch::parse(arch).map_err(|e| usage(format!("error: --arch: {e}")))?;
+    if repeats == 0 {
+        return Err(usage("error: --repeat 0: a run needs at least one repetition (1..)".to_string()));
+    }
     let path = scene.unwrap_or_else(|| {
         let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../kernels/scenes/bunny.toml"));
         p.canonicalize().unwrap_or(p)
@@ -119,9 +122,6 @@ pub fn sweep(
     board.board.chips = crate::render_cmd::chips_arg(chips)?;
     board.validate().map_err(|e| format!("error: {e}"))?;
     let mut spinner: Option<crate::progress::Spinner> = None;
-    if repeats == 0 {
-        return Err(usage("error: --repeat 0: a run needs at least one repetition (1..)".to_string()));
-    }
     let report = fidelity_sweep(&prepared, &name, arch, &board, repeats, &mut |s| match s {
         Step::Reference => eprintln!("bench: the host reference renderer on {name}"),
         Step::Run { fidelity, workers, rays } => {

@@ -104,12 +104,12 @@ pub struct OpCounts {
     code: Option<Arc<Code>>,
     /// Per instruction: runs that began there less runs that ended just before it (modulo
     /// 2^64: the running sum over the code is what counts).
-    runs: Vec<u64>,
+    run_diff: Vec<u64>,
 }
 
 impl OpCounts {
     pub fn new(opcodes: usize) -> OpCounts {
-        OpCounts { by_op: vec![0; opcodes + PAD], code: None, runs: Vec::new() }
+        OpCounts { by_op: vec![0; opcodes + PAD], code: None, run_diff: Vec::new() }
     }
 
     /// One execution of `op`.
@@ -129,7 +129,7 @@ impl OpCounts {
         match &self.code {
             Some(c) => Arc::ptr_eq(c, code),
             None => {
-                self.runs = vec![0; code.insts.len() + 1 + PAD];
+                self.run_diff = vec![0; code.insts.len() + 1 + PAD];
                 self.code = Some(Arc::clone(code));
                 true
             }
@@ -140,8 +140,8 @@ impl OpCounts {
     /// instruction `idx` on.
     #[inline(always)]
     pub fn add_run(&mut self, idx: usize, done: usize) {
-        self.runs[idx] = self.runs[idx].wrapping_add(1);
-        self.runs[idx + done] = self.runs[idx + done].wrapping_sub(1);
+        self.run_diff[idx] = self.run_diff[idx].wrapping_add(1);
+        self.run_diff[idx + done] = self.run_diff[idx + done].wrapping_sub(1);
     }
 
     /// Executions per opcode (the table's order).
@@ -151,7 +151,7 @@ impl OpCounts {
             // Runs covering instruction i: those that began at or before it, less those
             // that ended before it.
             let mut covering = 0u64;
-            for (inst, &d) in code.insts.iter().zip(&self.runs) {
+            for (inst, &d) in code.insts.iter().zip(&self.run_diff) {
                 covering = covering.wrapping_add(d);
                 if let Some(inst) = inst {
                     t[inst.op as usize] += covering;

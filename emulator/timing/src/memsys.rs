@@ -311,24 +311,16 @@ impl MemSys {
         self.l1[tm].mru_fill(line).is_pending()
     }
 
-    /// [`MemSys::access`] for the load [`MemSys::mru_line`] found, issued at `t`.
+    /// [`MemSys::access`] for the load [`MemSys::mru_line`] found, issued at `t`; with
+    /// `from_treelet`, [`MemSys::scene_load`] for it (a resident treelet's line has its fill
+    /// time when it is made, so a hit on one is not counted as in flight).
     #[inline(always)]
-    pub fn load_mru(&mut self, tm: usize, line: u32, t: Cycle) -> Answer {
+    pub fn load_mru(&mut self, tm: usize, line: u32, t: Cycle, from_treelet: bool) -> Answer {
         let at = self.l1_bank(tm, line, t) + self.l1_hit;
         let ready = self.l1[tm].load_hit_mru(line);
-        if ready > Ready::at(at) {
+        if !from_treelet && ready > Ready::at(at) {
             self.l1[tm].note_in_flight();
         }
-        Answer { ready: self.hit_time(at, ready), level: Level::L1 }
-    }
-
-    /// [`MemSys::scene_load`] for a load of one line that [`MemSys::mru_line`] found, issued at
-    /// `t` (a scene line's fill time is known when it is made, so a hit on one is not counted
-    /// as in flight).
-    #[inline(always)]
-    pub fn scene_load_mru(&mut self, tm: usize, line: u32, t: Cycle) -> Answer {
-        let at = self.l1_bank(tm, line, t) + self.l1_hit;
-        let ready = self.l1[tm].load_hit_mru(line);
         Answer { ready: self.hit_time(at, ready), level: Level::L1 }
     }
 
@@ -609,9 +601,6 @@ impl MemSys {
         !self.requests.is_empty()
     }
 
-    /// The board answered request `id`: its line is here at cycle `d`. Fills the lines and
-    /// returns who waited, each with the pending value it waited on and the cycle it may go
-    /// on (a group's waiters when its last request is answered).
     /// A request in flight for `l2_line` (or `NO_LINE`), with lists from the spares.
     fn new_request(&mut self, l2_line: u32, group: Option<ReqId>) -> Request {
         let l1s = self.spare_l1s.pop().unwrap_or_default();
@@ -619,8 +608,9 @@ impl MemSys {
         Request { l2_line, group, l1s, waiters }
     }
 
-    /// The board answered request `id` at `d`: fills what waits on it, and appends to `out`
-    /// who waited, with the pending word they waited on and when it is ready.
+    /// The board answered request `id`: its line is here at cycle `d`. Fills the lines and
+    /// appends to `out` who waited, each with the pending value it waited on and the cycle it
+    /// may go on (a group's waiters when its last request is answered).
     pub fn resolve(&mut self, id: ReqId, d: Cycle, out: &mut Vec<(Ready, Cycle, Waiter)>) {
         let Some(mut r) = self.requests.remove(&id) else { return };
         self.link.lines_down += 1;

@@ -613,10 +613,10 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
         // A run longer than the budget left runs as far as the budget goes.
         let len = whole.min(usize::try_from(budget - n).unwrap_or(usize::MAX));
         if len == 0 {
-            let (ran, stop) = run_singly(h, env, 1);
+            let (ran, alone) = run_singly(h, env, 1);
             n += ran;
-            if stop.is_some() || ran == 0 {
-                return (n, stop);
+            if alone.is_some() || ran == 0 {
+                return (n, alone);
             }
             continue;
         }

@@ -584,9 +584,8 @@ impl ChipTiming {
         }
         let lat = u64::from(pre.lat);
         let value = match mru {
-            Some((line, scene)) => {
-                let Answer { ready, level } =
-                    if scene { self.mem.scene_load_mru(tm, line, t) } else { self.mem.load_mru(tm, line, t) };
+            Some((line, from_treelet)) => {
+                let Answer { ready, level } = self.mem.load_mru(tm, line, t, from_treelet);
                 Stamp::of(ready.later(lat), Reason::of_level(level))
             }
             None => {
@@ -824,7 +823,7 @@ impl ChipTiming {
                 (ready.later(u64::from(pre.lat)), Reason::of_level(level))
             }
             Some((_, _, _, Place::L1Mru(line))) => {
-                let Answer { ready, level } = self.mem.load_mru(tm, line, t);
+                let Answer { ready, level } = self.mem.load_mru(tm, line, t, false);
                 (ready.later(u64::from(pre.lat)), Reason::of_level(level))
             }
             Some((addr, bytes, kind, Place::Caches { .. })) => {
