@@ -521,8 +521,10 @@ pub trait Observer {
     fn undecoded(&mut self);
 }
 
-/// [`run`] with an observer; stops at words that are not predecoded instructions (the
-/// observer hears of it) so that the caller can take them one at a time.
+/// [`run`] with an observer, which hears of each instruction before and after it runs: the
+/// same straight-line runs of handlers, counted once a run. Stops at words that are not
+/// predecoded instructions (the observer hears of it) so that the caller can take them one at
+/// a time.
 #[inline(always)]
 pub fn run_with<W: Observer>(h: &mut Hart, env: &mut Env, budget: u64, obs: &mut W) -> (u64, Option<Stop>) {
     let code = Arc::clone(&h.code);
@@ -541,33 +543,63 @@ pub fn run_with_code<W: Observer>(
     obs: &mut W,
 ) -> (u64, Option<Stop>) {
     debug_assert!(std::ptr::eq(code, &*h.code), "run_with_code runs the thread's own code");
+    let by_runs = env.counts.counts_runs_of(&h.code);
     let mut n = 0;
+    let mut stop = None;
     while n < budget {
-        let pc = h.pc;
-        let idx = (pc.wrapping_sub(code.base) >> 2) as usize;
-        let Some(Some(inst)) = code.insts.get(idx).copied() else {
+        let idx = (h.pc.wrapping_sub(code.base) >> 2) as usize;
+        let whole = code.runs.get(idx).copied().unwrap_or(0) as usize;
+        if whole == 0 {
             obs.undecoded();
             return (n, None);
-        };
-        if !obs.before(h, idx, &inst) {
-            return (n, None);
         }
-        env.counts.add(inst.op);
-        match step(h, env, inst) {
-            Flow::Next | Flow::Left => {
-                n += 1;
-                h.instret += 1;
-                if !obs.after(h, env, pc) || inst.op == O::FenceI {
-                    return (n, None);
-                }
+        let len = whole.min(usize::try_from(budget - n).unwrap_or(usize::MAX));
+        let run = &code.flat[idx..idx + len];
+        let (mut done, mut go_on, mut pc) = (0, true, h.pc);
+        while done < len {
+            let Op { handler, inst } = &run[done];
+            pc = h.pc;
+            if !obs.before(h, idx + done, inst) {
+                go_on = false;
+                break;
             }
-            Flow::Stop(Stop::Blocked) => return (n, Some(Stop::Blocked)),
-            Flow::Stop(s) => {
-                n += 1;
-                h.instret += 1;
+            let ran = handler(h, env, inst, &mut stop);
+            done += 1;
+            if ran == Ran::Stopped {
+                break;
+            }
+            if !obs.after(h, env, pc) {
+                go_on = false;
+                break;
+            }
+            if ran == Ran::Left {
+                break;
+            }
+        }
+        // A stopped run is counted by opcode, as the functional loop counts it (the machine
+        // takes back the count of an instruction that waits).
+        if by_runs && done > 0 && stop.is_none() {
+            env.counts.add_run(idx, done);
+        } else {
+            for op in &run[..done] {
+                env.counts.add(op.inst.op);
+            }
+        }
+        if let Some(s) = stop.take() {
+            // A waiting instruction is counted (the machine takes the count back when it
+            // retries it) but does not retire.
+            let retired = (done - usize::from(s == Stop::Blocked)) as u64;
+            n += retired;
+            h.instret += retired;
+            if s != Stop::Blocked {
                 obs.after(h, env, pc);
-                return (n, Some(s));
             }
+            return (n, Some(s));
+        }
+        n += done as u64;
+        h.instret += done as u64;
+        if !go_on || run[done - 1].inst.op == O::FenceI {
+            return (n, None);
         }
     }
     (n, None)
@@ -704,8 +736,7 @@ macro_rules! handlers {
 /// Every opcode's handler, indexed by `Opcode as usize`.
 static HANDLERS: [Handler; O::ALL.len()] = machrt_isa::with_opcodes!(handlers);
 
-/// Executes `inst` (at `h.pc`) through its opcode's handler, for the one-at-a-time loop (the
-/// timed engine's loops inline [`step`]: calling the handlers there measured 5% slower).
+/// Executes `inst` (at `h.pc`) through its opcode's handler, for the one-at-a-time loop.
 #[inline(always)]
 fn dispatch(h: &mut Hart, env: &mut Env, inst: &Inst) -> Flow {
     let mut stop = None;
