@@ -226,6 +226,13 @@ impl CalendarSet {
             return t;
         }
         let s = self.earliest(k, t, len);
+        // A one-cycle request finds the first free cycle: every cycle it passed over is
+        // taken, a stretch the next request at its cycle can jump (a treelet's lines sent
+        // one after another behind a request that came in between).
+        let from = t.get().max(self.base);
+        if len == 1 && s.get() > from + 1 && s.get() < self.base + HORIZON {
+            self.taken[k] = (from, s.get());
+        }
         self.take(k, s, len);
         s
     }
