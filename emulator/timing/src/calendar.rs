@@ -206,7 +206,8 @@ impl CalendarSet {
     #[inline(always)]
     pub fn try_take_one(&mut self, k: usize, t: Cycle) -> bool {
         let s = t.get();
-        if s < self.base || s - self.base >= HORIZON {
+        // (Before the base, the difference wraps past the horizon.)
+        if s.wrapping_sub(self.base) >= HORIZON {
             return false;
         }
         let i = (s % HORIZON) as usize;

@@ -65,12 +65,7 @@ impl ChipTiming {
     #[inline(always)]
     pub(super) fn count_issue(&mut self, local: usize, t: Cycle, why: Reason) -> u64 {
         let tp = &mut self.tps[local];
-        let lost = t - tp.next;
-        if lost > 0 {
-            tp.stalls[why as usize] += lost;
-        }
-        tp.issued += 1;
-        tp.next = t + 1;
+        let lost = tp.book_issue(t, why);
         if t >= tp.bucket_end {
             self.new_bucket(local, t, 1);
         }

@@ -94,10 +94,10 @@ pub struct PcStat {
     pub blamed: u64,
 }
 
-/// Scoreboard arrays are a power of two long, so that a masked slot number needs no bounds
-/// check on the hot path.
-const SLOT_ROOM: usize = 128;
-const _: () = assert!(SLOTS <= SLOT_ROOM);
+/// Scoreboard arrays have a place for every value of a slot number's byte, so that indexing
+/// one needs neither a bounds check nor a mask on the hot path.
+const SLOT_ROOM: usize = 256;
+const _: () = assert!(SLOTS <= SLOT_ROOM && SLOT_ROOM == u8::MAX as usize + 1);
 
 const REASON_BITS: u32 = 3;
 
@@ -153,7 +153,7 @@ impl Stamp {
 
 #[inline(always)]
 fn slot(s: u8) -> usize {
-    usize::from(s) & (SLOT_ROOM - 1)
+    usize::from(s)
 }
 
 /// The latest of an instruction's sources and destinations (an in-order pipeline does not
@@ -198,6 +198,19 @@ impl Tp {
             return None;
         }
         Some(if latest.cycle() > self.next { (latest.cycle(), latest.reason()) } else { (self.next, Reason::Data) })
+    }
+
+    /// Books an issue at cycle `t` (its stall cycles since the TP could last issue go to
+    /// `why`; returns them), but for the timeline bucket it may begin.
+    #[inline(always)]
+    fn book_issue(&mut self, t: Cycle, why: Reason) -> u64 {
+        let lost = t - self.next;
+        if lost > 0 {
+            self.stalls[why as usize] += lost;
+        }
+        self.issued += 1;
+        self.next = t + 1;
+        lost
     }
 
     /// The instruction's result `value` in its destination slots.
@@ -623,7 +636,10 @@ impl ChipTiming {
             }
         }
         tp.write_dsts(pre, Stamp::new(t + u64::from(pre.lat), Reason::Data));
-        self.count_issue(local, t, why);
+        tp.book_issue(t, why);
+        if t >= tp.bucket_end {
+            self.new_bucket(local, t, 1);
+        }
         true
     }
 
