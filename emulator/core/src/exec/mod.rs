@@ -54,6 +54,10 @@ pub enum Flow {
     /// instruction, so a straight-line run ends here (jumps end theirs anyway).
     Left,
     Stop(Stop),
+    /// A trap to take (its cause and mtval). Only [`step_raw`] gives it, for its caller to
+    /// take ([`step`] and the handlers do), so that an instruction's own code makes no call
+    /// on the way to its trap and its common path saves no registers.
+    Trap(Cause, u32),
 }
 
 macro_rules! x {
@@ -68,6 +72,8 @@ macro_rules! f {
 }
 
 /// Takes a trap, or ends the run when the program has no handler.
+#[cold]
+#[inline(never)]
 fn trap(h: &mut Hart, mem: &Memory, cause: Cause, tval: u32) -> Flow {
     mem.clear_reservation(h.ids.tid);
     if h.take_trap(cause, tval) {
@@ -88,13 +94,13 @@ pub fn fetch_slow(mem: &Memory, pc: u32) -> Result<Option<Inst>, crate::memory::
     mem.load(pc, 4).map(decode)
 }
 
-fn read_f32s<const N: usize>(h: &mut Hart, mem: &Memory, addr: u32) -> Result<[f32; N], Flow> {
+fn read_f32s<const N: usize>(mem: &Memory, addr: u32) -> Result<[f32; N], Flow> {
     if addr & 3 != 0 {
-        return Err(trap(h, mem, Cause::LoadMisaligned, addr));
+        return Err(Flow::Trap(Cause::LoadMisaligned, addr));
     }
     match mem.load_words::<N>(addr) {
         Ok(w) => Ok(w.map(f32::from_bits)),
-        Err(fault) => Err(trap(h, mem, Cause::LoadAccessFault, fault.0)),
+        Err(fault) => Err(Flow::Trap(Cause::LoadAccessFault, fault.0)),
     }
 }
 
@@ -146,6 +152,15 @@ fn stream_fault(e: crate::stream::StreamError) -> Flow {
 /// ([`OpCounts`]).
 #[inline(always)]
 pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
+    match step_raw(h, env, inst) {
+        Flow::Trap(cause, tval) => trap(h, env.mem, cause, tval),
+        flow => flow,
+    }
+}
+
+/// [`step`], but a trap is left to the caller to take ([`Flow::Trap`]).
+#[inline(always)]
+fn step_raw(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
     let pc = h.pc;
     let next = pc.wrapping_add(4);
     let (rd, rs1, rs2) = (inst.rd, inst.rs1, inst.rs2);
@@ -166,7 +181,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
                 }
                 let t = pc.wrapping_add(imm as u32);
                 if t & 3 != 0 {
-                    return trap(h, mem, Cause::InstructionMisaligned, t);
+                    return Flow::Trap(Cause::InstructionMisaligned, t);
                 }
                 h.pc = t;
                 return Flow::Left;
@@ -180,7 +195,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             let a = effective_address(h, &inst);
             match mem.load(a, $size) {
                 Ok(v) => wx!($ext(v)),
-                Err(_) => return trap(h, mem, Cause::LoadAccessFault, a),
+                Err(_) => return Flow::Trap(Cause::LoadAccessFault, a),
             }
         }};
     }
@@ -189,7 +204,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             let a = effective_address(h, &inst);
             let v = $v;
             if mem.store(a, $size, v, h.ids.tid).is_err() {
-                return trap(h, mem, Cause::StoreAccessFault, a);
+                return Flow::Trap(Cause::StoreAccessFault, a);
             }
             h.last_store = Some((a, $size, v));
             if a & !3 == env.tohost && env.tohost != 0 {
@@ -202,11 +217,11 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
         ($op:expr) => {{
             let a = x!(h, rs1);
             if a & 3 != 0 {
-                return trap(h, mem, Cause::StoreMisaligned, a);
+                return Flow::Trap(Cause::StoreMisaligned, a);
             }
             match mem.amo(a, $op, x!(h, rs2), h.ids.tid) {
                 Ok(old) => wx!(old),
-                Err(_) => return trap(h, mem, Cause::StoreAccessFault, a),
+                Err(_) => return Flow::Trap(Cause::StoreAccessFault, a),
             }
         }};
     }
@@ -214,7 +229,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
         () => {
             match round_mode(h, inst.rm) {
                 Some(r) => r,
-                None => return trap(h, mem, Cause::IllegalInstruction, mem.peek_word(pc)),
+                None => return Flow::Trap(Cause::IllegalInstruction, mem.peek_word(pc)),
             }
         };
     }
@@ -237,7 +252,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             let n = (imm & 0xfff) as u16;
             let src: u32 = $src;
             let old = if $kind == 0 && rd == 0 { Some(0) } else { h.read_csr(n) };
-            let Some(old) = old else { return trap(h, mem, Cause::IllegalInstruction, mem.peek_word(pc)) };
+            let Some(old) = old else { return Flow::Trap(Cause::IllegalInstruction, mem.peek_word(pc)) };
             if $write {
                 let new = match $kind {
                     0 => src,
@@ -245,7 +260,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
                     _ => old & !src,
                 };
                 if !h.write_csr(n, new) {
-                    return trap(h, mem, Cause::IllegalInstruction, mem.peek_word(pc));
+                    return Flow::Trap(Cause::IllegalInstruction, mem.peek_word(pc));
                 }
             }
             wx!(old);
@@ -269,7 +284,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             }
             let t = pc.wrapping_add(imm as u32);
             if t & 3 != 0 {
-                return trap(h, mem, Cause::InstructionMisaligned, t);
+                return Flow::Trap(Cause::InstructionMisaligned, t);
             }
             wx!(next);
             h.pc = t;
@@ -278,7 +293,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
         O::Jalr => {
             let t = x!(h, rs1).wrapping_add(imm as u32) & !1;
             if t & 3 != 0 {
-                return trap(h, mem, Cause::InstructionMisaligned, t);
+                return Flow::Trap(Cause::InstructionMisaligned, t);
             }
             wx!(next);
             h.pc = t;
@@ -326,7 +341,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
         }
         O::Ecall => {
             if h.csr.mtvec != 0 {
-                return trap(h, mem, Cause::EcallM, 0);
+                return Flow::Trap(Cause::EcallM, 0);
             }
             return match crate::host::host_service(h, mem, env.out, env.regions) {
                 crate::host::Served::Next => Flow::Next,
@@ -334,7 +349,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
                 crate::host::Served::Fault(message) => Flow::Stop(Stop::Fault(Box::new(message))),
             };
         }
-        O::Ebreak => return trap(h, mem, Cause::Breakpoint, pc),
+        O::Ebreak => return Flow::Trap(Cause::Breakpoint, pc),
         O::Mret => {
             mem.clear_reservation(h.ids.tid);
             h.mret();
@@ -369,21 +384,21 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
         O::LrW => {
             let a = x!(h, rs1);
             if a & 3 != 0 {
-                return trap(h, mem, Cause::LoadMisaligned, a);
+                return Flow::Trap(Cause::LoadMisaligned, a);
             }
             match mem.load_reserved(a, h.ids.tid) {
                 Ok(v) => wx!(v),
-                Err(_) => return trap(h, mem, Cause::LoadAccessFault, a),
+                Err(_) => return Flow::Trap(Cause::LoadAccessFault, a),
             }
         }
         O::ScW => {
             let a = x!(h, rs1);
             if a & 3 != 0 {
-                return trap(h, mem, Cause::StoreMisaligned, a);
+                return Flow::Trap(Cause::StoreMisaligned, a);
             }
             match mem.store_conditional(a, x!(h, rs2), h.ids.tid) {
                 Ok(ok) => wx!(u32::from(!ok)),
-                Err(_) => return trap(h, mem, Cause::StoreAccessFault, a),
+                Err(_) => return Flow::Trap(Cause::StoreAccessFault, a),
             }
         }
         O::AmoswapW => amo!(AmoOp::Swap),
@@ -399,7 +414,7 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             let a = effective_address(h, &inst);
             match mem.load(a, 4) {
                 Ok(v) => f!(h, rd) = v,
-                Err(_) => return trap(h, mem, Cause::LoadAccessFault, a),
+                Err(_) => return Flow::Trap(Cause::LoadAccessFault, a),
             }
         }
         O::Fsw => store!(4, f2),
@@ -459,11 +474,11 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
         },
         O::RtGetf => match GetfSelector::from_number(i64::from(imm)) {
             Some(sel) => f!(h, rd) = xrt::getf(&h.ray, sel).to_bits(),
-            None => return trap(h, mem, Cause::IllegalInstruction, mem.peek_word(pc)),
+            None => return Flow::Trap(Cause::IllegalInstruction, mem.peek_word(pc)),
         },
         O::RtGeti => match GetiSelector::from_number(i64::from(imm)) {
             Some(sel) => wx!(xrt::geti(&h.ray, sel)),
-            None => return trap(h, mem, Cause::IllegalInstruction, mem.peek_word(pc)),
+            None => return Flow::Trap(Cause::IllegalInstruction, mem.peek_word(pc)),
         },
         O::RtFetch => match env.stream.fetch_by(&mut h.ray, mem, h.ids.tm as usize) {
             Fetch::Ray(t) => wx!(t),
@@ -611,17 +626,9 @@ pub fn run_with_code<W: Observer>(
 pub fn run_one(h: &mut Hart, env: &mut Env, inst: Option<Inst>) -> (u64, Option<Stop>) {
     let Some(inst) = inst else { return run_singly(h, env, 1) };
     env.counts.add(inst.op);
-    match step(h, env, inst) {
-        Flow::Next | Flow::Left => {
-            h.instret += 1;
-            (1, None)
-        }
-        Flow::Stop(Stop::Blocked) => (0, Some(Stop::Blocked)),
-        Flow::Stop(s) => {
-            h.instret += 1;
-            (1, Some(s))
-        }
-    }
+    let (retired, stop) = dispatch(h, env, &inst);
+    h.instret += u64::from(retired);
+    (u64::from(retired), stop)
 }
 
 /// Runs up to `budget` instructions; returns how many ran and why it stopped early, if it did.
@@ -719,13 +726,27 @@ impl Op {
 /// allocated per opcode, not across the whole match with its 110 arms.
 #[inline(never)]
 fn handle<const OP: u16>(h: &mut Hart, env: &mut Env, inst: &Inst, stop: &mut Option<Stop>) -> Ran {
-    match step(h, env, Inst { op: O::ALL[OP as usize], ..*inst }) {
+    match step_raw(h, env, Inst { op: O::ALL[OP as usize], ..*inst }) {
         Flow::Next => Ran::Next,
         Flow::Left => Ran::Left,
         Flow::Stop(s) => {
             *stop = Some(s);
             Ran::Stopped
         }
+        Flow::Trap(cause, tval) => trapped(h, env, cause, tval, stop),
+    }
+}
+
+/// A handler's trap, out of its way: taken, into the trap handler or to a stop.
+#[cold]
+#[inline(never)]
+fn trapped(h: &mut Hart, env: &mut Env, cause: Cause, tval: u32, stop: &mut Option<Stop>) -> Ran {
+    match trap(h, env.mem, cause, tval) {
+        Flow::Stop(s) => {
+            *stop = Some(s);
+            Ran::Stopped
+        }
+        _ => Ran::Left,
     }
 }
 
@@ -736,15 +757,13 @@ macro_rules! handlers {
 /// Every opcode's handler, indexed by `Opcode as usize`.
 static HANDLERS: [Handler; O::ALL.len()] = machrt_isa::with_opcodes!(handlers);
 
-/// Executes `inst` (at `h.pc`) through its opcode's handler, for the one-at-a-time loop.
+/// Executes `inst` (at `h.pc`) through its opcode's handler, for the one-at-a-time loops:
+/// whether it retired (all do but one that waits) and the stop it came to, if any.
 #[inline(always)]
-fn dispatch(h: &mut Hart, env: &mut Env, inst: &Inst) -> Flow {
+fn dispatch(h: &mut Hart, env: &mut Env, inst: &Inst) -> (bool, Option<Stop>) {
     let mut stop = None;
-    match HANDLERS[inst.op as usize](h, env, inst, &mut stop) {
-        Ran::Next => Flow::Next,
-        Ran::Left => Flow::Left,
-        Ran::Stopped => Flow::Stop(stop.expect("a stopped handler leaves its stop")),
-    }
+    HANDLERS[inst.op as usize](h, env, inst, &mut stop);
+    (stop != Some(Stop::Blocked), stop)
 }
 
 /// [`run_watched`] without a watch, out of line: the functional loop's slow way (words outside
@@ -816,22 +835,19 @@ pub fn run_watched<W: Watch>(h: &mut Hart, env: &mut Env, budget: u64, watch: &m
             },
         };
         env.counts.add(inst.op);
-        match dispatch(h, env, &inst) {
-            Flow::Next | Flow::Left => {
-                n += 1;
-                h.instret += 1;
-                if inst.op == O::FenceI {
-                    // fence.i replaced this thread's code: pick up the new copy.
-                    return (n, None);
-                }
-            }
-            Flow::Stop(Stop::Blocked) => return (n, Some(Stop::Blocked)),
-            // The stop retires its instruction; the machine updates the thread's state.
-            Flow::Stop(s) => {
-                n += 1;
-                h.instret += 1;
-                return (n, Some(s));
-            }
+        // A stop retires its instruction (the machine updates the thread's state) but for a
+        // wait.
+        let (retired, stop) = dispatch(h, env, &inst);
+        if retired {
+            n += 1;
+            h.instret += 1;
+        }
+        if stop.is_some() {
+            return (n, stop);
+        }
+        if inst.op == O::FenceI {
+            // fence.i replaced this thread's code: pick up the new copy.
+            return (n, None);
         }
     }
     (n, None)
