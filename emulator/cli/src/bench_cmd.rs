@@ -38,7 +38,7 @@ pub fn bench(scene: Option<PathBuf>, max_threads: u32) -> Result<(), String> {
         },
     ];
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u32;
-    println!("machrt bench: functional emulation, {cores} host cores available");
+    println!("machrt bench: functional emulation, {cores} host cores available, {}", machrt::frame::hostcpu::name());
     println!(
         "{:<14} {:>7} {:>6} {:>14} {:>9} {:>9} {:>12}",
         "kernel", "threads", "hosts", "instructions", "seconds", "MIPS", "bytes/thread"
@@ -137,6 +137,7 @@ pub fn sweep(
         "machrt bench --fidelity all: {} on {} ({} chips), {}x{}, {} host cores; reference renderer {:.2} s",
         report.scene, report.arch, report.chips, report.width, report.height, report.cores, report.reference_seconds
     );
+    println!("host CPU: {}", report.host_cpu);
     if report.repeats > 1 {
         println!("each run's least time of {} (its slowest beside it)", report.repeats);
     }

@@ -289,6 +289,8 @@ fn render_writes_the_image_and_the_report() {
         assert!(report["stream"][key].is_number(), "stream.{key}");
     }
     assert!(report["host"]["simulated_mips"].as_f64().unwrap() > 0.0);
+    // The figures name the machine they came from.
+    assert!(!report["host"]["cpu"].as_str().unwrap().is_empty());
     // The PNG is the reference's.
     let reference = d.join("reference.png");
     let o = machrt(&["reference", "--res", "16x16", "-o", reference.to_str().unwrap()]);

@@ -41,6 +41,8 @@ pub struct BenchReport {
     pub height: u32,
     /// Host cores available (and so the most workers used).
     pub cores: u32,
+    /// The host CPU the figures come from ([`crate::hostcpu::name`]).
+    pub host_cpu: String,
     /// The reference renderer's time (binary walk, every core): the least of its repetitions.
     pub reference_seconds: f64,
     /// How many times each run was repeated.
@@ -142,6 +144,7 @@ pub fn fidelity_sweep(
         width: prepared.scene.image.width,
         height: prepared.scene.image.height,
         cores,
+        host_cpu: crate::hostcpu::name(),
         reference_seconds,
         repeats,
         emulation_overhead: time(Fidelity::Functional, all) / reference_seconds.max(1e-9),

@@ -6,6 +6,7 @@
 pub mod compare;
 pub mod dwarf;
 pub mod error;
+pub mod hostcpu;
 pub mod invariants;
 pub mod load;
 
@@ -338,6 +339,7 @@ pub fn report(run: &FrameRun, prepared: &Prepared, arch: Arch, scene_name: &str)
             "wall_seconds": run.wall_seconds,
             "simulated_mips": s.instructions as f64 / run.wall_seconds.max(1e-9) / 1e6,
             "pages_touched": s.pages,
+            "cpu": hostcpu::name(),
         },
     });
     if let Some(t) = &run.timing {
@@ -474,7 +476,13 @@ pub fn text_report(r: &serde_json::Value) -> String {
         );
     }
     let h = &r["host"];
-    let _ = writeln!(s, "host          {:.2} s, {:.1} simulated MIPS", f(&h["wall_seconds"]), f(&h["simulated_mips"]));
+    let _ = writeln!(
+        s,
+        "host          {:.2} s, {:.1} simulated MIPS on {}",
+        f(&h["wall_seconds"]),
+        f(&h["simulated_mips"]),
+        h["cpu"].as_str().unwrap_or("an unnamed CPU")
+    );
     let rf = &r["reference"];
     if rf.is_object() {
         let _ = writeln!(
