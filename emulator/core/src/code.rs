@@ -86,6 +86,13 @@ impl Code {
     }
 }
 
+/// [`OpCounts::add_run`] on counts lent out ([`OpCounts::take_runs`]).
+#[inline(always)]
+pub(crate) fn add_run(run_diff: &mut [u64], idx: usize, done: usize) {
+    run_diff[idx] = run_diff[idx].wrapping_add(1);
+    run_diff[idx + done] = run_diff[idx + done].wrapping_sub(1);
+}
+
 /// A chip's executed-instruction counts by opcode. Single instructions are counted by opcode.
 /// Straight-line runs of the chip's code are counted in a difference array, up at the index of
 /// their first executed instruction and down just past their last, and folded into opcodes
@@ -140,8 +147,18 @@ impl OpCounts {
     /// instruction `idx` on.
     #[inline(always)]
     pub fn add_run(&mut self, idx: usize, done: usize) {
-        self.run_diff[idx] = self.run_diff[idx].wrapping_add(1);
-        self.run_diff[idx + done] = self.run_diff[idx + done].wrapping_sub(1);
+        add_run(&mut self.run_diff, idx, done);
+    }
+
+    /// The run counts, lent to a loop that holds them for its length ([`add_run`]), so that
+    /// it need not read them through its caller's state after every handler; they must come
+    /// back ([`OpCounts::put_runs`]) before anything else counts or reads.
+    pub(crate) fn take_runs(&mut self) -> Vec<u64> {
+        std::mem::take(&mut self.run_diff)
+    }
+
+    pub(crate) fn put_runs(&mut self, runs: Vec<u64>) {
+        self.run_diff = runs;
     }
 
     /// Executions per opcode (the table's order).

@@ -173,20 +173,65 @@ impl Memory {
         Ok(self.load_misaligned(addr, size))
     }
 
+    /// [`Memory::load`]'s common way: an aligned access to mapped memory. `None` (having
+    /// read nothing) for every other, which [`Memory::load`] performs or faults.
+    #[inline(always)]
+    pub fn load_fast(&self, addr: u32, size: u32) -> Option<u32> {
+        // The mapped range's ends are word-aligned: an aligned access inside it at its
+        // first byte is inside it at its last.
+        const { assert!(PROGRAM_BASE.is_multiple_of(4) && STREAM_BASE.is_multiple_of(4)) };
+        if addr & (size - 1) != 0 || !mapped(addr) {
+            return None;
+        }
+        let w = self.peek_word(addr & !3);
+        let shift = (addr & 3) * 8;
+        Some(match size {
+            4 => w,
+            2 => (w >> shift) & 0xffff,
+            _ => (w >> shift) & 0xff,
+        })
+    }
+
+    /// [`Memory::store`]'s common way: an aligned word to an allocated page of mapped memory,
+    /// with no reservation held anywhere. False (having written nothing) for every other
+    /// store, which [`Memory::store`] performs or faults.
+    #[inline(always)]
+    pub fn store_fast(&self, addr: u32, size: u32, v: u32) -> bool {
+        if size != 4 || addr & 3 != 0 || !mapped(addr) || self.reservation_count.load(Relaxed) != 0 {
+            return false;
+        }
+        match self.page(addr) {
+            Some(p) => {
+                p.words[((addr >> 2) & 1023) as usize].store(v, Relaxed);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// [`Memory::load_words`]'s common way: aligned, mapped and within one page. `None`
+    /// (having read nothing) for every other.
+    #[inline(always)]
+    pub fn load_words_fast<const N: usize>(&self, addr: u32) -> Option<[u32; N]> {
+        let last = addr.wrapping_add(4 * N as u32 - 4);
+        if addr & 3 != 0 || !mapped(addr) || !mapped(last) || addr >> 12 != last >> 12 {
+            return None;
+        }
+        let mut out = [0; N];
+        if let Some(p) = self.page(addr) {
+            let first = ((addr >> 2) & 1023) as usize;
+            for (o, w) in out.iter_mut().zip(&p.words[first..first + N]) {
+                *o = w.load(Relaxed);
+            }
+        }
+        Some(out)
+    }
+
     /// Loads `N` consecutive aligned words (an Xrt node or triangle record) with one page
     /// lookup when they share a page; `Err` names the first faulting address.
     #[inline(always)]
     pub fn load_words<const N: usize>(&self, addr: u32) -> Result<[u32; N], AccessFault> {
-        let bytes = 4 * N as u32;
-        let last = addr.wrapping_add(bytes - 4);
-        if addr & 3 == 0 && mapped(addr) && mapped(last) && addr >> 12 == last >> 12 {
-            let mut out = [0; N];
-            if let Some(p) = self.page(addr) {
-                let first = ((addr >> 2) & 1023) as usize;
-                for (o, w) in out.iter_mut().zip(&p.words[first..first + N]) {
-                    *o = w.load(Relaxed);
-                }
-            }
+        if let Some(out) = self.load_words_fast(addr) {
             return Ok(out);
         }
         let mut out = [0; N];

@@ -58,6 +58,10 @@ pub enum Flow {
     /// take ([`step`] and the handlers do), so that an instruction's own code makes no call
     /// on the way to its trap and its common path saves no registers.
     Trap(Cause, u32),
+    /// The handlers' fast way met what only the full way does (a misaligned or faulting
+    /// access, a page not yet allocated, a reservation to break): nothing has changed, and
+    /// the handler runs the instruction again the full way. Only `step_raw::<true>` gives it.
+    Slow,
 }
 
 macro_rules! x {
@@ -94,7 +98,16 @@ pub fn fetch_slow(mem: &Memory, pc: u32) -> Result<Option<Inst>, crate::memory::
     mem.load(pc, 4).map(decode)
 }
 
-fn read_f32s<const N: usize>(mem: &Memory, addr: u32) -> Result<[f32; N], Flow> {
+/// An Xrt record of `N` words; `FAST`: its common way only (see [`step_raw`]), else
+/// [`Flow::Slow`].
+#[inline(always)]
+fn read_f32s<const N: usize, const FAST: bool>(mem: &Memory, addr: u32) -> Result<[f32; N], Flow> {
+    if FAST {
+        return match mem.load_words_fast::<N>(addr) {
+            Some(w) => Ok(w.map(f32::from_bits)),
+            None => Err(Flow::Slow),
+        };
+    }
     if addr & 3 != 0 {
         return Err(Flow::Trap(Cause::LoadMisaligned, addr));
     }
@@ -152,15 +165,18 @@ fn stream_fault(e: crate::stream::StreamError) -> Flow {
 /// ([`OpCounts`]).
 #[inline(always)]
 pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
-    match step_raw(h, env, inst) {
+    match step_raw::<false>(h, env, inst) {
         Flow::Trap(cause, tval) => trap(h, env.mem, cause, tval),
         flow => flow,
     }
 }
 
-/// [`step`], but a trap is left to the caller to take ([`Flow::Trap`]).
+/// [`step`], but a trap is left to the caller to take ([`Flow::Trap`]). `FAST`: memory
+/// accesses take only their common way and answer [`Flow::Slow`] for the rest, so that the
+/// handler of a load or store makes no call on its common path (a call there makes it save
+/// and restore six registers on every access).
 #[inline(always)]
-fn step_raw(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
+fn step_raw<const FAST: bool>(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
     let pc = h.pc;
     let next = pc.wrapping_add(4);
     let (rd, rs1, rs2) = (inst.rd, inst.rs1, inst.rs2);
@@ -193,9 +209,16 @@ fn step_raw(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
     macro_rules! load {
         ($size:expr, $ext:expr) => {{
             let a = effective_address(h, &inst);
-            match mem.load(a, $size) {
-                Ok(v) => wx!($ext(v)),
-                Err(_) => return Flow::Trap(Cause::LoadAccessFault, a),
+            if FAST {
+                match mem.load_fast(a, $size) {
+                    Some(v) => wx!($ext(v)),
+                    None => return Flow::Slow,
+                }
+            } else {
+                match mem.load(a, $size) {
+                    Ok(v) => wx!($ext(v)),
+                    Err(_) => return Flow::Trap(Cause::LoadAccessFault, a),
+                }
             }
         }};
     }
@@ -203,11 +226,16 @@ fn step_raw(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
         ($size:expr, $v:expr) => {{
             let a = effective_address(h, &inst);
             let v = $v;
-            if mem.store(a, $size, v, h.ids.tid).is_err() {
+            if FAST {
+                // A store to tohost stops the thread: the full way's.
+                if a & !3 == env.tohost || !mem.store_fast(a, $size, v) {
+                    return Flow::Slow;
+                }
+            } else if mem.store(a, $size, v, h.ids.tid).is_err() {
                 return Flow::Trap(Cause::StoreAccessFault, a);
             }
             h.last_store = Some((a, $size, v));
-            if a & !3 == env.tohost && env.tohost != 0 {
+            if !FAST && a & !3 == env.tohost && env.tohost != 0 {
                 h.pc = next;
                 return Flow::Stop(Stop::Tohost(mem.peek_word(a & !3)));
             }
@@ -230,6 +258,20 @@ fn step_raw(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             match round_mode(h, inst.rm) {
                 Some(r) => r,
                 None => return Flow::Trap(Cause::IllegalInstruction, mem.peek_word(pc)),
+            }
+        };
+    }
+    // The fast way of an operation that has one (`fpu::*_fast`), else [`Flow::Slow`]; the
+    // full way the whole operation.
+    macro_rules! fast_or {
+        ($fast:expr, $full:expr) => {
+            if FAST {
+                match $fast {
+                    Some(r) => r,
+                    None => return Flow::Slow,
+                }
+            } else {
+                $full
             }
         };
     }
@@ -412,9 +454,16 @@ fn step_raw(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
         O::AmomaxuW => amo!(AmoOp::MaxU),
         O::Flw => {
             let a = effective_address(h, &inst);
-            match mem.load(a, 4) {
-                Ok(v) => f!(h, rd) = v,
-                Err(_) => return Flow::Trap(Cause::LoadAccessFault, a),
+            if FAST {
+                match mem.load_fast(a, 4) {
+                    Some(v) => f!(h, rd) = v,
+                    None => return Flow::Slow,
+                }
+            } else {
+                match mem.load(a, 4) {
+                    Ok(v) => f!(h, rd) = v,
+                    Err(_) => return Flow::Trap(Cause::LoadAccessFault, a),
+                }
             }
         }
         O::Fsw => store!(4, f2),
@@ -422,11 +471,11 @@ fn step_raw(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
         O::FmsubS => fop!(fpu::fma(f1, f2, f!(h, inst.rs3), false, true, rm!())),
         O::FnmsubS => fop!(fpu::fma(f1, f2, f!(h, inst.rs3), true, false, rm!())),
         O::FnmaddS => fop!(fpu::fma(f1, f2, f!(h, inst.rs3), true, true, rm!())),
-        O::FaddS => fop!(fpu::add(f1, f2, rm!())),
-        O::FsubS => fop!(fpu::sub(f1, f2, rm!())),
-        O::FmulS => fop!(fpu::mul(f1, f2, rm!())),
-        O::FdivS => fop!(fpu::div(f1, f2, rm!())),
-        O::FsqrtS => fop!(fpu::sqrt(f1, rm!())),
+        O::FaddS => fop!(fast_or!(fpu::add_fast(f1, f2, rm!()), fpu::add(f1, f2, rm!()))),
+        O::FsubS => fop!(fast_or!(fpu::sub_fast(f1, f2, rm!()), fpu::sub(f1, f2, rm!()))),
+        O::FmulS => fop!(fast_or!(fpu::mul_fast(f1, f2, rm!()), fpu::mul(f1, f2, rm!()))),
+        O::FdivS => fop!(fast_or!(fpu::div_fast(f1, f2, rm!()), fpu::div(f1, f2, rm!()))),
+        O::FsqrtS => fop!(fast_or!(fpu::sqrt_fast(f1, rm!()), fpu::sqrt(f1, rm!()))),
         O::FsgnjS => f!(h, rd) = (f1 & 0x7fff_ffff) | (f2 & 0x8000_0000),
         O::FsgnjnS => f!(h, rd) = (f1 & 0x7fff_ffff) | (!f2 & 0x8000_0000),
         O::FsgnjxS => f!(h, rd) = f1 ^ (f2 & 0x8000_0000),
@@ -439,8 +488,12 @@ fn step_raw(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
         O::FltS => fcmp!(fpu::compare(f1, f2, Compare::Lt)),
         O::FleS => fcmp!(fpu::compare(f1, f2, Compare::Le)),
         O::FclassS => wx!(fpu::classify(f1)),
-        O::FcvtSW => fop!(fpu::from_int(x!(h, rs1), true, rm!())),
-        O::FcvtSWu => fop!(fpu::from_int(x!(h, rs1), false, rm!())),
+        O::FcvtSW => {
+            fop!(fast_or!(fpu::from_int_fast(x!(h, rs1), true, rm!()), fpu::from_int(x!(h, rs1), true, rm!())))
+        }
+        O::FcvtSWu => {
+            fop!(fast_or!(fpu::from_int_fast(x!(h, rs1), false, rm!()), fpu::from_int(x!(h, rs1), false, rm!())))
+        }
         O::FmvWX => f!(h, rd) = x!(h, rs1),
         // ---- Xrt ----
         O::RtOrig => {
@@ -460,15 +513,15 @@ fn step_raw(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             h.ray.hit_v = 0.0;
             ray_changed!();
         }
-        O::RtBox => match xrt::ray_box(h, mem, x!(h, rs1)) {
+        O::RtBox => match xrt::ray_box::<FAST>(h, mem, x!(h, rs1)) {
             Ok(mask) => wx!(mask),
             Err(flow) => return flow,
         },
-        O::RtTri => match xrt::ray_tri(h, mem, x!(h, rs1), x!(h, rs2)) {
+        O::RtTri => match xrt::ray_tri::<FAST>(h, mem, x!(h, rs1), x!(h, rs2)) {
             Ok(kept) => wx!(u32::from(kept)),
             Err(flow) => return flow,
         },
-        O::RtTria => match xrt::ray_tri_any(h, mem, x!(h, rs1)) {
+        O::RtTria => match xrt::ray_tri_any::<FAST>(h, mem, x!(h, rs1)) {
             Ok(hit) => wx!(u32::from(hit)),
             Err(flow) => return flow,
         },
@@ -578,7 +631,7 @@ pub fn run_with_code<W: Observer>(
                 go_on = false;
                 break;
             }
-            let ran = handler(h, env, inst, &mut stop);
+            let ran = handler(h, env, std::slice::from_ref(&run[done]), &mut stop).ran();
             done += 1;
             if ran == Ran::Stopped {
                 break;
@@ -644,55 +697,59 @@ pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
     if !env.counts.counts_runs_of(&code) {
         return run_singly(h, env, budget);
     }
-    let mut n = 0;
+    // The handlers never count: the run counts are held here while the loop runs.
+    let mut diff = env.counts.take_runs();
+    let out = run_code(h, env, &code, &mut diff, budget);
+    env.counts.put_runs(diff);
+    out
+}
+
+/// [`run`]'s loop, on the thread's code and the chip's run counts, held in locals so that
+/// they are not read again after every run's handlers.
+#[inline(always)]
+fn run_code(h: &mut Hart, env: &mut Env, code: &Code, diff: &mut [u64], budget: u64) -> (u64, Option<Stop>) {
+    let (base, runs, flat) = (code.base, &code.runs[..], &code.flat[..]);
+    let mut left = budget;
     // A handler's stop lands here (it is `None` until one stops, and then the loop returns).
     let mut stop = None;
-    while n < budget {
-        let idx = (h.pc.wrapping_sub(code.base) >> 2) as usize;
-        let whole = code.runs.get(idx).copied().unwrap_or(0) as usize;
+    while left > 0 {
+        let idx = (h.pc.wrapping_sub(base) >> 2) as usize;
+        let whole = runs.get(idx).copied().unwrap_or(0) as usize;
         debug_assert!(whole <= MAX_RUN);
         // A run longer than the budget left runs as far as the budget goes.
-        let len = whole.min(usize::try_from(budget - n).unwrap_or(usize::MAX));
+        let len = whole.min(usize::try_from(left).unwrap_or(usize::MAX));
         if len == 0 {
             let (ran, alone) = run_singly(h, env, 1);
-            n += ran;
+            left -= ran;
             if alone.is_some() || ran == 0 {
-                return (n, alone);
+                return (budget - left, alone);
             }
             continue;
         }
-        let run = &code.flat[idx..idx + len];
-        let mut done = 0;
-        while done < len {
-            let Op { handler, inst } = &run[done];
-            match handler(h, env, inst, &mut stop) {
-                Ran::Next => done += 1,
-                Ran::Left => {
-                    done += 1;
-                    break;
-                }
-                Ran::Stopped => {
-                    let s = stop.take().expect("a stopped handler leaves its stop");
-                    // A waiting instruction is counted (the machine takes the count back when
-                    // it retries it) but does not retire.
-                    for op in &run[..=done] {
-                        env.counts.add(op.inst.op);
-                    }
-                    let retired = done as u64 + u64::from(s != Stop::Blocked);
-                    h.instret += retired;
-                    return (n + retired, Some(s));
-                }
+        let run = &flat[idx..idx + len];
+        // The run's handlers chain into one another as far as it goes (see [`handle`]).
+        let ended = (run[0].handler)(h, env, run, &mut stop);
+        let done = len - ended.left();
+        if ended.ran() == Ran::Stopped {
+            let s = stop.take().expect("a stopped handler leaves its stop");
+            // A waiting instruction is counted (the machine takes the count back when it
+            // retries it) but does not retire.
+            for op in &run[..done] {
+                env.counts.add(op.inst.op);
             }
+            let retired = done as u64 - u64::from(s == Stop::Blocked);
+            h.instret += retired;
+            return (budget - left + retired, Some(s));
         }
-        env.counts.add_run(idx, done);
-        n += done as u64;
+        crate::code::add_run(diff, idx, done);
+        left -= done as u64;
         h.instret += done as u64;
         if len == 1 && run[0].inst.op == O::FenceI {
             // fence.i replaced this thread's code: pick up the new copy.
-            return (n, None);
+            return (budget - left, None);
         }
     }
-    (n, None)
+    (budget, None)
 }
 
 /// What one instruction did, for the functional loop (a stop's details go to the caller's
@@ -706,8 +763,38 @@ enum Ran {
     Stopped,
 }
 
-/// One opcode's [`step`].
-type Handler = fn(&mut Hart, &mut Env, &Inst, &mut Option<Stop>) -> Ran;
+/// One opcode's [`step`] for the first instruction of `run`, chaining into the handler of the
+/// next while the run goes on: how the run ended and how many of its instructions are left
+/// after the one it ended at (0 when it ran to its end).
+type Handler = fn(&mut Hart, &mut Env, &[Op], &mut Option<Stop>) -> Ended;
+
+/// How a chain of handlers ended: the [`Ran`] of the instruction it ended at and how many of
+/// the run's instructions were left after it, in one word (a pair would come back in two
+/// registers, and the compiler then keeps the handler's call to the next as a call).
+#[derive(Clone, Copy)]
+#[repr(transparent)]
+struct Ended(usize);
+
+impl Ended {
+    #[inline(always)]
+    fn new(ran: Ran, left: usize) -> Ended {
+        Ended(left << 2 | ran as usize)
+    }
+
+    #[inline(always)]
+    fn ran(self) -> Ran {
+        match self.0 & 3 {
+            0 => Ran::Next,
+            1 => Ran::Left,
+            _ => Ran::Stopped,
+        }
+    }
+
+    #[inline(always)]
+    fn left(self) -> usize {
+        self.0 >> 2
+    }
+}
 
 /// A decoded instruction with its opcode's handler, as the functional loop runs it (the
 /// handler read beside the instruction, not looked up in [`HANDLERS`] by opcode).
@@ -725,30 +812,54 @@ impl Op {
 
 /// [`step`] for opcode `OP`, its match folded away. The functional loop calls these through
 /// [`HANDLERS`], so that each opcode's code is a small function of its own: registers are
-/// allocated per opcode, not across the whole match with its 110 arms.
+/// allocated per opcode, not across the whole match with its 110 arms. An instruction that
+/// goes on to the next calls the next one's handler last, which the compiler makes a jump:
+/// the run goes from handler to handler with no loop between them (in an unoptimised build
+/// these are calls, at most [`crate::code::MAX_RUN`] deep).
 #[inline(never)]
-fn handle<const OP: u16>(h: &mut Hart, env: &mut Env, inst: &Inst, stop: &mut Option<Stop>) -> Ran {
-    match step_raw(h, env, Inst { op: O::ALL[OP as usize], ..*inst }) {
-        Flow::Next => Ran::Next,
-        Flow::Left => Ran::Left,
-        Flow::Stop(s) => {
-            *stop = Some(s);
-            Ran::Stopped
-        }
-        Flow::Trap(cause, tval) => trapped(h, env, cause, tval, stop),
+fn handle<const OP: u16>(h: &mut Hart, env: &mut Env, run: &[Op], stop: &mut Option<Stop>) -> Ended {
+    chain::<OP, true>(h, env, run, stop)
+}
+
+/// [`handle`] the full way, for an instruction its fast way could not run ([`Flow::Slow`]).
+#[cold]
+#[inline(never)]
+fn handle_slow<const OP: u16>(h: &mut Hart, env: &mut Env, run: &[Op], stop: &mut Option<Stop>) -> Ended {
+    chain::<OP, false>(h, env, run, stop)
+}
+
+/// The body of [`handle`] and [`handle_slow`].
+#[inline(always)]
+fn chain<const OP: u16, const FAST: bool>(h: &mut Hart, env: &mut Env, run: &[Op], stop: &mut Option<Stop>) -> Ended {
+    let Some((op, rest)) = run.split_first() else { return Ended::new(Ran::Next, 0) };
+    match step_raw::<FAST>(h, env, Inst { op: O::ALL[OP as usize], ..op.inst }) {
+        Flow::Next => match rest.first() {
+            Some(next) => (next.handler)(h, env, rest, stop),
+            None => Ended::new(Ran::Next, 0),
+        },
+        Flow::Left => Ended::new(Ran::Left, rest.len()),
+        Flow::Stop(s) => stopped(s, stop, rest.len()),
+        Flow::Trap(cause, tval) => trapped(h, env, cause, tval, stop, rest.len()),
+        Flow::Slow => handle_slow::<OP>(h, env, run, stop),
     }
+}
+
+/// A handler's stop, out of its way (storing it drops the slot's old value, a call that
+/// would make every handler save registers): `left` instructions of the run were not run.
+#[cold]
+#[inline(never)]
+fn stopped(s: Stop, stop: &mut Option<Stop>, left: usize) -> Ended {
+    *stop = Some(s);
+    Ended::new(Ran::Stopped, left)
 }
 
 /// A handler's trap, out of its way: taken, into the trap handler or to a stop.
 #[cold]
 #[inline(never)]
-fn trapped(h: &mut Hart, env: &mut Env, cause: Cause, tval: u32, stop: &mut Option<Stop>) -> Ran {
+fn trapped(h: &mut Hart, env: &mut Env, cause: Cause, tval: u32, stop: &mut Option<Stop>, left: usize) -> Ended {
     match trap(h, env.mem, cause, tval) {
-        Flow::Stop(s) => {
-            *stop = Some(s);
-            Ran::Stopped
-        }
-        _ => Ran::Left,
+        Flow::Stop(s) => stopped(s, stop, left),
+        _ => Ended::new(Ran::Left, left),
     }
 }
 
@@ -764,7 +875,8 @@ static HANDLERS: [Handler; O::ALL.len()] = machrt_isa::with_opcodes!(handlers);
 #[inline(always)]
 fn dispatch(h: &mut Hart, env: &mut Env, inst: &Inst) -> (bool, Option<Stop>) {
     let mut stop = None;
-    HANDLERS[inst.op as usize](h, env, inst, &mut stop);
+    let op = Op { handler: HANDLERS[inst.op as usize], inst: *inst };
+    (op.handler)(h, env, std::slice::from_ref(&op), &mut stop);
     (stop != Some(Stop::Blocked), stop)
 }
 
@@ -838,9 +950,13 @@ pub fn run_watched<W: Watch>(h: &mut Hart, env: &mut Env, budget: u64, watch: &m
         };
         env.counts.add(inst.op);
         // A stop retires its instruction (the machine updates the thread's state) but for a
-        // wait.
-        let (retired, stop) = dispatch(h, env, &inst);
-        if retired {
+        // wait. The full way (`step`, not the handlers): the slow paths are rare, and this
+        // loop is the tests' reference for the handlers' fast ways.
+        let stop = match step(h, env, inst) {
+            Flow::Stop(s) => Some(s),
+            _ => None,
+        };
+        if stop != Some(Stop::Blocked) {
             n += 1;
             h.instret += 1;
         }

@@ -12,8 +12,8 @@ use machrt_isa::xrt::{GetfSelector, GetiSelector};
 /// `rt.box`: tests the two child boxes of the node at `addr`; the hit mask and near-first bit,
 /// with the entry distances left in the ray state.
 #[inline(always)]
-pub(super) fn ray_box(h: &mut Hart, mem: &Memory, addr: u32) -> Result<u32, Flow> {
-    let b: [f32; BOX_PAIR_BYTES as usize / 4] = read_f32s(mem, addr)?;
+pub(super) fn ray_box<const FAST: bool>(h: &mut Hart, mem: &Memory, addr: u32) -> Result<u32, Flow> {
+    let b: [f32; BOX_PAIR_BYTES as usize / 4] = read_f32s::<_, FAST>(mem, addr)?;
     let boxes = [
         Aabb { min: [b[0], b[1], b[2]], max: [b[3], b[4], b[5]] },
         Aabb { min: [b[6], b[7], b[8]], max: [b[9], b[10], b[11]] },
@@ -30,16 +30,16 @@ pub(super) fn ray_box(h: &mut Hart, mem: &Memory, addr: u32) -> Result<u32, Flow
 
 /// The triangle record at `addr`: three vertices.
 #[inline(always)]
-fn triangle(mem: &Memory, addr: u32) -> Result<[[f32; 3]; 3], Flow> {
-    let v: [f32; TRIANGLE_BYTES as usize / 4] = read_f32s(mem, addr)?;
+fn triangle<const FAST: bool>(mem: &Memory, addr: u32) -> Result<[[f32; 3]; 3], Flow> {
+    let v: [f32; TRIANGLE_BYTES as usize / 4] = read_f32s::<_, FAST>(mem, addr)?;
     Ok([[v[0], v[1], v[2]], [v[3], v[4], v[5]], [v[6], v[7], v[8]]])
 }
 
 /// `rt.tri`: the watertight test of the triangle at `addr` (primitive `prim`); whether its hit
 /// became the ray's.
 #[inline(always)]
-pub(super) fn ray_tri(h: &mut Hart, mem: &Memory, addr: u32, prim: u32) -> Result<bool, Flow> {
-    let tri = triangle(mem, addr)?;
+pub(super) fn ray_tri<const FAST: bool>(h: &mut Hart, mem: &Memory, addr: u32, prim: u32) -> Result<bool, Flow> {
+    let tri = triangle::<FAST>(mem, addr)?;
     let rs = &mut h.ray;
     // Hits within the ray's fixed (tmin, tmax); the closer rule picks among them, so the
     // result does not depend on the order triangles are tested in.
@@ -58,8 +58,8 @@ pub(super) fn ray_tri(h: &mut Hart, mem: &Memory, addr: u32, prim: u32) -> Resul
 
 /// `rt.tria`: whether the triangle at `addr` is hit at all.
 #[inline(always)]
-pub(super) fn ray_tri_any(h: &mut Hart, mem: &Memory, addr: u32) -> Result<bool, Flow> {
-    let tri = triangle(mem, addr)?;
+pub(super) fn ray_tri_any<const FAST: bool>(h: &mut Hart, mem: &Memory, addr: u32) -> Result<bool, Flow> {
+    let tri = triangle::<FAST>(mem, addr)?;
     Ok(ray_triangle_any(&h.ray.ray, &tri))
 }
 

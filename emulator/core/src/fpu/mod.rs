@@ -303,20 +303,29 @@ fn soft_fma(a: u32, b: u32, c: u32, negate_product: bool, negate_addend: bool, r
 /// The dynamic-rounding resolution the caller has already done: operations take a [`Round`].
 /// Each returns the result bits and the flags to accrue.
 pub fn add(a: u32, b: u32, rm: Round) -> (u32, u8) {
-    if rm == Round::NearestEven {
-        let (x, y) = (f32::from_bits(a), f32::from_bits(b));
-        let r = x + y;
-        if x.is_finite() && y.is_finite() && r.is_finite() {
-            // TwoSum in binary64: s + err is the exact sum.
-            let (xd, yd) = (f64::from(x), f64::from(y));
-            let s = xd + yd;
-            let bb = s - xd;
-            let err = (xd - (s - bb)) + (yd - bb);
-            let nx = err != 0.0 || f64::from(r) != s;
-            return (r.to_bits(), if nx { NX } else { 0 });
-        }
+    add_fast(a, b, rm).unwrap_or_else(|| soft_add(a, b, rm))
+}
+
+/// [`add`]'s fast path alone: `None` where the software path must answer. The `_fast`
+/// functions are small enough to inline into an interpreter's handler, which then calls
+/// the full function only when they give up.
+#[inline(always)]
+pub fn add_fast(a: u32, b: u32, rm: Round) -> Option<(u32, u8)> {
+    if rm != Round::NearestEven {
+        return None;
     }
-    soft_add(a, b, rm)
+    let (x, y) = (f32::from_bits(a), f32::from_bits(b));
+    let r = x + y;
+    if !(x.is_finite() && y.is_finite() && r.is_finite()) {
+        return None;
+    }
+    // TwoSum in binary64: s + err is the exact sum.
+    let (xd, yd) = (f64::from(x), f64::from(y));
+    let s = xd + yd;
+    let bb = s - xd;
+    let err = (xd - (s - bb)) + (yd - bb);
+    let nx = err != 0.0 || f64::from(r) != s;
+    Some((r.to_bits(), if nx { NX } else { 0 }))
 }
 
 pub fn sub(a: u32, b: u32, rm: Round) -> (u32, u8) {
@@ -324,44 +333,61 @@ pub fn sub(a: u32, b: u32, rm: Round) -> (u32, u8) {
     add(a, b ^ SIGN, rm)
 }
 
+#[inline(always)]
+pub fn sub_fast(a: u32, b: u32, rm: Round) -> Option<(u32, u8)> {
+    add_fast(a, b ^ SIGN, rm)
+}
+
 pub fn mul(a: u32, b: u32, rm: Round) -> (u32, u8) {
-    if rm == Round::NearestEven {
-        let (x, y) = (f64::from(f32::from_bits(a)), f64::from(f32::from_bits(b)));
-        let s = x * y; // exact: 24 x 24 bits
-        let r = s as f32;
-        // Above the smallest normal: a result that rounded up to it may have been tiny.
-        if r.is_finite() && r.abs() > f32::MIN_POSITIVE {
-            return (r.to_bits(), if f64::from(r) != s { NX } else { 0 });
-        }
-        if s == 0.0 {
-            return (r.to_bits(), 0);
-        }
+    mul_fast(a, b, rm).unwrap_or_else(|| soft_mul(a, b, rm))
+}
+
+#[inline(always)]
+pub fn mul_fast(a: u32, b: u32, rm: Round) -> Option<(u32, u8)> {
+    if rm != Round::NearestEven {
+        return None;
     }
-    soft_mul(a, b, rm)
+    let (x, y) = (f64::from(f32::from_bits(a)), f64::from(f32::from_bits(b)));
+    let s = x * y; // exact: 24 x 24 bits
+    let r = s as f32;
+    // Above the smallest normal: a result that rounded up to it may have been tiny.
+    if r.is_finite() && r.abs() > f32::MIN_POSITIVE {
+        return Some((r.to_bits(), if f64::from(r) != s { NX } else { 0 }));
+    }
+    (s == 0.0).then_some((r.to_bits(), 0))
 }
 
 pub fn div(a: u32, b: u32, rm: Round) -> (u32, u8) {
-    if rm == Round::NearestEven {
-        let (x, y) = (f32::from_bits(a), f32::from_bits(b));
-        let r = x / y;
-        if r.is_finite() && r.abs() > f32::MIN_POSITIVE && x.is_finite() && y.is_finite() {
-            let exact = f64::from(r) * f64::from(y) == f64::from(x);
-            return (r.to_bits(), if exact { 0 } else { NX });
-        }
+    div_fast(a, b, rm).unwrap_or_else(|| soft_div(a, b, rm))
+}
+
+#[inline(always)]
+pub fn div_fast(a: u32, b: u32, rm: Round) -> Option<(u32, u8)> {
+    if rm != Round::NearestEven {
+        return None;
     }
-    soft_div(a, b, rm)
+    let (x, y) = (f32::from_bits(a), f32::from_bits(b));
+    let r = x / y;
+    if !(r.is_finite() && r.abs() > f32::MIN_POSITIVE && x.is_finite() && y.is_finite()) {
+        return None;
+    }
+    let exact = f64::from(r) * f64::from(y) == f64::from(x);
+    Some((r.to_bits(), if exact { 0 } else { NX }))
 }
 
 pub fn sqrt(a: u32, rm: Round) -> (u32, u8) {
-    if rm == Round::NearestEven {
-        let x = f32::from_bits(a);
-        if x.is_normal() && x > 0.0 {
-            let r = x.sqrt();
-            let exact = f64::from(r) * f64::from(r) == f64::from(x);
-            return (r.to_bits(), if exact { 0 } else { NX });
-        }
+    sqrt_fast(a, rm).unwrap_or_else(|| soft_sqrt(a, rm))
+}
+
+#[inline(always)]
+pub fn sqrt_fast(a: u32, rm: Round) -> Option<(u32, u8)> {
+    let x = f32::from_bits(a);
+    if rm != Round::NearestEven || !(x.is_normal() && x > 0.0) {
+        return None;
     }
-    soft_sqrt(a, rm)
+    let r = x.sqrt();
+    let exact = f64::from(r) * f64::from(r) == f64::from(x);
+    Some((r.to_bits(), if exact { 0 } else { NX }))
 }
 
 /// `fmadd.s`, `fmsub.s`, `fnmsub.s`, `fnmadd.s`: `±(a * b) ± c`, one rounding.
@@ -418,6 +444,21 @@ pub fn to_int(a: u32, signed: bool, rm: Round) -> (u32, u8) {
 
 /// `fcvt.s.w` and `fcvt.s.wu`.
 pub fn from_int(x: u32, signed: bool, rm: Round) -> (u32, u8) {
+    from_int_fast(x, signed, rm).unwrap_or_else(|| soft_from_int(x, signed, rm))
+}
+
+/// [`from_int`] in round-to-nearest-even: the host's conversion rounds so, and a 32-bit
+/// integer is exact in binary64, which tells whether it was inexact.
+#[inline(always)]
+pub fn from_int_fast(x: u32, signed: bool, rm: Round) -> Option<(u32, u8)> {
+    if rm != Round::NearestEven {
+        return None;
+    }
+    let (r, exact) = if signed { (x as i32 as f32, f64::from(x as i32)) } else { (x as f32, f64::from(x)) };
+    Some((r.to_bits(), if f64::from(r) == exact { 0 } else { NX }))
+}
+
+fn soft_from_int(x: u32, signed: bool, rm: Round) -> (u32, u8) {
     let neg = signed && (x as i32) < 0;
     let mag = if neg { (x as i32).unsigned_abs() } else { x };
     if mag == 0 {

@@ -56,6 +56,27 @@ fn fast_paths_equal_the_software_path() {
         }
         assert_eq!(sqrt(a, Round::NearestEven), soft_sqrt(a, Round::NearestEven), "sqrt {a:#x}");
     }
+    // Integers: the edges of each width, of the 24-bit significand and of rounding ties.
+    let ints = [0u32, 1, 2, 3, 0x7f_ffff, 0x80_0000, 0xff_ffff, 0x100_0000, 0x100_0001, 0x100_0002, 0x100_0003];
+    for x in ints.iter().flat_map(|&i| [i, i.wrapping_neg(), i ^ 0x7fff_ffff, i ^ 0xffff_ffff]) {
+        for signed in [false, true] {
+            let rm = Round::NearestEven;
+            assert_eq!(from_int(x, signed, rm), soft_from_int(x, signed, rm), "from_int {x:#x} {signed}");
+        }
+    }
+}
+
+#[test]
+fn fast_paths_give_up_off_round_to_nearest_even() {
+    for rm in [Round::TowardZero, Round::Down, Round::Up, Round::NearestMaxMagnitude] {
+        let (a, b) = (0x3f80_0000, 0x4000_0000);
+        assert_eq!(add_fast(a, b, rm), None);
+        assert_eq!(sub_fast(a, b, rm), None);
+        assert_eq!(mul_fast(a, b, rm), None);
+        assert_eq!(div_fast(a, b, rm), None);
+        assert_eq!(sqrt_fast(a, rm), None);
+        assert_eq!(from_int_fast(7, true, rm), None);
+    }
 }
 
 #[test]
@@ -158,6 +179,8 @@ proptest! {
         prop_assert_eq!(mul(a, b, rm), soft_mul(a, b, rm));
         prop_assert_eq!(div(a, b, rm), soft_div(a, b, rm));
         prop_assert_eq!(sqrt(a, rm), soft_sqrt(a, rm));
+        prop_assert_eq!(from_int(a, true, rm), soft_from_int(a, true, rm));
+        prop_assert_eq!(from_int(a, false, rm), soft_from_int(a, false, rm));
         prop_assert_eq!(soft_add(a, b, rm).0, canon(x + y));
         prop_assert_eq!(soft_div(a, b, rm).0, canon(x / y));
         prop_assert_eq!(soft_sqrt(a, rm).0, canon(x.sqrt()));
