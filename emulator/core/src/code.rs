@@ -55,19 +55,22 @@ fn run_place(op: Opcode) -> RunPlace {
     }
 }
 
-/// The run lengths of `insts` (see [`Code::runs`]).
+/// The run lengths of `insts` (see [`Code::runs`]): each instruction's natural run (to the
+/// jump or the word that ends it), with a stretch longer than [`MAX_RUN`] cut into runs of
+/// that length counted from its end, so that a run from anywhere ends where the run from
+/// each instruction in it ends (the last instruction of a run is the same from every start).
 fn run_lengths(insts: &[Option<Inst>]) -> Vec<u8> {
-    let mut runs = vec![0u8; insts.len()];
+    let mut natural = vec![0usize; insts.len()];
     for i in (0..insts.len()).rev() {
         let Some(inst) = insts[i] else { continue };
-        let next = runs.get(i + 1).copied().unwrap_or(0) as usize;
+        let next = natural.get(i + 1).copied().unwrap_or(0);
         let next_alone = insts.get(i + 1).copied().flatten().is_some_and(|n| run_place(n.op) == RunPlace::Alone);
-        runs[i] = match run_place(inst.op) {
-            RunPlace::Inside if next > 0 && !next_alone => (next + 1).min(MAX_RUN) as u8,
+        natural[i] = match run_place(inst.op) {
+            RunPlace::Inside if next > 0 && !next_alone => next + 1,
             _ => 1,
         };
     }
-    runs
+    natural.iter().map(|&n| if n == 0 { 0 } else { ((n - 1) % MAX_RUN + 1) as u8 }).collect()
 }
 
 impl Code {
@@ -75,7 +78,16 @@ impl Code {
     pub fn decode_from(mem: &Memory, base: u32, len: u32) -> Code {
         let insts: Vec<Option<Inst>> = (0..len / 4).map(|i| decode(mem.peek_word(base + 4 * i))).collect();
         let runs = run_lengths(&insts);
-        let flat = insts.iter().map(|i| crate::exec::Op::of(i.unwrap_or(Inst::new(Opcode::FenceI)))).collect();
+        // An instruction its run goes on from gets the handler that goes on to the next
+        // (which is then the next in `flat`); the others, the one that ends the chain.
+        let flat = insts
+            .iter()
+            .zip(&runs)
+            .map(|(i, &run)| {
+                let inst = i.unwrap_or(Inst::new(Opcode::FenceI));
+                if run > 1 { crate::exec::Op::going_on(inst) } else { crate::exec::Op::of(inst) }
+            })
+            .collect();
         Code { base, insts, flat, runs }
     }
 
@@ -204,9 +216,21 @@ mod tests {
         assert_eq!(c.runs, vec![4, 3, 2, 1, 1, 1, 0, 1]);
         let j = code_of(&[Some(Addi), Some(Jal), Some(Add)]);
         assert_eq!(j.runs, vec![2, 1, 1], "a jump ends its run");
+        // A longer stretch is cut into runs of MAX_RUN from its end: every run from
+        // anywhere ends at the same places.
         let long = code_of(&[Some(Addi); MAX_RUN + 3]);
-        assert_eq!(long.runs[0] as usize, MAX_RUN);
+        assert_eq!(long.runs[0], 3);
+        assert_eq!(long.runs[2], 1);
+        assert_eq!(long.runs[3] as usize, MAX_RUN);
         assert_eq!(long.runs[MAX_RUN + 2], 1);
+        // The handlers that go on to the next instruction are exactly those of instructions
+        // a run goes on from, and the last word's never does (the chain relies on it).
+        for c in [&c, &j, &long] {
+            for (op, &run) in c.flat.iter().zip(&c.runs) {
+                assert_eq!(op.goes_on(), run > 1);
+            }
+            assert!(!c.flat.last().expect("code").goes_on());
+        }
     }
 
     #[test]
