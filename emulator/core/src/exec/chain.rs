@@ -148,19 +148,23 @@ impl Ended {
 #[derive(Clone, Copy)]
 pub(crate) struct Op {
     handler: Handler,
+    /// The handler that ends the chain with this instruction (the same as `handler` for
+    /// the last of a run): what the loops that go one instruction at a time call.
+    alone: Handler,
     pub(crate) inst: Inst,
 }
 
 impl Op {
     /// `inst` with the handler that ends its chain with it: the one an instruction alone runs.
     pub(crate) fn of(inst: Inst) -> Op {
-        Op { handler: ENDS[inst.op as usize], inst }
+        let end = ENDS[inst.op as usize];
+        Op { handler: end, alone: end, inst }
     }
 
     /// `inst` with the handler that goes on to the next instruction: only for an instruction
     /// that a run goes on from, in the code's `flat` array (the next is there).
     pub(crate) fn going_on(inst: Inst) -> Op {
-        Op { handler: GOES_ON[inst.op as usize], inst }
+        Op { handler: GOES_ON[inst.op as usize], alone: ENDS[inst.op as usize], inst }
     }
 
     /// Whether this op's handler goes on to the next instruction.
@@ -173,7 +177,7 @@ impl Op {
     /// instruction at a time.
     #[inline(always)]
     pub(super) fn run_alone(&self, h: &mut Hart, env: &mut Env, stop: &mut Option<Stop>) -> Ran {
-        ENDS[self.inst.op as usize](h, env, self, stop).ran()
+        (self.alone)(h, env, self, stop).ran()
     }
 }
 
