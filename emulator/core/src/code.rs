@@ -13,7 +13,9 @@ use machrt_isa::encoding::{Inst, decode};
 use machrt_isa::table::{Opcode, TimingClass};
 use std::sync::Arc;
 
-/// The longest run counted as one (runs are cut there; a longer loop body is two runs).
+/// The longest run counted as one: a longer straight-line stretch is cut into runs of this
+/// length counted from its end (its first run is the shorter), so that every instruction of a
+/// run ends its chain at the same place.
 pub const MAX_RUN: usize = 64;
 
 /// A decoded code range; `None` marks words that are not instructions.

@@ -13,9 +13,9 @@ use std::sync::Arc;
 /// The functional hot loop: one code lookup per straight-line run ([`Code::runs`]), which
 /// then executes without a per-instruction fetch check, budget check or count (as far as the
 /// budget goes), and is counted once. A word outside the decoded code and code replaced by
-/// `fence.i` go one instruction at a time. It keeps its own copy of [`super::run_with_code`]'s
-/// run loop (`super::run_with_code`): built on that with an observer that lets everything run, the Mach-RT bunny frame
-/// took 16% more host instructions.
+/// `fence.i` go one instruction at a time. It keeps its own copy of the timed loops' run
+/// loop (`super::run_with_code`): built on that with an observer that lets everything run,
+/// the Mach-RT bunny frame took 16% more host instructions.
 pub fn run(h: &mut Hart, env: &mut Env, budget: u64) -> (u64, Option<Stop>) {
     let code = Arc::clone(&h.code);
     if !env.counts.counts_runs_of(&code) {
