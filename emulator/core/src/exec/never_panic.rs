@@ -33,6 +33,23 @@ fn with_env_tohost<R>(mem: &Memory, code: Arc<Code>, tohost: u32, f: impl FnOnce
     f(&mut env)
 }
 
+/// Memory holding `words` at 0x8000_0000, and their decoded code.
+fn program(words: &[u32]) -> (Memory, Arc<Code>) {
+    let base = 0x8000_0000;
+    let mem = Memory::new();
+    for (i, w) in words.iter().enumerate() {
+        mem.write_bytes(base + 4 * i as u32, &w.to_le_bytes());
+    }
+    let code = Arc::new(Code::decode_from(&mem, base, 4 * words.len() as u32));
+    (mem, code)
+}
+
+/// Thread `tid` of `threads` on one chip, at `pc` in `code`.
+fn hart(code: &Arc<Code>, tid: u32, threads: u32, pc: u32) -> Hart {
+    let ids = ThreadIds { tid: ThreadId(tid), tp: tid, tm: 0, chip: 0, ntp: threads, ntm: 1, nchips: 1 };
+    Hart::new(ids, pc, 0xe000_0000, Arc::clone(code))
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(machrt_isa::fuzz_cases(256)))]
 
@@ -73,13 +90,8 @@ proptest! {
             (bits & !e.mask) | e.bits
         }).collect();
         let setup = || {
-            let mem = Memory::new();
-            for (i, w) in words.iter().enumerate() {
-                mem.write_bytes(base + 4 * i as u32, &w.to_le_bytes());
-            }
-            let code = Arc::new(Code::decode_from(&mem, base, 4 * words.len() as u32));
-            let ids = ThreadIds { tid: ThreadId(0), tp: 0, tm: 0, chip: 0, ntp: 1, ntm: 1, nchips: 1 };
-            let mut h = Hart::new(ids, base, 0xe000_0000, Arc::clone(&code));
+            let (mem, code) = program(&words);
+            let mut h = hart(&code, 0, 1, base);
             h.x = regs.map(|r| if r < 64 { base + 4 * r } else { base + 0x1_0000 + 4 * (r - 64) });
             h.x[0] = 0;
             h.f = fregs;
@@ -114,13 +126,8 @@ fn both_ways(words: &[u32], tohost: u32) -> (Option<Stop>, Hart, Vec<u8>) {
     let base = 0x8000_0000;
     let mut outcomes = Vec::new();
     for whole in [true, false] {
-        let mem = Memory::new();
-        for (i, w) in words.iter().enumerate() {
-            mem.write_bytes(base + 4 * i as u32, &w.to_le_bytes());
-        }
-        let code = Arc::new(Code::decode_from(&mem, base, 4 * words.len() as u32));
-        let ids = ThreadIds { tid: ThreadId(0), tp: 0, tm: 0, chip: 0, ntp: 1, ntm: 1, nchips: 1 };
-        let mut h = Hart::new(ids, base, 0xe000_0000, Arc::clone(&code));
+        let (mem, code) = program(words);
+        let mut h = hart(&code, 0, 1, base);
         (h.x[1], h.x[2], h.x[3], h.x[5]) = (base + 0x800, base + 0x1_0000, base + 0x2_0000, 0x1234_5678);
         let ((n, stop), totals) = with_env_tohost(&mem, code, tohost, |env| {
             let ran = if whole { run(&mut h, env, 1000) } else { run_watched(&mut h, env, 1000, &mut NoWatch) };
@@ -201,18 +208,13 @@ fn handlers_fast_ways_fall_back_to_the_full_way() {
 fn a_store_in_the_functional_loop_breaks_another_threads_reservation() {
     let base = 0x8000_0000;
     let words = [word(O::LrW, 11, 1, 0, 0, 0), word(O::ScW, 14, 1, 5, 0, 0), word(O::Sw, 0, 1, 5, 0, 0)];
-    let mem = Memory::new();
-    for (i, w) in words.iter().enumerate() {
-        mem.write_bytes(base + 4 * i as u32, &w.to_le_bytes());
-    }
-    let code = Arc::new(Code::decode_from(&mem, base, 4 * words.len() as u32));
-    let hart = |tid: u32, pc: u32| {
-        let ids = ThreadIds { tid: ThreadId(tid), tp: tid, tm: 0, chip: 0, ntp: 2, ntm: 1, nchips: 1 };
-        let mut h = Hart::new(ids, pc, 0xe000_0000, Arc::clone(&code));
+    let (mem, code) = program(&words);
+    let thread = |tid: u32, pc: u32| {
+        let mut h = hart(&code, tid, 2, pc);
         (h.x[1], h.x[5]) = (base + 0x800, 7);
         h
     };
-    let (mut a, mut b) = (hart(0, base), hart(1, base + 8));
+    let (mut a, mut b) = (thread(0, base), thread(1, base + 8));
     let step_one = |h: &mut Hart| with_env(&mem, Arc::clone(&code), |env| run(h, env, 1));
     step_one(&mut a); // lr.w
     step_one(&mut b); // the other thread's sw to the word
