@@ -157,18 +157,12 @@ impl Memory {
     /// byte by byte.
     #[inline(always)]
     pub fn load(&self, addr: u32, size: u32) -> Result<u32, AccessFault> {
+        if let Some(v) = self.load_fast(addr, size) {
+            return Ok(v);
+        }
         let last = addr.wrapping_add(size - 1);
         if !mapped(addr) || !mapped(last) {
             return Err(AccessFault(addr));
-        }
-        if addr & (size - 1) == 0 {
-            let w = self.peek_word(addr & !3);
-            let shift = (addr & 3) * 8;
-            return Ok(match size {
-                4 => w,
-                2 => (w >> shift) & 0xffff,
-                _ => (w >> shift) & 0xff,
-            });
         }
         Ok(self.load_misaligned(addr, size))
     }

@@ -59,7 +59,8 @@ pub enum Flow {
     /// on the way to its trap and its common path saves no registers.
     Trap(Cause, u32),
     /// The handlers' fast way met what only the full way does (a misaligned or faulting
-    /// access, a page not yet allocated, a reservation to break): nothing has changed, and
+    /// access, a page not yet allocated, a reservation to break, a store to tohost, a float
+    /// operation off round-to-nearest-even or on special operands): nothing has changed, and
     /// the handler runs the instruction again the full way. Only `step_raw::<true>` gives it.
     Slow,
 }
@@ -172,9 +173,9 @@ pub fn step(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
 }
 
 /// [`step`], but a trap is left to the caller to take ([`Flow::Trap`]). `FAST`: memory
-/// accesses take only their common way and answer [`Flow::Slow`] for the rest, so that the
-/// handler of a load or store makes no call on its common path (a call there makes it save
-/// and restore six registers on every access).
+/// accesses and float operations take only their common way and answer [`Flow::Slow`] for
+/// the rest, so that a handler makes no call on its common path (a call there makes it save
+/// and restore up to six registers on every instruction).
 #[inline(always)]
 fn step_raw<const FAST: bool>(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
     let pc = h.pc;
@@ -206,20 +207,27 @@ fn step_raw<const FAST: bool>(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
             return Flow::Next;
         }};
     }
-    macro_rules! load {
-        ($size:expr, $ext:expr) => {{
+    // The value a load reads, or its fast way's Flow::Slow or the full way's trap.
+    macro_rules! loaded {
+        ($size:expr) => {{
             let a = effective_address(h, &inst);
             if FAST {
                 match mem.load_fast(a, $size) {
-                    Some(v) => wx!($ext(v)),
+                    Some(v) => v,
                     None => return Flow::Slow,
                 }
             } else {
                 match mem.load(a, $size) {
-                    Ok(v) => wx!($ext(v)),
+                    Ok(v) => v,
                     Err(_) => return Flow::Trap(Cause::LoadAccessFault, a),
                 }
             }
+        }};
+    }
+    macro_rules! load {
+        ($size:expr, $ext:expr) => {{
+            let v = loaded!($size);
+            wx!($ext(v))
         }};
     }
     macro_rules! store {
@@ -452,20 +460,7 @@ fn step_raw<const FAST: bool>(h: &mut Hart, env: &mut Env, inst: Inst) -> Flow {
         O::AmomaxW => amo!(AmoOp::Max),
         O::AmominuW => amo!(AmoOp::MinU),
         O::AmomaxuW => amo!(AmoOp::MaxU),
-        O::Flw => {
-            let a = effective_address(h, &inst);
-            if FAST {
-                match mem.load_fast(a, 4) {
-                    Some(v) => f!(h, rd) = v,
-                    None => return Flow::Slow,
-                }
-            } else {
-                match mem.load(a, 4) {
-                    Ok(v) => f!(h, rd) = v,
-                    Err(_) => return Flow::Trap(Cause::LoadAccessFault, a),
-                }
-            }
-        }
+        O::Flw => f!(h, rd) = loaded!(4),
         O::Fsw => store!(4, f2),
         O::FmaddS => fop!(fpu::fma(f1, f2, f!(h, inst.rs3), false, false, rm!())),
         O::FmsubS => fop!(fpu::fma(f1, f2, f!(h, inst.rs3), false, true, rm!())),
