@@ -208,14 +208,27 @@ mod tests {
 /// the report's timelines.
 #[derive(Clone, Debug)]
 pub struct Timeline<const N: usize> {
-    pub bucket_cycles: u64,
+    bucket_cycles: u64,
     /// (bucket, sums), in bucket order.
-    pub buckets: Vec<(u64, [u64; N])>,
+    buckets: Vec<(u64, [u64; N])>,
+    /// The cycles `[start, end)` of the last bucket (empty while there is none): most events
+    /// fall in it, and finding it so costs no division.
+    last: (u64, u64),
 }
 
 impl<const N: usize> Timeline<N> {
     pub fn new(bucket_cycles: u64) -> Timeline<N> {
-        Timeline { bucket_cycles: bucket_cycles.max(1), buckets: Vec::new() }
+        Timeline { bucket_cycles: bucket_cycles.max(1), buckets: Vec::new(), last: (0, 0) }
+    }
+
+    /// Cycles per bucket.
+    pub fn bucket_cycles(&self) -> u64 {
+        self.bucket_cycles
+    }
+
+    /// The buckets something happened in: (bucket, sums), in bucket order.
+    pub fn buckets(&self) -> &[(u64, [u64; N])] {
+        &self.buckets
     }
 
     /// Adds `n` to sum `k` of the bucket holding cycle `at`.
@@ -225,7 +238,16 @@ impl<const N: usize> Timeline<N> {
     }
 
     /// The index of the bucket holding cycle `at`, made if there is none.
+    #[inline]
     fn bucket(&mut self, at: u64) -> usize {
+        if self.last.0 <= at && at < self.last.1 {
+            return self.buckets.len() - 1;
+        }
+        self.bucket_by_division(at)
+    }
+
+    /// [`Timeline::bucket`] for a cycle outside the last bucket.
+    fn bucket_by_division(&mut self, at: u64) -> usize {
         let b = at / self.bucket_cycles;
         match self.buckets.last() {
             Some((last, _)) if *last == b => self.buckets.len() - 1,
@@ -238,6 +260,7 @@ impl<const N: usize> Timeline<N> {
             },
             _ => {
                 self.buckets.push((b, [0; N]));
+                self.last = (b * self.bucket_cycles, (b + 1).saturating_mul(self.bucket_cycles));
                 self.buckets.len() - 1
             }
         }
@@ -248,8 +271,14 @@ impl<const N: usize> Timeline<N> {
     pub fn add_span(&mut self, start: u64, k: usize, len: u64) {
         let (mut at, end) = (start, start.saturating_add(len));
         while at < end {
-            let next = (at / self.bucket_cycles + 1).saturating_mul(self.bucket_cycles).min(end);
-            self.add(at, k, next - at);
+            let i = self.bucket(at);
+            let bucket_end = if i + 1 == self.buckets.len() {
+                self.last.1
+            } else {
+                (at / self.bucket_cycles + 1).saturating_mul(self.bucket_cycles)
+            };
+            let next = bucket_end.min(end);
+            self.buckets[i].1[k] += next - at;
             at = next;
         }
     }
@@ -307,6 +336,47 @@ mod timeline_tests {
         t.add_span(30, 0, 10);
         t.add_span(45, 0, 0);
         assert_eq!(t.buckets, vec![(0, [3]), (1, [10]), (2, [2]), (3, [10])]);
+    }
+
+    #[test]
+    fn sums_and_spans_agree_with_bucketing_each_cycle_by_division() {
+        // Events mostly in the last bucket (its range kept, no division), some behind it,
+        // some far ahead, spans across bucket edges: against a map from `cycle / width`.
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move |m: u64| {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            rng % m
+        };
+        for width in [1, 7, 64, 20_000] {
+            let mut t = Timeline::<2>::new(width);
+            let mut want = std::collections::BTreeMap::<u64, [u64; 2]>::new();
+            let mut now = 0;
+            for _ in 0..5_000 {
+                now += next(3 * width);
+                let at = match next(10) {
+                    0 => now.saturating_sub(next(20 * width)),
+                    1 => now + next(1000 * width),
+                    _ => now,
+                };
+                let k = next(2) as usize;
+                if next(3) == 0 {
+                    let len = next(3 * width);
+                    t.add_span(at, k, len);
+                    for c in at..at + len {
+                        want.entry(c / width).or_default()[k] += 1;
+                    }
+                } else {
+                    let n = 1 + next(5);
+                    t.add(at, k, n);
+                    want.entry(at / width).or_default()[k] += n;
+                }
+            }
+            let got: Vec<(u64, [u64; 2])> = t.buckets.iter().copied().filter(|(_, v)| *v != [0, 0]).collect();
+            let want: Vec<(u64, [u64; 2])> = want.into_iter().filter(|(_, v)| *v != [0, 0]).collect();
+            assert_eq!(got, want, "buckets of {width} cycles");
+        }
     }
 
     #[test]
