@@ -43,9 +43,59 @@ pub struct BoardCounts {
     pub last_sent: Cycle,
 }
 
-/// A request waiting to reach the board: (arrival, chip, order of acceptance, address,
-/// write, id), so that the heap takes them in arrival order, then chip, then sending order.
-type Arrival = (Cycle, u32, u64, Addr, bool, u32, bool);
+/// A request waiting to reach the board, ordered for the heap by arrival, then chip, then
+/// order of acceptance (sending order), in one key: the heap's comparisons are of one
+/// integer, not of a tuple field by field.
+#[derive(Clone, Copy, Debug)]
+struct Arrival {
+    /// `arrival << 64 | chip << SEQ_BITS | order of acceptance`.
+    key: u128,
+    addr: Addr,
+    id: u32,
+    write: bool,
+    /// Straight to DRAM, past the L3.
+    bypass: bool,
+}
+
+/// Bits of an arrival's key for its order of acceptance: room for 2^48 requests in a run,
+/// below the chip (the configuration allows at most 256 chips).
+const SEQ_BITS: u32 = 48;
+
+impl Arrival {
+    fn new(o: &Outgoing, chip: u32, seq: u64) -> Arrival {
+        debug_assert!(seq < 1 << SEQ_BITS && chip < 1 << (64 - SEQ_BITS));
+        let key = u128::from(o.arrive.0) << 64 | u128::from(chip) << SEQ_BITS | u128::from(seq);
+        Arrival { key, addr: o.addr, id: o.id, write: o.write, bypass: o.bypass_l3 }
+    }
+
+    fn arrive(&self) -> Cycle {
+        Cycle((self.key >> 64) as u64)
+    }
+
+    fn chip(&self) -> u32 {
+        ((self.key as u64) >> SEQ_BITS) as u32
+    }
+}
+
+impl PartialEq for Arrival {
+    fn eq(&self, other: &Self) -> bool {
+        self.key == other.key
+    }
+}
+
+impl Eq for Arrival {}
+
+impl PartialOrd for Arrival {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Arrival {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.key.cmp(&other.key)
+    }
+}
 
 /// A DRAM read whose line fills no L3 line.
 const NO_FILL: u32 = u32::MAX;
@@ -151,7 +201,7 @@ impl BoardMem {
             self.link_timeline[chip as usize].add_span(sent, 1, u64::from(self.line_cycles));
             self.counts.last_sent = self.counts.last_sent.max(Cycle(sent + u64::from(self.line_cycles)));
             self.seq += 1;
-            self.arrivals.push(Reverse((o.arrive, chip, self.seq, o.addr, o.write, o.id, o.bypass_l3)));
+            self.arrivals.push(Reverse(Arrival::new(&o, chip, self.seq)));
         }
     }
 
@@ -159,7 +209,7 @@ impl BoardMem {
     /// the reads answered: (id, cycle the data reaches the chip).
     pub fn run_until(&mut self, until: Cycle) -> Vec<Vec<(u32, Cycle)>> {
         loop {
-            let ta = self.arrivals.peek().map_or(Cycle::NEVER, |Reverse(a)| a.0);
+            let ta = self.arrivals.peek().map_or(Cycle::NEVER, |Reverse(a)| a.arrive());
             let td = self.dram.next_event().unwrap_or(Cycle::NEVER);
             if ta.min(td) >= until {
                 break;
@@ -170,7 +220,8 @@ impl BoardMem {
                 }
                 continue;
             }
-            let Reverse((at, chip, _, addr, write, id, bypass)) = self.arrivals.pop().expect("peeked");
+            let Reverse(a) = self.arrivals.pop().expect("peeked");
+            let (at, chip, addr, write, id, bypass) = (a.arrive(), a.chip(), a.addr, a.write, a.id, a.bypass);
             self.forget_before = self.forget_before.max(at);
             match (write, bypass) {
                 (true, false) => self.write(addr, at),
