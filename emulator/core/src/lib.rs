@@ -11,5 +11,6 @@ pub mod fpu;
 pub mod hart;
 pub mod host;
 pub mod memory;
+pub mod prefetch;
 pub mod stream;
 pub mod trace;

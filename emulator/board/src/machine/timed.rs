@@ -17,6 +17,11 @@ impl RoundCtx<'_> {
                 break None;
             }
             let Some((local, slice_end)) = timing.next_thread(self.until) else { break None };
+            if let Some(n) = timing.upcoming()
+                && let Some(h) = chip.harts.get(n)
+            {
+                machrt_core::prefetch::prefetch(h, std::mem::size_of::<machrt_core::hart::Hart>());
+            }
             let h = &mut chip.harts[local];
             if matches!(h.state, HartState::Exited(_) | HartState::Parked) {
                 continue;

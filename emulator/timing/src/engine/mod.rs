@@ -221,6 +221,18 @@ impl Tp {
         }
     }
 
+    /// Asks the host's caches for what the engine reads of this TP when it next runs: the
+    /// scoreboard's slots in use and the fields beside them.
+    #[inline(always)]
+    fn prefetch(&self) {
+        use machrt_core::prefetch::prefetch;
+        prefetch(&self.ready, SLOTS * std::mem::size_of::<Stamp>());
+        prefetch(&self.next, 1);
+        prefetch(&self.issued, 1);
+        prefetch(&self.bucket_end, 1);
+        prefetch(&self.waiting, 1);
+    }
+
     fn new() -> Tp {
         Tp {
             next: Cycle::ZERO,
@@ -398,8 +410,19 @@ impl ChipTiming {
         let (t, local) = (Cycle(k >> LOCAL_BITS), k & LOCAL_MASK);
         self.keep_up(t);
         let second = self.heap.peek().map_or(t, |Reverse(k)| Cycle(k >> LOCAL_BITS));
+        // The thread after this one is most likely the one now first on the heap: its state
+        // comes into the host's caches while this one runs.
+        if let Some(n) = self.upcoming() {
+            self.tps[n].prefetch();
+        }
         let end = second.max(t).saturating_add(self.p.lookahead).min(until);
         Some((local as usize, end))
+    }
+
+    /// The thread first on the heap (contention fidelity): the likeliest to run next.
+    #[inline(always)]
+    pub fn upcoming(&self) -> Option<usize> {
+        self.heap.peek().map(|Reverse(k)| (k & LOCAL_MASK) as usize)
     }
 
     /// The board's answers to this chip's reads: (id, cycle the line arrives).
