@@ -221,11 +221,6 @@ impl<const N: usize> Timeline<N> {
         Timeline { bucket_cycles: bucket_cycles.max(1), buckets: Vec::new(), last: (0, 0) }
     }
 
-    /// Cycles per bucket.
-    pub fn bucket_cycles(&self) -> u64 {
-        self.bucket_cycles
-    }
-
     /// The buckets something happened in: (bucket, sums), in bucket order.
     pub fn buckets(&self) -> &[(u64, [u64; N])] {
         &self.buckets
