@@ -58,7 +58,7 @@ fn utilisation(t: &Timeline<2>, k: usize, end: u64) -> Vec<f64> {
 pub fn stream_series(m: &Machine, cycles: u64) -> Map<String, Value> {
     let timelines: Vec<&StreamHwTimeline> =
         m.chips.iter().filter_map(|c| c.timing.as_ref()).map(|t| &t.shw.timeline).collect();
-    let used = timelines.iter().any(|t| !t.treelets.buckets().is_empty() || !t.phases.is_empty());
+    let used = timelines.iter().any(|t| !t.treelets.buckets.is_empty() || !t.phases.is_empty());
     let per_chip = |f: &dyn Fn(&StreamHwTimeline) -> Value| -> Value {
         if used { Value::Array(timelines.iter().map(|t| f(t)).collect()) } else { json!([]) }
     };
@@ -93,7 +93,7 @@ fn resident(t: &Timeline<4>, cycles: u64) -> Vec<u64> {
     let mut level = 0;
     let mut out = Vec::new();
     for (b, bucket) in t.dense(cycles).iter().enumerate() {
-        let changed = t.buckets().binary_search_by_key(&(b as u64), |e| e.0).is_ok();
+        let changed = t.buckets.binary_search_by_key(&(b as u64), |e| e.0).is_ok();
         if changed {
             out.push(bucket[PEAK_RESIDENT].max(level));
             level = bucket[RESIDENT_AFTER];

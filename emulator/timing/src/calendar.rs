@@ -404,22 +404,16 @@ mod tests {
         // Every cycle of a small window around each edge taken, then forgotten up to many
         // points (word edges, mid-word, wrapping the ring): what is left taken is what lies
         // at or after the new base.
-        let mut rng = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            rng
-        };
+        let mut rng = crate::testrng::Rng::new(0x2545_f491_4f6c_dd1d);
         let mut base = 0u64;
         for _ in 0..300 {
             let mut set = CalendarSet::new(3);
             set.advance(Cycle(base));
-            let span = 200 + next() % if next() % 2 == 0 { 300 } else { HORIZON - 300 };
+            let span = 200 + rng.next() % if rng.below(2) == 0 { 300 } else { HORIZON - 300 };
             for c in base..base + span {
                 set.take((c % 3) as usize, Cycle(c), 1);
             }
-            let now = base + if next() % 2 == 0 { next() % (span + 40) } else { next() % HORIZON };
+            let now = base + if rng.below(2) == 0 { rng.next() % (span + 40) } else { rng.next() % HORIZON };
             set.advance(Cycle(now));
             for c in now..base + span + 70 {
                 let k = (c % 3) as usize;
@@ -431,7 +425,7 @@ mod tests {
                 let later = Cycle(c + HORIZON);
                 assert_eq!(set.earliest((c % 3) as usize, later, 1), later, "cycle {c}, base {base} -> {now}");
             }
-            base = now + next() % (2 * HORIZON);
+            base = now + rng.next() % (2 * HORIZON);
         }
     }
 
@@ -439,24 +433,21 @@ mod tests {
     fn reservations_match_a_plain_set_of_taken_cycles() {
         // Bursts at one cycle, scattered requests, long ones, forgetting: against the
         // definition (the earliest start at or after the request with every cycle free).
-        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move |m: u64| {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            rng % m
-        };
+        let mut rng = crate::testrng::Rng::new(0x9e37_79b9_7f4a_7c15);
         let mut set = CalendarSet::new(2);
         let mut taken = std::collections::BTreeSet::new();
         let mut base = 0u64;
         for step in 0..4000 {
-            if next(50) == 0 {
-                base += next(300);
+            if rng.below(50) == 0 {
+                base += rng.below(300);
                 set.advance(Cycle(base));
                 taken.retain(|&(_, c)| c >= base);
             }
-            let (k, len) = (next(2) as usize, if next(8) == 0 { 1 + next(150) as u32 } else { 1 + next(4) as u32 });
-            let t = if next(3) == 0 { base + 7 } else { base + next(2000) };
+            let (k, len) = (
+                rng.below(2) as usize,
+                if rng.below(8) == 0 { 1 + rng.below(150) as u32 } else { 1 + rng.below(4) as u32 },
+            );
+            let t = if rng.below(3) == 0 { base + 7 } else { base + rng.below(2000) };
             let mut want = t.max(base);
             while want + u64::from(len) <= base + HORIZON
                 && (want..want + u64::from(len)).any(|c| taken.contains(&(k, c)))

@@ -19,6 +19,8 @@ pub mod report;
 pub mod slice;
 pub mod stats;
 pub mod streamhw;
+#[cfg(test)]
+mod testrng;
 pub mod time;
 
 pub use config::Fidelity;

@@ -249,7 +249,7 @@ impl Dram {
     /// Each timeline bucket of a run of `cycles` that moved any lines: (bucket, lines, the
     /// cycles it spans).
     pub fn timeline_spans(&self, cycles: u64) -> impl Iterator<Item = (u64, u64, u64)> + '_ {
-        self.timeline.buckets().iter().map(move |&(b, [n])| (b, n, self.timeline.span(b, cycles)))
+        self.timeline.buckets.iter().map(move |&(b, [n])| (b, n, self.timeline.span(b, cycles)))
     }
 
     /// At latency fidelity a read's data time is known when it is made: counts it and returns
