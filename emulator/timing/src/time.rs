@@ -208,22 +208,14 @@ mod tests {
 /// the report's timelines.
 #[derive(Clone, Debug)]
 pub struct Timeline<const N: usize> {
-    bucket_cycles: u64,
+    pub bucket_cycles: u64,
     /// (bucket, sums), in bucket order.
-    buckets: Vec<(u64, [u64; N])>,
-    /// The cycles `[start, end)` of the last bucket (empty while there is none): most events
-    /// fall in it, and finding it so costs no division.
-    last: (u64, u64),
+    pub buckets: Vec<(u64, [u64; N])>,
 }
 
 impl<const N: usize> Timeline<N> {
     pub fn new(bucket_cycles: u64) -> Timeline<N> {
-        Timeline { bucket_cycles: bucket_cycles.max(1), buckets: Vec::new(), last: (0, 0) }
-    }
-
-    /// The buckets something happened in: (bucket, sums), in bucket order.
-    pub fn buckets(&self) -> &[(u64, [u64; N])] {
-        &self.buckets
+        Timeline { bucket_cycles: bucket_cycles.max(1), buckets: Vec::new() }
     }
 
     /// Adds `n` to sum `k` of the bucket holding cycle `at`.
@@ -232,11 +224,16 @@ impl<const N: usize> Timeline<N> {
         self.buckets[i].1[k] += n;
     }
 
-    /// The index of the bucket holding cycle `at`, made if there is none.
+    /// The index of the bucket holding cycle `at`, made if there is none. Most events fall in
+    /// the last bucket, found by a multiplication: a 64-bit division costs tens of cycles on
+    /// some hosts.
     #[inline]
     fn bucket(&mut self, at: u64) -> usize {
-        if self.last.0 <= at && at < self.last.1 {
-            return self.buckets.len() - 1;
+        if let Some(&(b, _)) = self.buckets.last() {
+            let start = b * self.bucket_cycles;
+            if at >= start && at - start < self.bucket_cycles {
+                return self.buckets.len() - 1;
+            }
         }
         self.bucket_by_division(at)
     }
@@ -245,7 +242,6 @@ impl<const N: usize> Timeline<N> {
     fn bucket_by_division(&mut self, at: u64) -> usize {
         let b = at / self.bucket_cycles;
         match self.buckets.last() {
-            Some((last, _)) if *last == b => self.buckets.len() - 1,
             Some((last, _)) if *last > b => match self.buckets.binary_search_by_key(&b, |e| e.0) {
                 Ok(i) => i,
                 Err(i) => {
@@ -255,7 +251,6 @@ impl<const N: usize> Timeline<N> {
             },
             _ => {
                 self.buckets.push((b, [0; N]));
-                self.last = (b * self.bucket_cycles, (b + 1).saturating_mul(self.bucket_cycles));
                 self.buckets.len() - 1
             }
         }
@@ -267,12 +262,7 @@ impl<const N: usize> Timeline<N> {
         let (mut at, end) = (start, start.saturating_add(len));
         while at < end {
             let i = self.bucket(at);
-            let bucket_end = if i + 1 == self.buckets.len() {
-                self.last.1
-            } else {
-                (at / self.bucket_cycles + 1).saturating_mul(self.bucket_cycles)
-            };
-            let next = bucket_end.min(end);
+            let next = (self.buckets[i].0 + 1).saturating_mul(self.bucket_cycles).min(end);
             self.buckets[i].1[k] += next - at;
             at = next;
         }
@@ -335,35 +325,29 @@ mod timeline_tests {
 
     #[test]
     fn sums_and_spans_agree_with_bucketing_each_cycle_by_division() {
-        // Events mostly in the last bucket (its range kept, no division), some behind it,
+        // Events mostly in the last bucket (found without a division), some behind it,
         // some far ahead, spans across bucket edges: against a map from `cycle / width`.
-        let mut rng = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move |m: u64| {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            rng % m
-        };
+        let mut rng = crate::testrng::Rng::new(0x2545_f491_4f6c_dd1d);
         for width in [1, 7, 64, 20_000] {
             let mut t = Timeline::<2>::new(width);
             let mut want = std::collections::BTreeMap::<u64, [u64; 2]>::new();
             let mut now = 0;
             for _ in 0..5_000 {
-                now += next(3 * width);
-                let at = match next(10) {
-                    0 => now.saturating_sub(next(20 * width)),
-                    1 => now + next(1000 * width),
+                now += rng.below(3 * width);
+                let at = match rng.below(10) {
+                    0 => now.saturating_sub(rng.below(20 * width)),
+                    1 => now + rng.below(1000 * width),
                     _ => now,
                 };
-                let k = next(2) as usize;
-                if next(3) == 0 {
-                    let len = next(3 * width);
+                let k = rng.below(2) as usize;
+                if rng.below(3) == 0 {
+                    let len = rng.below(3 * width);
                     t.add_span(at, k, len);
                     for c in at..at + len {
                         want.entry(c / width).or_default()[k] += 1;
                     }
                 } else {
-                    let n = 1 + next(5);
+                    let n = 1 + rng.below(5);
                     t.add(at, k, n);
                     want.entry(at / width).or_default()[k] += n;
                 }
