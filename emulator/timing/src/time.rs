@@ -227,7 +227,7 @@ impl<const N: usize> Timeline<N> {
     /// The index of the bucket holding cycle `at`, made if there is none. Most events fall in
     /// the last bucket, found by a multiplication: a 64-bit division costs tens of cycles on
     /// some hosts.
-    #[inline]
+    #[inline(always)]
     fn bucket(&mut self, at: u64) -> usize {
         if let Some(&(b, _)) = self.buckets.last() {
             let start = b * self.bucket_cycles;
@@ -239,6 +239,7 @@ impl<const N: usize> Timeline<N> {
     }
 
     /// [`Timeline::bucket`] for a cycle outside the last bucket.
+    #[inline(never)]
     fn bucket_by_division(&mut self, at: u64) -> usize {
         let b = at / self.bucket_cycles;
         match self.buckets.last() {
