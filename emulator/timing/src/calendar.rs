@@ -132,6 +132,22 @@ impl CalendarSet {
 
     #[inline(never)]
     fn search(&self, k: usize, t: u64, len: u32) -> u64 {
+        // One cycle (an instruction-cache bank another TP has, a link or an L3 bank with a
+        // queue): the first free cycle, looked for 64 at a time (from past the stretch known
+        // to be taken) while they lie within the horizon, is the answer the scan below reaches by
+        // steps. Past that the scan's answer depends on where it stepped, so it goes the
+        // scan's way from the start.
+        if len == 1 {
+            let (a, b) = self.taken[k];
+            let mut s = if a <= t && t < b { b } else { t };
+            while s + 64 <= self.base + HORIZON {
+                let free = !self.window(k, s, 64);
+                if free != 0 {
+                    return s + u64::from(free.trailing_zeros());
+                }
+                s += 64;
+            }
+        }
         let mut s = t;
         let (a, b) = self.taken[k];
         'search: loop {
@@ -457,6 +473,39 @@ mod tests {
             assert_eq!(set.reserve(k, Cycle(t), len).get(), want, "step {step}: resource {k}, {len} cycles at {t}");
             if want + u64::from(len) <= base + HORIZON {
                 taken.extend((want..want + u64::from(len)).map(|c| (k, c)));
+            }
+        }
+    }
+
+    #[test]
+    fn one_cycle_queues_find_the_first_free_cycle_up_to_the_horizon() {
+        // Queues of one-cycle requests hundreds of cycles deep, some close to the horizon's
+        // edge: the first free cycle at or after the request while one lies within the
+        // horizon, and a grant past the edge (unrecorded) when none does.
+        let mut rng = crate::testrng::Rng::new(0x2545_f491_4f6c_dd1d);
+        let mut set = CalendarSet::new(3);
+        let mut taken = std::collections::BTreeSet::new();
+        let mut base = 0u64;
+        for step in 0..6000 {
+            if rng.below(400) == 0 {
+                base += rng.below(3000);
+                set.advance(Cycle(base));
+                taken.retain(|&(_, c)| c >= base);
+            }
+            let k = rng.below(3) as usize;
+            let t = match rng.below(4) {
+                0 => base + 100,
+                1 => base + HORIZON - 1 - rng.below(400),
+                _ => base + rng.below(HORIZON),
+            };
+            let want = (t..base + HORIZON).find(|c| !taken.contains(&(k, *c)));
+            let got = set.reserve(k, Cycle(t), 1).get();
+            match want {
+                Some(w) => {
+                    assert_eq!(got, w, "step {step}: resource {k} at {t}");
+                    taken.insert((k, w));
+                }
+                None => assert!(got >= base + HORIZON, "step {step}: resource {k} at {t} got {got}"),
             }
         }
     }
