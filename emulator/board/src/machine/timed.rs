@@ -26,8 +26,16 @@ impl RoundCtx<'_> {
             if matches!(h.state, HartState::Exited(_) | HartState::Parked) {
                 continue;
             }
-            h.state = HartState::Running;
             let traced = !self.trace.is_empty() && self.trace.contains(&h.ids.tid);
+            if !traced && timing.waits_on_stream(local) && refetch_waits(h, &chip.stream) {
+                // Woken by a change of the stream state that gives it nothing: its rt.fetch
+                // waits again, as running it would have it, without the run.
+                h.blocked_at = chip.stream.version;
+                h.state = HartState::Blocked;
+                timing.wait_stream(local);
+                continue;
+            }
+            h.state = HartState::Running;
             let mut stop_run = None;
             loop {
                 let version = chip.stream.version;
@@ -75,4 +83,10 @@ impl RoundCtx<'_> {
             }
         }
     }
+}
+
+/// Whether thread `h`, woken while waiting in rt.fetch, would wait again if it ran it now.
+fn refetch_waits(h: &Hart, stream: &StreamUnit) -> bool {
+    matches!(h.code.get(h.pc), Some(Some(i)) if i.op == machrt_isa::table::Opcode::RtFetch)
+        && stream.fetch_would_wait(&h.ray, h.ids.tm as usize)
 }

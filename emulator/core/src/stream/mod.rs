@@ -161,6 +161,11 @@ pub struct StreamUnit {
     queues: Vec<VecDeque<u32>>,
     /// Treelets in the scene buffer, in the order they entered, with rays in flight.
     working: Vec<(u32, u32)>,
+    /// Entries of `working` whose treelet has rays queued, and the rays in flight from them
+    /// (the sum of theirs): kept as they change, so that a thread that finds nothing to fetch
+    /// learns it without looking through the working set.
+    working_with_rays: usize,
+    working_in_flight: u64,
     eligible: VecDeque<u32>,
     waiting: Vec<u32>,
     /// Where each treelet stands, so the scheduler's checks cost O(1) however many there are.
@@ -205,6 +210,8 @@ impl StreamUnit {
             next: Vec::new(),
             queues: Vec::new(),
             working: Vec::new(),
+            working_with_rays: 0,
+            working_in_flight: 0,
             eligible: VecDeque::new(),
             waiting: Vec::new(),
             place: Vec::new(),
@@ -329,6 +336,7 @@ impl StreamUnit {
             let (addr, size) = self.treelets(mem).get(t as usize).map_or((0, 0), |i| (i.addr, i.size));
             self.log.push(Event::Admitted { treelet: t, addr, size });
             self.working.push((t, 0));
+            self.working_with_rays += usize::from(self.has_rays(t));
             self.set_place(t, Place::Working);
             self.stats.treelet_loads += 1;
             self.stats.bytes_streamed += u64::from(size);
@@ -342,6 +350,7 @@ impl StreamUnit {
     fn release(&mut self, treelet: u32, mem: &Memory) {
         if let Some(i) = self.working.iter().position(|&(w, _)| w == treelet) {
             self.working[i].1 -= 1;
+            self.working_in_flight -= 1;
             if self.working[i].1 == 0 && !self.has_rays(treelet) {
                 self.working.remove(i);
                 self.log.push(Event::Evicted { treelet });
@@ -368,41 +377,36 @@ impl StreamUnit {
     /// has rays (its nodes are in the TM's L1 and its rays in the staging buffer), else of the
     /// first treelet of the working set that has rays.
     pub fn fetch_by(&mut self, ray: &mut RayState, mem: &Memory, tm: usize) -> Fetch {
-        if !self.shading && ray.ray_id >= 0 && ray.treelet >= 0 && ray.wave == self.generation {
+        if self.releases(ray) {
             let t = ray.treelet as u32;
             ray.treelet = -1;
             self.release(t, mem);
         }
         if !self.shading {
             self.admit(mem);
-            let last = self.last_treelet.get(tm).copied().unwrap_or(u32::MAX);
-            let pick = self
-                .working
-                .iter()
-                .position(|&(w, _)| w == last && self.has_rays(w))
-                .or_else(|| self.working.iter().position(|&(w, _)| self.has_rays(w)));
-            if let Some(i) = pick {
+            if let Some(i) = self.pick(tm) {
                 let t = self.working[i].0;
                 if self.last_treelet.len() <= tm {
                     self.last_treelet.resize(tm + 1, u32::MAX);
                 }
                 self.last_treelet[tm] = t;
                 let id = self.queues.get_mut(t as usize).and_then(|q| q.pop_front()).unwrap_or(0);
+                self.working_with_rays -= usize::from(!self.has_rays(t));
                 self.working[i].1 += 1;
+                self.working_in_flight += 1;
                 self.load(ray, id, false);
                 ray.treelet = t as i32;
                 self.stats.fetches += 1;
                 return Fetch::Ray(t);
             }
-            let busy =
-                self.working.iter().any(|&(_, n)| n > 0) || !self.eligible.is_empty() || !self.waiting.is_empty();
-            if busy {
+            if self.busy() {
                 return Fetch::Wait;
             }
             for &(t, _) in &self.working {
                 self.place[t as usize] = Place::Idle;
                 self.log.push(Event::Evicted { treelet: t });
             }
+            debug_assert!(self.working_with_rays == 0 && self.working_in_flight == 0, "traversal ends idle");
             self.working.clear();
             self.shading = true;
             self.version += 1;
@@ -415,6 +419,46 @@ impl StreamUnit {
         }
         ray.ray_id = -1;
         Fetch::Done
+    }
+
+    /// Whether `rt.fetch` by a thread of TM `tm` holding `ray` would wait, changing nothing:
+    /// what a thread woken by a change of the stream state that gives it nothing would find
+    /// (it holds no ray to give back, nothing can be admitted, no treelet being worked on
+    /// has rays, and traversal is not over).
+    pub fn fetch_would_wait(&self, ray: &RayState, tm: usize) -> bool {
+        !self.shading && !self.releases(ray) && !self.admits() && self.pick(tm).is_none() && self.busy()
+    }
+
+    /// Whether `rt.fetch` gives back the ray `ray` holds, of its treelet (traversal, a ray of
+    /// the current wavefront).
+    fn releases(&self, ray: &RayState) -> bool {
+        !self.shading && ray.ray_id >= 0 && ray.treelet >= 0 && ray.wave == self.generation
+    }
+
+    /// Whether [`StreamUnit::admit`] would admit a treelet.
+    fn admits(&self) -> bool {
+        self.working.len() < self.working_set_limit && !self.eligible.is_empty()
+    }
+
+    /// The working set's entry `rt.fetch` by a thread of TM `tm` takes a ray from: the
+    /// treelet the TM last worked on while it has rays, else the first that has rays.
+    fn pick(&self, tm: usize) -> Option<usize> {
+        debug_assert_eq!(self.working_with_rays, self.working.iter().filter(|&&(w, _)| self.has_rays(w)).count());
+        if self.working_with_rays == 0 {
+            return None;
+        }
+        let last = self.last_treelet.get(tm).copied().unwrap_or(u32::MAX);
+        self.working
+            .iter()
+            .position(|&(w, _)| w == last && self.has_rays(w))
+            .or_else(|| self.working.iter().position(|&(w, _)| self.has_rays(w)))
+    }
+
+    /// Traversal may yet hand out rays: some are out being traced, or treelets wait to be
+    /// worked on.
+    fn busy(&self) -> bool {
+        debug_assert_eq!(self.working_in_flight, self.working.iter().map(|&(_, n)| u64::from(n)).sum::<u64>());
+        self.working_in_flight > 0 || !self.eligible.is_empty() || !self.waiting.is_empty()
     }
 
     fn load(&self, ray: &mut RayState, id: u32, with_hit: bool) {
@@ -462,6 +506,7 @@ impl StreamUnit {
         if i >= self.queues.len() {
             self.queues.resize_with(i + 1, VecDeque::new);
         }
+        self.working_with_rays += usize::from(self.queues[i].is_empty() && self.in_working_set(treelet));
         self.queues[i].push_back(id as u32);
         self.stats.enqueues += 1;
         self.consider(treelet, mem);
@@ -561,6 +606,7 @@ impl StreamUnit {
             q.clear();
         }
         self.working.clear();
+        (self.working_with_rays, self.working_in_flight) = (0, 0);
         self.eligible.clear();
         self.waiting.clear();
         self.place.clear();

@@ -529,6 +529,12 @@ impl ChipTiming {
         self.heap.push(Reverse(queued(self.tps[local].next, local as u32)));
     }
 
+    /// Whether thread `local` waits in rt.fetch or rt.sync (woken or not: until its
+    /// instruction issues).
+    pub fn waits_on_stream(&self, local: usize) -> bool {
+        self.tps[local].waiting == Some(Reason::Stream)
+    }
+
     /// A thread waits in rt.fetch or rt.sync from its next cycle.
     pub fn wait_stream(&mut self, local: usize) {
         let tp = &mut self.tps[local];
