@@ -138,3 +138,51 @@ fn the_log_records_admissions_and_evictions_and_a_tm_keeps_to_its_treelet() {
     assert_eq!(admitted, [0, 1, 2]);
     assert_eq!(unit.log.iter().filter(|e| matches!(e, Event::Evicted { treelet: 0 })).count(), 1);
 }
+
+#[test]
+fn a_fetch_said_to_wait_waits_and_changes_nothing() {
+    // Eight threads on four TMs trace a wavefront of 16 rays down the tree in a scrambled
+    // order through a working set of two treelets, so that they often find nothing to fetch.
+    let mem = tree();
+    let threads = 8;
+    let mut unit = StreamUnit::new(0, 1, threads, 2, Order::BreadthFirst, 64);
+    let mut rays = vec![RayState::default(); threads];
+    for _ in 0..16 {
+        unit.emit(&rays[0], 0, 0).unwrap();
+    }
+    for l in 0..threads {
+        unit.sync(l, threads, &mem);
+    }
+    let mut x = 0x9e37_79b9_7f4a_7c15u64;
+    let (mut waits, mut done) = (0, vec![false; threads]);
+    while done.iter().any(|d| !d) {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        let l = (x % threads as u64) as usize;
+        if done[l] {
+            continue;
+        }
+        let tm = l / 2;
+        let before = (unit.version, unit.stats.clone(), unit.log.len(), unit.working.clone());
+        let gives_back = unit.releases(&rays[l]);
+        let would = unit.fetch_would_wait(&rays[l], tm);
+        let got = unit.fetch_by(&mut rays[l], &mem, tm);
+        if !gives_back {
+            assert_eq!(would, got == Fetch::Wait, "thread {l}");
+        }
+        if would {
+            assert_eq!((unit.version, unit.stats.clone(), unit.log.len(), unit.working.clone()), before);
+            waits += 1;
+        }
+        match got {
+            Fetch::Ray(t) if t < 3 && x & 8 == 0 => {
+                let child = 2 * t + 1 + (x >> 4 & 1) as u32;
+                unit.enqueue(&rays[l], child, &mem).unwrap();
+            }
+            Fetch::Done => done[l] = true,
+            _ => {}
+        }
+    }
+    assert!(waits > 20, "threads found nothing to fetch {waits} times");
+}
