@@ -132,13 +132,13 @@ impl CalendarSet {
 
     #[inline(never)]
     fn search(&self, k: usize, t: u64, len: u32) -> u64 {
+        let (a, b) = self.taken[k];
         // One cycle (an instruction-cache bank another TP has, a link or an L3 bank with a
         // queue): the first free cycle, looked for 64 at a time (from past the stretch known
-        // to be taken) while they lie within the horizon, is the answer the scan below reaches by
-        // steps. Past that the scan's answer depends on where it stepped, so it goes the
-        // scan's way from the start.
+        // to be taken) while they lie within the horizon, is the answer the scan below
+        // reaches by steps. Past that the scan's answer depends on where it stepped, so it
+        // goes the scan's way from the start.
         if len == 1 {
-            let (a, b) = self.taken[k];
             let mut s = if a <= t && t < b { b } else { t };
             while s + 64 <= self.base + HORIZON {
                 let free = !self.window(k, s, 64);
@@ -149,7 +149,6 @@ impl CalendarSet {
             }
         }
         let mut s = t;
-        let (a, b) = self.taken[k];
         'search: loop {
             // (Only where the whole stretch and the request after it lie within the horizon:
             // the scan it stands for never reached the horizon's edge, whose answer depends on
